@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(aalr VERSION 0.1.0 LANGUAGES C)
+
+# Real-time control stack of the aerial-aquatic locomotion robot.
+# Modules are added in dependency order: shm first; rt, drivers, models,
+# supervisor and hmi join as their issues land. See ARCHITECTURE in README.md.
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+# Sanitizer configurations: -DAALR_SANITIZE=address,undefined or =thread.
+set(AALR_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list (empty: none)")
+
+add_compile_definitions(_GNU_SOURCE)
+add_compile_options(-Wall -Wextra -Werror -Wshadow -Wstrict-prototypes
+                    -Wmissing-prototypes -Wpointer-arith -Wformat=2
+                    -fno-strict-aliasing)
+if(AALR_SANITIZE)
+  add_compile_options(-fsanitize=${AALR_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${AALR_SANITIZE})
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(shm)
+#add_subdirectory(bench)
+
+include(CTest)
+if(BUILD_TESTING)
+  pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+  add_subdirectory(tests)
+endif()

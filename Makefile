@@ -1,0 +1,48 @@
+# Thin front end to CMake. Every target that builds first makes sure the
+# Debian packages of tools/debian-packages.txt are installed (make deps).
+
+BUILD      ?= build
+BUILD_ASAN ?= build-asan
+BUILD_TSAN ?= build-tsan
+JOBS       ?= $(shell nproc)
+BENCH_ARGS ?=
+
+CTEST = ctest --output-on-failure --no-tests=error
+
+.PHONY: all deps configure build test test-asan test-tsan bench clean
+
+all: build
+
+deps:
+	@./tools/deps.sh
+
+configure: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && $(CTEST) -j $(JOBS)
+
+# ASan + UBSan: every test.
+test-asan: deps
+	cmake -S . -B $(BUILD_ASAN) -DCMAKE_BUILD_TYPE=Debug -DAALR_SANITIZE=address,undefined
+	cmake --build $(BUILD_ASAN) -j $(JOBS)
+	cd $(BUILD_ASAN) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 $(CTEST) -j $(JOBS)
+
+# TSan: the tests labelled "concurrent" (threads or processes sharing memory).
+test-tsan: deps
+	cmake -S . -B $(BUILD_TSAN) -DCMAKE_BUILD_TYPE=Debug -DAALR_SANITIZE=thread
+	cmake --build $(BUILD_TSAN) -j $(JOBS)
+	# setarch -R: without ASLR, TSan's fixed shadow layout fits even on kernels
+	# whose vm.mmap_rnd_bits is above 28 (gcc 12's TSan aborts there).
+	cd $(BUILD_TSAN) && TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+	  setarch $$(uname -m) -R $(CTEST) -L concurrent
+
+bench: build
+	$(BUILD)/bin/aalr-ringbench $(BENCH_ARGS)
+
+clean:
+	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN)

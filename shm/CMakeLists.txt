@@ -1,0 +1,14 @@
+# shm: everything that crosses the process boundary. No dependency on other
+# aalr modules; rt, supervisor and hmi depend on it.
+add_library(aalr_ring STATIC ring/ring.c)
+target_include_directories(aalr_ring PUBLIC ring)
+
+add_library(aalr_status STATIC status/status.c)
+target_include_directories(aalr_status PUBLIC status)
+
+add_library(aalr_seq STATIC seq/seq.c)
+target_include_directories(aalr_seq PUBLIC seq)
+
+add_library(aalr_shm STATIC region/shm.c)
+target_include_directories(aalr_shm PUBLIC region)
+target_link_libraries(aalr_shm PRIVATE rt)

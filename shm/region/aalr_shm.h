@@ -1,0 +1,149 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * aalr_shm: the POSIX shared-memory segment that the RT process, the
+ * supervisor and viewers share (default name "/aalr").
+ *
+ * The owner (aalr-rt) creates it with O_CREAT|O_EXCL and mode 0600, or 0660
+ * with a configured group, formats its regions (rings, status block) and
+ * then publishes it. Others attach it read-write or read-only. The segment
+ * starts with a header: magic, layout version, total size, the offset, size
+ * and kind of every region, creator pid and start time, boot id, creation
+ * time. It holds offsets, never pointers.
+ *
+ * Attach validates all of it and refuses, with a one-line reason in the
+ * diag, a segment that is not aalr's, of another layout version or size,
+ * too open (any access for others; group access without a configured
+ * group), owned by another user, not yet published, or stale: created by a
+ * process that is gone or in another boot. Only the owner replaces a stale
+ * segment, and only in aalr_shm_create(); attach never reuses one.
+ *
+ * Handles are not shared between threads without external locking; the
+ * memory they map is what the rings and status block synchronise.
+ * All functions are [init] (they allocate, open and map) except
+ * aalr_shm_region(), aalr_shm_info() and aalr_shm_creator_alive(), [any]
+ * (the last reads /proc: not [rt]).
+ */
+#ifndef AALR_SHM_H
+#define AALR_SHM_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <sys/types.h>
+
+#define AALR_SHM_DEFAULT_NAME "/aalr"
+#define AALR_SHM_LAYOUT_VERSION 1u
+#define AALR_SHM_MAX_REGIONS 16u
+/* Every region starts at a multiple of this many bytes. */
+#define AALR_SHM_REGION_ALIGN 128u
+
+/* What a region holds; checked on attach like its size. */
+enum aalr_shm_kind {
+	AALR_SHM_KIND_RAW = 1,
+	AALR_SHM_KIND_RING = 2,
+	AALR_SHM_KIND_STATUS = 3,
+};
+
+struct aalr_shm_region_spec {
+	uint32_t id;   /* caller's name for the region, unique in a layout */
+	uint32_t kind; /* enum aalr_shm_kind */
+	uint64_t size; /* bytes, e.g. aalr_ring_footprint() */
+};
+
+struct aalr_shm_config {
+	const char *name; /* "/name"; AALR_SHM_DEFAULT_NAME when NULL */
+	/* The layout: created as given, and required exactly on attach. */
+	const struct aalr_shm_region_spec *regions;
+	uint32_t n_regions;
+	/* Group access: create gives the segment to @group with mode 0660;
+	 * attach accepts 0660 only when it belongs to @group. */
+	bool use_group;
+	gid_t group;
+	/* Attach: the owner the segment must have; the effective uid when
+	 * @owner_set is false. */
+	bool owner_set;
+	uid_t owner;
+};
+
+enum aalr_shm_access {
+	AALR_SHM_READ_WRITE = 1,
+	AALR_SHM_READ_ONLY = 2,
+};
+
+/* Why a call failed (or what it replaced), for the program to print. */
+struct aalr_shm_diag {
+	char msg[256];        /* one line, no trailing newline; "" on success */
+	int32_t replaced_pid; /* create: pid of the stale creator replaced, or 0 */
+};
+
+/* The header's facts, for reports. */
+struct aalr_shm_info {
+	char name[64];
+	uint32_t layout_version;
+	uint64_t total_size;
+	uint32_t n_regions;
+	int32_t creator_pid;
+	uint32_t creator_uid;
+	uint64_t created_realtime_ns;
+	char boot_id[40];
+	bool read_only; /* this handle's mapping */
+	bool creator;   /* this handle created the segment */
+};
+
+struct aalr_shm;
+
+/*
+ * Create the segment for @cfg's layout, zero-filled and mapped read-write,
+ * in the "initialising" state: attach refuses it (-EAGAIN) until
+ * aalr_shm_publish(). A stale segment of the same name owned by this user
+ * is unlinked and replaced (diag->replaced_pid says whose it was).
+ * On success *@out is set; free it with aalr_shm_close(), which also
+ * unlinks the name. Returns 0 or:
+ *   -EINVAL  bad name or layout (no regions, duplicate ids, zero size)
+ *   -EEXIST  a live creator holds the name, or it is not an aalr segment
+ *   -EPERM   the existing segment belongs to another user
+ *   -errno   from shm_open, fchmod, fchown, ftruncate or mmap
+ */
+int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg,
+		    struct aalr_shm_diag *diag);
+
+/* Mark a created segment ready for attach (after formatting its regions).
+ * Returns 0 or -EPERM (not the creator's handle). */
+int aalr_shm_publish(struct aalr_shm *s);
+
+/*
+ * Attach the segment named in @cfg with @access after validating it (see
+ * the top of this file). On success *@out is set; free it with
+ * aalr_shm_close(). Returns 0 or:
+ *   -ENOENT           no such segment
+ *   -EACCES           mode too open, or shm_open refused
+ *   -EPERM            wrong owner or wrong group
+ *   -EBADMSG          not an aalr segment (bad magic) or a corrupt region table
+ *   -EPROTONOSUPPORT  other layout version
+ *   -EMSGSIZE         total size or a region's size/kind not as expected
+ *   -ESTALE           its creator is gone or it is from another boot
+ *   -EAGAIN           not published yet
+ *   -EINVAL           bad arguments
+ */
+int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
+		    enum aalr_shm_access access, struct aalr_shm_diag *diag);
+
+/*
+ * Address and size of region @id, or NULL when the layout has no such
+ * region. Valid until aalr_shm_close(); read-only handles map it read-only.
+ * [any]
+ */
+void *aalr_shm_region(const struct aalr_shm *s, uint32_t id, size_t *size);
+
+/* Copy the header's facts into @info. [any] */
+void aalr_shm_info(const struct aalr_shm *s, struct aalr_shm_info *info);
+
+/* Whether the process that created the segment still runs (same pid, same
+ * start time, same boot). [any, not rt: reads /proc] */
+bool aalr_shm_creator_alive(const struct aalr_shm *s);
+
+/* Unmap; the creator also unlinks the name if it still refers to its
+ * segment. Accepts NULL. [init] */
+void aalr_shm_close(struct aalr_shm *s);
+
+#endif /* AALR_SHM_H */

@@ -1,0 +1,152 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * aalr_ring: single-producer single-consumer ring of fixed-size records.
+ *
+ * Exactly one producer and one consumer, possibly in different processes;
+ * no lock is needed and none is taken. A second producer or consumer on the
+ * same ring is a bug this module cannot detect.
+ *
+ * The ring lives in caller-provided memory (typically a region of the aalr
+ * shared-memory segment): aalr_ring_footprint() says how much, aalr_ring_init()
+ * formats it, and each side aalr_ring_attach()es its own handle. The shared
+ * part holds only integers (geometry, free-running 32-bit indices, counters),
+ * never pointers, so it works at any mapping address.
+ *
+ * A full ring never waits: push returns -EAGAIN and the drop is counted in the
+ * shared header. The consumer never trusts the shared memory: an index that
+ * claims more than `capacity` records, or a header whose geometry changed
+ * after attach, is counted as corruption and refused; slot addresses are
+ * always masked, so nothing is ever read or written out of bounds.
+ *
+ * Context tags: [init] setup only, [rt] safe in the RT thread (no allocation,
+ * no syscalls, bounded time), [any] either.
+ */
+#ifndef AALR_RING_H
+#define AALR_RING_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* Largest accepted record, bytes; bigger records belong in files. */
+#define AALR_RING_MAX_RECORD 4096u
+/* Largest accepted capacity, records (2^24). */
+#define AALR_RING_MAX_CAPACITY (1u << 24)
+
+struct aalr_ring_config {
+	uint32_t capacity;      /* records; a power of two, 2 .. 2^24 */
+	uint32_t record_size;   /* bytes; a multiple of 8, 8 .. 4096 */
+	uint32_t initial_index; /* start value of both indices (tests use it
+	                           to exercise the 32-bit wrap); normally 0 */
+};
+
+enum aalr_ring_role {
+	AALR_RING_PRODUCER = 1,
+	AALR_RING_CONSUMER = 2,
+	AALR_RING_OBSERVER = 3, /* read-only: count and stats, no push/pop */
+};
+
+/*
+ * A process-local handle on a ring. Transparent so that it can be embedded
+ * in a statically allocated RT context (no allocation at attach); the fields
+ * are private: use the functions below.
+ */
+struct aalr_ring {
+	void *shared;           /* the formatted memory */
+	unsigned char *slots;
+	uint32_t capacity;      /* validated copies of the geometry */
+	uint32_t mask;
+	uint32_t record_size;
+	enum aalr_ring_role role;
+	uint32_t own;           /* producer: its tail; consumer: its head */
+	uint32_t cached;        /* producer: last head seen; consumer: last tail */
+};
+
+/* Counters; all of them live in the shared memory, so any side sees them. */
+struct aalr_ring_stats {
+	uint32_t capacity;
+	uint32_t record_size;
+	uint32_t count;          /* records waiting, as seen now */
+	uint64_t drops;          /* records refused because the ring was full */
+	uint64_t corrupt_prod;   /* hostile head or geometry seen by the producer */
+	uint64_t corrupt_cons;   /* hostile tail or geometry seen by the consumer */
+};
+
+/*
+ * Bytes of memory a ring with this geometry needs, or 0 when the geometry is
+ * invalid (see struct aalr_ring_config). The memory must be 128-byte aligned.
+ * [any]
+ */
+size_t aalr_ring_footprint(uint32_t capacity, uint32_t record_size);
+
+/*
+ * Format @mem (of @mem_size bytes) as an empty ring. Nobody may be attached.
+ * Returns 0, -EINVAL (bad geometry or misaligned @mem) or -ENOSPC (@mem_size
+ * smaller than the footprint). [init]
+ */
+int aalr_ring_init(void *mem, size_t mem_size, const struct aalr_ring_config *cfg);
+
+/*
+ * Attach @r to the ring formatted in @mem for @role, after validating the
+ * shared header: magic, version, geometry, footprint within @mem_size, and
+ * indices no more than `capacity` apart. @expect_record_size and
+ * @expect_capacity, when non-zero, must match the header. The handle holds
+ * no resources; there is no detach.
+ * Returns 0, -EINVAL (bad arguments), -EBADMSG (not a ring: bad magic or
+ * impossible geometry), -EPROTONOSUPPORT (other layout version), -EMSGSIZE
+ * (footprint beyond @mem_size or not the expected geometry), -EPROTO
+ * (indices inconsistent). [init]
+ */
+int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
+		     enum aalr_ring_role role, uint32_t expect_record_size,
+		     uint32_t expect_capacity);
+
+/*
+ * Copy one record (record_size bytes from @rec) into the ring.
+ * Returns 0, -EAGAIN (full: the record is dropped and counted), -EBADMSG
+ * (the shared head or geometry is corrupt: counted, nothing written) or
+ * -EPERM (not the producer handle). [rt]
+ */
+int aalr_ring_push(struct aalr_ring *r, const void *rec);
+
+/*
+ * Copy up to @n records (contiguous, record_size bytes each) into the ring
+ * with one index publication. Records that do not fit are dropped and
+ * counted, exactly as @n single pushes would.
+ * Returns the number pushed (1 .. @n), -EAGAIN when none fit (or @n is 0),
+ * -EBADMSG or -EPERM as aalr_ring_push(). [rt]
+ */
+int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n);
+
+/*
+ * Free slots the producer can fill now, refreshing its view of the head.
+ * Lets a producer that must not lose records wait without counting drops.
+ * Returns 0 .. capacity, -EBADMSG or -EPERM. [rt]
+ */
+int aalr_ring_space(struct aalr_ring *r);
+
+/*
+ * Copy the oldest record into @out (record_size bytes) and release its slot.
+ * Returns 0, -EAGAIN (empty), -EBADMSG (the shared tail or geometry is
+ * corrupt: counted, nothing consumed, @out untouched) or -EPERM (not the
+ * consumer handle). [rt]
+ */
+int aalr_ring_pop(struct aalr_ring *r, void *out);
+
+/*
+ * Copy up to @max records into @out (room for @max records) and release
+ * them with one index publication.
+ * Returns the number popped (0 when empty), -EBADMSG or -EPERM. [rt]
+ */
+int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max);
+
+/*
+ * Records waiting, as seen now from any role (0 .. capacity), or -EBADMSG
+ * when the shared indices are inconsistent (not counted). [any]
+ */
+int aalr_ring_count(const struct aalr_ring *r);
+
+/* Snapshot of the counters and geometry. [any] */
+void aalr_ring_stats(const struct aalr_ring *r, struct aalr_ring_stats *st);
+
+#endif /* AALR_RING_H */

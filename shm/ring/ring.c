@@ -1,0 +1,326 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * SPSC ring: free-running 32-bit indices, slot = index & mask. With a
+ * power-of-two capacity `tail - head` (mod 2^32) is the fill level even
+ * across the wrap, so no slot is wasted and no index is ever reset.
+ *
+ * Each side keeps its own index locally (the shared copy is only ever
+ * written by its owner) and a cached copy of the opposite index, so the
+ * other side's cache line is touched only when the cached view says the
+ * ring is full (producer) or empty (consumer).
+ */
+#include "aalr_ring.h"
+#include "ring_layout.h"
+
+#include <errno.h>
+#include <string.h>
+
+#define unlikely(x) __builtin_expect(!!(x), 0)
+
+static bool geometry_ok(uint32_t capacity, uint32_t record_size)
+{
+	return capacity >= 2 && capacity <= AALR_RING_MAX_CAPACITY &&
+	       (capacity & (capacity - 1)) == 0 && record_size >= 8 &&
+	       record_size <= AALR_RING_MAX_RECORD && record_size % 8 == 0;
+}
+
+size_t aalr_ring_footprint(uint32_t capacity, uint32_t record_size)
+{
+	if (!geometry_ok(capacity, record_size))
+		return 0;
+	return sizeof(struct ring_shared) + (size_t)capacity * record_size;
+}
+
+/* Counters have a single writer: a plain load + store, no locked RMW. */
+static void count_one(_Atomic uint64_t *c, uint64_t n)
+{
+	atomic_store_explicit(c, atomic_load_explicit(c, memory_order_relaxed) + n,
+			      memory_order_relaxed);
+}
+
+int aalr_ring_init(void *mem, size_t mem_size, const struct aalr_ring_config *cfg)
+{
+	struct ring_shared *s = mem;
+	size_t need;
+
+	if (!mem || !cfg || (uintptr_t)mem % RING_ALIGN)
+		return -EINVAL;
+	need = aalr_ring_footprint(cfg->capacity, cfg->record_size);
+	if (!need)
+		return -EINVAL;
+	if (mem_size < need)
+		return -ENOSPC;
+
+	memset(s, 0, sizeof(*s));
+	s->magic = RING_MAGIC;
+	s->version = RING_VERSION;
+	s->capacity = cfg->capacity;
+	s->record_size = cfg->record_size;
+	s->footprint = need;
+	atomic_store_explicit(&s->tail, cfg->initial_index, memory_order_relaxed);
+	atomic_store_explicit(&s->head, cfg->initial_index, memory_order_relaxed);
+	return 0;
+}
+
+int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
+		     enum aalr_ring_role role, uint32_t expect_record_size,
+		     uint32_t expect_capacity)
+{
+	struct ring_shared *s = mem;
+	uint32_t capacity, record_size, head, tail;
+
+	if (!r || !mem || (uintptr_t)mem % RING_ALIGN)
+		return -EINVAL;
+	if (role != AALR_RING_PRODUCER && role != AALR_RING_CONSUMER &&
+	    role != AALR_RING_OBSERVER)
+		return -EINVAL;
+	if (mem_size < sizeof(*s))
+		return -EMSGSIZE;
+	if (s->magic != RING_MAGIC)
+		return -EBADMSG;
+	if (s->version != RING_VERSION)
+		return -EPROTONOSUPPORT;
+
+	/* Read the geometry once; every later use is of these checked copies. */
+	capacity = s->capacity;
+	record_size = s->record_size;
+	if (!geometry_ok(capacity, record_size) ||
+	    s->footprint != aalr_ring_footprint(capacity, record_size))
+		return -EBADMSG;
+	if (s->footprint > mem_size)
+		return -EMSGSIZE;
+	if ((expect_record_size && expect_record_size != record_size) ||
+	    (expect_capacity && expect_capacity != capacity))
+		return -EMSGSIZE;
+
+	/* Acquire pairs with the release stores in push/pop of a peer that is
+	 * already running, so the starting view is a consistent one. */
+	head = atomic_load_explicit(&s->head, memory_order_acquire);
+	tail = atomic_load_explicit(&s->tail, memory_order_acquire);
+	if ((uint32_t)(tail - head) > capacity)
+		return -EPROTO;
+
+	r->shared = s;
+	r->slots = s->slots;
+	r->capacity = capacity;
+	r->mask = capacity - 1;
+	r->record_size = record_size;
+	r->role = role;
+	r->own = role == AALR_RING_CONSUMER ? head : tail;
+	r->cached = role == AALR_RING_CONSUMER ? tail : head;
+	return 0;
+}
+
+static unsigned char *slot(const struct aalr_ring *r, uint32_t index)
+{
+	return r->slots + (size_t)(index & r->mask) * r->record_size;
+}
+
+static bool geometry_changed(const struct aalr_ring *r)
+{
+	const struct ring_shared *s = r->shared;
+
+	return s->capacity != r->capacity || s->record_size != r->record_size;
+}
+
+/* Producer's slow path: re-read the head. Returns free slots or -EBADMSG. */
+static int prod_refresh(struct aalr_ring *r)
+{
+	struct ring_shared *s = r->shared;
+	uint32_t head;
+
+	if (unlikely(geometry_changed(r)))
+		goto corrupt;
+	/*
+	 * Acquire pairs with the consumer's release store of head in
+	 * cons_publish(): the consumer has finished copying every slot below
+	 * head out before we overwrite any of them.
+	 */
+	head = atomic_load_explicit(&s->head, memory_order_acquire);
+	if (unlikely((uint32_t)(r->own - head) > r->capacity))
+		goto corrupt;
+	r->cached = head;
+	return (int)(r->capacity - (r->own - head));
+corrupt:
+	count_one(&s->corrupt_prod, 1);
+	return -EBADMSG;
+}
+
+static void prod_publish(struct aalr_ring *r)
+{
+	struct ring_shared *s = r->shared;
+
+	/*
+	 * Release pairs with the consumer's acquire load of tail in
+	 * cons_refresh(): the records are in their slots before the index
+	 * that covers them becomes visible.
+	 */
+	atomic_store_explicit(&s->tail, r->own, memory_order_release);
+}
+
+int aalr_ring_push(struct aalr_ring *r, const void *rec)
+{
+	if (unlikely(r->role != AALR_RING_PRODUCER))
+		return -EPERM;
+	if (unlikely(r->own - r->cached >= r->capacity)) {
+		int space = prod_refresh(r);
+
+		if (space < 0)
+			return space;
+		if (space == 0) {
+			count_one(&((struct ring_shared *)r->shared)->drops, 1);
+			return -EAGAIN;
+		}
+	}
+	memcpy(slot(r, r->own), rec, r->record_size);
+	r->own++;
+	prod_publish(r);
+	return 0;
+}
+
+/* Copy @n records between the ring at @index and @flat, in at most two runs. */
+static void copy_run(const struct aalr_ring *r, uint32_t index, uint32_t n,
+		     unsigned char *flat, bool to_ring)
+{
+	uint32_t first = r->capacity - (index & r->mask);
+	size_t rs = r->record_size;
+
+	if (first > n)
+		first = n;
+	if (to_ring) {
+		memcpy(slot(r, index), flat, first * rs);
+		memcpy(r->slots, flat + first * rs, (n - first) * rs);
+	} else {
+		memcpy(flat, slot(r, index), first * rs);
+		memcpy(flat + first * rs, r->slots, (n - first) * rs);
+	}
+}
+
+int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n)
+{
+	uint32_t space, k;
+
+	if (unlikely(r->role != AALR_RING_PRODUCER))
+		return -EPERM;
+	space = r->capacity - (r->own - r->cached);
+	if (space < n) {
+		int fresh = prod_refresh(r);
+
+		if (fresh < 0)
+			return fresh;
+		space = (uint32_t)fresh;
+	}
+	k = n < space ? n : space;
+	if (k < n)
+		count_one(&((struct ring_shared *)r->shared)->drops, n - k);
+	if (k == 0)
+		return -EAGAIN;
+	copy_run(r, r->own, k, (unsigned char *)recs, true);
+	r->own += k;
+	prod_publish(r);
+	return (int)k;
+}
+
+int aalr_ring_space(struct aalr_ring *r)
+{
+	if (r->role != AALR_RING_PRODUCER)
+		return -EPERM;
+	return prod_refresh(r);
+}
+
+/* Consumer's slow path: re-read the tail. Returns records ready or -EBADMSG. */
+static int cons_refresh(struct aalr_ring *r)
+{
+	struct ring_shared *s = r->shared;
+	uint32_t tail;
+
+	if (unlikely(geometry_changed(r)))
+		goto corrupt;
+	/*
+	 * Acquire pairs with the producer's release store of tail in
+	 * prod_publish(): every slot below tail is completely written.
+	 */
+	tail = atomic_load_explicit(&s->tail, memory_order_acquire);
+	if (unlikely((uint32_t)(tail - r->own) > r->capacity))
+		goto corrupt;
+	r->cached = tail;
+	return (int)(tail - r->own);
+corrupt:
+	count_one(&s->corrupt_cons, 1);
+	return -EBADMSG;
+}
+
+static void cons_publish(struct aalr_ring *r)
+{
+	struct ring_shared *s = r->shared;
+
+	/*
+	 * Release pairs with the producer's acquire load of head in
+	 * prod_refresh(): our copies out of the slots are complete before the
+	 * producer may reuse them.
+	 */
+	atomic_store_explicit(&s->head, r->own, memory_order_release);
+}
+
+int aalr_ring_pop(struct aalr_ring *r, void *out)
+{
+	if (unlikely(r->role != AALR_RING_CONSUMER))
+		return -EPERM;
+	if (r->cached == r->own) {
+		int ready = cons_refresh(r);
+
+		if (ready <= 0)
+			return ready < 0 ? ready : -EAGAIN;
+	}
+	memcpy(out, slot(r, r->own), r->record_size);
+	r->own++;
+	cons_publish(r);
+	return 0;
+}
+
+int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max)
+{
+	uint32_t ready, k;
+
+	if (unlikely(r->role != AALR_RING_CONSUMER))
+		return -EPERM;
+	ready = r->cached - r->own;
+	if (ready < max) {
+		int fresh = cons_refresh(r);
+
+		if (fresh < 0)
+			return fresh;
+		ready = (uint32_t)fresh;
+	}
+	k = max < ready ? max : ready;
+	if (k == 0)
+		return 0;
+	copy_run(r, r->own, k, out, false);
+	r->own += k;
+	cons_publish(r);
+	return (int)k;
+}
+
+int aalr_ring_count(const struct aalr_ring *r)
+{
+	const struct ring_shared *s = r->shared;
+	uint32_t head = atomic_load_explicit(&s->head, memory_order_acquire);
+	uint32_t tail = atomic_load_explicit(&s->tail, memory_order_acquire);
+
+	if ((uint32_t)(tail - head) > r->capacity)
+		return -EBADMSG;
+	return (int)(tail - head);
+}
+
+void aalr_ring_stats(const struct aalr_ring *r, struct aalr_ring_stats *st)
+{
+	struct ring_shared *s = r->shared;
+	int count = aalr_ring_count(r);
+
+	st->capacity = r->capacity;
+	st->record_size = r->record_size;
+	st->count = count < 0 ? 0 : (uint32_t)count;
+	st->drops = atomic_load_explicit(&s->drops, memory_order_relaxed);
+	st->corrupt_prod = atomic_load_explicit(&s->corrupt_prod, memory_order_relaxed);
+	st->corrupt_cons = atomic_load_explicit(&s->corrupt_cons, memory_order_relaxed);
+}

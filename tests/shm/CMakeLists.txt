@@ -1,0 +1,20 @@
+aalr_add_test(test_ring SOURCES ring/test_ring.c LIBS aalr_ring aalr_seq
+              LABELS "unit")
+target_include_directories(test_ring PRIVATE ${PROJECT_SOURCE_DIR}/shm/ring)
+
+aalr_add_test(test_ring_threads SOURCES ring/test_ring_threads.c
+              LIBS aalr_ring aalr_seq LABELS "unit;concurrent")
+
+aalr_add_test(test_status SOURCES status/test_status.c LIBS aalr_status
+              LABELS "unit;concurrent")
+
+aalr_add_test(test_seq SOURCES seq/test_seq.c LIBS aalr_seq LABELS "unit")
+
+aalr_add_test(test_shm SOURCES region/test_shm.c LIBS aalr_shm rt
+              LABELS "unit")
+
+# Two processes (fork/exec of this same binary) over a real segment.
+aalr_add_test(test_shm_ipc SOURCES ipc/test_shm_ipc.c
+              LIBS aalr_shm aalr_ring aalr_status aalr_seq rt
+              LABELS "integration;concurrent")
+target_link_options(test_ring PRIVATE -Wl,--wrap=malloc)

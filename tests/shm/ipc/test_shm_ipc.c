@@ -1,0 +1,301 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Two processes over a real shared-memory segment: this binary forks and
+ * execs itself as the peer ("--child ROLE NAME ..."), so the peer maps the
+ * segment at its own address, as aalr-rt and the supervisor do.
+ */
+#include <errno.h>
+#include <setjmp.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "aalr_ring.h"
+#include "aalr_seq.h"
+#include "aalr_shm.h"
+#include "aalr_status.h"
+
+#define RECORDS 10000000ull
+#define CAPACITY 4096u
+
+enum { REGION_RING = 1, REGION_STATUS = 2 };
+
+/* A telemetry-like record: sequence, then payload derived from it. */
+struct rec {
+	uint64_t seq;
+	uint64_t word[7];
+};
+
+struct progress {
+	uint64_t produced;
+	uint64_t drops;
+};
+
+static uint64_t word_of(uint64_t seq, int i)
+{
+	return (seq + 1) * 0x9E3779B97F4A7C15ull + (uint64_t)i;
+}
+
+static struct aalr_shm_region_spec layout[2];
+
+static void make_layout(void)
+{
+	layout[0] = (struct aalr_shm_region_spec){
+		REGION_RING, AALR_SHM_KIND_RING, aalr_ring_footprint(CAPACITY, sizeof(struct rec))};
+	layout[1] = (struct aalr_shm_region_spec){
+		REGION_STATUS, AALR_SHM_KIND_STATUS, aalr_status_footprint(sizeof(struct progress))};
+}
+
+static struct aalr_shm_config config(const char *name)
+{
+	return (struct aalr_shm_config){.name = name, .regions = layout, .n_regions = 2};
+}
+
+/* ---- the exec'd peer; exit status: 0 ok, 42 faulted on write, else step ---- */
+
+#define EXIT_ON_SEGV 42
+
+static void on_segv(int sig)
+{
+	(void)sig;
+	_exit(EXIT_ON_SEGV);
+}
+
+static int child_producer(const char *name, uint64_t count)
+{
+	struct aalr_shm_config cfg = config(name);
+	struct aalr_shm *shm;
+	struct aalr_ring ring;
+	struct aalr_status status;
+	struct aalr_ring_stats st;
+	struct progress prog;
+	struct rec r;
+	size_t size;
+	void *mem;
+
+	if (aalr_shm_attach(&shm, &cfg, AALR_SHM_READ_WRITE, NULL) != 0)
+		return 10;
+	mem = aalr_shm_region(shm, REGION_RING, &size);
+	if (aalr_ring_attach(&ring, mem, size, AALR_RING_PRODUCER, sizeof(r), CAPACITY) != 0)
+		return 11;
+	mem = aalr_shm_region(shm, REGION_STATUS, &size);
+	if (aalr_status_attach(&status, mem, size, sizeof(prog)) != 0)
+		return 12;
+	for (uint64_t seq = 0; seq < count; seq++) {
+		r.seq = seq;
+		for (int i = 0; i < 7; i++)
+			r.word[i] = word_of(seq, i);
+		while (aalr_ring_space(&ring) == 0)
+			;
+		if (aalr_ring_push(&ring, &r) != 0)
+			return 13;
+	}
+	aalr_ring_stats(&ring, &st);
+	prog = (struct progress){count, st.drops};
+	aalr_status_write(&status, &prog);
+	aalr_shm_close(shm);
+	return 0;
+}
+
+static int child_readonly(const char *name)
+{
+	struct aalr_shm_config cfg = config(name);
+	struct aalr_shm *shm;
+	struct aalr_ring ring;
+	struct aalr_status status;
+	struct progress prog;
+	struct rec r = {0};
+	size_t size;
+	void *mem;
+	volatile unsigned char *p;
+
+	signal(SIGSEGV, on_segv);
+	if (aalr_shm_attach(&shm, &cfg, AALR_SHM_READ_ONLY, NULL) != 0)
+		return 20;
+	mem = aalr_shm_region(shm, REGION_RING, &size);
+	if (aalr_ring_attach(&ring, mem, size, AALR_RING_OBSERVER, sizeof(r), CAPACITY) != 0)
+		return 21;
+	if (aalr_ring_push(&ring, &r) != -EPERM || aalr_ring_pop(&ring, &r) != -EPERM)
+		return 22;
+	if (aalr_ring_count(&ring) != 3)
+		return 23;
+	/* Readers of the status block never write: they work read-only. */
+	mem = aalr_shm_region(shm, REGION_STATUS, &size);
+	if (aalr_status_attach(&status, mem, size, sizeof(prog)) != 0)
+		return 24;
+	if (aalr_status_read(&status, &prog, 0, NULL) != 0 || prog.produced != 77)
+		return 25;
+	p = aalr_shm_region(shm, REGION_RING, NULL);
+	p[0] = 0; /* the ring's magic: this must fault */
+	return 26;
+}
+
+static int child_main(int argc, char **argv)
+{
+	if (argc == 5 && strcmp(argv[2], "producer") == 0)
+		return child_producer(argv[3], strtoull(argv[4], NULL, 10));
+	if (argc == 4 && strcmp(argv[2], "readonly") == 0)
+		return child_readonly(argv[3]);
+	return 99;
+}
+
+/* ---- the tests (parent side) ---- */
+
+struct fx {
+	char name[64];
+	struct aalr_shm *shm;
+	struct aalr_ring ring;
+	struct aalr_status status;
+};
+
+static int setup(void **state)
+{
+	static int counter;
+	struct fx *f = calloc(1, sizeof(*f));
+	struct aalr_shm_config cfg;
+	struct aalr_ring_config rc = {CAPACITY, sizeof(struct rec), 0};
+	size_t size;
+	void *mem;
+
+	snprintf(f->name, sizeof(f->name), "/aalr-ipc-%d-%d", (int)getpid(), counter++);
+	cfg = config(f->name);
+	if (aalr_shm_create(&f->shm, &cfg, NULL) != 0)
+		return -1;
+	mem = aalr_shm_region(f->shm, REGION_RING, &size);
+	if (aalr_ring_init(mem, size, &rc) != 0 ||
+	    aalr_ring_attach(&f->ring, mem, size, AALR_RING_CONSUMER, sizeof(struct rec),
+			     CAPACITY) != 0)
+		return -1;
+	mem = aalr_shm_region(f->shm, REGION_STATUS, &size);
+	if (aalr_status_init(mem, size, sizeof(struct progress)) != 0 ||
+	    aalr_status_attach(&f->status, mem, size, sizeof(struct progress)) != 0)
+		return -1;
+	if (aalr_shm_publish(f->shm) != 0)
+		return -1;
+	*state = f;
+	return 0;
+}
+
+static int teardown(void **state)
+{
+	struct fx *f = *state;
+
+	aalr_shm_close(f->shm);
+	free(f);
+	return 0;
+}
+
+static pid_t spawn(char *const argv[])
+{
+	pid_t pid = fork();
+
+	if (pid == 0) {
+		execv("/proc/self/exe", argv);
+		_exit(98);
+	}
+	assert_true(pid > 0);
+	return pid;
+}
+
+static int wait_exit(pid_t pid)
+{
+	int status;
+
+	assert_int_equal(waitpid(pid, &status, 0), pid);
+	assert_true(WIFEXITED(status));
+	return WEXITSTATUS(status);
+}
+
+static void ten_million_records_cross_processes_in_order(void **state)
+{
+	struct fx *f = *state;
+	char count[32];
+	char *argv[] = {"test_shm_ipc", "--child", "producer", f->name, count, NULL};
+	struct rec batch[64];
+	struct aalr_seq t;
+	struct aalr_ring_stats st;
+	struct progress prog;
+	uint64_t bad_payload = 0, gen;
+	int status = 0;
+	pid_t pid;
+
+	snprintf(count, sizeof(count), "%llu", RECORDS);
+	aalr_seq_reset(&t, 0);
+	pid = spawn(argv);
+	for (int last_pass = 0;;) {
+		int n = aalr_ring_pop_n(&f->ring, batch, 64);
+
+		assert_true(n >= 0);
+		for (int i = 0; i < n; i++) {
+			for (int w = 0; w < 7; w++)
+				bad_payload += batch[i].word[w] != word_of(batch[i].seq, w);
+			(void)aalr_seq_observe(&t, batch[i].seq, NULL);
+		}
+		if (n > 0)
+			continue;
+		/* Empty after the peer exited: everything it sent is in. */
+		if (last_pass)
+			break;
+		if (waitpid(pid, &status, WNOHANG) == pid)
+			last_pass = 1;
+	}
+	assert_true(WIFEXITED(status));
+	assert_int_equal(WEXITSTATUS(status), 0);
+	assert_int_equal(t.received, RECORDS); /* none lost */
+	assert_int_equal(t.lost, 0);
+	assert_int_equal(t.stale, 0);          /* none duplicated or reordered */
+	assert_int_equal(t.next, RECORDS);
+	assert_int_equal(bad_payload, 0);
+	assert_int_equal(aalr_ring_pop_n(&f->ring, batch, 64), 0);
+	aalr_ring_stats(&f->ring, &st);
+	assert_int_equal(st.drops, 0);
+	assert_int_equal(st.corrupt_cons + st.corrupt_prod, 0);
+	/* The peer's last word, through the seqlock status block. */
+	assert_int_equal(aalr_status_read(&f->status, &prog, 0, &gen), 0);
+	assert_int_equal(gen, 1);
+	assert_int_equal(prog.produced, RECORDS);
+	assert_int_equal(prog.drops, 0);
+}
+
+static void read_only_attacher_cannot_write(void **state)
+{
+	struct fx *f = *state;
+	char *argv[] = {"test_shm_ipc", "--child", "readonly", f->name, NULL};
+	struct aalr_ring prod;
+	struct rec r = {0};
+	struct progress prog = {77, 0};
+	size_t size;
+	void *mem = aalr_shm_region(f->shm, REGION_RING, &size);
+
+	assert_int_equal(aalr_ring_attach(&prod, mem, size, AALR_RING_PRODUCER, 0, 0), 0);
+	for (int i = 0; i < 3; i++)
+		assert_int_equal(aalr_ring_push(&prod, &r), 0);
+	aalr_status_write(&f->status, &prog);
+	assert_int_equal(wait_exit(spawn(argv)), EXIT_ON_SEGV);
+	/* Nothing changed: the ring is intact and still holds three records. */
+	assert_int_equal(aalr_ring_count(&f->ring), 3);
+	assert_int_equal(aalr_ring_pop(&f->ring, &r), 0);
+}
+
+int main(int argc, char **argv)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test_setup_teardown(ten_million_records_cross_processes_in_order,
+						setup, teardown),
+		cmocka_unit_test_setup_teardown(read_only_attacher_cannot_write, setup, teardown),
+	};
+
+	make_layout();
+	if (argc > 1 && strcmp(argv[1], "--child") == 0)
+		return child_main(argc, argv);
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}

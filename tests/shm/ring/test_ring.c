@@ -1,0 +1,459 @@
+/* SPDX-License-Identifier: MIT */
+/* Single-threaded behaviour of the SPSC ring: edges, wrap, batches, drops,
+ * hostile shared memory. */
+#include <errno.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "aalr_ring.h"
+#include "aalr_seq.h"
+#include "ring_layout.h"
+
+/* --wrap=malloc: count allocations made while `counting` is set. */
+void *__real_malloc(size_t size);
+void *__wrap_malloc(size_t size);
+static int counting;
+static unsigned mallocs;
+
+void *__wrap_malloc(size_t size)
+{
+	if (counting)
+		mallocs++;
+	return __real_malloc(size);
+}
+
+struct rec {
+	uint64_t seq;
+	uint64_t value;
+};
+
+struct fixture {
+	void *mem;
+	size_t size;
+	struct aalr_ring prod;
+	struct aalr_ring cons;
+};
+
+static struct fixture *make(uint32_t capacity, uint32_t record_size, uint32_t initial)
+{
+	struct fixture *f = calloc(1, sizeof(*f));
+	struct aalr_ring_config cfg = {capacity, record_size, initial};
+
+	assert_non_null(f);
+	f->size = aalr_ring_footprint(capacity, record_size);
+	assert_true(f->size > 0);
+	f->mem = aligned_alloc(128, (f->size + 127) / 128 * 128);
+	assert_non_null(f->mem);
+	assert_int_equal(aalr_ring_init(f->mem, f->size, &cfg), 0);
+	assert_int_equal(aalr_ring_attach(&f->prod, f->mem, f->size, AALR_RING_PRODUCER,
+					  record_size, capacity), 0);
+	assert_int_equal(aalr_ring_attach(&f->cons, f->mem, f->size, AALR_RING_CONSUMER,
+					  record_size, capacity), 0);
+	return f;
+}
+
+static void drop(struct fixture *f)
+{
+	free(f->mem);
+	free(f);
+}
+
+static struct ring_shared *shared(struct fixture *f)
+{
+	return f->mem;
+}
+
+static void footprint_rejects_bad_geometry(void **state)
+{
+	(void)state;
+	assert_int_equal(aalr_ring_footprint(0, 16), 0);
+	assert_int_equal(aalr_ring_footprint(1, 16), 0);
+	assert_int_equal(aalr_ring_footprint(3, 16), 0);
+	assert_int_equal(aalr_ring_footprint(1000, 16), 0);
+	assert_int_equal(aalr_ring_footprint(AALR_RING_MAX_CAPACITY * 2, 16), 0);
+	assert_int_equal(aalr_ring_footprint(4, 0), 0);
+	assert_int_equal(aalr_ring_footprint(4, 12), 0);
+	assert_int_equal(aalr_ring_footprint(4, AALR_RING_MAX_RECORD + 8), 0);
+	assert_int_equal(aalr_ring_footprint(4, 16), sizeof(struct ring_shared) + 64);
+}
+
+static void init_rejects_small_or_misaligned_memory(void **state)
+{
+	struct aalr_ring_config cfg = {8, 16, 0};
+	size_t need = aalr_ring_footprint(8, 16);
+	unsigned char *mem = aligned_alloc(128, need + 128);
+
+	(void)state;
+	assert_int_equal(aalr_ring_init(mem, need - 1, &cfg), -ENOSPC);
+	assert_int_equal(aalr_ring_init(mem + 8, need, &cfg), -EINVAL);
+	cfg.capacity = 6;
+	assert_int_equal(aalr_ring_init(mem, need, &cfg), -EINVAL);
+	free(mem);
+}
+
+static void attach_validates_the_shared_header(void **state)
+{
+	struct fixture *f = make(8, 16, 0);
+	struct aalr_ring r;
+
+	(void)state;
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_CONSUMER, 32, 0),
+			 -EMSGSIZE);
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_CONSUMER, 0, 16),
+			 -EMSGSIZE);
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size - 1, AALR_RING_CONSUMER, 0, 0),
+			 -EMSGSIZE);
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, 7, 0, 0), -EINVAL);
+
+	shared(f)->version = 2;
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_CONSUMER, 0, 0),
+			 -EPROTONOSUPPORT);
+	shared(f)->version = RING_VERSION;
+
+	shared(f)->capacity = 12;
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_CONSUMER, 0, 0),
+			 -EBADMSG);
+	shared(f)->capacity = 8;
+
+	atomic_store(&shared(f)->tail, 9);
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_CONSUMER, 0, 0),
+			 -EPROTO);
+	atomic_store(&shared(f)->tail, 0);
+
+	shared(f)->magic ^= 1;
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_CONSUMER, 0, 0),
+			 -EBADMSG);
+	shared(f)->magic ^= 1;
+	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_OBSERVER, 16, 8), 0);
+	drop(f);
+}
+
+static void pop_returns_eagain_when_empty(void **state)
+{
+	struct fixture *f = make(4, 16, 0);
+	struct rec out[4];
+
+	(void)state;
+	assert_int_equal(aalr_ring_pop(&f->cons, out), -EAGAIN);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 4), 0);
+	assert_int_equal(aalr_ring_count(&f->cons), 0);
+	assert_int_equal(aalr_ring_space(&f->prod), 4);
+	drop(f);
+}
+
+static void push_returns_eagain_when_full_and_counts_one_drop(void **state)
+{
+	struct fixture *f = make(4, 16, 0);
+	struct aalr_ring_stats st;
+	struct rec r = {0, 0}, out;
+
+	(void)state;
+	for (uint64_t i = 0; i < 4; i++) {
+		r.seq = i;
+		assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	}
+	assert_int_equal(aalr_ring_count(&f->prod), 4);
+	assert_int_equal(aalr_ring_space(&f->prod), 0);
+	r.seq = 4;
+	assert_int_equal(aalr_ring_push(&f->prod, &r), -EAGAIN);
+	aalr_ring_stats(&f->cons, &st);
+	assert_int_equal(st.drops, 1);
+	assert_int_equal(st.count, 4);
+
+	assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+	assert_int_equal(out.seq, 0);
+	r.seq = 5;
+	assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	for (uint64_t want = 1; want <= 5; want++) {
+		if (want == 4)
+			continue;
+		assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+		assert_int_equal(out.seq, want);
+	}
+	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EAGAIN);
+	aalr_ring_stats(&f->prod, &st);
+	assert_int_equal(st.drops, 1);
+	assert_int_equal(st.corrupt_prod + st.corrupt_cons, 0);
+	drop(f);
+}
+
+/* Indices start 3 below 2^32 and run through the wrap many times. */
+static void indices_wrap_past_uint32_max_in_order(void **state)
+{
+	struct fixture *f = make(4, 16, UINT32_MAX - 2);
+	struct rec r = {0, 0}, out;
+	uint64_t next_in = 0, next_out = 0;
+
+	(void)state;
+	for (int round = 0; round < 50; round++) {
+		int burst = 1 + round % 4;
+
+		for (int i = 0; i < burst; i++) {
+			r.seq = next_in;
+			r.value = ~next_in;
+			assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+			next_in++;
+		}
+		assert_int_equal(aalr_ring_count(&f->cons), burst);
+		for (int i = 0; i < burst; i++) {
+			assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+			assert_int_equal(out.seq, next_out);
+			assert_int_equal(out.value, ~next_out);
+			next_out++;
+		}
+	}
+	/* The indices really did wrap. */
+	assert_true(atomic_load(&shared(f)->tail) < 1000);
+	/* Full exactly at the wrap: 4 records straddling 2^32 still fit. */
+	for (int i = 0; i < 4; i++)
+		assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	assert_int_equal(aalr_ring_push(&f->prod, &r), -EAGAIN);
+	assert_int_equal(aalr_ring_count(&f->cons), 4);
+	drop(f);
+}
+
+static void full_and_empty_hold_across_the_wrap(void **state)
+{
+	struct fixture *f = make(8, 8, UINT32_MAX - 3);
+	uint64_t v = 7, out;
+
+	(void)state;
+	for (int i = 0; i < 8; i++)
+		assert_int_equal(aalr_ring_push(&f->prod, &v), 0);
+	assert_int_equal(aalr_ring_push(&f->prod, &v), -EAGAIN);
+	for (int i = 0; i < 8; i++)
+		assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EAGAIN);
+	assert_int_equal(atomic_load(&shared(f)->head), 4u);
+	drop(f);
+}
+
+static void batch_push_takes_what_fits_and_drops_the_rest(void **state)
+{
+	struct fixture *f = make(8, 16, 0);
+	struct rec in[12], out[12];
+	struct aalr_ring_stats st;
+
+	(void)state;
+	for (int i = 0; i < 12; i++)
+		in[i] = (struct rec){(uint64_t)i, (uint64_t)i * 3};
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 5), 5);
+	assert_int_equal(aalr_ring_push_n(&f->prod, in + 5, 7), 3);
+	aalr_ring_stats(&f->prod, &st);
+	assert_int_equal(st.drops, 4);
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 2), -EAGAIN);
+	aalr_ring_stats(&f->prod, &st);
+	assert_int_equal(st.drops, 6);
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 0), -EAGAIN);
+
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 3), 3);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out + 3, 12), 5);
+	for (int i = 0; i < 8; i++) {
+		assert_int_equal(out[i].seq, (uint64_t)i);
+		assert_int_equal(out[i].value, (uint64_t)i * 3);
+	}
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 12), 0);
+	drop(f);
+}
+
+/* Head at slot 6 of 8: a batch of 5 runs 6,7 then 0,1,2 on both sides. */
+static void batches_split_at_the_end_of_the_slot_array(void **state)
+{
+	struct fixture *f = make(8, 16, 6);
+	struct rec in[5], out[5];
+
+	(void)state;
+	for (int i = 0; i < 5; i++)
+		in[i] = (struct rec){(uint64_t)i + 100, (uint64_t)i};
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 5), 5);
+	memcpy(&out[0], f->prod.slots + 6 * 16, 16);
+	assert_int_equal(out[0].seq, 100);
+	memcpy(&out[0], f->prod.slots + 0 * 16, 16);
+	assert_int_equal(out[0].seq, 102);
+	memset(out, 0, sizeof(out));
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 5), 5);
+	assert_memory_equal(in, out, sizeof(in));
+	drop(f);
+}
+
+static void hostile_tail_is_refused_and_counted(void **state)
+{
+	struct fixture *f = make(8, 16, 0);
+	struct rec r = {1, 2}, out, batch[4];
+	struct aalr_ring_stats st;
+	unsigned char poison[sizeof(out)];
+
+	(void)state;
+	assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+	/* Claims 9 records in a ring of 8. */
+	atomic_store(&shared(f)->tail, 1 + 9);
+	memset(&out, 0xA5, sizeof(out));
+	memcpy(poison, &out, sizeof(out));
+	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EBADMSG);
+	assert_memory_equal(&out, poison, sizeof(out));
+	assert_int_equal(aalr_ring_pop_n(&f->cons, batch, 4), -EBADMSG);
+	/* A tail behind the head (huge unsigned distance) too. */
+	atomic_store(&shared(f)->tail, 0);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EBADMSG);
+	assert_int_equal(aalr_ring_count(&f->cons), -EBADMSG);
+	aalr_ring_stats(&f->cons, &st);
+	assert_int_equal(st.corrupt_cons, 3);
+	assert_int_equal(st.corrupt_prod, 0);
+	assert_int_equal(atomic_load(&shared(f)->head), 1);
+	drop(f);
+}
+
+static void hostile_head_is_refused_and_counted(void **state)
+{
+	struct fixture *f = make(4, 16, 0);
+	struct rec r = {1, 2};
+	struct aalr_ring_stats st;
+
+	(void)state;
+	for (int i = 0; i < 4; i++)
+		assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	/* A head ahead of the tail would let the producer overwrite unread slots. */
+	atomic_store(&shared(f)->head, 7);
+	assert_int_equal(aalr_ring_push(&f->prod, &r), -EBADMSG);
+	assert_int_equal(aalr_ring_push_n(&f->prod, &r, 1), -EBADMSG);
+	assert_int_equal(aalr_ring_space(&f->prod), -EBADMSG);
+	aalr_ring_stats(&f->prod, &st);
+	assert_int_equal(st.corrupt_prod, 3);
+	assert_int_equal(st.drops, 0);
+	assert_int_equal(atomic_load(&shared(f)->tail), 4);
+	drop(f);
+}
+
+static void geometry_changed_after_attach_is_refused(void **state)
+{
+	struct fixture *f = make(4, 16, 0);
+	struct rec r = {1, 2}, out;
+	struct aalr_ring_stats st;
+
+	(void)state;
+	shared(f)->record_size = 4096;
+	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EBADMSG);
+	for (int i = 0; i < 4; i++)
+		assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	assert_int_equal(aalr_ring_push(&f->prod, &r), -EBADMSG);
+	shared(f)->record_size = 16;
+	shared(f)->capacity = 1u << 20;
+	assert_int_equal(aalr_ring_pop_n(&f->cons, &out, 1), -EBADMSG);
+	aalr_ring_stats(&f->cons, &st);
+	assert_int_equal(st.corrupt_cons, 2);
+	assert_int_equal(st.corrupt_prod, 1);
+	drop(f);
+}
+
+static void each_role_may_only_do_its_own_operations(void **state)
+{
+	struct fixture *f = make(4, 16, 0);
+	struct aalr_ring obs;
+	struct rec r = {1, 2};
+
+	(void)state;
+	assert_int_equal(aalr_ring_attach(&obs, f->mem, f->size, AALR_RING_OBSERVER, 0, 0), 0);
+	assert_int_equal(aalr_ring_pop(&f->prod, &r), -EPERM);
+	assert_int_equal(aalr_ring_pop_n(&f->prod, &r, 1), -EPERM);
+	assert_int_equal(aalr_ring_push(&f->cons, &r), -EPERM);
+	assert_int_equal(aalr_ring_push_n(&f->cons, &r, 1), -EPERM);
+	assert_int_equal(aalr_ring_space(&f->cons), -EPERM);
+	assert_int_equal(aalr_ring_push(&obs, &r), -EPERM);
+	assert_int_equal(aalr_ring_pop(&obs, &r), -EPERM);
+	assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	assert_int_equal(aalr_ring_count(&obs), 1);
+	drop(f);
+}
+
+/* The producer numbers every record it produces; the consumer's tracker
+ * then reports exactly the ring's drops, gap by gap. */
+static void consumer_gaps_equal_producer_drops_exactly(void **state)
+{
+	struct fixture *f = make(16, 16, 0);
+	struct aalr_seq t;
+	struct aalr_seq_gap gap;
+	struct aalr_ring_stats st;
+	struct rec r = {0, 0}, out;
+	uint64_t seq = 0, gap_events = 0, gap_records = 0;
+
+	(void)state;
+	aalr_seq_reset(&t, 0);
+	for (int round = 0; round < 100; round++) {
+		int produce = 5 + (round * 7) % 30;
+
+		for (int i = 0; i < produce; i++) {
+			r.seq = seq++;
+			(void)aalr_ring_push(&f->prod, &r);
+		}
+		while (aalr_ring_pop(&f->cons, &out) == 0) {
+			int ret = aalr_seq_observe(&t, out.seq, &gap);
+
+			assert_true(ret == 0 || ret == 1);
+			if (ret == 1) {
+				gap_events++;
+				gap_records += gap.count;
+				assert_int_equal(gap.first + gap.count, out.seq);
+			}
+		}
+	}
+	aalr_ring_stats(&f->prod, &st);
+	assert_true(st.drops > 0);
+	/* The last records were pushed after the final drop, so none is open. */
+	assert_int_equal(t.next, seq);
+	assert_int_equal(t.lost, st.drops);
+	assert_int_equal(gap_records, st.drops);
+	assert_int_equal(t.gaps, gap_events);
+	assert_int_equal(t.received + t.lost, seq);
+	drop(f);
+}
+
+static void push_and_pop_never_allocate(void **state)
+{
+	struct fixture *f = make(64, 64, 0);
+	unsigned char rec[64] = {1}, batch[64 * 8];
+
+	(void)state;
+	mallocs = 0;
+	counting = 1;
+	for (int i = 0; i < 10000; i++) {
+		(void)aalr_ring_push(&f->prod, rec);
+		(void)aalr_ring_push_n(&f->prod, batch, 8);
+		(void)aalr_ring_pop(&f->cons, rec);
+		(void)aalr_ring_pop_n(&f->cons, batch, 8);
+		(void)aalr_ring_space(&f->prod);
+		(void)aalr_ring_count(&f->cons);
+	}
+	counting = 0;
+	assert_int_equal(mallocs, 0);
+	drop(f);
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(footprint_rejects_bad_geometry),
+		cmocka_unit_test(init_rejects_small_or_misaligned_memory),
+		cmocka_unit_test(attach_validates_the_shared_header),
+		cmocka_unit_test(pop_returns_eagain_when_empty),
+		cmocka_unit_test(push_returns_eagain_when_full_and_counts_one_drop),
+		cmocka_unit_test(indices_wrap_past_uint32_max_in_order),
+		cmocka_unit_test(full_and_empty_hold_across_the_wrap),
+		cmocka_unit_test(batch_push_takes_what_fits_and_drops_the_rest),
+		cmocka_unit_test(batches_split_at_the_end_of_the_slot_array),
+		cmocka_unit_test(hostile_tail_is_refused_and_counted),
+		cmocka_unit_test(hostile_head_is_refused_and_counted),
+		cmocka_unit_test(geometry_changed_after_attach_is_refused),
+		cmocka_unit_test(each_role_may_only_do_its_own_operations),
+		cmocka_unit_test(consumer_gaps_equal_producer_drops_exactly),
+		cmocka_unit_test(push_and_pop_never_allocate),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,34 @@
+#!/bin/sh
+# Install the Debian packages listed in tools/debian-packages.txt that are not
+# installed yet. Idempotent: when everything is present it changes nothing and
+# needs no privileges. As root it runs apt-get directly, otherwise through sudo.
+set -eu
+
+list="$(dirname "$0")/debian-packages.txt"
+pkgs=$(sed -e 's/#.*//' -e 's/[[:space:]]*$//' "$list" | grep -v '^$')
+
+missing=""
+for p in $pkgs; do
+    status=$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null || true)
+    [ "$status" = "installed" ] || missing="$missing $p"
+done
+
+if [ -z "$missing" ]; then
+    echo "deps: all $(echo $pkgs | wc -w) packages present"
+    exit 0
+fi
+
+if [ "$(id -u)" -eq 0 ]; then
+    sudo=""
+elif command -v sudo >/dev/null 2>&1; then
+    sudo="sudo"
+else
+    echo "deps: missing:$missing; run 'make deps' as root (sudo not found)" >&2
+    exit 1
+fi
+
+echo "deps: installing:$missing"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -q
+# shellcheck disable=SC2086
+$sudo apt-get install -y -q --no-install-recommends $missing
