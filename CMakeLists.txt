@@ -31,7 +31,7 @@ find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(shm)
-#add_subdirectory(bench)
+add_subdirectory(bench)
 
 include(CTest)
 if(BUILD_TESTING)

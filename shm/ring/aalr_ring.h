@@ -24,9 +24,11 @@
 #ifndef AALR_RING_H
 #define AALR_RING_H
 
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 /* Largest accepted record, bytes; bigger records belong in files. */
 #define AALR_RING_MAX_RECORD 4096u
@@ -48,11 +50,13 @@ enum aalr_ring_role {
 
 /*
  * A process-local handle on a ring. Transparent so that it can be embedded
- * in a statically allocated RT context (no allocation at attach); the fields
- * are private: use the functions below.
+ * in a statically allocated RT context (no allocation at attach) and so that
+ * the single-record push and pop fast paths inline below; the fields are
+ * private: use the functions.
  */
 struct aalr_ring {
 	void *shared;           /* the formatted memory */
+	_Atomic uint32_t *own_shared; /* producer: shared tail; consumer: head */
 	unsigned char *slots;
 	uint32_t capacity;      /* validated copies of the geometry */
 	uint32_t mask;
@@ -102,21 +106,28 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 		     uint32_t expect_capacity);
 
 /*
- * Copy one record (record_size bytes from @rec) into the ring.
- * Returns 0, -EAGAIN (full: the record is dropped and counted), -EBADMSG
- * (the shared head or geometry is corrupt: counted, nothing written) or
- * -EPERM (not the producer handle). [rt]
+ * Record sizes: every push and pop states the size of the caller's record
+ * (normally sizeof(*rec)), which must be the ring's record size; a mismatch
+ * is refused with -EINVAL, so a buffer of the wrong type is never overrun.
+ * Given as a compile-time constant, it also lets the copy inline.
  */
-int aalr_ring_push(struct aalr_ring *r, const void *rec);
 
 /*
- * Copy up to @n records (contiguous, record_size bytes each) into the ring
- * with one index publication. Records that do not fit are dropped and
- * counted, exactly as @n single pushes would.
- * Returns the number pushed (1 .. @n), -EAGAIN when none fit (or @n is 0),
- * -EBADMSG or -EPERM as aalr_ring_push(). [rt]
+ * Copy one record of @size bytes from @rec into the ring.
+ * Returns 0, -EAGAIN (full: the record is dropped and counted), -EBADMSG
+ * (the shared head or geometry is corrupt: counted, nothing written),
+ * -EINVAL (@size is not the record size) or -EPERM (not the producer
+ * handle). [rt]
  */
-int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n);
+static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t size);
+/*
+ * Copy up to @n records (contiguous, @size bytes each) into the ring with
+ * one index publication. Records that do not fit are dropped and counted,
+ * exactly as @n single pushes would.
+ * Returns the number pushed (1 .. @n), -EAGAIN when none fit (or @n is 0),
+ * -EBADMSG, -EINVAL or -EPERM as aalr_ring_push(). [rt]
+ */
+int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n, uint32_t size);
 
 /*
  * Free slots the producer can fill now, refreshing its view of the head.
@@ -126,19 +137,19 @@ int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n);
 int aalr_ring_space(struct aalr_ring *r);
 
 /*
- * Copy the oldest record into @out (record_size bytes) and release its slot.
- * Returns 0, -EAGAIN (empty), -EBADMSG (the shared tail or geometry is
- * corrupt: counted, nothing consumed, @out untouched) or -EPERM (not the
- * consumer handle). [rt]
+ * Copy the oldest record into @out (room for @size bytes) and release its
+ * slot. Returns 0, -EAGAIN (empty), -EBADMSG (the shared tail or geometry
+ * is corrupt: counted, nothing consumed, @out untouched), -EINVAL (@size is
+ * not the record size) or -EPERM (not the consumer handle). [rt]
  */
-int aalr_ring_pop(struct aalr_ring *r, void *out);
-
+static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size);
 /*
- * Copy up to @max records into @out (room for @max records) and release
- * them with one index publication.
- * Returns the number popped (0 when empty), -EBADMSG or -EPERM. [rt]
+ * Copy up to @max records into @out (room for @max records of @size bytes)
+ * and release them with one index publication.
+ * Returns the number popped (0 when empty), -EBADMSG, -EINVAL or -EPERM.
+ * [rt]
  */
-int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max);
+int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max, uint32_t size);
 
 /*
  * Records waiting, as seen now from any role (0 .. capacity), or -EBADMSG
@@ -148,5 +159,45 @@ int aalr_ring_count(const struct aalr_ring *r);
 
 /* Snapshot of the counters and geometry. [any] */
 void aalr_ring_stats(const struct aalr_ring *r, struct aalr_ring_stats *st);
+
+/* ---- inline fast paths; internal, don't call the _aalr_ functions ---- */
+
+int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size);
+int _aalr_ring_pop_slow(struct aalr_ring *r, void *out, uint32_t size);
+
+static inline unsigned char *_aalr_ring_slot(const struct aalr_ring *r, uint32_t index)
+{
+	return r->slots + (size_t)(index & r->mask) * r->record_size;
+}
+
+static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t size)
+{
+	/* The cached head says there is room: no shared read needed. */
+	if (__builtin_expect(r->role == AALR_RING_PRODUCER && size == r->record_size &&
+			     r->own - r->cached < r->capacity, 1)) {
+		memcpy(_aalr_ring_slot(r, r->own), rec, size);
+		r->own++;
+		/* Release pairs with the consumer's acquire load of the tail in
+		 * ring.c's cons_refresh(): the record is in its slot first. */
+		atomic_store_explicit(r->own_shared, r->own, memory_order_release);
+		return 0;
+	}
+	return _aalr_ring_push_slow(r, rec, size);
+}
+
+static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size)
+{
+	/* The cached tail says a record is ready: no shared read needed. */
+	if (__builtin_expect(r->role == AALR_RING_CONSUMER && size == r->record_size &&
+			     r->cached != r->own, 1)) {
+		memcpy(out, _aalr_ring_slot(r, r->own), size);
+		r->own++;
+		/* Release pairs with the producer's acquire load of the head in
+		 * ring.c's prod_refresh(): the copy out is complete first. */
+		atomic_store_explicit(r->own_shared, r->own, memory_order_release);
+		return 0;
+	}
+	return _aalr_ring_pop_slow(r, out, size);
+}
 
 #endif /* AALR_RING_H */

@@ -101,6 +101,7 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 		return -EPROTO;
 
 	r->shared = s;
+	r->own_shared = role == AALR_RING_CONSUMER ? &s->head : &s->tail;
 	r->slots = s->slots;
 	r->capacity = capacity;
 	r->mask = capacity - 1;
@@ -109,11 +110,6 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 	r->own = role == AALR_RING_CONSUMER ? head : tail;
 	r->cached = role == AALR_RING_CONSUMER ? tail : head;
 	return 0;
-}
-
-static unsigned char *slot(const struct aalr_ring *r, uint32_t index)
-{
-	return r->slots + (size_t)(index & r->mask) * r->record_size;
 }
 
 static bool geometry_changed(const struct aalr_ring *r)
@@ -158,10 +154,12 @@ static void prod_publish(struct aalr_ring *r)
 	atomic_store_explicit(&s->tail, r->own, memory_order_release);
 }
 
-int aalr_ring_push(struct aalr_ring *r, const void *rec)
+int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size)
 {
 	if (unlikely(r->role != AALR_RING_PRODUCER))
 		return -EPERM;
+	if (unlikely(size != r->record_size))
+		return -EINVAL;
 	if (unlikely(r->own - r->cached >= r->capacity)) {
 		int space = prod_refresh(r);
 
@@ -172,7 +170,7 @@ int aalr_ring_push(struct aalr_ring *r, const void *rec)
 			return -EAGAIN;
 		}
 	}
-	memcpy(slot(r, r->own), rec, r->record_size);
+	memcpy(_aalr_ring_slot(r, r->own), rec, r->record_size);
 	r->own++;
 	prod_publish(r);
 	return 0;
@@ -188,20 +186,22 @@ static void copy_run(const struct aalr_ring *r, uint32_t index, uint32_t n,
 	if (first > n)
 		first = n;
 	if (to_ring) {
-		memcpy(slot(r, index), flat, first * rs);
+		memcpy(_aalr_ring_slot(r, index), flat, first * rs);
 		memcpy(r->slots, flat + first * rs, (n - first) * rs);
 	} else {
-		memcpy(flat, slot(r, index), first * rs);
+		memcpy(flat, _aalr_ring_slot(r, index), first * rs);
 		memcpy(flat + first * rs, r->slots, (n - first) * rs);
 	}
 }
 
-int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n)
+int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n, uint32_t size)
 {
 	uint32_t space, k;
 
 	if (unlikely(r->role != AALR_RING_PRODUCER))
 		return -EPERM;
+	if (unlikely(size != r->record_size))
+		return -EINVAL;
 	space = r->capacity - (r->own - r->cached);
 	if (space < n) {
 		int fresh = prod_refresh(r);
@@ -262,28 +262,32 @@ static void cons_publish(struct aalr_ring *r)
 	atomic_store_explicit(&s->head, r->own, memory_order_release);
 }
 
-int aalr_ring_pop(struct aalr_ring *r, void *out)
+int _aalr_ring_pop_slow(struct aalr_ring *r, void *out, uint32_t size)
 {
 	if (unlikely(r->role != AALR_RING_CONSUMER))
 		return -EPERM;
+	if (unlikely(size != r->record_size))
+		return -EINVAL;
 	if (r->cached == r->own) {
 		int ready = cons_refresh(r);
 
 		if (ready <= 0)
 			return ready < 0 ? ready : -EAGAIN;
 	}
-	memcpy(out, slot(r, r->own), r->record_size);
+	memcpy(out, _aalr_ring_slot(r, r->own), r->record_size);
 	r->own++;
 	cons_publish(r);
 	return 0;
 }
 
-int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max)
+int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max, uint32_t size)
 {
 	uint32_t ready, k;
 
 	if (unlikely(r->role != AALR_RING_CONSUMER))
 		return -EPERM;
+	if (unlikely(size != r->record_size))
+		return -EINVAL;
 	ready = r->cached - r->own;
 	if (ready < max) {
 		int fresh = cons_refresh(r);

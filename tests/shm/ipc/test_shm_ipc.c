@@ -96,7 +96,7 @@ static int child_producer(const char *name, uint64_t count)
 			r.word[i] = word_of(seq, i);
 		while (aalr_ring_space(&ring) == 0)
 			;
-		if (aalr_ring_push(&ring, &r) != 0)
+		if (aalr_ring_push(&ring, &r, sizeof(r)) != 0)
 			return 13;
 	}
 	aalr_ring_stats(&ring, &st);
@@ -124,7 +124,7 @@ static int child_readonly(const char *name)
 	mem = aalr_shm_region(shm, REGION_RING, &size);
 	if (aalr_ring_attach(&ring, mem, size, AALR_RING_OBSERVER, sizeof(r), CAPACITY) != 0)
 		return 21;
-	if (aalr_ring_push(&ring, &r) != -EPERM || aalr_ring_pop(&ring, &r) != -EPERM)
+	if (aalr_ring_push(&ring, &r, sizeof(r)) != -EPERM || aalr_ring_pop(&ring, &r, sizeof(r)) != -EPERM)
 		return 22;
 	if (aalr_ring_count(&ring) != 3)
 		return 23;
@@ -232,7 +232,7 @@ static void ten_million_records_cross_processes_in_order(void **state)
 	aalr_seq_reset(&t, 0);
 	pid = spawn(argv);
 	for (int last_pass = 0;;) {
-		int n = aalr_ring_pop_n(&f->ring, batch, 64);
+		int n = aalr_ring_pop_n(&f->ring, batch, 64, sizeof(batch[0]));
 
 		assert_true(n >= 0);
 		for (int i = 0; i < n; i++) {
@@ -255,7 +255,7 @@ static void ten_million_records_cross_processes_in_order(void **state)
 	assert_int_equal(t.stale, 0);          /* none duplicated or reordered */
 	assert_int_equal(t.next, RECORDS);
 	assert_int_equal(bad_payload, 0);
-	assert_int_equal(aalr_ring_pop_n(&f->ring, batch, 64), 0);
+	assert_int_equal(aalr_ring_pop_n(&f->ring, batch, 64, sizeof(batch[0])), 0);
 	aalr_ring_stats(&f->ring, &st);
 	assert_int_equal(st.drops, 0);
 	assert_int_equal(st.corrupt_cons + st.corrupt_prod, 0);
@@ -278,12 +278,12 @@ static void read_only_attacher_cannot_write(void **state)
 
 	assert_int_equal(aalr_ring_attach(&prod, mem, size, AALR_RING_PRODUCER, 0, 0), 0);
 	for (int i = 0; i < 3; i++)
-		assert_int_equal(aalr_ring_push(&prod, &r), 0);
+		assert_int_equal(aalr_ring_push(&prod, &r, sizeof(r)), 0);
 	aalr_status_write(&f->status, &prog);
 	assert_int_equal(wait_exit(spawn(argv)), EXIT_ON_SEGV);
 	/* Nothing changed: the ring is intact and still holds three records. */
 	assert_int_equal(aalr_ring_count(&f->ring), 3);
-	assert_int_equal(aalr_ring_pop(&f->ring, &r), 0);
+	assert_int_equal(aalr_ring_pop(&f->ring, &r, sizeof(r)), 0);
 }
 
 int main(int argc, char **argv)

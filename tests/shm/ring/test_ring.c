@@ -140,8 +140,8 @@ static void pop_returns_eagain_when_empty(void **state)
 	struct rec out[4];
 
 	(void)state;
-	assert_int_equal(aalr_ring_pop(&f->cons, out), -EAGAIN);
-	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 4), 0);
+	assert_int_equal(aalr_ring_pop(&f->cons, out, sizeof(out[0])), -EAGAIN);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 4, sizeof(out[0])), 0);
 	assert_int_equal(aalr_ring_count(&f->cons), 0);
 	assert_int_equal(aalr_ring_space(&f->prod), 4);
 	drop(f);
@@ -156,27 +156,27 @@ static void push_returns_eagain_when_full_and_counts_one_drop(void **state)
 	(void)state;
 	for (uint64_t i = 0; i < 4; i++) {
 		r.seq = i;
-		assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+		assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
 	}
 	assert_int_equal(aalr_ring_count(&f->prod), 4);
 	assert_int_equal(aalr_ring_space(&f->prod), 0);
 	r.seq = 4;
-	assert_int_equal(aalr_ring_push(&f->prod, &r), -EAGAIN);
+	assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), -EAGAIN);
 	aalr_ring_stats(&f->cons, &st);
 	assert_int_equal(st.drops, 1);
 	assert_int_equal(st.count, 4);
 
-	assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), 0);
 	assert_int_equal(out.seq, 0);
 	r.seq = 5;
-	assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
 	for (uint64_t want = 1; want <= 5; want++) {
 		if (want == 4)
 			continue;
-		assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+		assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), 0);
 		assert_int_equal(out.seq, want);
 	}
-	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EAGAIN);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), -EAGAIN);
 	aalr_ring_stats(&f->prod, &st);
 	assert_int_equal(st.drops, 1);
 	assert_int_equal(st.corrupt_prod + st.corrupt_cons, 0);
@@ -197,12 +197,12 @@ static void indices_wrap_past_uint32_max_in_order(void **state)
 		for (int i = 0; i < burst; i++) {
 			r.seq = next_in;
 			r.value = ~next_in;
-			assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+			assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
 			next_in++;
 		}
 		assert_int_equal(aalr_ring_count(&f->cons), burst);
 		for (int i = 0; i < burst; i++) {
-			assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+			assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), 0);
 			assert_int_equal(out.seq, next_out);
 			assert_int_equal(out.value, ~next_out);
 			next_out++;
@@ -212,8 +212,8 @@ static void indices_wrap_past_uint32_max_in_order(void **state)
 	assert_true(atomic_load(&shared(f)->tail) < 1000);
 	/* Full exactly at the wrap: 4 records straddling 2^32 still fit. */
 	for (int i = 0; i < 4; i++)
-		assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
-	assert_int_equal(aalr_ring_push(&f->prod, &r), -EAGAIN);
+		assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
+	assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), -EAGAIN);
 	assert_int_equal(aalr_ring_count(&f->cons), 4);
 	drop(f);
 }
@@ -225,11 +225,11 @@ static void full_and_empty_hold_across_the_wrap(void **state)
 
 	(void)state;
 	for (int i = 0; i < 8; i++)
-		assert_int_equal(aalr_ring_push(&f->prod, &v), 0);
-	assert_int_equal(aalr_ring_push(&f->prod, &v), -EAGAIN);
+		assert_int_equal(aalr_ring_push(&f->prod, &v, sizeof(v)), 0);
+	assert_int_equal(aalr_ring_push(&f->prod, &v, sizeof(v)), -EAGAIN);
 	for (int i = 0; i < 8; i++)
-		assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
-	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EAGAIN);
+		assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), 0);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), -EAGAIN);
 	assert_int_equal(atomic_load(&shared(f)->head), 4u);
 	drop(f);
 }
@@ -243,22 +243,22 @@ static void batch_push_takes_what_fits_and_drops_the_rest(void **state)
 	(void)state;
 	for (int i = 0; i < 12; i++)
 		in[i] = (struct rec){(uint64_t)i, (uint64_t)i * 3};
-	assert_int_equal(aalr_ring_push_n(&f->prod, in, 5), 5);
-	assert_int_equal(aalr_ring_push_n(&f->prod, in + 5, 7), 3);
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 5, sizeof(in[0])), 5);
+	assert_int_equal(aalr_ring_push_n(&f->prod, in + 5, 7, sizeof(in[0])), 3);
 	aalr_ring_stats(&f->prod, &st);
 	assert_int_equal(st.drops, 4);
-	assert_int_equal(aalr_ring_push_n(&f->prod, in, 2), -EAGAIN);
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 2, sizeof(in[0])), -EAGAIN);
 	aalr_ring_stats(&f->prod, &st);
 	assert_int_equal(st.drops, 6);
-	assert_int_equal(aalr_ring_push_n(&f->prod, in, 0), -EAGAIN);
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 0, sizeof(in[0])), -EAGAIN);
 
-	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 3), 3);
-	assert_int_equal(aalr_ring_pop_n(&f->cons, out + 3, 12), 5);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 3, sizeof(out[0])), 3);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out + 3, 12, sizeof(out[0])), 5);
 	for (int i = 0; i < 8; i++) {
 		assert_int_equal(out[i].seq, (uint64_t)i);
 		assert_int_equal(out[i].value, (uint64_t)i * 3);
 	}
-	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 12), 0);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 12, sizeof(out[0])), 0);
 	drop(f);
 }
 
@@ -271,13 +271,13 @@ static void batches_split_at_the_end_of_the_slot_array(void **state)
 	(void)state;
 	for (int i = 0; i < 5; i++)
 		in[i] = (struct rec){(uint64_t)i + 100, (uint64_t)i};
-	assert_int_equal(aalr_ring_push_n(&f->prod, in, 5), 5);
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 5, sizeof(in[0])), 5);
 	memcpy(&out[0], f->prod.slots + 6 * 16, 16);
 	assert_int_equal(out[0].seq, 100);
 	memcpy(&out[0], f->prod.slots + 0 * 16, 16);
 	assert_int_equal(out[0].seq, 102);
 	memset(out, 0, sizeof(out));
-	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 5), 5);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, out, 5, sizeof(out[0])), 5);
 	assert_memory_equal(in, out, sizeof(in));
 	drop(f);
 }
@@ -290,18 +290,18 @@ static void hostile_tail_is_refused_and_counted(void **state)
 	unsigned char poison[sizeof(out)];
 
 	(void)state;
-	assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
-	assert_int_equal(aalr_ring_pop(&f->cons, &out), 0);
+	assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), 0);
 	/* Claims 9 records in a ring of 8. */
 	atomic_store(&shared(f)->tail, 1 + 9);
 	memset(&out, 0xA5, sizeof(out));
 	memcpy(poison, &out, sizeof(out));
-	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EBADMSG);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), -EBADMSG);
 	assert_memory_equal(&out, poison, sizeof(out));
-	assert_int_equal(aalr_ring_pop_n(&f->cons, batch, 4), -EBADMSG);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, batch, 4, sizeof(batch[0])), -EBADMSG);
 	/* A tail behind the head (huge unsigned distance) too. */
 	atomic_store(&shared(f)->tail, 0);
-	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EBADMSG);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), -EBADMSG);
 	assert_int_equal(aalr_ring_count(&f->cons), -EBADMSG);
 	aalr_ring_stats(&f->cons, &st);
 	assert_int_equal(st.corrupt_cons, 3);
@@ -318,11 +318,11 @@ static void hostile_head_is_refused_and_counted(void **state)
 
 	(void)state;
 	for (int i = 0; i < 4; i++)
-		assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+		assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
 	/* A head ahead of the tail would let the producer overwrite unread slots. */
 	atomic_store(&shared(f)->head, 7);
-	assert_int_equal(aalr_ring_push(&f->prod, &r), -EBADMSG);
-	assert_int_equal(aalr_ring_push_n(&f->prod, &r, 1), -EBADMSG);
+	assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), -EBADMSG);
+	assert_int_equal(aalr_ring_push_n(&f->prod, &r, 1, sizeof(r)), -EBADMSG);
 	assert_int_equal(aalr_ring_space(&f->prod), -EBADMSG);
 	aalr_ring_stats(&f->prod, &st);
 	assert_int_equal(st.corrupt_prod, 3);
@@ -339,13 +339,13 @@ static void geometry_changed_after_attach_is_refused(void **state)
 
 	(void)state;
 	shared(f)->record_size = 4096;
-	assert_int_equal(aalr_ring_pop(&f->cons, &out), -EBADMSG);
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), -EBADMSG);
 	for (int i = 0; i < 4; i++)
-		assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
-	assert_int_equal(aalr_ring_push(&f->prod, &r), -EBADMSG);
+		assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
+	assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), -EBADMSG);
 	shared(f)->record_size = 16;
 	shared(f)->capacity = 1u << 20;
-	assert_int_equal(aalr_ring_pop_n(&f->cons, &out, 1), -EBADMSG);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, &out, 1, sizeof(out)), -EBADMSG);
 	aalr_ring_stats(&f->cons, &st);
 	assert_int_equal(st.corrupt_cons, 2);
 	assert_int_equal(st.corrupt_prod, 1);
@@ -360,15 +360,35 @@ static void each_role_may_only_do_its_own_operations(void **state)
 
 	(void)state;
 	assert_int_equal(aalr_ring_attach(&obs, f->mem, f->size, AALR_RING_OBSERVER, 0, 0), 0);
-	assert_int_equal(aalr_ring_pop(&f->prod, &r), -EPERM);
-	assert_int_equal(aalr_ring_pop_n(&f->prod, &r, 1), -EPERM);
-	assert_int_equal(aalr_ring_push(&f->cons, &r), -EPERM);
-	assert_int_equal(aalr_ring_push_n(&f->cons, &r, 1), -EPERM);
+	assert_int_equal(aalr_ring_pop(&f->prod, &r, sizeof(r)), -EPERM);
+	assert_int_equal(aalr_ring_pop_n(&f->prod, &r, 1, sizeof(r)), -EPERM);
+	assert_int_equal(aalr_ring_push(&f->cons, &r, sizeof(r)), -EPERM);
+	assert_int_equal(aalr_ring_push_n(&f->cons, &r, 1, sizeof(r)), -EPERM);
 	assert_int_equal(aalr_ring_space(&f->cons), -EPERM);
-	assert_int_equal(aalr_ring_push(&obs, &r), -EPERM);
-	assert_int_equal(aalr_ring_pop(&obs, &r), -EPERM);
-	assert_int_equal(aalr_ring_push(&f->prod, &r), 0);
+	assert_int_equal(aalr_ring_push(&obs, &r, sizeof(r)), -EPERM);
+	assert_int_equal(aalr_ring_pop(&obs, &r, sizeof(r)), -EPERM);
+	assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
 	assert_int_equal(aalr_ring_count(&obs), 1);
+	drop(f);
+}
+
+static void a_record_of_the_wrong_size_is_refused(void **state)
+{
+	struct fixture *f = make(4, 16, 0);
+	uint64_t small = 1, big[4] = {0};
+	struct aalr_ring_stats st;
+
+	(void)state;
+	assert_int_equal(aalr_ring_push(&f->prod, &small, sizeof(small)), -EINVAL);
+	assert_int_equal(aalr_ring_push_n(&f->prod, big, 1, sizeof(big)), -EINVAL);
+	assert_int_equal(aalr_ring_push(&f->prod, big, 16), 0);
+	/* A consumer buffer of the wrong type is never written. */
+	assert_int_equal(aalr_ring_pop(&f->cons, &small, sizeof(small)), -EINVAL);
+	assert_int_equal(small, 1);
+	assert_int_equal(aalr_ring_pop_n(&f->cons, big, 1, sizeof(big)), -EINVAL);
+	assert_int_equal(aalr_ring_count(&f->cons), 1);
+	aalr_ring_stats(&f->prod, &st);
+	assert_int_equal(st.drops, 0);
 	drop(f);
 }
 
@@ -390,9 +410,9 @@ static void consumer_gaps_equal_producer_drops_exactly(void **state)
 
 		for (int i = 0; i < produce; i++) {
 			r.seq = seq++;
-			(void)aalr_ring_push(&f->prod, &r);
+			(void)aalr_ring_push(&f->prod, &r, sizeof(r));
 		}
-		while (aalr_ring_pop(&f->cons, &out) == 0) {
+		while (aalr_ring_pop(&f->cons, &out, sizeof(out)) == 0) {
 			int ret = aalr_seq_observe(&t, out.seq, &gap);
 
 			assert_true(ret == 0 || ret == 1);
@@ -423,10 +443,10 @@ static void push_and_pop_never_allocate(void **state)
 	mallocs = 0;
 	counting = 1;
 	for (int i = 0; i < 10000; i++) {
-		(void)aalr_ring_push(&f->prod, rec);
-		(void)aalr_ring_push_n(&f->prod, batch, 8);
-		(void)aalr_ring_pop(&f->cons, rec);
-		(void)aalr_ring_pop_n(&f->cons, batch, 8);
+		(void)aalr_ring_push(&f->prod, rec, sizeof(rec));
+		(void)aalr_ring_push_n(&f->prod, batch, 8, sizeof(rec));
+		(void)aalr_ring_pop(&f->cons, rec, sizeof(rec));
+		(void)aalr_ring_pop_n(&f->cons, batch, 8, sizeof(rec));
 		(void)aalr_ring_space(&f->prod);
 		(void)aalr_ring_count(&f->cons);
 	}
@@ -451,6 +471,7 @@ int main(void)
 		cmocka_unit_test(hostile_head_is_refused_and_counted),
 		cmocka_unit_test(geometry_changed_after_attach_is_refused),
 		cmocka_unit_test(each_role_may_only_do_its_own_operations),
+		cmocka_unit_test(a_record_of_the_wrong_size_is_refused),
 		cmocka_unit_test(consumer_gaps_equal_producer_drops_exactly),
 		cmocka_unit_test(push_and_pop_never_allocate),
 	};

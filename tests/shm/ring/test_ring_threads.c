@@ -61,9 +61,9 @@ static void *producer(void *arg)
 		for (uint32_t i = 0; i < n; i++)
 			batch[i] = (struct rec){seq + i, check_of(seq + i), {0, 0}};
 		if (n == 1)
-			(void)aalr_ring_push(&r, batch);
+			(void)aalr_ring_push(&r, batch, sizeof(batch[0]));
 		else
-			(void)aalr_ring_push_n(&r, batch, n);
+			(void)aalr_ring_push_n(&r, batch, n, sizeof(batch[0]));
 		seq += n;
 	}
 	run->produced = seq;
@@ -92,8 +92,8 @@ static void run_stream(int lossless, int batch, uint32_t capacity)
 	aalr_seq_reset(&t, 0);
 	assert_int_equal(pthread_create(&th, NULL, producer, &run), 0);
 	for (;;) {
-		int n = batch ? aalr_ring_pop_n(&cons, out, 16)
-			      : (aalr_ring_pop(&cons, out) == 0 ? 1 : 0);
+		int n = batch ? aalr_ring_pop_n(&cons, out, 16, sizeof(out[0]))
+			      : (aalr_ring_pop(&cons, out, sizeof(out[0])) == 0 ? 1 : 0);
 
 		assert_true(n >= 0);
 		for (int i = 0; i < n; i++) {
