@@ -1,5 +1,13 @@
 pkg_check_modules(CK REQUIRED IMPORTED_TARGET ck)
 
 add_executable(aalr-ringbench ring/ring_bench.c)
-target_link_libraries(aalr-ringbench PRIVATE aalr_ring aalr_shm PkgConfig::CK
+target_link_libraries(aalr-ringbench PRIVATE aalr_cpu aalr_ring aalr_shm PkgConfig::CK
                       Threads::Threads rt m)
+
+# Smoke run: small counts, every record checked (a wrong one exits 1). The
+# figures it prints mean nothing; `make bench` measures. Not under TSan:
+# ck_ring synchronises with compiler barriers, which TSan cannot see.
+if(BUILD_TESTING)
+  add_test(NAME ringbench_smoke COMMAND aalr-ringbench --quick --json)
+  set_tests_properties(ringbench_smoke PROPERTIES TIMEOUT 300 LABELS "bench")
+endif()

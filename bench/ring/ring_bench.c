@@ -23,6 +23,7 @@
 #include <inttypes.h>
 #include <pthread.h>
 #include <sched.h>
+#include <signal.h>
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <stdint.h>
@@ -34,22 +35,17 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "aalr_cpu.h"
 #include "aalr_ring.h"
 #include "aalr_shm.h"
 
-#if defined(__x86_64__) || defined(__i386__)
-#define cpu_relax() __builtin_ia32_pause()
-#elif defined(__aarch64__) || defined(__arm__)
-#define cpu_relax() __asm__ __volatile__("yield" ::: "memory")
-#else
-#define cpu_relax() atomic_signal_fence(memory_order_seq_cst)
-#endif
-
 enum { REGION_CTL = 1, REGION_A = 2, REGION_B = 3 };
-enum impl { IMPL_AALR, IMPL_CK };
+
+#define AALR_BENCH_MAX_WORDS (256 / 8)
+enum impl { IMPL_AALR, IMPL_CK, IMPL_AALR_BATCH };
 enum ipc { IPC_THREAD, IPC_SHM };
 
-static const char *impl_name[] = {"aalr", "ck"};
+static const char *impl_name[] = {"aalr", "ck", "aalr-batch"};
 static const char *ipc_name[] = {"thread", "shm"};
 
 struct opts {
@@ -57,6 +53,7 @@ struct opts {
 	uint64_t records;
 	uint64_t samples;
 	int cpu_a, cpu_b;
+	uint64_t poll_ns;    /* throughput: wait before polling again */
 	bool json;
 	bool quick;
 	unsigned ipc_mask;   /* bit per enum ipc */
@@ -71,6 +68,7 @@ struct ctl {
 	_Atomic uint32_t go;
 	uint32_t impl, size, capacity, latency;
 	uint64_t count;
+	uint64_t poll_ns;
 	_Atomic uint64_t errors;
 };
 
@@ -82,12 +80,76 @@ struct side {
 	int cpu;
 };
 
+static void on_watchdog(int sig)
+{
+	static const char msg[] = "aalr-ringbench: a run took over 120 s: stuck, giving up\n";
+
+	(void)sig;
+	(void)!write(2, msg, sizeof(msg) - 1);
+	_exit(1);
+}
+
 static uint64_t now_ns(void)
 {
 	struct timespec ts;
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+}
+
+/*
+ * What a side does when the ring is empty (consumer) or full (producer); the
+ * same policy for both implementations in every case.
+ *
+ * Latency runs poll flat out (@poll_ns 0: one pause and try again): a
+ * latency-minded side cannot wait. Throughput runs "slip" (FastForward's
+ * temporal slipping, Giacomoni et al., PPoPP 2008): poll every @poll_ns
+ * until a batch of records (consumer) or of free slots (producer) is there,
+ * or 32 polls have passed. A side that takes each record the moment it
+ * lands runs right behind the other one, and its accesses (and the
+ * prefetchers behind them) take away the cache lines the other side is
+ * about to write: each record then costs cache-line transfers both ways.
+ * @level is the ring's fill level (consumer) or free space (producer).
+ */
+static void wait_for(uint64_t poll_ns, int (*level)(void *), void *ring, int batch)
+{
+	uint64_t t0, t;
+
+	aalr_cpu_relax();
+	if (poll_ns == 0)
+		return;
+	t0 = now_ns();
+	do {
+		t = now_ns();
+		while (now_ns() - t < poll_ns)
+			aalr_cpu_relax();
+	} while (level(ring) < batch && now_ns() - t0 < 32 * poll_ns);
+}
+
+static int aalr_ready(void *ring)
+{
+	return aalr_ring_count(ring);
+}
+
+static int aalr_free(void *ring)
+{
+	return aalr_ring_space(ring);
+}
+
+static int ck_ready(void *ring)
+{
+	return (int)ck_ring_size(ring);
+}
+
+static int ck_free(void *ring)
+{
+	return (int)(ck_ring_capacity(ring) - 1 - ck_ring_size(ring));
+}
+
+/* Records (or free slots) a throughput side waits for: 64, at most cap/4. */
+static int slip_batch(uint32_t capacity)
+{
+	return capacity / 4 < 64 ? (int)(capacity / 4) : 64;
 }
 
 static void pin(int cpu)
@@ -118,46 +180,47 @@ static void aalr_attach_or_die(struct aalr_ring *r, void *mem, size_t size,
  * Lossless producer: wait for space (aalr_ring_space() counts no drop),
  * then push. @avail is the free space last seen.
  */
-#define AALR_PUSH_WAIT(r, rec, avail)                                           \
+#define AALR_PUSH_WAIT(r, rec, avail, poll_ns, batch)                           \
 	do {                                                                    \
 		while ((avail) <= 0) {                                          \
 			(avail) = aalr_ring_space(r);                           \
 			if ((avail) <= 0)                                       \
-				cpu_relax();                                    \
+				wait_for((poll_ns), aalr_free, (r), (batch));   \
 		}                                                               \
 		(void)aalr_ring_push((r), &(rec), sizeof(rec));                 \
 		(avail)--;                                                      \
 	} while (0)
 
-#define AALR_POP_WAIT(r, out)                                                   \
+#define AALR_POP_WAIT(r, out, poll_ns, batch)                                   \
 	do {                                                                    \
 		while (aalr_ring_pop((r), &(out), sizeof(out)) != 0)            \
-			cpu_relax();                                            \
+			wait_for((poll_ns), aalr_ready, (r), (batch));          \
 	} while (0)
 
 #define AALR_CASE(N)                                                            \
 	struct arec##N {                                                        \
 		uint64_t w[(N) / 8];                                            \
 	};                                                                      \
-	static void aalr_produce_##N(struct side *s, uint64_t n)                \
+	static void aalr_produce_##N(struct side *s, uint64_t n, uint64_t poll) \
 	{                                                                       \
 		struct arec##N rec = {{0}};                                     \
 		struct aalr_ring r;                                             \
-		int avail = 0;                                                  \
+		int avail = 0, batch = slip_batch(s->ctl->capacity);            \
 		aalr_attach_or_die(&r, s->a, s->a_size, AALR_RING_PRODUCER);    \
 		for (uint64_t i = 0; i < n; i++) {                              \
 			rec.w[0] = i;                                           \
-			AALR_PUSH_WAIT(&r, rec, avail);                         \
+			AALR_PUSH_WAIT(&r, rec, avail, poll, batch);            \
 		}                                                               \
 	}                                                                       \
-	static uint64_t aalr_consume_##N(struct side *s, uint64_t n)            \
+	static uint64_t aalr_consume_##N(struct side *s, uint64_t n, uint64_t poll) \
 	{                                                                       \
 		struct arec##N out;                                             \
 		struct aalr_ring r;                                             \
 		uint64_t errors = 0;                                            \
+		int batch = slip_batch(s->ctl->capacity);                       \
 		aalr_attach_or_die(&r, s->a, s->a_size, AALR_RING_CONSUMER);    \
 		for (uint64_t i = 0; i < n; i++) {                              \
-			AALR_POP_WAIT(&r, out);                                 \
+			AALR_POP_WAIT(&r, out, poll, batch);                    \
 			errors += out.w[0] != i;                                \
 		}                                                               \
 		return errors;                                                  \
@@ -173,8 +236,8 @@ static void aalr_attach_or_die(struct aalr_ring *r, void *mem, size_t size,
 		for (uint64_t i = 0; i < n; i++) {                              \
 			uint64_t t0 = now_ns();                                 \
 			rec.w[0] = i;                                           \
-			AALR_PUSH_WAIT(&fwd, rec, avail);                       \
-			AALR_POP_WAIT(&back, out);                              \
+			AALR_PUSH_WAIT(&fwd, rec, avail, 0, 1);                 \
+			AALR_POP_WAIT(&back, out, 0, 1);                        \
 			rtt[i] = now_ns() - t0;                                 \
 			errors += out.w[0] != i;                                \
 		}                                                               \
@@ -188,8 +251,8 @@ static void aalr_attach_or_die(struct aalr_ring *r, void *mem, size_t size,
 		aalr_attach_or_die(&fwd, s->a, s->a_size, AALR_RING_CONSUMER);  \
 		aalr_attach_or_die(&back, s->b, s->b_size, AALR_RING_PRODUCER); \
 		for (uint64_t i = 0; i < n; i++) {                              \
-			AALR_POP_WAIT(&fwd, rec);                               \
-			AALR_PUSH_WAIT(&back, rec, avail);                      \
+			AALR_POP_WAIT(&fwd, rec, 0, 1);                         \
+			AALR_PUSH_WAIT(&back, rec, avail, 0, 1);                \
 		}                                                               \
 	}
 
@@ -199,8 +262,8 @@ AALR_CASE(256)
 
 struct aalr_fns {
 	uint32_t size;
-	void (*produce)(struct side *s, uint64_t n);
-	uint64_t (*consume)(struct side *s, uint64_t n);
+	void (*produce)(struct side *s, uint64_t n, uint64_t poll_ns);
+	uint64_t (*consume)(struct side *s, uint64_t n, uint64_t poll_ns);
 	uint64_t (*ping)(struct side *s, uint64_t n, uint64_t *rtt);
 	void (*echo)(struct side *s, uint64_t n);
 };
@@ -219,6 +282,59 @@ static const struct aalr_fns *aalr_for(uint32_t size)
 	return NULL;
 }
 
+/*
+ * aalr-batch: the same stream through push_n/pop_n, up to BATCH records per
+ * call and one index publication per call: how aalr's own logger drains
+ * telemetry. Throughput only; ck_ring has no batch operations.
+ */
+#define BATCH 32
+
+static void aalrb_produce(struct side *s, uint64_t n, uint64_t poll)
+{
+	static _Thread_local uint64_t buf[BATCH * AALR_BENCH_MAX_WORDS];
+	uint32_t size = s->ctl->size, words = size / 8;
+	int batch = slip_batch(s->ctl->capacity);
+	struct aalr_ring r;
+
+	aalr_attach_or_die(&r, s->a, s->a_size, AALR_RING_PRODUCER);
+	for (uint64_t i = 0; i < n;) {
+		uint32_t k = n - i < BATCH ? (uint32_t)(n - i) : BATCH;
+		int space;
+
+		while ((space = aalr_ring_space(&r)) <= 0)
+			wait_for(poll, aalr_free, &r, batch);
+		if (k > (uint32_t)space)
+			k = (uint32_t)space;
+		for (uint32_t j = 0; j < k; j++)
+			buf[j * words] = i + j;
+		(void)aalr_ring_push_n(&r, buf, k, size);
+		i += k;
+	}
+}
+
+static uint64_t aalrb_consume(struct side *s, uint64_t n, uint64_t poll)
+{
+	static _Thread_local uint64_t buf[BATCH * AALR_BENCH_MAX_WORDS];
+	uint32_t size = s->ctl->size, words = size / 8;
+	int batch = slip_batch(s->ctl->capacity);
+	uint64_t errors = 0;
+	struct aalr_ring r;
+
+	aalr_attach_or_die(&r, s->a, s->a_size, AALR_RING_CONSUMER);
+	for (uint64_t i = 0; i < n;) {
+		int got = aalr_ring_pop_n(&r, buf, BATCH, size);
+
+		if (got <= 0) {
+			wait_for(poll, aalr_ready, &r, batch);
+			continue;
+		}
+		for (int j = 0; j < got; j++)
+			errors += buf[(uint32_t)j * words] != i + (uint64_t)j;
+		i += (uint64_t)got;
+	}
+	return errors;
+}
+
 /* ---- ck_ring: typed interface, one instance per record size ---- */
 
 /* struct ck_ring at the region start, its buffer after it. */
@@ -229,24 +345,26 @@ static const struct aalr_fns *aalr_for(uint32_t size)
 		uint64_t w[(N) / 8];                                            \
 	};                                                                      \
 	CK_RING_PROTOTYPE(r##N, rec##N)                                         \
-	static void ck_produce_##N(void *mem, uint64_t n)                       \
+	static void ck_produce_##N(void *mem, uint64_t n, uint64_t poll)        \
 	{                                                                       \
 		struct rec##N *buf = (void *)((char *)mem + CK_BUF_OFFSET);     \
 		struct rec##N rec = {{0}};                                      \
+		int batch = slip_batch(ck_ring_capacity(mem));                  \
 		for (uint64_t i = 0; i < n; i++) {                              \
 			rec.w[0] = i;                                           \
 			while (!ck_ring_enqueue_spsc_r##N(mem, buf, &rec))      \
-				cpu_relax();                                    \
+				wait_for(poll, ck_free, mem, batch);            \
 		}                                                               \
 	}                                                                       \
-	static uint64_t ck_consume_##N(void *mem, uint64_t n)                   \
+	static uint64_t ck_consume_##N(void *mem, uint64_t n, uint64_t poll)    \
 	{                                                                       \
 		struct rec##N *buf = (void *)((char *)mem + CK_BUF_OFFSET);     \
 		struct rec##N out;                                              \
 		uint64_t errors = 0;                                            \
+		int batch = slip_batch(ck_ring_capacity(mem));                  \
 		for (uint64_t i = 0; i < n; i++) {                              \
 			while (!ck_ring_dequeue_spsc_r##N(mem, buf, &out))      \
-				cpu_relax();                                    \
+				wait_for(poll, ck_ready, mem, batch);           \
 			errors += out.w[0] != i;                                \
 		}                                                               \
 		return errors;                                                  \
@@ -261,9 +379,9 @@ static const struct aalr_fns *aalr_for(uint32_t size)
 			uint64_t t0 = now_ns();                                 \
 			rec.w[0] = i;                                           \
 			while (!ck_ring_enqueue_spsc_r##N(a, fb, &rec))         \
-				cpu_relax();                                    \
+				aalr_cpu_relax();                               \
 			while (!ck_ring_dequeue_spsc_r##N(b, bb, &out))         \
-				cpu_relax();                                    \
+				aalr_cpu_relax();                               \
 			rtt[i] = now_ns() - t0;                                 \
 			errors += out.w[0] != i;                                \
 		}                                                               \
@@ -276,9 +394,9 @@ static const struct aalr_fns *aalr_for(uint32_t size)
 		struct rec##N rec;                                              \
 		for (uint64_t i = 0; i < n; i++) {                              \
 			while (!ck_ring_dequeue_spsc_r##N(a, fb, &rec))         \
-				cpu_relax();                                    \
+				aalr_cpu_relax();                               \
 			while (!ck_ring_enqueue_spsc_r##N(b, bb, &rec))         \
-				cpu_relax();                                    \
+				aalr_cpu_relax();                               \
 		}                                                               \
 	}
 
@@ -288,8 +406,8 @@ CK_CASE(256)
 
 struct ck_fns {
 	uint32_t size;
-	void (*produce)(void *mem, uint64_t n);
-	uint64_t (*consume)(void *mem, uint64_t n);
+	void (*produce)(void *mem, uint64_t n, uint64_t poll_ns);
+	uint64_t (*consume)(void *mem, uint64_t n, uint64_t poll_ns);
 	uint64_t (*ping)(void *a, void *b, uint64_t n, uint64_t *rtt);
 	void (*echo)(void *a, void *b, uint64_t n);
 };
@@ -338,13 +456,15 @@ static void run_remote_side(struct side *s)
 	pin(s->cpu);
 	atomic_store_explicit(&c->ready, 1, memory_order_release);
 	while (!atomic_load_explicit(&c->go, memory_order_acquire))
-		cpu_relax();
-	if (c->impl == IMPL_AALR && !c->latency)
-		aalr_for(c->size)->produce(s, c->count);
+		aalr_cpu_relax();
+	if (c->impl == IMPL_AALR_BATCH)
+		aalrb_produce(s, c->count, c->poll_ns);
+	else if (c->impl == IMPL_AALR && !c->latency)
+		aalr_for(c->size)->produce(s, c->count, c->poll_ns);
 	else if (c->impl == IMPL_AALR)
 		aalr_for(c->size)->echo(s, c->count);
 	else if (!c->latency)
-		ck_for(c->size)->produce(s->a, c->count);
+		ck_for(c->size)->produce(s->a, c->count, c->poll_ns);
 	else
 		ck_for(c->size)->echo(s->a, s->b, c->count);
 }
@@ -360,12 +480,14 @@ static uint64_t run_local_side(struct side *s, uint64_t *rtt)
 {
 	struct ctl *c = s->ctl;
 
+	if (c->impl == IMPL_AALR_BATCH)
+		return aalrb_consume(s, c->count, c->poll_ns);
 	if (c->impl == IMPL_AALR && !c->latency)
-		return aalr_for(c->size)->consume(s, c->count);
+		return aalr_for(c->size)->consume(s, c->count, c->poll_ns);
 	if (c->impl == IMPL_AALR)
 		return aalr_for(c->size)->ping(s, c->count, rtt);
 	if (!c->latency)
-		return ck_for(c->size)->consume(s->a, c->count);
+		return ck_for(c->size)->consume(s->a, c->count, c->poll_ns);
 	return ck_for(c->size)->ping(s->a, s->b, c->count, rtt);
 }
 
@@ -433,10 +555,12 @@ static uint64_t run_once(struct bench *b, enum ipc ipc, enum impl impl, uint32_t
 	uint64_t t0, t1, errors;
 	int status;
 
+	alarm(120);
 	ring_format(b->local.a, b->local.a_size, impl, capacity, size);
 	ring_format(b->local.b, b->local.b_size, impl, capacity, size);
 	*c = (struct ctl){.impl = impl, .size = size, .capacity = capacity,
-			  .latency = latency, .count = count};
+			  .latency = latency, .count = count,
+			  .poll_ns = latency ? 0 : b->o->poll_ns};
 	remote.cpu = b->o->cpu_b;
 	if (ipc == IPC_THREAD) {
 		if (pthread_create(&th, NULL, remote_thread, &remote) != 0)
@@ -447,7 +571,7 @@ static uint64_t run_once(struct bench *b, enum ipc ipc, enum impl impl, uint32_t
 			child_side(b);
 	}
 	while (!atomic_load_explicit(&c->ready, memory_order_acquire))
-		cpu_relax();
+		aalr_cpu_relax();
 	t0 = now_ns();
 	atomic_store_explicit(&c->go, 1, memory_order_release);
 	errors = run_local_side(&b->local, rtt);
@@ -457,6 +581,7 @@ static uint64_t run_once(struct bench *b, enum ipc ipc, enum impl impl, uint32_t
 	else if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status) ||
 		 WEXITSTATUS(status) != 0)
 		errors++;
+	alarm(0);
 	if (errors) {
 		fprintf(stderr, "aalr-ringbench: %s %s run delivered %" PRIu64
 			" wrong records\n", impl_name[impl], ipc_name[ipc], errors);
@@ -492,8 +617,9 @@ static void print_json_tput(enum impl impl, enum ipc ipc, uint32_t size, uint32_
 			    double rate, const struct opts *o)
 {
 	printf("{\"impl\":\"%s\",\"mode\":\"throughput\",\"ipc\":\"%s\",\"size\":%u,"
-	       "\"capacity\":%u,\"msgs_per_s\":%.0f,\"runs\":%u,\"records\":%" PRIu64 "}\n",
-	       impl_name[impl], ipc_name[ipc], size, cap, rate, o->runs, o->records);
+	       "\"capacity\":%u,\"msgs_per_s\":%.0f,\"runs\":%u,\"records\":%" PRIu64
+	       ",\"poll_ns\":%" PRIu64 "}\n",
+	       impl_name[impl], ipc_name[ipc], size, cap, rate, o->runs, o->records, o->poll_ns);
 }
 
 static void print_json_lat(enum impl impl, enum ipc ipc, uint32_t size, uint32_t cap,
@@ -508,10 +634,10 @@ static void print_json_lat(enum impl impl, enum ipc ipc, uint32_t size, uint32_t
 static void throughput_case(struct bench *b, enum ipc ipc, uint32_t size, uint32_t cap)
 {
 	const struct opts *o = b->o;
-	double best[2] = {0, 0};
+	double best[3] = {0, 0, 0};
 
 	for (unsigned run = 0; run < o->runs; run++) {
-		for (int impl = 0; impl < 2; impl++) {
+		for (int impl = 0; impl < 3; impl++) {
 			uint64_t ns = run_once(b, ipc, impl, size, cap, false, o->records, NULL);
 			double rate = o->records * 1e9 / (double)ns;
 
@@ -522,10 +648,11 @@ static void throughput_case(struct bench *b, enum ipc ipc, uint32_t size, uint32
 	if (o->json) {
 		print_json_tput(IMPL_AALR, ipc, size, cap, best[0], o);
 		print_json_tput(IMPL_CK, ipc, size, cap, best[1], o);
+		print_json_tput(IMPL_AALR_BATCH, ipc, size, cap, best[2], o);
 	} else {
-		printf("%-10s %-6s %5u %6u  %10.2f M/s %10.2f M/s %7.2f\n", "throughput",
-		       ipc_name[ipc], size, cap, best[0] / 1e6, best[1] / 1e6,
-		       best[0] / best[1]);
+		printf("%-10s %-6s %5u %6u  %10.2f M/s %10.2f M/s %7.2f   batch %8.2f M/s %6.2f\n",
+		       "throughput", ipc_name[ipc], size, cap, best[0] / 1e6, best[1] / 1e6,
+		       best[0] / best[1], best[2] / 1e6, best[2] / best[1]);
 	}
 	fflush(stdout);
 }
@@ -581,11 +708,15 @@ static void print_context(const struct opts *o)
 	printf("aalr-ringbench: %s %s, %s; %ld CPUs online; producer/echo on CPU %d, "
 	       "consumer/ping on CPU %d\n",
 	       u.sysname, u.release, model, sysconf(_SC_NPROCESSORS_ONLN), o->cpu_b, o->cpu_a);
-	printf("throughput: best of %u runs of %" PRIu64 " records; latency: one-way = "
-	       "round trip / 2 over %" PRIu64 " samples; runs of aalr and ck interleaved\n\n",
-	       o->runs, o->records, o->samples);
-	printf("%-10s %-6s %5s %6s  %14s %14s %7s\n", "mode", "ipc", "size", "cap", "aalr",
-	       "ck", "aalr/ck");
+	printf("throughput: best of %u runs of %" PRIu64 " records; a side that finds the "
+	       "ring empty/full %s;\nlatency: one-way = round trip / 2 over %" PRIu64
+	       " samples, polling flat out; runs of aalr and ck interleaved\n\n",
+	       o->runs, o->records,
+	       o->poll_ns ? "polls every --poll-ns until 64 records/slots are there (slip)"
+			  : "polls flat out (--poll-ns 0)",
+	       o->samples);
+	printf("%-10s %-6s %5s %6s  %14s %14s %7s   %-20s %s\n", "mode", "ipc", "size", "cap",
+	       "aalr", "ck", "aalr/ck", "aalr-batch", "batch/ck");
 }
 
 static void usage(FILE *out)
@@ -593,12 +724,15 @@ static void usage(FILE *out)
 	fprintf(out,
 		"usage: aalr-ringbench [--json] [--runs N] [--records N] [--samples N]\n"
 		"                      [--cpus A,B] [--quick] [--ipc I] [--mode M]\n"
-		"                      [--size S] [--capacity C]\n"
+		"                      [--size S] [--capacity C] [--poll-ns N]\n"
 		"  --json        one JSON object per line and case, nothing else\n"
 		"  --runs N      runs per case, aalr and ck interleaved (default 5)\n"
 		"  --records N   records per throughput run (default 2000000)\n"
 		"  --samples N   latency round trips per impl and case (default 100000)\n"
 		"  --cpus A,B    consumer/ping on A, producer/echo on B (default 0,1)\n"
+		"  --poll-ns N   throughput runs: a side that finds the ring empty/full\n"
+		"                polls every N ns until 64 records/slots are there\n"
+		"                (default 1000; 0: polls flat out, no slip)\n"
 		"  --quick       small counts: a smoke test, not a measurement\n"
 		"  --ipc thread|shm, --mode throughput|latency, --size 16|64|256,\n"
 		"  --capacity 1024|65536   run only the matching cases\n");
@@ -612,6 +746,7 @@ static int parse(int argc, char **argv, struct opts *o)
 		{"samples", required_argument, NULL, 's'},
 		{"cpus", required_argument, NULL, 'c'}, {"quick", no_argument, NULL, 'q'},
 		{"ipc", required_argument, NULL, 'i'},
+		{"poll-ns", required_argument, NULL, 'p'},
 		{"mode", required_argument, NULL, 'm'},
 		{"size", required_argument, NULL, 'z'},
 		{"capacity", required_argument, NULL, 'k'},
@@ -620,7 +755,7 @@ static int parse(int argc, char **argv, struct opts *o)
 	int ch;
 
 	*o = (struct opts){.runs = 5, .records = 2000000, .samples = 100000, .cpu_a = 0,
-			   .cpu_b = 1, .ipc_mask = 3, .mode_mask = 3};
+			   .cpu_b = 1, .ipc_mask = 3, .mode_mask = 3, .poll_ns = 1000};
 	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
 		switch (ch) {
 		case 'j': o->json = true; break;
@@ -628,6 +763,7 @@ static int parse(int argc, char **argv, struct opts *o)
 		case 'n': o->records = strtoull(optarg, NULL, 10); break;
 		case 's': o->samples = strtoull(optarg, NULL, 10); break;
 		case 'q': o->quick = true; break;
+		case 'p': o->poll_ns = strtoull(optarg, NULL, 10); break;
 		case 'i':
 			o->ipc_mask = !strcmp(optarg, "thread") ? 1 : !strcmp(optarg, "shm") ? 2 : 0;
 			if (!o->ipc_mask) {
@@ -689,6 +825,7 @@ int main(int argc, char **argv)
 	if (parse(argc, argv, &o) != 0)
 		return 2;
 	b.o = &o;
+	signal(SIGALRM, on_watchdog);
 	if (!o.json)
 		print_context(&o);
 	pin(o.cpu_a);

@@ -24,6 +24,7 @@
 #ifndef AALR_RING_H
 #define AALR_RING_H
 
+#include <errno.h>
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -54,16 +55,24 @@ enum aalr_ring_role {
  * the single-record push and pop fast paths inline below; the fields are
  * private: use the functions.
  */
+/* The geometry as the shared header holds it (a layout detail, not API). */
+struct _aalr_ring_geometry {
+	uint32_t capacity;
+	uint32_t record_size;
+};
+
 struct aalr_ring {
-	void *shared;           /* the formatted memory */
-	_Atomic uint32_t *own_shared; /* producer: shared tail; consumer: head */
-	unsigned char *slots;
+	uint32_t own;           /* producer: its tail; consumer: its head */
+	uint32_t cached;        /* producer: last head seen; consumer: last tail */
 	uint32_t capacity;      /* validated copies of the geometry */
 	uint32_t mask;
 	uint32_t record_size;
 	enum aalr_ring_role role;
-	uint32_t own;           /* producer: its tail; consumer: its head */
-	uint32_t cached;        /* producer: last head seen; consumer: last tail */
+	unsigned char *slots;
+	_Atomic uint32_t *own_shared;         /* producer: tail; consumer: head */
+	const _Atomic uint32_t *other_shared; /* producer: head; consumer: tail */
+	const struct _aalr_ring_geometry *geometry; /* the shared copy */
+	void *shared;           /* the formatted memory */
 };
 
 /* Counters; all of them live in the shared memory, so any side sees them. */
@@ -170,34 +179,63 @@ static inline unsigned char *_aalr_ring_slot(const struct aalr_ring *r, uint32_t
 	return r->slots + (size_t)(index & r->mask) * r->record_size;
 }
 
+/* The shared header's geometry still matches the validated copies. */
+static inline bool _aalr_ring_geometry_ok(const struct aalr_ring *r)
+{
+	return r->geometry->capacity == r->capacity &&
+	       r->geometry->record_size == r->record_size;
+}
+
 static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t size)
 {
-	/* The cached head says there is room: no shared read needed. */
-	if (__builtin_expect(r->role == AALR_RING_PRODUCER && size == r->record_size &&
-			     r->own - r->cached < r->capacity, 1)) {
-		memcpy(_aalr_ring_slot(r, r->own), rec, size);
-		r->own++;
-		/* Release pairs with the consumer's acquire load of the tail in
-		 * ring.c's cons_refresh(): the record is in its slot first. */
-		atomic_store_explicit(r->own_shared, r->own, memory_order_release);
-		return 0;
+	if (__builtin_expect(r->role != AALR_RING_PRODUCER || size != r->record_size, 0))
+		return _aalr_ring_push_slow(r, rec, size);
+	if (r->own - r->cached >= r->capacity) {
+		/*
+		 * The cached head says full: look again. Acquire pairs with the
+		 * consumer's release store of the head in aalr_ring_pop(): it has
+		 * copied those records out before we reuse their slots.
+		 */
+		uint32_t head = atomic_load_explicit(r->other_shared, memory_order_acquire);
+
+		/* Still full, or a hostile head: the slow path counts it. */
+		if (r->own - head >= r->capacity || !_aalr_ring_geometry_ok(r))
+			return _aalr_ring_push_slow(r, rec, size);
+		r->cached = head;
 	}
-	return _aalr_ring_push_slow(r, rec, size);
+	memcpy(_aalr_ring_slot(r, r->own), rec, size);
+	r->own++;
+	/* Release pairs with the consumer's acquire load of the tail in
+	 * aalr_ring_pop(): the record is in its slot before the tail covers it. */
+	atomic_store_explicit(r->own_shared, r->own, memory_order_release);
+	return 0;
 }
 
 static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size)
 {
-	/* The cached tail says a record is ready: no shared read needed. */
-	if (__builtin_expect(r->role == AALR_RING_CONSUMER && size == r->record_size &&
-			     r->cached != r->own, 1)) {
-		memcpy(out, _aalr_ring_slot(r, r->own), size);
-		r->own++;
-		/* Release pairs with the producer's acquire load of the head in
-		 * ring.c's prod_refresh(): the copy out is complete first. */
-		atomic_store_explicit(r->own_shared, r->own, memory_order_release);
-		return 0;
+	if (__builtin_expect(r->role != AALR_RING_CONSUMER || size != r->record_size, 0))
+		return _aalr_ring_pop_slow(r, out, size);
+	if (r->cached == r->own) {
+		/*
+		 * The cached tail says empty: look again. Acquire pairs with the
+		 * producer's release store of the tail in aalr_ring_push(): every
+		 * slot below the tail is completely written.
+		 */
+		uint32_t tail = atomic_load_explicit(r->other_shared, memory_order_acquire);
+
+		if (tail == r->own)
+			return -EAGAIN;
+		/* A hostile tail: the slow path counts it and refuses. */
+		if (tail - r->own > r->capacity || !_aalr_ring_geometry_ok(r))
+			return _aalr_ring_pop_slow(r, out, size);
+		r->cached = tail;
 	}
-	return _aalr_ring_pop_slow(r, out, size);
+	memcpy(out, _aalr_ring_slot(r, r->own), size);
+	r->own++;
+	/* Release pairs with the producer's acquire load of the head in
+	 * aalr_ring_push(): the copy out is complete before the slot is reused. */
+	atomic_store_explicit(r->own_shared, r->own, memory_order_release);
+	return 0;
 }
 
 #endif /* AALR_RING_H */

@@ -54,8 +54,8 @@ int aalr_ring_init(void *mem, size_t mem_size, const struct aalr_ring_config *cf
 	memset(s, 0, sizeof(*s));
 	s->magic = RING_MAGIC;
 	s->version = RING_VERSION;
-	s->capacity = cfg->capacity;
-	s->record_size = cfg->record_size;
+	s->geom.capacity = cfg->capacity;
+	s->geom.record_size = cfg->record_size;
 	s->footprint = need;
 	atomic_store_explicit(&s->tail, cfg->initial_index, memory_order_relaxed);
 	atomic_store_explicit(&s->head, cfg->initial_index, memory_order_relaxed);
@@ -82,8 +82,8 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 		return -EPROTONOSUPPORT;
 
 	/* Read the geometry once; every later use is of these checked copies. */
-	capacity = s->capacity;
-	record_size = s->record_size;
+	capacity = s->geom.capacity;
+	record_size = s->geom.record_size;
 	if (!geometry_ok(capacity, record_size) ||
 	    s->footprint != aalr_ring_footprint(capacity, record_size))
 		return -EBADMSG;
@@ -102,6 +102,8 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 
 	r->shared = s;
 	r->own_shared = role == AALR_RING_CONSUMER ? &s->head : &s->tail;
+	r->other_shared = role == AALR_RING_CONSUMER ? &s->tail : &s->head;
+	r->geometry = &s->geom;
 	r->slots = s->slots;
 	r->capacity = capacity;
 	r->mask = capacity - 1;
@@ -114,9 +116,7 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 
 static bool geometry_changed(const struct aalr_ring *r)
 {
-	const struct ring_shared *s = r->shared;
-
-	return s->capacity != r->capacity || s->record_size != r->record_size;
+	return !_aalr_ring_geometry_ok(r);
 }
 
 /* Producer's slow path: re-read the head. Returns free slots or -EBADMSG. */
@@ -129,8 +129,8 @@ static int prod_refresh(struct aalr_ring *r)
 		goto corrupt;
 	/*
 	 * Acquire pairs with the consumer's release store of head in
-	 * cons_publish(): the consumer has finished copying every slot below
-	 * head out before we overwrite any of them.
+	 * cons_publish() and aalr_ring_pop(): the consumer has finished copying
+	 * every slot below head out before we overwrite any of them.
 	 */
 	head = atomic_load_explicit(&s->head, memory_order_acquire);
 	if (unlikely((uint32_t)(r->own - head) > r->capacity))
@@ -148,8 +148,8 @@ static void prod_publish(struct aalr_ring *r)
 
 	/*
 	 * Release pairs with the consumer's acquire load of tail in
-	 * cons_refresh(): the records are in their slots before the index
-	 * that covers them becomes visible.
+	 * cons_refresh() and aalr_ring_pop(): the records are in their slots
+	 * before the index that covers them becomes visible.
 	 */
 	atomic_store_explicit(&s->tail, r->own, memory_order_release);
 }
@@ -238,7 +238,8 @@ static int cons_refresh(struct aalr_ring *r)
 		goto corrupt;
 	/*
 	 * Acquire pairs with the producer's release store of tail in
-	 * prod_publish(): every slot below tail is completely written.
+	 * prod_publish() and aalr_ring_push(): every slot below tail is
+	 * completely written.
 	 */
 	tail = atomic_load_explicit(&s->tail, memory_order_acquire);
 	if (unlikely((uint32_t)(tail - r->own) > r->capacity))
@@ -256,8 +257,8 @@ static void cons_publish(struct aalr_ring *r)
 
 	/*
 	 * Release pairs with the producer's acquire load of head in
-	 * prod_refresh(): our copies out of the slots are complete before the
-	 * producer may reuse them.
+	 * prod_refresh() and aalr_ring_push(): our copies out of the slots are
+	 * complete before the producer may reuse them.
 	 */
 	atomic_store_explicit(&s->head, r->own, memory_order_release);
 }

@@ -10,6 +10,8 @@
 #include <stdatomic.h>
 #include <stdint.h>
 
+#include "aalr_ring.h"
+
 #define RING_MAGIC 0x474e4952524c4141ull /* "AALRRING" little-endian */
 #define RING_VERSION 1u
 
@@ -23,9 +25,8 @@ struct ring_shared {
 	/* Written once by aalr_ring_init(), read-only afterwards. */
 	uint64_t magic;
 	uint32_t version;
-	uint32_t capacity;
-	uint32_t record_size;
 	uint32_t reserved;
+	struct _aalr_ring_geometry geom;
 	uint64_t footprint;
 
 	/* Written by the producer only. */

@@ -5,20 +5,13 @@
  * bracketed by fences, so the reader's racing loads are not data races.
  */
 #include "aalr_status.h"
+#include "aalr_cpu.h"
 
 #include <errno.h>
 #include <stdalign.h>
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <string.h>
-
-#if defined(__x86_64__) || defined(__i386__)
-#define cpu_relax() __builtin_ia32_pause()
-#elif defined(__aarch64__) || defined(__arm__)
-#define cpu_relax() __asm__ __volatile__("yield" ::: "memory")
-#else
-#define cpu_relax() atomic_signal_fence(memory_order_seq_cst)
-#endif
 
 #define STATUS_MAGIC 0x5554415453414141ull /* "AAASTATU" little-endian */
 #define STATUS_VERSION 1u
@@ -141,7 +134,7 @@ int aalr_status_read(const struct aalr_status *st, void *out, unsigned tries,
 		tries = AALR_STATUS_READ_TRIES;
 	for (unsigned t = 0; t < tries; t++) {
 		if (!read_once(s, out, st->payload_size / 8, &seq)) {
-			cpu_relax();
+			aalr_cpu_relax();
 			continue;
 		}
 		if (seq == 0)

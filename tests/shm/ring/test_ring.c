@@ -116,10 +116,10 @@ static void attach_validates_the_shared_header(void **state)
 			 -EPROTONOSUPPORT);
 	shared(f)->version = RING_VERSION;
 
-	shared(f)->capacity = 12;
+	shared(f)->geom.capacity = 12;
 	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_CONSUMER, 0, 0),
 			 -EBADMSG);
-	shared(f)->capacity = 8;
+	shared(f)->geom.capacity = 8;
 
 	atomic_store(&shared(f)->tail, 9);
 	assert_int_equal(aalr_ring_attach(&r, f->mem, f->size, AALR_RING_CONSUMER, 0, 0),
@@ -338,13 +338,16 @@ static void geometry_changed_after_attach_is_refused(void **state)
 	struct aalr_ring_stats st;
 
 	(void)state;
-	shared(f)->record_size = 4096;
-	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), -EBADMSG);
+	shared(f)->geom.record_size = 4096;
+	/* An empty ring reads nothing, so it can only say empty. */
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), -EAGAIN);
 	for (int i = 0; i < 4; i++)
 		assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), 0);
 	assert_int_equal(aalr_ring_push(&f->prod, &r, sizeof(r)), -EBADMSG);
-	shared(f)->record_size = 16;
-	shared(f)->capacity = 1u << 20;
+	/* Records waiting: the consumer checks before it reads. */
+	assert_int_equal(aalr_ring_pop(&f->cons, &out, sizeof(out)), -EBADMSG);
+	shared(f)->geom.record_size = 16;
+	shared(f)->geom.capacity = 1u << 20;
 	assert_int_equal(aalr_ring_pop_n(&f->cons, &out, 1, sizeof(out)), -EBADMSG);
 	aalr_ring_stats(&f->cons, &st);
 	assert_int_equal(st.corrupt_cons, 2);
