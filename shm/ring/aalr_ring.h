@@ -49,18 +49,18 @@ enum aalr_ring_role {
 	AALR_RING_OBSERVER = 3, /* read-only: count and stats, no push/pop */
 };
 
-/*
- * A process-local handle on a ring. Transparent so that it can be embedded
- * in a statically allocated RT context (no allocation at attach) and so that
- * the single-record push and pop fast paths inline below; the fields are
- * private: use the functions.
- */
 /* The geometry as the shared header holds it (a layout detail, not API). */
 struct _aalr_ring_geometry {
 	uint32_t capacity;
 	uint32_t record_size;
 };
 
+/*
+ * A process-local handle on a ring. Transparent so that it can be embedded
+ * in a statically allocated RT context (no allocation at attach) and so that
+ * the single-record push and pop fast paths inline below; the fields are
+ * private: use the functions.
+ */
 struct aalr_ring {
 	uint32_t own;           /* producer: its tail; consumer: its head */
 	uint32_t cached;        /* producer: last head seen; consumer: last tail */

@@ -114,18 +114,13 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 	return 0;
 }
 
-static bool geometry_changed(const struct aalr_ring *r)
-{
-	return !_aalr_ring_geometry_ok(r);
-}
-
 /* Producer's slow path: re-read the head. Returns free slots or -EBADMSG. */
 static int prod_refresh(struct aalr_ring *r)
 {
 	struct ring_shared *s = r->shared;
 	uint32_t head;
 
-	if (unlikely(geometry_changed(r)))
+	if (unlikely(!_aalr_ring_geometry_ok(r)))
 		goto corrupt;
 	/*
 	 * Acquire pairs with the consumer's release store of head in
@@ -234,7 +229,7 @@ static int cons_refresh(struct aalr_ring *r)
 	struct ring_shared *s = r->shared;
 	uint32_t tail;
 
-	if (unlikely(geometry_changed(r)))
+	if (unlikely(!_aalr_ring_geometry_ok(r)))
 		goto corrupt;
 	/*
 	 * Acquire pairs with the producer's release store of tail in
