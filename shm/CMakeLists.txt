@@ -5,6 +5,7 @@ target_include_directories(aalr_cpu INTERFACE cpu)
 
 add_library(aalr_ring STATIC ring/ring.c)
 target_include_directories(aalr_ring PUBLIC ring)
+target_link_libraries(aalr_ring PUBLIC aalr_cpu)
 
 add_library(aalr_status STATIC status/status.c)
 target_include_directories(aalr_status PUBLIC status)

@@ -31,6 +31,8 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "aalr_cpu.h"
+
 /* Largest accepted record, bytes; bigger records belong in files. */
 #define AALR_RING_MAX_RECORD 4096u
 /* Largest accepted capacity, records (2^24). */
@@ -62,13 +64,16 @@ struct _aalr_ring_geometry {
  * private: use the functions.
  */
 struct aalr_ring {
-	uint32_t own;           /* producer: its tail; consumer: its head */
 	uint32_t cached;        /* producer: last head seen; consumer: last tail */
 	uint32_t capacity;      /* validated copies of the geometry */
 	uint32_t mask;
 	uint32_t record_size;
 	enum aalr_ring_role role;
+	bool prefetch_write;    /* producer: the CPU has a write prefetch */
 	unsigned char *slots;
+	/* Each side's own index lives only in the shared memory, which only
+	 * that side writes: keeping a private copy as well would cost a store
+	 * per record, and the store buffer is what bounds a streaming side. */
 	_Atomic uint32_t *own_shared;         /* producer: tail; consumer: head */
 	const _Atomic uint32_t *other_shared; /* producer: head; consumer: tail */
 	const struct _aalr_ring_geometry *geometry; /* the shared copy */
@@ -174,6 +179,15 @@ void aalr_ring_stats(const struct aalr_ring *r, struct aalr_ring_stats *st);
 int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size);
 int _aalr_ring_pop_slow(struct aalr_ring *r, void *out, uint32_t size);
 
+/* How far ahead the producer claims slot lines for writing. */
+#define _AALR_RING_PREFETCH_BYTES 1024u
+
+/* This side's own index (a relaxed load: only this side writes it). */
+static inline uint32_t _aalr_ring_own(const struct aalr_ring *r)
+{
+	return atomic_load_explicit(r->own_shared, memory_order_relaxed);
+}
+
 static inline unsigned char *_aalr_ring_slot(const struct aalr_ring *r, uint32_t index)
 {
 	return r->slots + (size_t)(index & r->mask) * r->record_size;
@@ -188,9 +202,12 @@ static inline bool _aalr_ring_geometry_ok(const struct aalr_ring *r)
 
 static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t size)
 {
+	uint32_t own;
+
 	if (__builtin_expect(r->role != AALR_RING_PRODUCER || size != r->record_size, 0))
 		return _aalr_ring_push_slow(r, rec, size);
-	if (r->own - r->cached >= r->capacity) {
+	own = _aalr_ring_own(r);
+	if (own - r->cached >= r->capacity) {
 		/*
 		 * The cached head says full: look again. Acquire pairs with the
 		 * consumer's release store of the head in aalr_ring_pop(): it has
@@ -199,23 +216,38 @@ static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t 
 		uint32_t head = atomic_load_explicit(r->other_shared, memory_order_acquire);
 
 		/* Still full, or a hostile head: the slow path counts it. */
-		if (r->own - head >= r->capacity || !_aalr_ring_geometry_ok(r))
+		if (own - head >= r->capacity || !_aalr_ring_geometry_ok(r))
 			return _aalr_ring_push_slow(r, rec, size);
 		r->cached = head;
 	}
-	memcpy(_aalr_ring_slot(r, r->own), rec, size);
-	r->own++;
+	/* size == record_size here: a constant @size makes the slot a shift. */
+	memcpy(r->slots + (size_t)(own & r->mask) * size, rec, size);
+	/*
+	 * Claim the line of a slot 1 KiB ahead now, if the cached head says it
+	 * is free already: the consumer read it a lap ago, and taking it back
+	 * then costs a cache-line transfer that would otherwise stall the
+	 * store buffer at the store itself. Never a slot still unread.
+	 */
+	if (r->prefetch_write) {
+		uint32_t ahead = own + _AALR_RING_PREFETCH_BYTES / size + 1;
+
+		if (ahead - r->cached < r->capacity)
+			aalr_cpu_prefetch_write(r->slots + (size_t)(ahead & r->mask) * size);
+	}
 	/* Release pairs with the consumer's acquire load of the tail in
 	 * aalr_ring_pop(): the record is in its slot before the tail covers it. */
-	atomic_store_explicit(r->own_shared, r->own, memory_order_release);
+	atomic_store_explicit(r->own_shared, own + 1, memory_order_release);
 	return 0;
 }
 
 static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size)
 {
+	uint32_t own;
+
 	if (__builtin_expect(r->role != AALR_RING_CONSUMER || size != r->record_size, 0))
 		return _aalr_ring_pop_slow(r, out, size);
-	if (r->cached == r->own) {
+	own = _aalr_ring_own(r);
+	if (r->cached == own) {
 		/*
 		 * The cached tail says empty: look again. Acquire pairs with the
 		 * producer's release store of the tail in aalr_ring_push(): every
@@ -223,18 +255,17 @@ static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size)
 		 */
 		uint32_t tail = atomic_load_explicit(r->other_shared, memory_order_acquire);
 
-		if (tail == r->own)
+		if (tail == own)
 			return -EAGAIN;
 		/* A hostile tail: the slow path counts it and refuses. */
-		if (tail - r->own > r->capacity || !_aalr_ring_geometry_ok(r))
+		if (tail - own > r->capacity || !_aalr_ring_geometry_ok(r))
 			return _aalr_ring_pop_slow(r, out, size);
 		r->cached = tail;
 	}
-	memcpy(out, _aalr_ring_slot(r, r->own), size);
-	r->own++;
+	memcpy(out, r->slots + (size_t)(own & r->mask) * size, size);
 	/* Release pairs with the producer's acquire load of the head in
 	 * aalr_ring_push(): the copy out is complete before the slot is reused. */
-	atomic_store_explicit(r->own_shared, r->own, memory_order_release);
+	atomic_store_explicit(r->own_shared, own + 1, memory_order_release);
 	return 0;
 }
 

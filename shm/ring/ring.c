@@ -109,7 +109,7 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 	r->mask = capacity - 1;
 	r->record_size = record_size;
 	r->role = role;
-	r->own = role == AALR_RING_CONSUMER ? head : tail;
+	r->prefetch_write = role == AALR_RING_PRODUCER && aalr_cpu_has_prefetch_write();
 	r->cached = role == AALR_RING_CONSUMER ? tail : head;
 	return 0;
 }
@@ -118,7 +118,7 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 static int prod_refresh(struct aalr_ring *r)
 {
 	struct ring_shared *s = r->shared;
-	uint32_t head;
+	uint32_t tail = _aalr_ring_own(r), head;
 
 	if (unlikely(!_aalr_ring_geometry_ok(r)))
 		goto corrupt;
@@ -128,16 +128,16 @@ static int prod_refresh(struct aalr_ring *r)
 	 * every slot below head out before we overwrite any of them.
 	 */
 	head = atomic_load_explicit(&s->head, memory_order_acquire);
-	if (unlikely((uint32_t)(r->own - head) > r->capacity))
+	if (unlikely((uint32_t)(tail - head) > r->capacity))
 		goto corrupt;
 	r->cached = head;
-	return (int)(r->capacity - (r->own - head));
+	return (int)(r->capacity - (tail - head));
 corrupt:
 	count_one(&s->corrupt_prod, 1);
 	return -EBADMSG;
 }
 
-static void prod_publish(struct aalr_ring *r)
+static void prod_publish(struct aalr_ring *r, uint32_t tail)
 {
 	struct ring_shared *s = r->shared;
 
@@ -146,16 +146,19 @@ static void prod_publish(struct aalr_ring *r)
 	 * cons_refresh() and aalr_ring_pop(): the records are in their slots
 	 * before the index that covers them becomes visible.
 	 */
-	atomic_store_explicit(&s->tail, r->own, memory_order_release);
+	atomic_store_explicit(&s->tail, tail, memory_order_release);
 }
 
 int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size)
 {
+	uint32_t tail;
+
 	if (unlikely(r->role != AALR_RING_PRODUCER))
 		return -EPERM;
 	if (unlikely(size != r->record_size))
 		return -EINVAL;
-	if (unlikely(r->own - r->cached >= r->capacity)) {
+	tail = _aalr_ring_own(r);
+	if (unlikely(tail - r->cached >= r->capacity)) {
 		int space = prod_refresh(r);
 
 		if (space < 0)
@@ -165,9 +168,8 @@ int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size)
 			return -EAGAIN;
 		}
 	}
-	memcpy(_aalr_ring_slot(r, r->own), rec, r->record_size);
-	r->own++;
-	prod_publish(r);
+	memcpy(_aalr_ring_slot(r, tail), rec, r->record_size);
+	prod_publish(r, tail + 1);
 	return 0;
 }
 
@@ -191,13 +193,14 @@ static void copy_run(const struct aalr_ring *r, uint32_t index, uint32_t n,
 
 int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n, uint32_t size)
 {
-	uint32_t space, k;
+	uint32_t space, k, tail;
 
 	if (unlikely(r->role != AALR_RING_PRODUCER))
 		return -EPERM;
 	if (unlikely(size != r->record_size))
 		return -EINVAL;
-	space = r->capacity - (r->own - r->cached);
+	tail = _aalr_ring_own(r);
+	space = r->capacity - (tail - r->cached);
 	if (space < n) {
 		int fresh = prod_refresh(r);
 
@@ -210,9 +213,8 @@ int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n, uint32_t
 		count_one(&((struct ring_shared *)r->shared)->drops, n - k);
 	if (k == 0)
 		return -EAGAIN;
-	copy_run(r, r->own, k, (unsigned char *)recs, true);
-	r->own += k;
-	prod_publish(r);
+	copy_run(r, tail, k, (unsigned char *)recs, true);
+	prod_publish(r, tail + k);
 	return (int)k;
 }
 
@@ -227,7 +229,7 @@ int aalr_ring_space(struct aalr_ring *r)
 static int cons_refresh(struct aalr_ring *r)
 {
 	struct ring_shared *s = r->shared;
-	uint32_t tail;
+	uint32_t head = _aalr_ring_own(r), tail;
 
 	if (unlikely(!_aalr_ring_geometry_ok(r)))
 		goto corrupt;
@@ -237,16 +239,16 @@ static int cons_refresh(struct aalr_ring *r)
 	 * completely written.
 	 */
 	tail = atomic_load_explicit(&s->tail, memory_order_acquire);
-	if (unlikely((uint32_t)(tail - r->own) > r->capacity))
+	if (unlikely((uint32_t)(tail - head) > r->capacity))
 		goto corrupt;
 	r->cached = tail;
-	return (int)(tail - r->own);
+	return (int)(tail - head);
 corrupt:
 	count_one(&s->corrupt_cons, 1);
 	return -EBADMSG;
 }
 
-static void cons_publish(struct aalr_ring *r)
+static void cons_publish(struct aalr_ring *r, uint32_t head)
 {
 	struct ring_shared *s = r->shared;
 
@@ -255,36 +257,39 @@ static void cons_publish(struct aalr_ring *r)
 	 * prod_refresh() and aalr_ring_push(): our copies out of the slots are
 	 * complete before the producer may reuse them.
 	 */
-	atomic_store_explicit(&s->head, r->own, memory_order_release);
+	atomic_store_explicit(&s->head, head, memory_order_release);
 }
 
 int _aalr_ring_pop_slow(struct aalr_ring *r, void *out, uint32_t size)
 {
+	uint32_t head;
+
 	if (unlikely(r->role != AALR_RING_CONSUMER))
 		return -EPERM;
 	if (unlikely(size != r->record_size))
 		return -EINVAL;
-	if (r->cached == r->own) {
+	head = _aalr_ring_own(r);
+	if (r->cached == head) {
 		int ready = cons_refresh(r);
 
 		if (ready <= 0)
 			return ready < 0 ? ready : -EAGAIN;
 	}
-	memcpy(out, _aalr_ring_slot(r, r->own), r->record_size);
-	r->own++;
-	cons_publish(r);
+	memcpy(out, _aalr_ring_slot(r, head), r->record_size);
+	cons_publish(r, head + 1);
 	return 0;
 }
 
 int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max, uint32_t size)
 {
-	uint32_t ready, k;
+	uint32_t ready, k, head;
 
 	if (unlikely(r->role != AALR_RING_CONSUMER))
 		return -EPERM;
 	if (unlikely(size != r->record_size))
 		return -EINVAL;
-	ready = r->cached - r->own;
+	head = _aalr_ring_own(r);
+	ready = r->cached - head;
 	if (ready < max) {
 		int fresh = cons_refresh(r);
 
@@ -295,9 +300,8 @@ int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max, uint32_t size)
 	k = max < ready ? max : ready;
 	if (k == 0)
 		return 0;
-	copy_run(r, r->own, k, out, false);
-	r->own += k;
-	cons_publish(r);
+	copy_run(r, head, k, out, false);
+	cons_publish(r, head + k);
 	return (int)k;
 }
 
