@@ -191,6 +191,23 @@ static void copy_run(const struct aalr_ring *r, uint32_t index, uint32_t n,
 	}
 }
 
+/* aalr_ring_push()'s write-prefetch for a batch of @n records from @tail:
+ * once per cache line, 1 KiB ahead, only into slots known to be free. */
+static void prefetch_ahead(const struct aalr_ring *r, uint32_t tail, uint32_t n)
+{
+	uint32_t ahead = _AALR_RING_PREFETCH_BYTES / r->record_size + 1;
+	uint32_t step = r->record_size >= 64 ? 1 : 64 / r->record_size;
+
+	if (!r->prefetch_write)
+		return;
+	for (uint32_t i = 0; i < n; i += step) {
+		uint32_t index = tail + i + ahead;
+
+		if (index - r->cached < r->capacity)
+			aalr_cpu_prefetch_write(_aalr_ring_slot(r, index));
+	}
+}
+
 int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n, uint32_t size)
 {
 	uint32_t space, k, tail;
@@ -214,6 +231,7 @@ int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n, uint32_t
 	if (k == 0)
 		return -EAGAIN;
 	copy_run(r, tail, k, (unsigned char *)recs, true);
+	prefetch_ahead(r, tail, k);
 	prod_publish(r, tail + k);
 	return (int)k;
 }
