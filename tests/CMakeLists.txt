@@ -17,3 +17,4 @@ function(aalr_add_test name)
 endfunction()
 
 add_subdirectory(shm)
+add_subdirectory(rt)

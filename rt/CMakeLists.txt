@@ -1,0 +1,10 @@
+# rt: the real-time side. task/ is the periodic SCHED_FIFO task.
+set(AALR_RT_BACKEND "posix" CACHE STRING
+    "OS backend of the RT task: posix (PREEMPT_RT or stock); cobalt/evl would be further files")
+set_property(CACHE AALR_RT_BACKEND PROPERTY STRINGS posix)
+
+add_library(aalr_rt STATIC
+  task/rt_task.c task/rt_time.c task/rt_stats.c task/rt_sysinfo.c
+  task/rt_os_${AALR_RT_BACKEND}.c)
+target_include_directories(aalr_rt PUBLIC task)
+target_link_libraries(aalr_rt PUBLIC Threads::Threads)

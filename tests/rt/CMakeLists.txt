@@ -1,0 +1,10 @@
+aalr_add_test(test_rt_time SOURCES task/test_rt_time.c LIBS aalr_rt LABELS "unit")
+target_include_directories(test_rt_time PRIVATE ${PROJECT_SOURCE_DIR}/rt/task)
+
+aalr_add_test(test_rt_stats SOURCES task/test_rt_stats.c LIBS aalr_rt LABELS "unit")
+target_include_directories(test_rt_stats PRIVATE ${PROJECT_SOURCE_DIR}/rt/task)
+
+# Real SCHED_FIFO runs (skip without the privilege); the stats are read from
+# another thread while the RT thread writes them.
+aalr_add_test(test_rt_task SOURCES task/test_rt_task.c LIBS aalr_rt
+              LABELS "unit;concurrent")
