@@ -9,7 +9,7 @@ BENCH_ARGS ?=
 
 CTEST = ctest --output-on-failure --no-tests=error
 
-.PHONY: all deps configure build test test-asan test-tsan bench clean
+.PHONY: all deps configure build test test-asan test-tsan bench bench-jitter clean
 
 all: build
 
@@ -43,6 +43,12 @@ test-tsan: deps
 
 bench: build
 	$(BUILD)/bin/aalr-ringbench $(BENCH_ARGS)
+
+# Loop-timing verification: 1 kHz on CPU 1, stress-ng on both cores,
+# cyclictest and aalr interleaved in 4 rounds of 10 s, PASS/FAIL on medians.
+bench-jitter: build
+	$(BUILD)/bin/aalr-jitter -i 1000 -a 1 -p 80 -D 10 --rounds 4 --load cpu \
+	  --verify --json $(BUILD)/jitter.json --histfile $(BUILD)/jitter.hist
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN)

@@ -4,10 +4,18 @@ add_executable(aalr-ringbench ring/ring_bench.c)
 target_link_libraries(aalr-ringbench PRIVATE aalr_cpu aalr_ring aalr_shm PkgConfig::CK
                       Threads::Threads rt m)
 
+add_executable(aalr-jitter jitter/jitter.c jitter/jitter_ext.c)
+target_link_libraries(aalr-jitter PRIVATE aalr_rt m)
+
 # Smoke run: small counts, every record checked (a wrong one exits 1). The
 # figures it prints mean nothing; `make bench` measures. Not under TSan:
 # ck_ring synchronises with compiler barriers, which TSan cannot see.
 if(BUILD_TESTING)
   add_test(NAME ringbench_smoke COMMAND aalr-ringbench --quick --json)
   set_tests_properties(ringbench_smoke PROPERTIES TIMEOUT 300 LABELS "bench")
+  # One second of the task, degraded if need be; the files must come out.
+  add_test(NAME jitter_smoke COMMAND aalr-jitter -D 1 --allow-degraded
+           --histfile ${CMAKE_BINARY_DIR}/jitter-smoke.hist
+           --json ${CMAKE_BINARY_DIR}/jitter-smoke.json)
+  set_tests_properties(jitter_smoke PROPERTIES TIMEOUT 60 LABELS "bench")
 endif()

@@ -18,3 +18,4 @@ endfunction()
 
 add_subdirectory(shm)
 add_subdirectory(rt)
+add_subdirectory(bench)
