@@ -242,7 +242,7 @@ static double us(int64_t ns)
 	return (double)ns / 1000.0;
 }
 
-static void print_run(const struct jitter_run *r, const struct jitter_opts *o)
+static void print_run(const struct jitter_run *r, const struct aalr_rt_report *rep)
 {
 	const struct aalr_rt_hist_snap *w = &r->wake;
 
@@ -258,8 +258,9 @@ static void print_run(const struct jitter_run *r, const struct jitter_opts *o)
 		       us(aalr_rt_hist_quantile_ns(&r->step, 0.5)),
 		       us(aalr_rt_hist_quantile_ns(&r->step, 0.99)), us(r->step.max_ns),
 		       r->overruns, r->skipped);
+	if (r->step.samples && rep->degraded)
+		printf("  DEGRADED");
 	printf("\n");
-	(void)o;
 }
 
 static void print_context(const struct aalr_rt_report *rep, const struct jitter_opts *o)
@@ -356,7 +357,8 @@ static double median_q(const struct jitter_run *runs, unsigned n, const char *im
 	return k == 0 ? NAN : k % 2 ? v[k / 2] : (v[k / 2 - 1] + v[k / 2]) / 2;
 }
 
-static const char *verify(const struct jitter_run *runs, unsigned n)
+/* Side by side on the round medians; with @judge, PASS or FAIL too. */
+static const char *compare(const struct jitter_run *runs, unsigned n, bool judge)
 {
 	double a99 = median_q(runs, n, "aalr", 0.99), c99 = median_q(runs, n, "cyclictest", 0.99);
 	double a999 = median_q(runs, n, "aalr", 0.999), c999 = median_q(runs, n, "cyclictest", 0.999);
@@ -376,12 +378,14 @@ static const char *verify(const struct jitter_run *runs, unsigned n)
 			unexplained++;
 	}
 	pass = a99 <= BUDGET_P99 * c99 && a999 <= BUDGET_P999 * c999 && unexplained == 0;
-	printf("\nmedians over the rounds    aalr     cyclictest   ratio   budget\n");
+	printf("\nmedians over the rounds    aalr     cyclictest   ratio   budget (--verify)\n");
 	printf("  p99 wake latency (us)  %8.1f   %8.1f   %6.2f   %5.2f\n", a99, c99, a99 / c99, BUDGET_P99);
 	printf("  p99.9 wake latency (us)%8.1f   %8.1f   %6.2f   %5.2f\n", a999, c999, a999 / c999,
 	       BUDGET_P999);
 	printf("  aalr overruns %" PRIu64 " with %.0f ms steal on the CPU; runs with overruns and no "
 	       "steal: %u\n", overruns, steal, unexplained);
+	if (!judge)
+		return NULL;
 	printf("%s\n", pass ? "PASS" : "FAIL");
 	return pass ? "PASS" : "FAIL";
 }
@@ -441,12 +445,12 @@ int main(int argc, char **argv)
 			if (ret < 0)
 				break;
 			n++;
-			print_run(run, &o);
+			print_run(run, &rep);
 		}
 	}
 	jx_load_stop(load);
-	if (ret == 0 && o.verify)
-		verdict = verify(runs, n);
+	if (ret == 0 && o.compare)
+		verdict = compare(runs, n, o.verify);
 	if (ret == 0 && o.histfile) {
 		/* The last aalr run, in cyclictest's format. */
 		for (unsigned i = n; i-- > 0;)
