@@ -38,11 +38,19 @@ uint64_t _rt_sched_advance(struct rt_sched *s, int64_t end_ns);
 
 /* ---- histograms (rt_stats.c): one writer, lock-free readers ---- */
 
+/* Exact min, max and sum of a series. */
+struct rt_range {
+	_Atomic int64_t min_ns, max_ns, sum_ns;
+};
+
+void _rt_range_init(struct rt_range *r);                /* [init] */
+void _rt_range_record(struct rt_range *r, int64_t ns); /* [rt] */
+
 struct rt_hist {
 	uint32_t bins;
 	_Atomic uint64_t *counts;     /* bins entries */
 	_Atomic uint64_t overflow;
-	_Atomic int64_t min_ns, max_ns, sum_ns;
+	struct rt_range range;
 };
 
 int _rt_hist_init(struct rt_hist *h, uint32_t bins);   /* [init] allocates */

@@ -5,6 +5,25 @@
 
 #include "rt_internal.h"
 
+void _rt_range_init(struct rt_range *r)
+{
+	atomic_store_explicit(&r->min_ns, INT64_MAX, memory_order_relaxed);
+	atomic_store_explicit(&r->max_ns, INT64_MIN, memory_order_relaxed);
+	atomic_store_explicit(&r->sum_ns, 0, memory_order_relaxed);
+}
+
+void _rt_range_record(struct rt_range *r, int64_t ns)
+{
+	/* One writer: plain loads and stores of atomic words, no locked RMW. */
+	if (ns < atomic_load_explicit(&r->min_ns, memory_order_relaxed))
+		atomic_store_explicit(&r->min_ns, ns, memory_order_relaxed);
+	if (ns > atomic_load_explicit(&r->max_ns, memory_order_relaxed))
+		atomic_store_explicit(&r->max_ns, ns, memory_order_relaxed);
+	atomic_store_explicit(&r->sum_ns,
+			      atomic_load_explicit(&r->sum_ns, memory_order_relaxed) + ns,
+			      memory_order_relaxed);
+}
+
 int _rt_hist_init(struct rt_hist *h, uint32_t bins)
 {
 	memset(h, 0, sizeof(*h));
@@ -14,8 +33,7 @@ int _rt_hist_init(struct rt_hist *h, uint32_t bins)
 	if (!h->counts)
 		return -ENOMEM;
 	h->bins = bins;
-	atomic_store_explicit(&h->min_ns, INT64_MAX, memory_order_relaxed);
-	atomic_store_explicit(&h->max_ns, INT64_MIN, memory_order_relaxed);
+	_rt_range_init(&h->range);
 	return 0;
 }
 
@@ -35,13 +53,7 @@ void _rt_hist_record(struct rt_hist *h, int64_t ns)
 		_rt_add(&h->counts[us], 1);
 	else
 		_rt_add(&h->overflow, 1);
-	if (ns < atomic_load_explicit(&h->min_ns, memory_order_relaxed))
-		atomic_store_explicit(&h->min_ns, ns, memory_order_relaxed);
-	if (ns > atomic_load_explicit(&h->max_ns, memory_order_relaxed))
-		atomic_store_explicit(&h->max_ns, ns, memory_order_relaxed);
-	atomic_store_explicit(&h->sum_ns,
-			      atomic_load_explicit(&h->sum_ns, memory_order_relaxed) + ns,
-			      memory_order_relaxed);
+	_rt_range_record(&h->range, ns);
 }
 
 int _rt_hist_snapshot(const struct rt_hist *h, struct aalr_rt_hist_snap *snap)
@@ -65,9 +77,9 @@ int _rt_hist_snapshot(const struct rt_hist *h, struct aalr_rt_hist_snap *snap)
 	 * from the words copied, so they always agree with the bins. */
 	snap->overflow = beyond + atomic_load_explicit(&h->overflow, memory_order_relaxed);
 	snap->samples = in_bins + snap->overflow;
-	snap->min_ns = atomic_load_explicit(&h->min_ns, memory_order_relaxed);
-	snap->max_ns = atomic_load_explicit(&h->max_ns, memory_order_relaxed);
-	snap->sum_ns = atomic_load_explicit(&h->sum_ns, memory_order_relaxed);
+	snap->min_ns = atomic_load_explicit(&h->range.min_ns, memory_order_relaxed);
+	snap->max_ns = atomic_load_explicit(&h->range.max_ns, memory_order_relaxed);
+	snap->sum_ns = atomic_load_explicit(&h->range.sum_ns, memory_order_relaxed);
 	if (snap->samples == 0)
 		snap->min_ns = snap->max_ns = snap->sum_ns = 0;
 	return 0;

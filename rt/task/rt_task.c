@@ -25,7 +25,7 @@ struct aalr_rt_task {
 	struct rt_hist hist[2];
 	_Atomic uint64_t cycles, overruns, skipped, periods;
 	_Atomic uint32_t streak;
-	_Atomic int64_t period_min, period_max, period_sum;
+	struct rt_range period;
 };
 
 void aalr_rt_config_default(struct aalr_rt_config *cfg)
@@ -182,18 +182,6 @@ static size_t stack_left(void)
 	return (uintptr_t)&here - (uintptr_t)base - 32 * 1024;
 }
 
-static void record_period(struct aalr_rt_task *t, int64_t p)
-{
-	if (p < atomic_load_explicit(&t->period_min, memory_order_relaxed))
-		atomic_store_explicit(&t->period_min, p, memory_order_relaxed);
-	if (p > atomic_load_explicit(&t->period_max, memory_order_relaxed))
-		atomic_store_explicit(&t->period_max, p, memory_order_relaxed);
-	atomic_store_explicit(&t->period_sum,
-			      atomic_load_explicit(&t->period_sum, memory_order_relaxed) + p,
-			      memory_order_relaxed);
-	_rt_add(&t->periods, 1);
-}
-
 static void account_overrun(struct aalr_rt_task *t, uint64_t skipped)
 {
 	uint32_t streak = 0;
@@ -233,8 +221,10 @@ static void run_loop(struct aalr_rt_task *t)
 		end = _rt_os_now_ns();
 		_rt_hist_record(&t->hist[AALR_RT_HIST_WAKE], wake - release);
 		_rt_hist_record(&t->hist[AALR_RT_HIST_STEP], end - wake);
-		if (prev_wake)
-			record_period(t, wake - prev_wake);
+		if (prev_wake) {
+			_rt_range_record(&t->period, wake - prev_wake);
+			_rt_add(&t->periods, 1);
+		}
 		prev_wake = wake;
 		_rt_add(&t->cycles, 1);
 		account_overrun(t, _rt_sched_advance(&s, end));
@@ -379,8 +369,7 @@ int aalr_rt_task_start(struct aalr_rt_task **out, const struct aalr_rt_config *c
 	t->rep = rep;
 	t->dma_fd = -1;
 	memset(rep, 0, sizeof(*rep));
-	atomic_init(&t->period_min, INT64_MAX);
-	atomic_init(&t->period_max, INT64_MIN);
+	_rt_range_init(&t->period);
 	sem_init(&t->started, 0, 0);
 	sem_init(&t->go, 0, 0);
 	_rt_sysinfo_fill(rep, cfg->cpu_mask);
@@ -434,9 +423,9 @@ void aalr_rt_task_counts(const struct aalr_rt_task *t, struct aalr_rt_counts *c)
 	c->skipped = atomic_load_explicit(&t->skipped, memory_order_relaxed);
 	c->overrun_streak = atomic_load_explicit(&t->streak, memory_order_relaxed);
 	c->periods = atomic_load_explicit(&t->periods, memory_order_relaxed);
-	c->period_min_ns = atomic_load_explicit(&t->period_min, memory_order_relaxed);
-	c->period_max_ns = atomic_load_explicit(&t->period_max, memory_order_relaxed);
-	c->period_sum_ns = atomic_load_explicit(&t->period_sum, memory_order_relaxed);
+	c->period_min_ns = atomic_load_explicit(&t->period.min_ns, memory_order_relaxed);
+	c->period_max_ns = atomic_load_explicit(&t->period.max_ns, memory_order_relaxed);
+	c->period_sum_ns = atomic_load_explicit(&t->period.sum_ns, memory_order_relaxed);
 	if (c->periods == 0)
 		c->period_min_ns = c->period_max_ns = 0;
 }
