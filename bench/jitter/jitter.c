@@ -261,6 +261,7 @@ static void print_run(const struct jitter_run *r, const struct aalr_rt_report *r
 	if (r->step.samples && rep->degraded)
 		printf("  DEGRADED");
 	printf("\n");
+	fflush(stdout); /* a run line as soon as the run ends, also into a pipe */
 }
 
 static void print_context(const struct aalr_rt_report *rep, const struct jitter_opts *o)
@@ -279,6 +280,7 @@ static void print_context(const struct aalr_rt_report *rep, const struct jitter_
 	       rep->degraded ? "; DEGRADED: " : "", rep->degraded ? rep->degraded_reason : "");
 	printf("latency = wake - absolute release, us (1 us bins as cyclictest); on a VM the ms tail is "
 	       "steal, shown per run\n\n");
+	fflush(stdout);
 }
 
 static void json_run(FILE *f, const struct jitter_run *r, bool last)
