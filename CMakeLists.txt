@@ -33,6 +33,7 @@ find_package(Threads REQUIRED)
 include(CTest)
 
 add_subdirectory(shm)
+add_subdirectory(drivers)
 add_subdirectory(rt)
 add_subdirectory(bench)
 

@@ -17,5 +17,6 @@ function(aalr_add_test name)
 endfunction()
 
 add_subdirectory(shm)
+add_subdirectory(drivers)
 add_subdirectory(rt)
 add_subdirectory(bench)

@@ -1,0 +1,4 @@
+# drivers: what talks to hardware. dxl/ is DYNAMIXEL Protocol 2.0 (the codec
+# now; the link, bus and control table join it).
+add_library(dxl STATIC dxl/dxl_packet.c)
+target_include_directories(dxl PUBLIC dxl)

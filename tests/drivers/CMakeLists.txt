@@ -1,0 +1,1 @@
+aalr_add_test(test_dxl_packet SOURCES dxl/test_dxl_packet.c LIBS dxl LABELS "unit")
