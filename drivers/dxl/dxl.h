@@ -196,4 +196,55 @@ static inline void dxl_put_u32(uint8_t *p, uint32_t v)
 	p[3] = (uint8_t)(v >> 24);
 }
 
+/* ---- the XW540-T140 control table, as data (dxl_table.c) ----
+ * One source for the servo loop, the tools and the emulator. Units are those
+ * of the default (velocity-based) profile; in time-based profile mode the
+ * Profile Velocity and Profile Acceleration registers count milliseconds. */
+
+#define DXL_XW540_T140_MODEL 1180u
+
+enum dxl_access {
+	DXL_ACCESS_R = 1,
+	DXL_ACCESS_RW = 3,
+};
+
+struct dxl_item {
+	const char *key;     /* CLI name: "present_position" */
+	const char *name;    /* e-Manual name: "Present Position" */
+	uint16_t addr;
+	uint8_t size;        /* bytes: 1, 2 or 4 */
+	bool is_signed;
+	uint8_t access;      /* enum dxl_access */
+	bool has_range;      /* min/max below apply to writes */
+	int32_t min, max;    /* raw */
+	int32_t init;        /* factory value (0 where the e-Manual gives none) */
+	double si_per_lsb;   /* SI value of one raw unit (0: no unit) */
+	const char *si_unit; /* "rad", "rad/s", "rad/s^2", "A", "V", "degC", "s", "" */
+};
+
+/* EEPROM items (below this address) are writable only with torque off. */
+#define DXL_EEPROM_END 64u
+
+/* Every item, sorted by address; @n receives the count. */
+const struct dxl_item *dxl_table(size_t *n);
+
+/* The item called @key ("goal_position") or @name ("Goal Position"), or NULL. */
+const struct dxl_item *dxl_table_find(const char *key_or_name);
+
+/* The item starting at @addr, or NULL (gaps and mid-item addresses). */
+const struct dxl_item *dxl_table_at(uint16_t addr);
+
+/* Raw value of @it from its little-endian bytes at @p, sign-extended. */
+int32_t dxl_item_decode(const struct dxl_item *it, const uint8_t *p);
+
+/* Write raw @v as @it's bytes at @p (truncated to the item's size). */
+void dxl_item_encode(const struct dxl_item *it, int32_t v, uint8_t *p);
+
+/* Raw to SI (raw when the item has no unit). */
+double dxl_item_to_si(const struct dxl_item *it, int32_t raw);
+
+/* SI to raw, rounded to nearest; -ERANGE when outside the item's range or
+ * the raw type, -EINVAL when the item has no unit. */
+int dxl_item_from_si(const struct dxl_item *it, double si, int32_t *raw);
+
 #endif /* DXL_H */

@@ -1,1 +1,2 @@
 aalr_add_test(test_dxl_packet SOURCES dxl/test_dxl_packet.c LIBS dxl LABELS "unit")
+aalr_add_test(test_dxl_table SOURCES dxl/test_dxl_table.c LIBS dxl m LABELS "unit")

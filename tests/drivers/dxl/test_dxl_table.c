@@ -1,0 +1,133 @@
+/* SPDX-License-Identifier: MIT */
+/* The XW540-T140 control table as data: layout, lookups, codecs, units. */
+#include <errno.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "dxl.h"
+
+static void items_are_sorted_disjoint_and_well_formed(void **state)
+{
+	size_t n;
+	const struct dxl_item *t = dxl_table(&n);
+
+	(void)state;
+	assert_true(n >= 50);
+	for (size_t i = 0; i < n; i++) {
+		assert_true(t[i].size == 1 || t[i].size == 2 || t[i].size == 4);
+		assert_true(t[i].access == DXL_ACCESS_R || t[i].access == DXL_ACCESS_RW);
+		assert_true(!t[i].has_range || t[i].min <= t[i].max);
+		assert_true(!t[i].has_range || (t[i].init >= t[i].min && t[i].init <= t[i].max));
+		if (i)
+			assert_true(t[i - 1].addr + t[i - 1].size <= t[i].addr);
+		assert_ptr_equal(dxl_table_find(t[i].key), &t[i]);
+		assert_ptr_equal(dxl_table_find(t[i].name), &t[i]);
+		assert_ptr_equal(dxl_table_at(t[i].addr), &t[i]);
+	}
+}
+
+static void the_items_the_servo_loop_uses_are_where_the_emanual_says(void **state)
+{
+	const struct dxl_item *it;
+
+	(void)state;
+	it = dxl_table_find("model_number");
+	assert_int_equal(it->addr, 0);
+	assert_int_equal(it->init, DXL_XW540_T140_MODEL);
+	it = dxl_table_find("Torque Enable");
+	assert_int_equal(it->addr, 64);
+	assert_int_equal(it->size, 1);
+	it = dxl_table_find("goal_position");
+	assert_int_equal(it->addr, 116);
+	assert_int_equal(it->size, 4);
+	assert_true(it->is_signed);
+	assert_int_equal(dxl_table_find("present_current")->addr, 126);
+	assert_int_equal(dxl_table_find("present_velocity")->addr, 128);
+	assert_int_equal(dxl_table_find("present_position")->addr, 132);
+	assert_int_equal(dxl_table_find("hardware_error_status")->addr, 70);
+	assert_int_equal(dxl_table_find("return_delay_time")->init, 250);
+	assert_int_equal(dxl_table_find("baud_rate")->init, 1);
+	assert_int_equal(dxl_table_find("present_temperature")->addr, 146);
+}
+
+static void gaps_and_unknown_names_are_not_items(void **state)
+{
+	(void)state;
+	assert_null(dxl_table_at(65)); /* the XW540 has no LED */
+	assert_null(dxl_table_at(133)); /* inside Present Position */
+	assert_null(dxl_table_at(14));
+	assert_null(dxl_table_find("led"));
+	assert_null(dxl_table_find(NULL));
+}
+
+static void eeprom_is_exactly_the_items_below_64(void **state)
+{
+	size_t n;
+	const struct dxl_item *t = dxl_table(&n);
+
+	(void)state;
+	assert_true(dxl_table_find("max_position_limit")->addr < DXL_EEPROM_END);
+	assert_true(dxl_table_find("torque_enable")->addr >= DXL_EEPROM_END);
+	for (size_t i = 0; i < n; i++)
+		if (t[i].addr < DXL_EEPROM_END)
+			assert_true(t[i].addr + t[i].size <= DXL_EEPROM_END);
+}
+
+static void values_decode_with_their_sign(void **state)
+{
+	const struct dxl_item *pos = dxl_table_find("present_position");
+	const struct dxl_item *cur = dxl_table_find("present_current");
+	const struct dxl_item *volt = dxl_table_find("present_input_voltage");
+	uint8_t b[4];
+
+	(void)state;
+	dxl_item_encode(pos, -5, b);
+	assert_int_equal(dxl_get_u32(b), 0xFFFFFFFBu);
+	assert_int_equal(dxl_item_decode(pos, b), -5);
+	dxl_item_encode(cur, -1, b);
+	assert_int_equal(b[0], 0xFF);
+	assert_int_equal(b[1], 0xFF);
+	assert_int_equal(dxl_item_decode(cur, b), -1);
+	dxl_item_encode(volt, 0xFFFF, b);
+	assert_int_equal(dxl_item_decode(volt, b), 65535);
+}
+
+static void units_convert_both_ways(void **state)
+{
+	const struct dxl_item *pos = dxl_table_find("goal_position");
+	const struct dxl_item *cur = dxl_table_find("present_current");
+	const struct dxl_item *vel = dxl_table_find("present_velocity");
+	const struct dxl_item *id = dxl_table_find("id");
+	int32_t raw;
+
+	(void)state;
+	assert_true(fabs(dxl_item_to_si(pos, 2048) - M_PI) < 1e-12);
+	assert_true(fabs(dxl_item_to_si(cur, -1) + 0.00269) < 1e-12);
+	/* 304 x 0.229 rpm = 69.6 rpm */
+	assert_true(fabs(dxl_item_to_si(vel, 304) - 69.616 * 2 * M_PI / 60) < 1e-9);
+	assert_int_equal(dxl_item_from_si(pos, M_PI / 2, &raw), 0);
+	assert_int_equal(raw, 1024);
+	assert_int_equal(dxl_item_from_si(pos, 1e6, &raw), -ERANGE);
+	assert_int_equal(dxl_item_from_si(id, 3, &raw), -EINVAL);
+	assert_true(dxl_item_to_si(id, 3) == 3);
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(items_are_sorted_disjoint_and_well_formed),
+		cmocka_unit_test(the_items_the_servo_loop_uses_are_where_the_emanual_says),
+		cmocka_unit_test(gaps_and_unknown_names_are_not_items),
+		cmocka_unit_test(eeprom_is_exactly_the_items_below_64),
+		cmocka_unit_test(values_decode_with_their_sign),
+		cmocka_unit_test(units_convert_both_ways),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
