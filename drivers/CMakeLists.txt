@@ -1,5 +1,7 @@
 # drivers: what talks to hardware. dxl/ is DYNAMIXEL Protocol 2.0 (the codec
 # now; the link, bus and control table join it).
-add_library(dxl STATIC dxl/dxl_packet.c dxl/dxl_table.c)
+pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
+
+add_library(dxl STATIC dxl/dxl_packet.c dxl/dxl_table.c dxl/dxl_link.c dxl/dxl_baud.c)
 target_include_directories(dxl PUBLIC dxl)
-target_link_libraries(dxl PRIVATE m)
+target_link_libraries(dxl PRIVATE PkgConfig::SERIALPORT m)

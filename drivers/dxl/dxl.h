@@ -247,4 +247,69 @@ double dxl_item_to_si(const struct dxl_item *it, int32_t raw);
  * the raw type, -EINVAL when the item has no unit. */
 int dxl_item_from_si(const struct dxl_item *it, double si, int32_t *raw);
 
+/* ---- the serial link (dxl_link.c): a U2D2 through libserialport, or a
+ * pseudo-terminal through termios (libserialport cannot open ptys: it needs
+ * a sysfs entry and modem-line ioctls). Setup is [init]; the RT path then
+ * does its own ppoll/read/write on the descriptor with deadlines. ---- */
+
+#define DXL_U2D2_VID 0x0403u
+#define DXL_U2D2_PID 0x6014u
+
+struct dxl_port_desc {
+	char name[64];        /* /dev/ttyUSB0 */
+	char description[96]; /* USB product string, or the port's description */
+	uint16_t vid, pid;    /* 0 when not USB */
+	char serial[64];      /* USB serial number, "" when unknown */
+};
+
+/* Serial ports the system has (libserialport). Returns how many were
+ * written to @ports (at most @max) or -errno. [init] */
+int dxl_link_list(struct dxl_port_desc *ports, size_t max);
+
+struct dxl_link_config {
+	const char *path;       /* device, /dev/serial/by-id/... or a pty; NULL: find by USB id */
+	uint16_t vid, pid;      /* path NULL: the adapter to look for (0, 0: the U2D2) */
+	const char *serial;     /* path NULL: its USB serial number; NULL: any */
+	uint32_t baud;          /* 9600 .. 4500000 */
+	bool set_latency_timer; /* write 1 ms when the FTDI latency timer is above it */
+};
+
+struct dxl_link_info {
+	char path[128];          /* the device opened (symlinks resolved) */
+	bool pty;                /* opened with termios as a pseudo-terminal */
+	char description[96];
+	int latency_timer_ms;    /* the FTDI latency timer, -1 when the port has none */
+	char warning[320];       /* "" or one line to show the operator */
+};
+
+struct dxl_link;
+
+/*
+ * Open the port of @cfg, raw 8N1 at @cfg->baud, non-blocking, input
+ * flushed; report in @info (may be NULL). On success *@out is set; free
+ * with dxl_link_close(). Returns 0 or -EINVAL (baud, arguments), -ENOENT
+ * (no such path), -ENODEV (no adapter with that USB id/serial), -EACCES,
+ * -EBUSY or another -errno; @err holds a one-line reason.
+ */
+int dxl_link_open(struct dxl_link **out, const struct dxl_link_config *cfg,
+		  struct dxl_link_info *info, char *err, size_t errlen);
+
+/* Close; accepts NULL. [init] */
+void dxl_link_close(struct dxl_link *l);
+
+uint32_t dxl_link_baud(const struct dxl_link *l);     /* [any] */
+/* Time of one byte on the wire (10 bits) in ns. [any] */
+int64_t dxl_link_byte_ns(const struct dxl_link *l);
+
+/* Write all @n bytes by @deadline_ns (CLOCK_MONOTONIC). 0, -ETIMEDOUT or
+ * -errno. [rt] */
+int dxl_link_write(struct dxl_link *l, const uint8_t *buf, size_t n, int64_t deadline_ns);
+
+/* Read what is there, waiting until at least one byte arrives or
+ * @deadline_ns passes. Returns bytes read (> 0), -ETIMEDOUT or -errno. [rt] */
+int dxl_link_read(struct dxl_link *l, uint8_t *buf, size_t cap, int64_t deadline_ns);
+
+/* Drop input not read yet (late bytes of a timed-out reply). 0 or -errno. [rt] */
+int dxl_link_discard_input(struct dxl_link *l);
+
 #endif /* DXL_H */
