@@ -34,6 +34,7 @@ include(CTest)
 
 add_subdirectory(shm)
 add_subdirectory(drivers)
+add_subdirectory(models)
 add_subdirectory(rt)
 add_subdirectory(bench)
 

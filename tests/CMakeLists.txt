@@ -18,5 +18,6 @@ endfunction()
 
 add_subdirectory(shm)
 add_subdirectory(drivers)
+add_subdirectory(models)
 add_subdirectory(rt)
 add_subdirectory(bench)

@@ -1,0 +1,5 @@
+# models: plant models and the servo emulator. dxl_emu/ speaks DYNAMIXEL
+# Protocol 2.0 through drivers/dxl's codec.
+add_library(dxl_emu STATIC dxl_emu/dxl_emu.c dxl_emu/dxl_emu_motion.c)
+target_include_directories(dxl_emu PUBLIC dxl_emu)
+target_link_libraries(dxl_emu PUBLIC dxl PRIVATE m)

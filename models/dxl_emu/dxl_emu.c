@@ -1,0 +1,602 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The protocol side of the XW540-T140 emulator: control table memory, the
+ * access rules, every instruction, status packets, fault injection.
+ * The motion model is in dxl_emu_motion.c.
+ */
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dxl.h"
+#include "dxl_emu.h"
+#include "dxl_emu_internal.h"
+
+#define OUT_BYTES 16384u
+#define MAX_REPLIES 128u
+
+struct dxl_emu {
+	struct emu_servo servo[DXL_EMU_MAX_SERVOS];
+	size_t n;
+	struct dxl_parser parser;
+	uint8_t out[OUT_BYTES];
+	size_t out_len;
+	struct dxl_emu_reply reply[MAX_REPLIES];
+	size_t nreply;
+	int64_t delay_ns;        /* accumulated return delay within one instruction */
+	struct dxl_emu_faults faults;
+	uint64_t packets_in, replies_out;
+};
+
+/* ---- control table memory ---- */
+
+static void factory_defaults(struct emu_servo *s, bool keep_id, bool keep_baud)
+{
+	uint8_t id = s->mem[7], baud = s->mem[8];
+	size_t n;
+	const struct dxl_item *t = dxl_table(&n);
+
+	memset(s->mem, 0, sizeof(s->mem));
+	for (size_t i = 0; i < n; i++)
+		dxl_item_encode(&t[i], t[i].init, s->mem + t[i].addr);
+	s->mem[6] = 46;            /* firmware version */
+	dxl_put_u16(s->mem + 144, 120); /* 12.0 V */
+	s->mem[146] = 30;          /* deg C */
+	if (keep_id)
+		s->mem[7] = id;
+	if (keep_baud)
+		s->mem[8] = baud;
+}
+
+/* RAM (64 and up) back to its defaults, as after power-up or reboot. */
+static void ram_defaults(struct emu_servo *s)
+{
+	uint8_t eeprom[DXL_EEPROM_END];
+
+	memcpy(eeprom, s->mem, sizeof(eeprom));
+	factory_defaults(s, false, false);
+	memcpy(s->mem, eeprom, sizeof(eeprom));
+	_emu_motion_reset(s);
+}
+
+int32_t _emu_get(const struct emu_servo *s, uint16_t addr)
+{
+	return dxl_item_decode(dxl_table_at(addr), s->mem + addr);
+}
+
+void _emu_set(struct emu_servo *s, uint16_t addr, int32_t v)
+{
+	dxl_item_encode(dxl_table_at(addr), v, s->mem + addr);
+}
+
+int dxl_emu_new(struct dxl_emu **out, const uint8_t *ids, size_t n)
+{
+	struct dxl_emu *e;
+
+	if (!out || !ids || n == 0 || n > DXL_EMU_MAX_SERVOS)
+		return -EINVAL;
+	for (size_t i = 0; i < n; i++) {
+		if (ids[i] > DXL_MAX_ID)
+			return -EINVAL;
+		for (size_t j = 0; j < i; j++)
+			if (ids[j] == ids[i])
+				return -EINVAL;
+	}
+	e = calloc(1, sizeof(*e));
+	if (!e)
+		return -ENOMEM;
+	for (size_t i = 0; i < n; i++) {
+		factory_defaults(&e->servo[i], false, false);
+		e->servo[i].mem[7] = ids[i];
+		_emu_motion_reset(&e->servo[i]);
+	}
+	e->n = n;
+	dxl_parser_reset(&e->parser);
+	*out = e;
+	return 0;
+}
+
+void dxl_emu_free(struct dxl_emu *e)
+{
+	free(e);
+}
+
+static struct emu_servo *by_id(struct dxl_emu *e, uint8_t id)
+{
+	for (size_t i = 0; i < e->n; i++)
+		if (e->servo[i].mem[7] == id)
+			return &e->servo[i];
+	return NULL;
+}
+
+/* ---- replies ---- */
+
+static void queue(struct dxl_emu *e, const uint8_t *frame, size_t len, int64_t delay)
+{
+	uint32_t piece = e->faults.split_reply_bytes ? e->faults.split_reply_bytes : (uint32_t)len;
+
+	for (size_t off = 0; off < len && e->nreply < MAX_REPLIES; off += piece) {
+		size_t k = len - off < piece ? len - off : piece;
+
+		e->reply[e->nreply++] = (struct dxl_emu_reply){frame + off, k, delay};
+	}
+}
+
+/* A status packet from @s with @err and @data, subject to the faults. */
+static void reply(struct dxl_emu *e, struct emu_servo *s, uint8_t err, const uint8_t *data,
+		  size_t len)
+{
+	uint8_t params[1 + DXL_EMU_TABLE_BYTES];
+	int n;
+
+	e->replies_out++;
+	e->delay_ns += (int64_t)s->mem[9] * 2000 + (int64_t)e->faults.extra_delay_us * 1000;
+	if (e->faults.drop_every && e->replies_out % e->faults.drop_every == 0)
+		return;
+	params[0] = err | (s->mem[70] ? DXL_ERR_ALERT : 0);
+	memcpy(params + 1, data, len);
+	n = dxl_build(e->out + e->out_len, OUT_BYTES - e->out_len, s->mem[7], DXL_INST_STATUS,
+		      params, len + 1);
+	if (n < 0)
+		return;
+	if (e->faults.corrupt_crc_every && e->replies_out % e->faults.corrupt_crc_every == 0)
+		e->out[e->out_len + (size_t)n - 1] ^= 0x01;
+	queue(e, e->out + e->out_len, (size_t)n, e->delay_ns);
+	e->out_len += (size_t)n;
+}
+
+const struct dxl_emu_reply *dxl_emu_reply(const struct dxl_emu *e, size_t i)
+{
+	return i < e->nreply ? &e->reply[i] : NULL;
+}
+
+size_t dxl_emu_replies(const struct dxl_emu *e)
+{
+	return e->nreply;
+}
+
+void dxl_emu_clear_replies(struct dxl_emu *e)
+{
+	e->nreply = 0;
+	e->out_len = 0;
+}
+
+/* ---- access rules ---- */
+
+/* Every byte of [addr, addr+len) inside a defined item: 0 or Access Error. */
+static uint8_t check_read(uint16_t addr, uint16_t len)
+{
+	size_t n;
+	const struct dxl_item *t = dxl_table(&n);
+
+	for (uint32_t a = addr; a < (uint32_t)addr + len; a++) {
+		bool inside = false;
+
+		for (size_t i = 0; i < n && !inside; i++)
+			inside = a >= t[i].addr && a < (uint32_t)t[i].addr + t[i].size;
+		if (!inside)
+			return DXL_ERR_ACCESS;
+	}
+	return 0;
+}
+
+/* Limits that depend on other items (Data Limit Error). */
+static bool within_limits(const struct emu_servo *s, const struct dxl_item *it, int32_t v)
+{
+	int32_t vel_lim = _emu_get(s, 44), cur_lim = _emu_get(s, 38), pwm_lim = _emu_get(s, 36);
+
+	switch (it->addr) {
+	case 116: /* Goal Position: within the position limits in position mode */
+		return s->mem[11] != 3 || (v >= _emu_get(s, 52) && v <= _emu_get(s, 48));
+	case 104:
+		return v >= -vel_lim && v <= vel_lim;
+	case 102:
+		return v >= -cur_lim && v <= cur_lim;
+	case 100:
+		return v >= -pwm_lim && v <= pwm_lim;
+	default:
+		return true;
+	}
+}
+
+/* A write of @data to [addr, addr+len) as the servo would judge it:
+ * whole items only, writable, EEPROM unlocked, in range, within limits. */
+static uint8_t check_write(const struct emu_servo *s, uint16_t addr, const uint8_t *data,
+			   uint16_t len)
+{
+	uint32_t a = addr, end = (uint32_t)addr + len;
+
+	while (a < end) {
+		const struct dxl_item *it = dxl_table_at((uint16_t)a);
+		int32_t v;
+
+		/* Undefined address: Access Error; inside an item: Data Length. */
+		if (!it)
+			return check_read((uint16_t)a, 1) ? DXL_ERR_ACCESS : DXL_ERR_DATA_LENGTH;
+		if (it->access != DXL_ACCESS_RW)
+			return DXL_ERR_ACCESS;
+		if (a + it->size > end)
+			return DXL_ERR_DATA_LENGTH;
+		if (it->addr < DXL_EEPROM_END && s->mem[64])
+			return DXL_ERR_ACCESS;
+		v = dxl_item_decode(it, data + (a - addr));
+		if (it->has_range && (v < it->min || v > it->max))
+			return DXL_ERR_DATA_RANGE;
+		if (!within_limits(s, it, v))
+			return DXL_ERR_DATA_LIMIT;
+		a += it->size;
+	}
+	return 0;
+}
+
+static void apply_write(struct emu_servo *s, uint16_t addr, const uint8_t *data, uint16_t len)
+{
+	bool goal = addr <= 116 && addr + len > 116;
+	bool mode = addr <= 11 && addr + len > 11 && data[11 - addr] != s->mem[11];
+
+	memcpy(s->mem + addr, data, len);
+	if (mode) {
+		/* A new operating mode clears the profile and goal PWM/current. */
+		_emu_set(s, 108, 0);
+		_emu_set(s, 112, 0);
+		_emu_set(s, 100, _emu_get(s, 36));
+		_emu_set(s, 102, _emu_get(s, 38));
+	}
+	if (goal || (addr <= 64 && addr + len > 64))
+		_emu_motion_new_goal(s);
+}
+
+/* ---- instructions ---- */
+
+static bool may_reply(const struct emu_servo *s, uint8_t inst, uint8_t id)
+{
+	uint8_t srl = s->mem[68];
+	bool read = inst == DXL_INST_READ || inst == DXL_INST_SYNC_READ ||
+		    inst == DXL_INST_BULK_READ || inst == DXL_INST_FAST_SYNC_READ ||
+		    inst == DXL_INST_FAST_BULK_READ;
+
+	if (inst == DXL_INST_PING)
+		return true;
+	if (id == DXL_BROADCAST_ID && !read)
+		return false;
+	return read ? srl >= 1 : srl >= 2;
+}
+
+static void do_read(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint16_t addr,
+		    uint16_t len, uint8_t inst)
+{
+	uint8_t err = check_read(addr, len);
+
+	if (!may_reply(s, inst, id))
+		return;
+	reply(e, s, err, err ? NULL : s->mem + addr, err ? 0 : len);
+}
+
+static void do_write(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint8_t inst,
+		     const uint8_t *p, size_t n)
+{
+	uint16_t addr, len;
+	uint8_t err;
+	uint8_t old_id = s->mem[7];
+	/* Judged under the rules in force when it arrived (a write of Status
+	 * Return Level is still acknowledged at the old level). */
+	bool answer = may_reply(s, inst, id);
+
+	if (n < 3) {
+		if (may_reply(s, inst, id))
+			reply(e, s, DXL_ERR_DATA_LENGTH, NULL, 0);
+		return;
+	}
+	addr = dxl_get_u16(p);
+	len = (uint16_t)(n - 2);
+	err = (uint32_t)addr + len > DXL_EMU_TABLE_BYTES ? DXL_ERR_ACCESS
+							 : check_write(s, addr, p + 2, len);
+	if (!err && inst == DXL_INST_REG_WRITE) {
+		memcpy(s->pending, p + 2, len);
+		s->pend_addr = addr;
+		s->pend_len = len;
+		s->mem[69] = 1;
+	} else if (!err) {
+		/* Reply from the old ID first; a new ID takes effect after. */
+		s->mem[7] = old_id;
+		apply_write(s, addr, p + 2, len);
+	}
+	if (answer) {
+		uint8_t new_id = s->mem[7];
+
+		s->mem[7] = old_id;
+		reply(e, s, err, NULL, 0);
+		s->mem[7] = new_id;
+	}
+}
+
+static void do_action(struct dxl_emu *e, struct emu_servo *s, uint8_t id)
+{
+	uint8_t err = 0;
+
+	if (!s->mem[69])
+		err = DXL_ERR_INSTRUCTION;
+	else
+		apply_write(s, s->pend_addr, s->pending, s->pend_len);
+	s->mem[69] = 0;
+	if (may_reply(s, DXL_INST_ACTION, id))
+		reply(e, s, err, NULL, 0);
+}
+
+static void do_other(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint8_t inst,
+		     const uint8_t *p, size_t n)
+{
+	static const uint8_t clear_key[5] = {0x01, 0x44, 0x58, 0x4C, 0x22};
+	uint8_t err = 0;
+
+	switch (inst) {
+	case DXL_INST_PING: {
+		uint8_t d[3] = {s->mem[0], s->mem[1], s->mem[6]};
+
+		reply(e, s, 0, d, 3);
+		return;
+	}
+	case DXL_INST_REBOOT:
+		if (may_reply(s, inst, id))
+			reply(e, s, 0, NULL, 0);
+		ram_defaults(s);
+		return;
+	case DXL_INST_CLEAR:
+		if (n != 5 || memcmp(p, clear_key, 5) != 0)
+			err = DXL_ERR_DATA_RANGE;
+		else if (_emu_motion_moving(s))
+			err = DXL_ERR_RESULT_FAIL;
+		else
+			_emu_motion_clear_turns(s);
+		break;
+	case DXL_INST_FACTORY_RESET:
+		if (n != 1 || (p[0] != 0xFF && p[0] != 0x01 && p[0] != 0x02))
+			err = DXL_ERR_DATA_RANGE;
+		else if (s->mem[64])
+			err = DXL_ERR_ACCESS;
+		break;
+	default:
+		err = DXL_ERR_INSTRUCTION;
+	}
+	if (may_reply(s, inst, id))
+		reply(e, s, err, NULL, 0);
+	if (inst == DXL_INST_FACTORY_RESET && !err) {
+		factory_defaults(s, p[0] != 0xFF, p[0] == 0x02);
+		_emu_motion_reset(s);
+	}
+}
+
+/* Sync/bulk read and write, and their fast replies. */
+static void do_group(struct dxl_emu *e, uint8_t inst, const uint8_t *p, size_t n)
+{
+	bool fast = inst == DXL_INST_FAST_SYNC_READ || inst == DXL_INST_FAST_BULK_READ;
+	bool sync = inst == DXL_INST_SYNC_READ || inst == DXL_INST_SYNC_WRITE ||
+		    inst == DXL_INST_FAST_SYNC_READ;
+	uint8_t block[DXL_MAX_PARAMS];
+	size_t crc_at[DXL_EMU_MAX_SERVOS], blocks = 0;
+	size_t w = 0, step, first = sync ? 4 : 0;
+	uint16_t addr = 0, len = 0;
+	int64_t delay = 0;
+
+	if (sync) {
+		if (n < 4)
+			return;
+		addr = dxl_get_u16(p);
+		len = dxl_get_u16(p + 2);
+	}
+	for (size_t off = first; off < n; off += step) {
+		const uint8_t *q = p + off;
+		struct emu_servo *s = by_id(e, q[0]);
+
+		if (inst == DXL_INST_SYNC_WRITE) {
+			step = 1u + len;
+		} else if (sync) {
+			step = 1;
+		} else {
+			if (off + 5 > n)
+				return;
+			addr = dxl_get_u16(q + 1);
+			len = dxl_get_u16(q + 3);
+			step = inst == DXL_INST_BULK_WRITE ? 5u + len : 5u;
+		}
+		if (off + step > n || !s)
+			continue;
+		if (inst == DXL_INST_SYNC_WRITE || inst == DXL_INST_BULK_WRITE) {
+			const uint8_t *d = q + (sync ? 1 : 5);
+
+			if (!check_write(s, addr, d, len))
+				apply_write(s, addr, d, len);
+		} else if (!fast) {
+			do_read(e, s, DXL_BROADCAST_ID, addr, len, inst);
+		} else if (check_read(addr, len) == 0 && w + 4 + len <= sizeof(block)) {
+			/* Fast reply block: err, id, data, crc (filled below). */
+			block[w++] = s->mem[70] ? DXL_ERR_ALERT : 0;
+			block[w++] = s->mem[7];
+			memcpy(block + w, s->mem + addr, len);
+			w += len;
+			crc_at[blocks++] = w;
+			w += 2;
+			delay += (int64_t)s->mem[9] * 2000;
+		}
+	}
+	if (fast && w >= 4) {
+		/* One frame from 0xFE; the last block's CRC is the frame's. Each
+		 * inner CRC is the running CRC of the frame so far. */
+		uint8_t *f = e->out + e->out_len;
+		size_t flen = 7 + 1 + (w - 2) + 2;
+		uint16_t crc;
+
+		if (e->out_len + flen > OUT_BYTES)
+			return;
+		f[0] = 0xFF;
+		f[1] = 0xFF;
+		f[2] = 0xFD;
+		f[3] = 0x00;
+		f[4] = DXL_BROADCAST_ID;
+		dxl_put_u16(f + 5, (uint16_t)(flen - 7));
+		f[7] = DXL_INST_STATUS;
+		memcpy(f + 8, block, w - 2);
+		for (size_t k = 0; k + 1 < blocks; k++)
+			dxl_put_u16(f + 8 + crc_at[k], dxl_crc16(0, f, 8 + crc_at[k]));
+		crc = dxl_crc16(0, f, flen - 2);
+		dxl_put_u16(f + flen - 2, crc);
+		e->replies_out++;
+		e->delay_ns += delay;
+		queue(e, f, flen, e->delay_ns);
+		e->out_len += flen;
+	}
+}
+
+static void execute(struct dxl_emu *e, const struct dxl_frame *f)
+{
+	bool group = f->inst == DXL_INST_SYNC_READ || f->inst == DXL_INST_SYNC_WRITE ||
+		     f->inst == DXL_INST_FAST_SYNC_READ || f->inst == DXL_INST_BULK_READ ||
+		     f->inst == DXL_INST_BULK_WRITE || f->inst == DXL_INST_FAST_BULK_READ;
+
+	if (f->inst == DXL_INST_STATUS)
+		return; /* another device's reply, or our own echo */
+	e->packets_in++;
+	if (e->faults.silent_after && e->packets_in > e->faults.silent_after)
+		return;
+	e->delay_ns = 0;
+	if (group) {
+		if (f->id == DXL_BROADCAST_ID)
+			do_group(e, f->inst, f->params, f->nparams);
+		return;
+	}
+	for (size_t i = 0; i < e->n; i++) {
+		struct emu_servo *s = &e->servo[i];
+
+		if (f->id != DXL_BROADCAST_ID && f->id != s->mem[7])
+			continue;
+		switch (f->inst) {
+		case DXL_INST_READ:
+			if (f->nparams == 4)
+				do_read(e, s, f->id, dxl_get_u16(f->params),
+					dxl_get_u16(f->params + 2), f->inst);
+			else if (may_reply(s, f->inst, f->id))
+				reply(e, s, DXL_ERR_DATA_LENGTH, NULL, 0);
+			break;
+		case DXL_INST_WRITE:
+		case DXL_INST_REG_WRITE:
+			do_write(e, s, f->id, f->inst, f->params, f->nparams);
+			break;
+		case DXL_INST_ACTION:
+			do_action(e, s, f->id);
+			break;
+		default:
+			do_other(e, s, f->id, f->inst, f->params, f->nparams);
+		}
+		if (f->id != DXL_BROADCAST_ID)
+			break;
+	}
+}
+
+int dxl_emu_receive(struct dxl_emu *e, const uint8_t *in, size_t n)
+{
+	size_t before = e->nreply;
+
+	for (;;) {
+		struct dxl_frame f;
+		bool got;
+		size_t used = dxl_parser_feed(&e->parser, in, n, &f, &got);
+
+		in += used;
+		n -= used;
+		if (got)
+			execute(e, &f);
+		if (!got && n == 0)
+			break;
+	}
+	return (int)(e->nreply - before);
+}
+
+void dxl_emu_set_faults(struct dxl_emu *e, const struct dxl_emu_faults *f)
+{
+	e->faults = *f;
+}
+
+int dxl_emu_raise_hw_error(struct dxl_emu *e, uint8_t id, uint8_t bits)
+{
+	struct emu_servo *s = by_id(e, id);
+
+	if (!s)
+		return -ENOENT;
+	s->mem[70] |= bits;
+	if (s->mem[70] & s->mem[63])
+		s->mem[64] = 0; /* shutdown: torque off until reboot */
+	return 0;
+}
+
+int dxl_emu_set_load(struct dxl_emu *e, uint8_t id, double torque_nm)
+{
+	struct emu_servo *s = by_id(e, id);
+
+	if (!s)
+		return -ENOENT;
+	s->load_nm = torque_nm;
+	return 0;
+}
+
+static int raw_access(const struct dxl_emu *e, uint8_t id, uint16_t addr, uint8_t size)
+{
+	if (!by_id((struct dxl_emu *)e, id))
+		return -ENOENT;
+	if ((size != 1 && size != 2 && size != 4) || (uint32_t)addr + size > DXL_EMU_TABLE_BYTES)
+		return -EINVAL;
+	return 0;
+}
+
+int dxl_emu_peek(const struct dxl_emu *e, uint8_t id, uint16_t addr, uint8_t size,
+		 int32_t *value)
+{
+	const struct emu_servo *s = by_id((struct dxl_emu *)e, id);
+	int ret = raw_access(e, id, addr, size);
+
+	if (ret < 0)
+		return ret;
+	*value = size == 1 ? s->mem[addr] : size == 2 ? dxl_get_u16(s->mem + addr)
+						       : (int32_t)dxl_get_u32(s->mem + addr);
+	return 0;
+}
+
+int dxl_emu_poke(struct dxl_emu *e, uint8_t id, uint16_t addr, uint8_t size, int32_t value)
+{
+	struct emu_servo *s = by_id(e, id);
+	int ret = raw_access(e, id, addr, size);
+
+	if (ret < 0)
+		return ret;
+	if (size == 1)
+		s->mem[addr] = (uint8_t)value;
+	else if (size == 2)
+		dxl_put_u16(s->mem + addr, (uint16_t)value);
+	else
+		dxl_put_u32(s->mem + addr, (uint32_t)value);
+	return 0;
+}
+
+uint32_t dxl_emu_baud(const struct dxl_emu *e)
+{
+	static const uint32_t rates[8] = {9600, 57600, 115200, 1000000,
+					  2000000, 3000000, 4000000, 4500000};
+
+	return rates[e->servo[0].mem[8] & 7];
+}
+
+void dxl_emu_step(struct dxl_emu *e, double dt_s)
+{
+	for (size_t i = 0; i < e->n; i++)
+		_emu_motion_step(&e->servo[i], dt_s);
+}
+
+int dxl_emu_motion(const struct dxl_emu *e, uint8_t id, double *pos_rad, double *vel_rad_s)
+{
+	const struct emu_servo *s = by_id((struct dxl_emu *)e, id);
+
+	if (!s)
+		return -ENOENT;
+	*pos_rad = s->pos_pulse * 2.0 * 3.14159265358979323846 / 4096.0;
+	*vel_rad_s = s->vel_pulse_s * 2.0 * 3.14159265358979323846 / 4096.0;
+	return 0;
+}

@@ -1,0 +1,35 @@
+/* SPDX-License-Identifier: MIT */
+/* For models/dxl_emu's own files only. */
+#ifndef DXL_EMU_INTERNAL_H
+#define DXL_EMU_INTERNAL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "dxl_emu.h"
+
+struct emu_servo {
+	uint8_t mem[DXL_EMU_TABLE_BYTES]; /* the control table, little-endian */
+	uint8_t pending[DXL_EMU_TABLE_BYTES]; /* a REG WRITE waiting for ACTION */
+	uint16_t pend_addr, pend_len;
+	/* motion */
+	double pos_pulse;     /* continuous position, pulses */
+	double vel_pulse_s;   /* pulses / s */
+	double target_pulse;  /* goal of the move under way */
+	double vmax, amax;    /* this move's profile limits (pulses/s, /s^2; 0 = none) */
+	bool profiling;       /* a profile is under way */
+	double tick_ms;
+	double load_nm;
+};
+
+int32_t _emu_get(const struct emu_servo *s, uint16_t addr);
+void _emu_set(struct emu_servo *s, uint16_t addr, int32_t v);
+
+/* dxl_emu_motion.c */
+void _emu_motion_reset(struct emu_servo *s);
+void _emu_motion_new_goal(struct emu_servo *s);
+void _emu_motion_step(struct emu_servo *s, double dt_s);
+bool _emu_motion_moving(const struct emu_servo *s);
+void _emu_motion_clear_turns(struct emu_servo *s);
+
+#endif /* DXL_EMU_INTERNAL_H */

@@ -1,0 +1,414 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The XW540-T140 emulator in process: instructions in, status packets out,
+ * parsed with the driver's own codec. Access rules, Status Return Level,
+ * return delay, ID change, REG WRITE/ACTION, sync/bulk/fast reads and
+ * writes, reboot and hardware errors, profiles, fault injection.
+ */
+#include <errno.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "dxl.h"
+#include "dxl_emu.h"
+
+#define MAXF 8
+
+struct bus {
+	struct dxl_emu *emu;
+	struct dxl_parser parser;
+	uint8_t rx[4096];
+	size_t rx_len;
+	struct dxl_frame frames[MAXF];
+	uint8_t store[MAXF][512]; /* frames' params, copied out of the parser */
+	size_t nframes;
+};
+
+static struct bus *bus_new(const uint8_t *ids, size_t n)
+{
+	static struct bus b;
+
+	memset(&b, 0, sizeof(b));
+	assert_int_equal(dxl_emu_new(&b.emu, ids, n), 0);
+	dxl_parser_reset(&b.parser);
+	return &b;
+}
+
+static void bus_free(struct bus *b)
+{
+	dxl_emu_free(b->emu);
+}
+
+/* Send one instruction; collect and parse every reply it caused. */
+static size_t xfer(struct bus *b, const uint8_t *tx, int n)
+{
+	assert_true(n > 0);
+	b->nframes = 0;
+	b->rx_len = 0;
+	dxl_emu_receive(b->emu, tx, (size_t)n);
+	for (size_t i = 0; i < dxl_emu_replies(b->emu); i++) {
+		const struct dxl_emu_reply *r = dxl_emu_reply(b->emu, i);
+
+		memcpy(b->rx + b->rx_len, r->data, r->len);
+		b->rx_len += r->len;
+	}
+	dxl_emu_clear_replies(b->emu);
+	for (size_t off = 0; off < b->rx_len && b->nframes < MAXF;) {
+		struct dxl_frame f;
+		bool got;
+
+		off += dxl_parser_feed(&b->parser, b->rx + off, b->rx_len - off, &f, &got);
+		if (got) {
+			memcpy(b->store[b->nframes], f.params, f.nparams);
+			f.params = b->store[b->nframes];
+			b->frames[b->nframes++] = f;
+		}
+	}
+	return b->nframes;
+}
+
+static uint8_t txb[512];
+
+static int write1(struct bus *b, uint8_t id, uint16_t addr, uint8_t v)
+{
+	xfer(b, txb, dxl_build_write(txb, sizeof(txb), id, addr, &v, 1));
+	return b->nframes ? b->frames[0].error : -1;
+}
+
+static int write4(struct bus *b, uint8_t id, uint16_t addr, int32_t v)
+{
+	uint8_t d[4];
+
+	dxl_put_u32(d, (uint32_t)v);
+	xfer(b, txb, dxl_build_write(txb, sizeof(txb), id, addr, d, 4));
+	return b->nframes ? b->frames[0].error : -1;
+}
+
+static int32_t read4(struct bus *b, uint8_t id, uint16_t addr)
+{
+	assert_int_equal(xfer(b, txb, dxl_build_read(txb, sizeof(txb), id, addr, 4)), 1);
+	assert_int_equal(dxl_status_check(&b->frames[0], id, 4), 0);
+	return (int32_t)dxl_get_u32(b->frames[0].params);
+}
+
+static void ping_answers_with_model_and_firmware(void **state)
+{
+	static const uint8_t ids[2] = {1, 2};
+	struct bus *b = bus_new(ids, 2);
+
+	(void)state;
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 2)), 1);
+	assert_int_equal(dxl_status_check(&b->frames[0], 2, 3), 0);
+	assert_int_equal(dxl_get_u16(b->frames[0].params), DXL_XW540_T140_MODEL);
+	assert_int_equal(b->frames[0].params[2], 46);
+	/* Broadcast: every servo answers, in ID order. */
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), DXL_BROADCAST_ID)), 2);
+	assert_int_equal(b->frames[0].id, 1);
+	assert_int_equal(b->frames[1].id, 2);
+	/* Nobody with ID 7. */
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 7)), 0);
+	bus_free(b);
+}
+
+static void reads_return_the_table_and_refuse_undefined_addresses(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+
+	(void)state;
+	assert_int_equal(xfer(b, txb, dxl_build_read(txb, sizeof(txb), 1, 0, 2)), 1);
+	assert_int_equal(dxl_get_u16(b->frames[0].params), 1180);
+	assert_int_equal(xfer(b, txb, dxl_build_read(txb, sizeof(txb), 1, 65, 1)), 1);
+	assert_int_equal(DXL_ERR_NUMBER(b->frames[0].error), DXL_ERR_ACCESS);
+	assert_int_equal(b->frames[0].nparams, 0);
+	/* The usual servo-loop block: current, velocity, position. */
+	assert_int_equal(xfer(b, txb, dxl_build_read(txb, sizeof(txb), 1, 126, 10)), 1);
+	assert_int_equal(b->frames[0].nparams, 10);
+	bus_free(b);
+}
+
+static void writes_follow_the_access_rules(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	uint8_t two[2] = {0, 0};
+
+	(void)state;
+	assert_int_equal(write4(b, 1, 116, 1000), 0);
+	assert_int_equal(read4(b, 1, 116), 1000);
+	assert_int_equal(write4(b, 1, 132, 5), DXL_ERR_ACCESS);       /* read-only */
+	assert_int_equal(write1(b, 1, 7, 253), DXL_ERR_DATA_RANGE);    /* ID range */
+	assert_int_equal(write4(b, 1, 116, 5000), DXL_ERR_DATA_LIMIT); /* beyond 4095 */
+	xfer(b, txb, dxl_build_write(txb, sizeof(txb), 1, 116, two, 2));
+	assert_int_equal(b->frames[0].error, DXL_ERR_DATA_LENGTH);     /* half an item */
+	assert_int_equal(write1(b, 1, 64, 1), 0);                     /* torque on */
+	assert_int_equal(write1(b, 1, 9, 0), DXL_ERR_ACCESS);          /* EEPROM locked */
+	assert_int_equal(write1(b, 1, 64, 0), 0);
+	assert_int_equal(write1(b, 1, 9, 0), 0);
+	assert_int_equal(read4(b, 1, 116), 1000); /* the refused writes changed nothing */
+	bus_free(b);
+}
+
+static void status_return_level_and_return_delay_are_honoured(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	const struct dxl_emu_reply *r;
+
+	(void)state;
+	dxl_emu_receive(b->emu, txb, (size_t)dxl_build_ping(txb, sizeof(txb), 1));
+	r = dxl_emu_reply(b->emu, 0);
+	assert_non_null(r);
+	assert_int_equal(r->delay_ns, 500000); /* factory RDT 250 x 2 us */
+	dxl_emu_clear_replies(b->emu);
+	assert_int_equal(write1(b, 1, 9, 0), 0);
+	dxl_emu_receive(b->emu, txb, (size_t)dxl_build_ping(txb, sizeof(txb), 1));
+	assert_int_equal(dxl_emu_reply(b->emu, 0)->delay_ns, 0);
+	dxl_emu_clear_replies(b->emu);
+	assert_int_equal(write1(b, 1, 68, 1), 0);
+	assert_int_equal(write1(b, 1, 116, 0), -1);  /* no ack at level 1 */
+	assert_int_equal(read4(b, 1, 116), 0);       /* reads still answered */
+	assert_int_equal(write1(b, 1, 68, 0), -1);
+	assert_int_equal(xfer(b, txb, dxl_build_read(txb, sizeof(txb), 1, 116, 4)), 0);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 1);
+	bus_free(b);
+}
+
+static void a_new_id_takes_effect_after_the_reply(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+
+	(void)state;
+	assert_int_equal(write1(b, 1, 7, 5), 0);
+	assert_int_equal(b->frames[0].id, 1);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 0);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 5)), 1);
+	bus_free(b);
+}
+
+static void reg_write_waits_for_action(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	uint8_t d[4];
+
+	(void)state;
+	dxl_put_u32(d, 777);
+	xfer(b, txb, dxl_build_reg_write(txb, sizeof(txb), 1, 116, d, 4));
+	assert_int_equal(b->frames[0].error, 0);
+	assert_int_equal(read4(b, 1, 116), 0);
+	xfer(b, txb, dxl_build_action(txb, sizeof(txb), 1));
+	assert_int_equal(b->frames[0].error, 0);
+	assert_int_equal(read4(b, 1, 116), 777);
+	xfer(b, txb, dxl_build_action(txb, sizeof(txb), 1));
+	assert_int_equal(b->frames[0].error, DXL_ERR_INSTRUCTION);
+	bus_free(b);
+}
+
+static void sync_and_bulk_reads_answer_in_list_order(void **state)
+{
+	static const uint8_t ids[2] = {1, 2}, order[2] = {2, 1};
+	struct bus *b = bus_new(ids, 2);
+	struct dxl_bulk_item items[2] = {{1, 132, 4, NULL}, {2, 146, 1, NULL}};
+	uint8_t data[8];
+
+	(void)state;
+	dxl_emu_poke(b->emu, 1, 132, 4, 111);
+	dxl_emu_poke(b->emu, 2, 132, 4, 222);
+	assert_int_equal(xfer(b, txb, dxl_build_sync_read(txb, sizeof(txb), 132, 4, order, 2, false)), 2);
+	assert_int_equal(b->frames[0].id, 2);
+	assert_int_equal(dxl_get_u32(b->frames[0].params), 222);
+	assert_int_equal(b->frames[1].id, 1);
+	assert_int_equal(dxl_get_u32(b->frames[1].params), 111);
+	assert_int_equal(xfer(b, txb, dxl_build_bulk_read(txb, sizeof(txb), items, 2, false)), 2);
+	assert_int_equal(dxl_status_check(&b->frames[0], 1, 4), 0);
+	assert_int_equal(dxl_status_check(&b->frames[1], 2, 1), 0);
+	assert_int_equal(b->frames[1].params[0], 30);
+	/* Sync write reaches both, answers nothing. */
+	dxl_put_u32(data, 300);
+	dxl_put_u32(data + 4, 400);
+	assert_int_equal(xfer(b, txb, dxl_build_sync_write(txb, sizeof(txb), 116, 4, ids, data, 2)), 0);
+	assert_int_equal(read4(b, 1, 116), 300);
+	assert_int_equal(read4(b, 2, 116), 400);
+	bus_free(b);
+}
+
+static void fast_sync_read_is_one_frame_with_running_crcs(void **state)
+{
+	static const uint8_t ids[2] = {1, 2};
+	static const uint16_t lens[2] = {4, 4};
+	struct bus *b = bus_new(ids, 2);
+	const struct dxl_emu_reply *r;
+	const uint8_t *data;
+	uint8_t err, id;
+
+	(void)state;
+	dxl_emu_poke(b->emu, 1, 132, 4, 2048);
+	dxl_emu_poke(b->emu, 2, 132, 4, 1000);
+	dxl_emu_raise_hw_error(b->emu, 2, 0x20);
+	dxl_emu_receive(b->emu, txb, (size_t)dxl_build_sync_read(txb, sizeof(txb), 132, 4, ids, 2, true));
+	assert_int_equal(dxl_emu_replies(b->emu), 1);
+	r = dxl_emu_reply(b->emu, 0);
+	/* Block 1's CRC is the running CRC of everything before it. */
+	assert_int_equal(r->len, 7 + 1 + 6 + 2 + 6 + 2);
+	assert_int_equal(dxl_get_u16(r->data + 14), dxl_crc16(0, r->data, 14));
+	dxl_emu_clear_replies(b->emu);
+	assert_int_equal(xfer(b, txb, dxl_build_sync_read(txb, sizeof(txb), 132, 4, ids, 2, true)), 1);
+	assert_int_equal(dxl_fast_block(&b->frames[0], lens, 2, 0, &err, &id, &data), 0);
+	assert_int_equal(id, 1);
+	assert_int_equal(dxl_get_u32(data), 2048);
+	assert_int_equal(dxl_fast_block(&b->frames[0], lens, 2, 1, &err, &id, &data), 0);
+	assert_int_equal(id, 2);
+	assert_true(err & DXL_ERR_ALERT);
+	assert_int_equal(dxl_get_u32(data), 1000);
+	bus_free(b);
+}
+
+static void hardware_errors_alert_shut_down_and_reboot_clears(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	int32_t v;
+
+	(void)state;
+	assert_int_equal(write1(b, 1, 64, 1), 0);
+	dxl_emu_raise_hw_error(b->emu, 1, 0x01); /* input voltage: not in Shutdown 0x34 */
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 1);
+	assert_true(b->frames[0].error & DXL_ERR_ALERT);
+	dxl_emu_peek(b->emu, 1, 64, 1, &v);
+	assert_int_equal(v, 1);
+	dxl_emu_raise_hw_error(b->emu, 1, 0x20); /* overload: shuts down */
+	dxl_emu_peek(b->emu, 1, 64, 1, &v);
+	assert_int_equal(v, 0);
+	xfer(b, txb, dxl_build_reboot(txb, sizeof(txb), 1));
+	assert_int_equal(b->nframes, 1);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 1);
+	assert_int_equal(b->frames[0].error, 0);
+	dxl_emu_peek(b->emu, 1, 70, 1, &v);
+	assert_int_equal(v, 0);
+	bus_free(b);
+}
+
+static void velocity_profile_reaches_the_goal_at_its_speed(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	double pos, vel, vmax = 0;
+	int32_t present;
+
+	(void)state;
+	assert_int_equal(write4(b, 1, 112, 100), 0); /* 22.9 rpm = 1563 pulses/s */
+	assert_int_equal(write4(b, 1, 108, 20), 0);
+	assert_int_equal(write1(b, 1, 64, 1), 0);
+	assert_int_equal(write4(b, 1, 116, 2048), 0);
+	for (int ms = 0; ms < 3000; ms++) {
+		dxl_emu_step(b->emu, 0.001);
+		dxl_emu_motion(b->emu, 1, &pos, &vel);
+		if (vel > vmax)
+			vmax = vel;
+	}
+	dxl_emu_peek(b->emu, 1, 132, 4, &present);
+	assert_int_equal(present, 2048);
+	assert_true(fabs(vmax - 100 * 0.229 * 2 * M_PI / 60) < 0.01);
+	assert_true(fabs(pos - M_PI) < 1e-3);
+	bus_free(b);
+}
+
+static void time_based_profile_takes_the_given_time(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	int arrive = -1;
+	int32_t present, moving;
+
+	(void)state;
+	assert_int_equal(write1(b, 1, 10, 0x04), 0);   /* time-based profile */
+	assert_int_equal(write4(b, 1, 112, 1000), 0);  /* 1 s move */
+	assert_int_equal(write4(b, 1, 108, 200), 0);   /* 0.2 s ramps */
+	assert_int_equal(write1(b, 1, 64, 1), 0);
+	assert_int_equal(write4(b, 1, 116, 1000), 0);
+	for (int ms = 1; ms <= 2000 && arrive < 0; ms++) {
+		dxl_emu_step(b->emu, 0.001);
+		dxl_emu_peek(b->emu, 1, 122, 1, &moving);
+		if (!moving)
+			arrive = ms;
+	}
+	dxl_emu_peek(b->emu, 1, 132, 4, &present);
+	assert_int_equal(present, 1000);
+	assert_true(arrive >= 950 && arrive <= 1100);
+	bus_free(b);
+}
+
+static void load_torque_shows_as_present_current(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	int32_t cur;
+
+	(void)state;
+	assert_int_equal(write1(b, 1, 64, 1), 0);
+	dxl_emu_set_load(b->emu, 1, 1.0);
+	dxl_emu_step(b->emu, 0.001);
+	dxl_emu_peek(b->emu, 1, 126, 2, &cur);
+	assert_int_equal((int16_t)cur, (int)lround(1.0 / 1.408 / 0.00269));
+	dxl_emu_set_load(b->emu, 1, -100.0); /* beyond the current limit */
+	dxl_emu_step(b->emu, 0.001);
+	dxl_emu_peek(b->emu, 1, 126, 2, &cur);
+	assert_int_equal((int16_t)cur, -2047);
+	bus_free(b);
+}
+
+static void injected_faults_do_what_they_say(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	struct dxl_emu_faults f = {.drop_every = 2};
+	int answered = 0;
+
+	(void)state;
+	dxl_emu_set_faults(b->emu, &f);
+	for (int i = 0; i < 10; i++)
+		answered += (int)xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1));
+	assert_int_equal(answered, 5);
+	f = (struct dxl_emu_faults){.corrupt_crc_every = 1};
+	dxl_emu_set_faults(b->emu, &f);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 0);
+	assert_true(b->parser.counts.crc_errors >= 1);
+	f = (struct dxl_emu_faults){.split_reply_bytes = 3};
+	dxl_emu_set_faults(b->emu, &f);
+	dxl_emu_receive(b->emu, txb, (size_t)dxl_build_ping(txb, sizeof(txb), 1));
+	assert_int_equal(dxl_emu_replies(b->emu), 5); /* 14 bytes in pieces of 3 */
+	dxl_emu_clear_replies(b->emu);
+	f = (struct dxl_emu_faults){.silent_after = 1, .extra_delay_us = 100};
+	dxl_emu_set_faults(b->emu, &f);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 0); /* counted before */
+	bus_free(b);
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(ping_answers_with_model_and_firmware),
+		cmocka_unit_test(reads_return_the_table_and_refuse_undefined_addresses),
+		cmocka_unit_test(writes_follow_the_access_rules),
+		cmocka_unit_test(status_return_level_and_return_delay_are_honoured),
+		cmocka_unit_test(a_new_id_takes_effect_after_the_reply),
+		cmocka_unit_test(reg_write_waits_for_action),
+		cmocka_unit_test(sync_and_bulk_reads_answer_in_list_order),
+		cmocka_unit_test(fast_sync_read_is_one_frame_with_running_crcs),
+		cmocka_unit_test(hardware_errors_alert_shut_down_and_reboot_clears),
+		cmocka_unit_test(velocity_profile_reaches_the_goal_at_its_speed),
+		cmocka_unit_test(time_based_profile_takes_the_given_time),
+		cmocka_unit_test(load_torque_shows_as_present_current),
+		cmocka_unit_test(injected_faults_do_what_they_say),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
