@@ -134,7 +134,8 @@ static void reply(struct dxl_emu *e, struct emu_servo *s, uint8_t err, const uin
 	if (e->faults.drop_every && e->replies_out % e->faults.drop_every == 0)
 		return;
 	params[0] = err | (s->mem[70] ? DXL_ERR_ALERT : 0);
-	memcpy(params + 1, data, len);
+	if (len)
+		memcpy(params + 1, data, len);
 	n = dxl_build(e->out + e->out_len, OUT_BYTES - e->out_len, s->mem[7], DXL_INST_STATUS,
 		      params, len + 1);
 	if (n < 0)
