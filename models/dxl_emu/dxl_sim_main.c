@@ -1,0 +1,237 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * aalr-dxl-sim: XW540-T140 servos on a pseudo-terminal. The driver opens the
+ * pty's slave side (or the --link symlink) as if it were the U2D2; replies
+ * leave after each servo's Return Delay Time; the motion runs at 1 kHz.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <getopt.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "dxl.h"
+#include "dxl_emu.h"
+
+static volatile sig_atomic_t stop;
+
+static void on_signal(int sig)
+{
+	(void)sig;
+	stop = 1;
+}
+
+static int64_t now_ns(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static void sleep_until(int64_t t)
+{
+	struct timespec ts = {.tv_sec = t / 1000000000, .tv_nsec = t % 1000000000};
+
+	while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !stop)
+		;
+}
+
+static void usage(FILE *out)
+{
+	fprintf(out,
+		"usage: aalr-dxl-sim [--ids 1,2,...] [--link PATH] [--baud N]\n"
+		"                    [--drop-every N] [--corrupt-every N] [--delay-us N]\n"
+		"                    [--silent-after N] [--split N] [--hw-error ID:BITS]\n"
+		"  --ids        servo IDs (default 1)\n"
+		"  --link PATH  make PATH a symlink to the pty the driver opens\n"
+		"  --baud N     the servos' Baud Rate setting (default 1000000)\n"
+		"  faults: drop / corrupt the CRC of every Nth reply, delay every reply,\n"
+		"  go silent after N packets, send replies in N-byte pieces, raise\n"
+		"  Hardware Error Status BITS (hex or decimal) on servo ID\n");
+}
+
+static int parse_ids(const char *s, uint8_t *ids, size_t *n)
+{
+	char *end;
+
+	*n = 0;
+	while (*s && *n < DXL_EMU_MAX_SERVOS) {
+		long v = strtol(s, &end, 10);
+
+		if (end == s || v < 0 || v > DXL_MAX_ID)
+			return -1;
+		ids[(*n)++] = (uint8_t)v;
+		s = *end == ',' ? end + 1 : end;
+		if (*end && *end != ',')
+			return -1;
+	}
+	return *n ? 0 : -1;
+}
+
+static int baud_code(long baud)
+{
+	static const long rates[8] = {9600, 57600, 115200, 1000000, 2000000, 3000000,
+				      4000000, 4500000};
+
+	for (int i = 0; i < 8; i++)
+		if (rates[i] == baud)
+			return i;
+	return -1;
+}
+
+static int open_pty(char *slave, size_t len)
+{
+	int fd = posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
+	struct termios t;
+
+	if (fd < 0 || grantpt(fd) || unlockpt(fd))
+		return -1;
+	snprintf(slave, len, "%s", ptsname(fd));
+	/* Raw on the slave side too, whatever the driver does later. */
+	if (tcgetattr(fd, &t) == 0) {
+		cfmakeraw(&t);
+		tcsetattr(fd, TCSANOW, &t);
+	}
+	fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
+	return fd;
+}
+
+/* Send the replies queued by the last instruction, each when it is due. */
+static void send_replies(struct dxl_emu *e, int fd, int64_t t0)
+{
+	for (size_t i = 0; i < dxl_emu_replies(e); i++) {
+		const struct dxl_emu_reply *r = dxl_emu_reply(e, i);
+		size_t done = 0;
+
+		sleep_until(t0 + r->delay_ns);
+		while (done < r->len && !stop) {
+			ssize_t w = write(fd, r->data + done, r->len - done);
+
+			if (w > 0)
+				done += (size_t)w;
+			else if (w < 0 && errno != EAGAIN && errno != EINTR)
+				break;
+		}
+	}
+	dxl_emu_clear_replies(e);
+}
+
+int main(int argc, char **argv)
+{
+	static const struct option lo[] = {
+		{"ids", required_argument, NULL, 'i'},
+		{"link", required_argument, NULL, 'l'},
+		{"baud", required_argument, NULL, 'b'},
+		{"drop-every", required_argument, NULL, 'd'},
+		{"corrupt-every", required_argument, NULL, 'c'},
+		{"delay-us", required_argument, NULL, 'D'},
+		{"silent-after", required_argument, NULL, 's'},
+		{"split", required_argument, NULL, 'S'},
+		{"hw-error", required_argument, NULL, 'E'},
+		{"help", no_argument, NULL, 'h'},
+		{NULL, 0, NULL, 0},
+	};
+	struct dxl_emu_faults faults = {0};
+	uint8_t ids[DXL_EMU_MAX_SERVOS] = {1}, hw_id = 0, buf[4096];
+	size_t nids = 1;
+	long baud = 1000000, hw_bits = 0;
+	const char *link = NULL;
+	char slave[64];
+	struct dxl_emu *e;
+	int64_t last_step;
+	int ch, fd, keep;
+
+	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
+		switch (ch) {
+		case 'i':
+			if (parse_ids(optarg, ids, &nids) != 0) {
+				fprintf(stderr, "aalr-dxl-sim: --ids wants IDs 0..252 like 1,2\n");
+				return 2;
+			}
+			break;
+		case 'l': link = optarg; break;
+		case 'b': baud = atol(optarg); break;
+		case 'd': faults.drop_every = (uint32_t)atol(optarg); break;
+		case 'c': faults.corrupt_crc_every = (uint32_t)atol(optarg); break;
+		case 'D': faults.extra_delay_us = (uint32_t)atol(optarg); break;
+		case 's': faults.silent_after = (uint32_t)atol(optarg); break;
+		case 'S': faults.split_reply_bytes = (uint32_t)atol(optarg); break;
+		case 'E': {
+			char *colon = strchr(optarg, ':');
+
+			if (!colon) {
+				fprintf(stderr, "aalr-dxl-sim: --hw-error wants ID:BITS\n");
+				return 2;
+			}
+			hw_id = (uint8_t)atoi(optarg);
+			hw_bits = strtol(colon + 1, NULL, 0);
+			break;
+		}
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind != argc || baud_code(baud) < 0) {
+		fprintf(stderr, "aalr-dxl-sim: bad arguments (baud: 9600 57600 115200 1M 2M 3M 4M 4.5M)\n");
+		return 2;
+	}
+	if (dxl_emu_new(&e, ids, nids) != 0) {
+		fprintf(stderr, "aalr-dxl-sim: IDs must be distinct, at most %u\n", DXL_EMU_MAX_SERVOS);
+		return 2;
+	}
+	for (size_t i = 0; i < nids; i++)
+		dxl_emu_poke(e, ids[i], 8, 1, baud_code(baud));
+	dxl_emu_set_faults(e, &faults);
+	if (hw_bits && dxl_emu_raise_hw_error(e, hw_id, (uint8_t)hw_bits) != 0) {
+		fprintf(stderr, "aalr-dxl-sim: --hw-error: no servo %u\n", hw_id);
+		return 2;
+	}
+	fd = open_pty(slave, sizeof(slave));
+	if (fd < 0) {
+		perror("aalr-dxl-sim: pty");
+		return 1;
+	}
+	/* Hold the slave open ourselves: with no slave open, the master reads
+	 * EIO and polls as hung up, and the loop would spin. */
+	keep = open(slave, O_RDWR | O_NOCTTY | O_CLOEXEC);
+	if (link) {
+		unlink(link);
+		if (symlink(slave, link) != 0) {
+			fprintf(stderr, "aalr-dxl-sim: symlink %s: %s\n", link, strerror(errno));
+			return 1;
+		}
+	}
+	signal(SIGINT, on_signal);
+	signal(SIGTERM, on_signal);
+	printf("aalr-dxl-sim: %zu servo(s) on %s%s%s\n", nids, slave, link ? " = " : "",
+	       link ? link : "");
+	fflush(stdout);
+	last_step = now_ns();
+	while (!stop) {
+		struct pollfd p = {.fd = fd, .events = POLLIN};
+		int64_t t;
+		ssize_t n;
+
+		poll(&p, 1, 1);
+		n = read(fd, buf, sizeof(buf));
+		if (n > 0 && dxl_emu_receive(e, buf, (size_t)n) > 0)
+			send_replies(e, fd, now_ns());
+		/* Motion at 1 kHz, in whole milliseconds of real time. */
+		for (t = now_ns(); t - last_step >= 1000000; last_step += 1000000)
+			dxl_emu_step(e, 0.001);
+	}
+	if (link)
+		unlink(link);
+	dxl_emu_free(e);
+	if (keep >= 0)
+		close(keep);
+	close(fd);
+	return 0;
+}

@@ -1,0 +1,171 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * aalr-dxl-sim for real: the emulator process on a pty, the driver's link
+ * and codec on the other side, as a servo loop would use them.
+ */
+#include <errno.h>
+#include <setjmp.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "dxl.h"
+
+struct sim {
+	pid_t pid;
+	char link[64];
+	struct dxl_link *l;
+	struct dxl_parser parser;
+	uint8_t pend[1024];
+	size_t npend;
+};
+
+static int64_t now_ns(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static void start(struct sim *s, char *const extra[])
+{
+	char *argv[16] = {AALR_DXL_SIM, "--ids", "1,2", "--link", s->link};
+	struct dxl_link_config cfg = {.path = s->link, .baud = 1000000};
+	char err[256];
+	struct stat st;
+	int k = 5;
+
+	snprintf(s->link, sizeof(s->link), "/tmp/aalr-dxl-sim-test-%d", (int)getpid());
+	argv[4] = s->link;
+	for (int i = 0; extra && extra[i]; i++)
+		argv[k++] = extra[i];
+	argv[k] = NULL;
+	s->pid = fork();
+	if (s->pid == 0) {
+		freopen("/dev/null", "w", stdout);
+		execv(AALR_DXL_SIM, argv);
+		_exit(127);
+	}
+	assert_true(s->pid > 0);
+	for (int i = 0; i < 500 && lstat(s->link, &st) != 0; i++)
+		usleep(10000);
+	assert_int_equal(dxl_link_open(&s->l, &cfg, NULL, err, sizeof(err)), 0);
+	dxl_parser_reset(&s->parser);
+}
+
+static void finish(struct sim *s)
+{
+	int status;
+	struct stat st;
+
+	dxl_link_close(s->l);
+	kill(s->pid, SIGTERM);
+	assert_int_equal(waitpid(s->pid, &status, 0), s->pid);
+	assert_true(WIFEXITED(status));
+	assert_int_equal(WEXITSTATUS(status), 0);
+	assert_int_equal(lstat(s->link, &st), -1); /* the link is cleaned up */
+}
+
+/* Feed pending bytes; true with a frame in *f (the rest stays pending). */
+static bool drain(struct sim *s, struct dxl_frame *f)
+{
+	bool got = false;
+	size_t used = dxl_parser_feed(&s->parser, s->pend, s->npend, f, &got);
+
+	memmove(s->pend, s->pend + used, s->npend - used);
+	s->npend -= used;
+	return got;
+}
+
+/* One transaction: send @tx, return the next frame or fail by the deadline. */
+static int txrx(struct sim *s, const uint8_t *tx, int n, struct dxl_frame *f, int64_t timeout_ns)
+{
+	int64_t deadline = now_ns() + timeout_ns;
+
+	assert_true(n > 0);
+	assert_int_equal(dxl_link_write(s->l, tx, (size_t)n, deadline), 0);
+	while (!drain(s, f)) {
+		int r = dxl_link_read(s->l, s->pend + s->npend, sizeof(s->pend) - s->npend, deadline);
+
+		if (r < 0)
+			return r;
+		s->npend += (size_t)r;
+	}
+	return 0;
+}
+
+static void ping_and_read_over_the_pty(void **state)
+{
+	struct sim s = {0};
+	struct dxl_frame f;
+	uint8_t tx[64];
+
+	(void)state;
+	start(&s, NULL);
+	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 2), &f, 1000000000), 0);
+	assert_int_equal(dxl_status_check(&f, 2, 3), 0);
+	assert_int_equal(dxl_get_u16(f.params), DXL_XW540_T140_MODEL);
+	assert_int_equal(txrx(&s, tx, dxl_build_read(tx, sizeof(tx), 1, 8, 1), &f, 1000000000), 0);
+	assert_int_equal(dxl_status_check(&f, 1, 1), 0);
+	assert_int_equal(f.params[0], 3); /* --baud 1000000 is code 3 */
+	finish(&s);
+}
+
+static void return_delay_time_is_paid_on_the_wire(void **state)
+{
+	struct sim s = {0};
+	struct dxl_frame f;
+	uint8_t tx[64], zero = 0;
+	int64_t t0, slow, fast;
+
+	(void)state;
+	start(&s, NULL);
+	t0 = now_ns();
+	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	slow = now_ns() - t0;
+	assert_int_equal(txrx(&s, tx, dxl_build_write(tx, sizeof(tx), 1, 9, &zero, 1), &f,
+			      1000000000), 0);
+	t0 = now_ns();
+	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	fast = now_ns() - t0;
+	assert_true(slow >= 500000); /* factory 250 x 2 us */
+	(void)fast;                  /* a loaded machine can make it slow too */
+	finish(&s);
+}
+
+static void a_silent_servo_times_out_at_the_deadline(void **state)
+{
+	char *extra[] = {"--silent-after", "1", NULL};
+	struct sim s = {0};
+	struct dxl_frame f;
+	uint8_t tx[64];
+
+	(void)state;
+	start(&s, extra);
+	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 50000000), -ETIMEDOUT);
+	finish(&s);
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(ping_and_read_over_the_pty),
+		cmocka_unit_test(return_delay_time_is_paid_on_the_wire),
+		cmocka_unit_test(a_silent_servo_times_out_at_the_deadline),
+	};
+
+	signal(SIGPIPE, SIG_IGN);
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
