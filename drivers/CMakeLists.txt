@@ -2,6 +2,6 @@
 # now; the link, bus and control table join it).
 pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
 
-add_library(dxl STATIC dxl/dxl_packet.c dxl/dxl_table.c dxl/dxl_link.c dxl/dxl_baud.c)
+add_library(dxl STATIC dxl/dxl.c dxl/dxl_packet.c dxl/dxl_table.c dxl/dxl_link.c dxl/dxl_baud.c)
 target_include_directories(dxl PUBLIC dxl)
 target_link_libraries(dxl PRIVATE PkgConfig::SERIALPORT m)

@@ -312,4 +312,69 @@ int dxl_link_read(struct dxl_link *l, uint8_t *buf, size_t cap, int64_t deadline
 /* Drop input not read yet (late bytes of a timed-out reply). 0 or -errno. [rt] */
 int dxl_link_discard_input(struct dxl_link *l);
 
+/* ---- the bus (dxl.c): transactions on a link, per-servo state ----
+ * Every transaction discards stale input first, sends, and waits for its
+ * status packets until a deadline computed from the bytes on the wire, the
+ * Return Delay Time and a margin. The servo-loop calls (read, write,
+ * sync read, sync write) are [rt]: no allocation, only the link's syscalls.
+ * Results: 0 (or a count), -ETIMEDOUT (no status by the deadline), -EIO
+ * (bad CRC), -EPROTO (not the reply asked for), -EREMOTEIO (the servo
+ * answered with an error number: see dxl_bus_servo()->last_error). */
+
+#define DXL_BUS_MAX_SERVOS 16u
+
+struct dxl_servo_state {
+	uint8_t id;
+	bool known;             /* has answered at least once */
+	uint8_t last_error;     /* error byte of its last status packet */
+	bool alert;             /* the Alert bit in its last status packet */
+	uint8_t hw_error;       /* Hardware Error Status as last read */
+	uint64_t tx, rx;        /* instructions addressed to it, statuses from it */
+	uint64_t crc_errors, timeouts, errors;
+	int64_t last_good_ns;   /* CLOCK_MONOTONIC of its last good status */
+};
+
+struct dxl_bus;
+
+/* Open the link of @cfg as a bus (see dxl_link_open()). [init] */
+int dxl_bus_open(struct dxl_bus **out, const struct dxl_link_config *cfg,
+		 struct dxl_link_info *info, char *err, size_t errlen);
+void dxl_bus_close(struct dxl_bus *b);
+
+/* The Return Delay Time the servos use (us; the factory's is 500) and the
+ * extra margin of every deadline (us; default 2000, for USB turnaround). */
+void dxl_bus_set_timing(struct dxl_bus *b, uint32_t return_delay_us, uint32_t margin_us);
+
+/* State of servo @id (NULL when the bus has never addressed it). [any] */
+const struct dxl_servo_state *dxl_bus_servo(const struct dxl_bus *b, uint8_t id);
+
+int dxl_bus_ping(struct dxl_bus *b, uint8_t id, uint16_t *model, uint8_t *firmware);
+int dxl_bus_read(struct dxl_bus *b, uint8_t id, uint16_t addr, uint16_t len, uint8_t *out);
+int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
+		  uint16_t len);
+
+/*
+ * Sync read @len bytes at @addr from @n servos into @out (n * len bytes).
+ * Each servo's result goes to @results[i] (0 or a -errno as above); one
+ * missing servo does not fail the others. Returns how many answered well.
+ */
+int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
+		      size_t n, uint8_t *out, int *results);
+int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
+		       const uint8_t *data, size_t n);
+
+/* Torque on without a jump: Goal Position := Present Position first. Off
+ * is a plain write. [init or rt] */
+int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on);
+
+/* Reboot @id (clears a latched hardware error), wait for it to answer
+ * again, re-apply @n RAM settings (addr, size, value) and check that
+ * Hardware Error Status reads 0. Torque stays off. [init] */
+struct dxl_setting {
+	uint16_t addr;
+	uint8_t size;
+	int32_t value;
+};
+int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *settings, size_t n);
+
 #endif /* DXL_H */

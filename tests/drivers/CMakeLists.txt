@@ -1,3 +1,8 @@
 aalr_add_test(test_dxl_packet SOURCES dxl/test_dxl_packet.c LIBS dxl LABELS "unit")
 aalr_add_test(test_dxl_table SOURCES dxl/test_dxl_table.c LIBS dxl m LABELS "unit")
 aalr_add_test(test_dxl_link SOURCES dxl/test_dxl_link.c LIBS dxl LABELS "unit")
+
+# The bus against aalr-dxl-sim on a real pty.
+aalr_add_test(test_dxl_bus SOURCES dxl/test_dxl_bus.c LIBS dxl LABELS "integration")
+target_compile_definitions(test_dxl_bus PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
+add_dependencies(test_dxl_bus aalr-dxl-sim)

@@ -20,10 +20,10 @@
 #include <cmocka.h>
 
 #include "dxl.h"
+#include "dxl_sim_proc.h"
 
 struct sim {
-	pid_t pid;
-	char link[64];
+	struct sim_proc proc;
 	struct dxl_link *l;
 	struct dxl_parser parser;
 	uint8_t pend[1024];
@@ -40,41 +40,22 @@ static int64_t now_ns(void)
 
 static void start(struct sim *s, char *const extra[])
 {
-	char *argv[16] = {AALR_DXL_SIM, "--ids", "1,2", "--link", s->link};
-	struct dxl_link_config cfg = {.path = s->link, .baud = 1000000};
+	struct dxl_link_config cfg = {.baud = 1000000};
 	char err[256];
-	struct stat st;
-	int k = 5;
 
-	snprintf(s->link, sizeof(s->link), "/tmp/aalr-dxl-sim-test-%d", (int)getpid());
-	argv[4] = s->link;
-	for (int i = 0; extra && extra[i]; i++)
-		argv[k++] = extra[i];
-	argv[k] = NULL;
-	s->pid = fork();
-	if (s->pid == 0) {
-		freopen("/dev/null", "w", stdout);
-		execv(AALR_DXL_SIM, argv);
-		_exit(127);
-	}
-	assert_true(s->pid > 0);
-	for (int i = 0; i < 500 && lstat(s->link, &st) != 0; i++)
-		usleep(10000);
+	assert_int_equal(sim_proc_start(&s->proc, "1,2", extra), 0);
+	cfg.path = s->proc.link;
 	assert_int_equal(dxl_link_open(&s->l, &cfg, NULL, err, sizeof(err)), 0);
 	dxl_parser_reset(&s->parser);
 }
 
 static void finish(struct sim *s)
 {
-	int status;
 	struct stat st;
 
 	dxl_link_close(s->l);
-	kill(s->pid, SIGTERM);
-	assert_int_equal(waitpid(s->pid, &status, 0), s->pid);
-	assert_true(WIFEXITED(status));
-	assert_int_equal(WEXITSTATUS(status), 0);
-	assert_int_equal(lstat(s->link, &st), -1); /* the link is cleaned up */
+	assert_int_equal(sim_proc_stop(&s->proc), 0);
+	assert_int_equal(lstat(s->proc.link, &st), -1); /* the link is cleaned up */
 }
 
 /* Feed pending bytes; true with a frame in *f (the rest stays pending). */

@@ -1,0 +1,310 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The bus: one transaction at a time on a link, status packets checked
+ * against what was asked (ID, length, instruction), errors and the Alert
+ * bit kept per servo. The codec is dxl_packet.c, the link dxl_link.c.
+ */
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "dxl.h"
+
+struct dxl_bus {
+	struct dxl_link *link;
+	struct dxl_parser parser;
+	uint8_t tx[DXL_MAX_FRAME];
+	uint8_t pend[DXL_MAX_FRAME]; /* received, not parsed yet */
+	size_t npend;
+	struct dxl_servo_state servo[DXL_BUS_MAX_SERVOS];
+	size_t nservo;
+	int64_t rdt_ns, margin_ns;
+};
+
+static int64_t now_ns(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+int dxl_bus_open(struct dxl_bus **out, const struct dxl_link_config *cfg,
+		 struct dxl_link_info *info, char *err, size_t errlen)
+{
+	struct dxl_bus *b = calloc(1, sizeof(*b));
+	int ret;
+
+	if (!b)
+		return -ENOMEM;
+	ret = dxl_link_open(&b->link, cfg, info, err, errlen);
+	if (ret < 0) {
+		free(b);
+		return ret;
+	}
+	dxl_parser_reset(&b->parser);
+	b->rdt_ns = 500000;
+	b->margin_ns = 2000000;
+	*out = b;
+	return 0;
+}
+
+void dxl_bus_close(struct dxl_bus *b)
+{
+	if (!b)
+		return;
+	dxl_link_close(b->link);
+	free(b);
+}
+
+void dxl_bus_set_timing(struct dxl_bus *b, uint32_t return_delay_us, uint32_t margin_us)
+{
+	b->rdt_ns = (int64_t)return_delay_us * 1000;
+	b->margin_ns = (int64_t)margin_us * 1000;
+}
+
+static struct dxl_servo_state *state(struct dxl_bus *b, uint8_t id)
+{
+	for (size_t i = 0; i < b->nservo; i++)
+		if (b->servo[i].id == id)
+			return &b->servo[i];
+	if (b->nservo == DXL_BUS_MAX_SERVOS)
+		return NULL;
+	b->servo[b->nservo] = (struct dxl_servo_state){.id = id};
+	return &b->servo[b->nservo++];
+}
+
+const struct dxl_servo_state *dxl_bus_servo(const struct dxl_bus *b, uint8_t id)
+{
+	for (size_t i = 0; i < b->nservo; i++)
+		if (b->servo[i].id == id)
+			return &b->servo[i];
+	return NULL;
+}
+
+/* Deadline for sending @tx_bytes and getting @rx_bytes back in @replies
+ * status packets. */
+static int64_t deadline(const struct dxl_bus *b, size_t tx_bytes, size_t rx_bytes,
+			size_t replies)
+{
+	return now_ns() + (int64_t)(tx_bytes + rx_bytes) * dxl_link_byte_ns(b->link) +
+	       (int64_t)replies * b->rdt_ns + b->margin_ns;
+}
+
+/* Start a transaction: nothing stale may be taken for its reply. */
+static int send(struct dxl_bus *b, int len, int64_t until)
+{
+	if (len < 0)
+		return len;
+	b->npend = 0;
+	b->parser.have = 0;
+	dxl_link_discard_input(b->link);
+	return dxl_link_write(b->link, b->tx, (size_t)len, until);
+}
+
+/* The next frame by @until. */
+static int receive(struct dxl_bus *b, struct dxl_frame *f, int64_t until)
+{
+	for (;;) {
+		uint64_t crc_before = b->parser.counts.crc_errors;
+		bool got = false;
+		size_t used = dxl_parser_feed(&b->parser, b->pend, b->npend, f, &got);
+		int r;
+
+		memmove(b->pend, b->pend + used, b->npend - used);
+		b->npend -= used;
+		if (got)
+			return 0;
+		if (b->parser.counts.crc_errors != crc_before && b->npend == 0)
+			return -EIO;
+		r = dxl_link_read(b->link, b->pend + b->npend, sizeof(b->pend) - b->npend, until);
+		if (r < 0)
+			return r;
+		b->npend += (size_t)r;
+	}
+}
+
+/* Wait for @id's status with @len data bytes; account for it. */
+static int expect(struct dxl_bus *b, uint8_t id, uint16_t len, struct dxl_frame *f,
+		  int64_t until)
+{
+	struct dxl_servo_state *s = state(b, id);
+	int ret;
+
+	if (s)
+		s->tx++;
+	for (;;) {
+		ret = receive(b, f, until);
+		if (ret < 0)
+			break;
+		/* Echoes (RS-485 adapters) and other devices' packets: skip. */
+		if (f->inst != DXL_INST_STATUS || f->id != id)
+			continue;
+		if (s) {
+			s->rx++;
+			s->known = true;
+			s->last_error = f->error;
+			s->alert = (f->error & DXL_ERR_ALERT) != 0;
+		}
+		if (DXL_ERR_NUMBER(f->error)) {
+			ret = -EREMOTEIO;
+			break;
+		}
+		if (f->nparams != len) {
+			ret = -EPROTO;
+			break;
+		}
+		if (s)
+			s->last_good_ns = now_ns();
+		return 0;
+	}
+	if (s) {
+		s->timeouts += ret == -ETIMEDOUT;
+		s->crc_errors += ret == -EIO;
+		s->errors++;
+	}
+	return ret;
+}
+
+int dxl_bus_ping(struct dxl_bus *b, uint8_t id, uint16_t *model, uint8_t *firmware)
+{
+	struct dxl_frame f;
+	int n = dxl_build_ping(b->tx, sizeof(b->tx), id);
+	int64_t until = deadline(b, (size_t)n, 14, 1);
+	int ret = send(b, n, until);
+
+	if (ret < 0 || (ret = expect(b, id, 3, &f, until)) < 0)
+		return ret;
+	if (model)
+		*model = dxl_get_u16(f.params);
+	if (firmware)
+		*firmware = f.params[2];
+	return 0;
+}
+
+int dxl_bus_read(struct dxl_bus *b, uint8_t id, uint16_t addr, uint16_t len, uint8_t *out)
+{
+	struct dxl_frame f;
+	int n = dxl_build_read(b->tx, sizeof(b->tx), id, addr, len);
+	int64_t until = deadline(b, (size_t)n, 11u + len + len / 3, 1);
+	int ret = send(b, n, until);
+
+	if (ret < 0 || (ret = expect(b, id, len, &f, until)) < 0)
+		return ret;
+	memcpy(out, f.params, len);
+	if (addr <= 70 && addr + len > 70) {
+		struct dxl_servo_state *s = state(b, id);
+
+		if (s)
+			s->hw_error = out[70 - addr];
+	}
+	return 0;
+}
+
+int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
+		  uint16_t len)
+{
+	struct dxl_frame f;
+	int n = dxl_build_write(b->tx, sizeof(b->tx), id, addr, data, len);
+	int64_t until = deadline(b, (size_t)n, 11, id == DXL_BROADCAST_ID ? 0 : 1);
+	int ret = send(b, n, until);
+
+	if (ret < 0 || id == DXL_BROADCAST_ID)
+		return ret;
+	return expect(b, id, 0, &f, until);
+}
+
+int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
+		      size_t n, uint8_t *out, int *results)
+{
+	struct dxl_frame f;
+	int tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, false);
+	int64_t until = deadline(b, tx > 0 ? (size_t)tx : 0, n * (11u + len + len / 3), n);
+	int ret = send(b, tx, until), good = 0;
+
+	if (ret < 0)
+		return ret;
+	/* Replies come in list order; a missing one costs only its slot. */
+	for (size_t i = 0; i < n; i++) {
+		results[i] = expect(b, ids[i], len, &f, until);
+		if (results[i] == 0) {
+			memcpy(out + i * len, f.params, len);
+			good++;
+		} else if (results[i] == -ETIMEDOUT) {
+			/* Nothing more will come: the rest time out too. */
+			for (size_t j = i + 1; j < n; j++) {
+				struct dxl_servo_state *s = state(b, ids[j]);
+
+				results[j] = -ETIMEDOUT;
+				if (s) {
+					s->tx++;
+					s->timeouts++;
+					s->errors++;
+				}
+			}
+			break;
+		}
+	}
+	return good;
+}
+
+int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
+		       const uint8_t *data, size_t n)
+{
+	int tx = dxl_build_sync_write(b->tx, sizeof(b->tx), addr, len, ids, data, n);
+
+	return send(b, tx, deadline(b, tx > 0 ? (size_t)tx : 0, 0, 0));
+}
+
+int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on)
+{
+	uint8_t pos[4], one = on;
+	int ret;
+
+	if (on) {
+		/* Never a jump: hold where it is before the torque comes on. */
+		ret = dxl_bus_read(b, id, 132, 4, pos);
+		if (ret < 0)
+			return ret;
+		ret = dxl_bus_write(b, id, 116, pos, 4);
+		if (ret < 0)
+			return ret;
+	}
+	return dxl_bus_write(b, id, 64, &one, 1);
+}
+
+int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *settings, size_t n)
+{
+	struct dxl_frame f;
+	int len = dxl_build_reboot(b->tx, sizeof(b->tx), id);
+	int64_t until = deadline(b, len > 0 ? (size_t)len : 0, 11, 1);
+	uint8_t hw = 0xFF;
+	int ret = send(b, len, until);
+
+	if (ret < 0)
+		return ret;
+	(void)expect(b, id, 0, &f, until); /* the reboot's own status, if any */
+	/* Answering again means booted; give it up to a second. */
+	for (int i = 0; i < 100; i++) {
+		ret = dxl_bus_ping(b, id, NULL, NULL);
+		if (ret == 0)
+			break;
+		usleep(10000);
+	}
+	if (ret < 0)
+		return ret;
+	for (size_t i = 0; i < n; i++) {
+		uint8_t v[4];
+
+		dxl_put_u32(v, (uint32_t)settings[i].value);
+		ret = dxl_bus_write(b, id, settings[i].addr, v, settings[i].size);
+		if (ret < 0)
+			return ret;
+	}
+	ret = dxl_bus_read(b, id, 70, 1, &hw);
+	if (ret < 0)
+		return ret;
+	return hw == 0 ? 0 : -EREMOTEIO;
+}
