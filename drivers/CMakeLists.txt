@@ -5,3 +5,6 @@ pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
 add_library(dxl STATIC dxl/dxl.c dxl/dxl_packet.c dxl/dxl_table.c dxl/dxl_link.c dxl/dxl_baud.c)
 target_include_directories(dxl PUBLIC dxl)
 target_link_libraries(dxl PRIVATE PkgConfig::SERIALPORT m)
+
+add_executable(aalr-dxl dxl/tool/dxl_tool.c)
+target_link_libraries(aalr-dxl PRIVATE dxl m)

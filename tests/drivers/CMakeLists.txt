@@ -6,3 +6,7 @@ aalr_add_test(test_dxl_link SOURCES dxl/test_dxl_link.c LIBS dxl LABELS "unit")
 aalr_add_test(test_dxl_bus SOURCES dxl/test_dxl_bus.c LIBS dxl LABELS "integration")
 target_compile_definitions(test_dxl_bus PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
 add_dependencies(test_dxl_bus aalr-dxl-sim)
+aalr_add_test(test_dxl_tool SOURCES dxl/test_dxl_tool.c LABELS "integration")
+target_compile_definitions(test_dxl_tool PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>"
+                           AALR_DXL_TOOL="$<TARGET_FILE:aalr-dxl>")
+add_dependencies(test_dxl_tool aalr-dxl-sim aalr-dxl)

@@ -1,0 +1,442 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * aalr-dxl: DYNAMIXEL bus tool. list, scan, ping, read, write, monitor,
+ * reboot, setup. Exit status: 0 done, 1 the bus or a servo said no, 2 usage.
+ */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "dxl.h"
+
+struct opts {
+	uint32_t baud;
+	bool baud_all;
+	bool set_latency;
+	bool si;
+	bool dry_run;
+	double hz;
+	long count;
+	int rdt_us, min_pos, max_pos;
+	long new_baud;
+};
+
+static volatile sig_atomic_t stop;
+
+static void on_signal(int sig)
+{
+	(void)sig;
+	stop = 1;
+}
+
+static void usage(FILE *out)
+{
+	fprintf(out,
+		"usage: aalr-dxl [--baud N] [--set-latency] COMMAND ...\n"
+		"  list                          serial ports, with USB descriptions\n"
+		"  scan PORT [--baud N|--all]    IDs and models on the bus\n"
+		"  ping PORT ID\n"
+		"  read PORT ID ITEM|ADDR [LEN]  items by control-table name (raw and SI)\n"
+		"  write PORT ID ITEM VALUE [--si]  VALUE raw, or in the item's SI unit\n"
+		"  monitor PORT ID [--hz N] [--count N]\n"
+		"  reboot PORT ID\n"
+		"  setup PORT ID [--rdt US] [--min-pos P] [--max-pos P] [--new-baud N] [--dry-run]\n"
+		"  --baud N defaults to 57600 (the factory rate); --set-latency writes the FTDI\n"
+		"  latency timer to 1 ms when it is higher; put -- before a negative VALUE\n");
+}
+
+/* A person can act on these. */
+static int explain(int ret, uint8_t id, const struct dxl_bus *b, const struct opts *o)
+{
+	const struct dxl_servo_state *s = dxl_bus_servo(b, id);
+
+	switch (ret) {
+	case 0:
+		return 0;
+	case -ETIMEDOUT:
+		fprintf(stderr,
+			"aalr-dxl: no reply from ID %u at %u baud: check the servo's 12 V supply, the "
+			"wiring, its ID and baud (aalr-dxl scan PORT --all)\n", id, o->baud);
+		break;
+	case -EIO:
+		fprintf(stderr, "aalr-dxl: ID %u: corrupted reply (CRC): check wiring, termination "
+			"and that only one device uses the ID\n", id);
+		break;
+	case -EREMOTEIO:
+		fprintf(stderr, "aalr-dxl: ID %u refused: %s%s\n", id,
+			dxl_err_name(DXL_ERR_NUMBER(s ? s->last_error : 0)),
+			DXL_ERR_NUMBER(s ? s->last_error : 0) == DXL_ERR_ACCESS
+				? " (EEPROM items need torque off; read-only items cannot be written)"
+				: "");
+		break;
+	default:
+		fprintf(stderr, "aalr-dxl: ID %u: %s\n", id, strerror(-ret));
+	}
+	return 1;
+}
+
+static void warn_alert(const struct dxl_bus *b, uint8_t id)
+{
+	const struct dxl_servo_state *s = dxl_bus_servo(b, id);
+
+	if (s && s->alert)
+		fprintf(stderr, "aalr-dxl: ID %u has a hardware error latched (Alert): read "
+			"hardware_error_status, then reboot\n", id);
+}
+
+static struct dxl_bus *open_bus(const char *port, uint32_t baud, const struct opts *o)
+{
+	struct dxl_link_config cfg = {.path = port, .baud = baud,
+				      .set_latency_timer = o->set_latency};
+	struct dxl_link_info info;
+	struct dxl_bus *b;
+	char err[256];
+
+	if (dxl_bus_open(&b, &cfg, &info, err, sizeof(err)) < 0) {
+		fprintf(stderr, "aalr-dxl: %s\n", err);
+		return NULL;
+	}
+	if (info.warning[0])
+		fprintf(stderr, "aalr-dxl: warning: %s\n", info.warning);
+	return b;
+}
+
+static int cmd_list(void)
+{
+	struct dxl_port_desc p[32];
+	int n = dxl_link_list(p, 32);
+
+	if (n < 0) {
+		fprintf(stderr, "aalr-dxl: cannot list ports: %s\n", strerror(-n));
+		return 1;
+	}
+	for (int i = 0; i < n; i++)
+		printf("%-24s %04x:%04x %-16s %s%s\n", p[i].name, p[i].vid, p[i].pid,
+		       p[i].serial[0] ? p[i].serial : "-", p[i].description,
+		       p[i].vid == DXL_U2D2_VID && p[i].pid == DXL_U2D2_PID ? "  (U2D2)" : "");
+	if (n == 0)
+		printf("no serial ports (a pty from aalr-dxl-sim works as PORT too)\n");
+	return 0;
+}
+
+static int cmd_scan(const char *port, const struct opts *o)
+{
+	static const uint32_t rates[] = {57600, 1000000, 115200, 2000000, 3000000,
+					 4000000, 4500000, 9600};
+	size_t nr = o->baud_all ? sizeof(rates) / sizeof(rates[0]) : 1;
+	int found = 0;
+
+	for (size_t r = 0; r < nr && !stop; r++) {
+		uint32_t baud = o->baud_all ? rates[r] : o->baud;
+		struct dxl_bus *b = open_bus(port, baud, o);
+
+		if (!b)
+			return 1;
+		dxl_bus_set_timing(b, 500, 1000);
+		for (int id = 0; id <= (int)DXL_MAX_ID && !stop; id++) {
+			uint16_t model;
+			uint8_t fw;
+
+			if (dxl_bus_ping(b, (uint8_t)id, &model, &fw) == 0) {
+				printf("baud %7u  ID %3d  model %u%s  firmware %u\n", baud, id, model,
+				       model == DXL_XW540_T140_MODEL ? " (XW540-T140)" : "", fw);
+				found++;
+			}
+		}
+		dxl_bus_close(b);
+	}
+	if (!found)
+		fprintf(stderr, "aalr-dxl: no servo answered on %s (%s)\n", port,
+			o->baud_all ? "every rate" : "try --all");
+	return found ? 0 : 1;
+}
+
+/* "goal_position" or "116". */
+static int parse_target(const char *s, const struct dxl_item **it, uint16_t *addr)
+{
+	char *end;
+	long v = strtol(s, &end, 0);
+
+	*it = dxl_table_find(s);
+	if (*it) {
+		*addr = (*it)->addr;
+		return 0;
+	}
+	if (*end || v < 0 || v > 661)
+		return -1;
+	*addr = (uint16_t)v;
+	*it = dxl_table_at(*addr);
+	return 0;
+}
+
+static void print_value(const struct dxl_item *it, int32_t raw)
+{
+	printf("%s (%u) = %d", it->key, it->addr, raw);
+	if (it->si_per_lsb != 0)
+		printf("  = %.6g %s", dxl_item_to_si(it, raw), it->si_unit);
+	if (!strcmp(it->si_unit, "rad"))
+		printf("  = %.3f deg", dxl_item_to_si(it, raw) * 180.0 / M_PI);
+	printf("\n");
+}
+
+static int cmd_read(struct dxl_bus *b, uint8_t id, const char *what, const char *lenarg,
+		    const struct opts *o)
+{
+	const struct dxl_item *it;
+	uint16_t addr, len;
+	uint8_t data[256];
+	int ret;
+
+	if (parse_target(what, &it, &addr) != 0) {
+		fprintf(stderr, "aalr-dxl: '%s' is no item or address (items: see the e-Manual names, "
+			"e.g. present_position)\n", what);
+		return 2;
+	}
+	len = lenarg ? (uint16_t)atoi(lenarg) : it ? it->size : 1;
+	if (len == 0 || len > sizeof(data)) {
+		fprintf(stderr, "aalr-dxl: LEN must be 1..%zu\n", sizeof(data));
+		return 2;
+	}
+	ret = dxl_bus_read(b, id, addr, len, data);
+	if (ret < 0)
+		return explain(ret, id, b, o);
+	if (it && !lenarg) {
+		print_value(it, dxl_item_decode(it, data));
+	} else {
+		printf("%u:", addr);
+		for (uint16_t i = 0; i < len; i++)
+			printf(" %02x", data[i]);
+		printf("\n");
+	}
+	warn_alert(b, id);
+	return 0;
+}
+
+static int cmd_write(struct dxl_bus *b, uint8_t id, const char *what, const char *value,
+		     const struct opts *o)
+{
+	const struct dxl_item *it = dxl_table_find(what);
+	uint8_t data[4];
+	int32_t raw;
+	char *end;
+	int ret;
+
+	if (!it) {
+		fprintf(stderr, "aalr-dxl: '%s' is not a control-table item\n", what);
+		return 2;
+	}
+	if (o->si) {
+		double v = strtod(value, &end);
+
+		if (*end || dxl_item_from_si(it, v, &raw) != 0) {
+			fprintf(stderr, "aalr-dxl: %s %s is not a valid %s value%s\n", value,
+				it->si_unit, it->key, it->si_per_lsb == 0 ? " (it has no unit)" : "");
+			return 2;
+		}
+	} else {
+		long v = strtol(value, &end, 0);
+
+		if (*end || (it->has_range && (v < it->min || v > it->max))) {
+			fprintf(stderr, "aalr-dxl: %s must be an integer in %d..%d\n", it->key,
+				it->min, it->max);
+			return 2;
+		}
+		raw = (int32_t)v;
+	}
+	if (it->access != DXL_ACCESS_RW) {
+		fprintf(stderr, "aalr-dxl: %s is read-only\n", it->key);
+		return 2;
+	}
+	dxl_item_encode(it, raw, data);
+	/* Torque on goes through the driver's no-jump path (goal := present). */
+	ret = it->addr == 64 ? dxl_bus_torque(b, id, raw != 0)
+			     : dxl_bus_write(b, id, it->addr, data, it->size);
+	if (ret < 0)
+		return explain(ret, id, b, o);
+	print_value(it, raw);
+	return 0;
+}
+
+static int cmd_monitor(struct dxl_bus *b, uint8_t id, const struct opts *o)
+{
+	uint8_t d[27];
+	long n = 0;
+
+	printf("%8s %9s %9s %8s %6s %6s %s\n", "tick_ms", "pos_deg", "vel_rpm", "cur_A", "temp",
+	       "moving", "hw_error");
+	while (!stop && (o->count <= 0 || n++ < o->count)) {
+		int ret = dxl_bus_read(b, id, 120, 27, d);
+		uint8_t hw;
+
+		if (ret < 0)
+			return explain(ret, id, b, o);
+		if (dxl_bus_read(b, id, 70, 1, &hw) < 0)
+			hw = 0xFF;
+		printf("%8u %9.2f %9.2f %8.3f %6u %6u 0x%02x\n", dxl_get_u16(d),
+		       (int32_t)dxl_get_u32(d + 12) * 360.0 / 4096.0,
+		       (int32_t)dxl_get_u32(d + 8) * 0.229, (int16_t)dxl_get_u16(d + 6) * 0.00269,
+		       d[26], d[2], hw);
+		fflush(stdout);
+		usleep((useconds_t)(1e6 / (o->hz > 0 ? o->hz : 10)));
+	}
+	return 0;
+}
+
+static int cmd_setup(struct dxl_bus *b, uint8_t id, const struct opts *o)
+{
+	struct dxl_setting plan[5];
+	size_t n = 0;
+	uint8_t zero = 0;
+	int ret;
+
+	plan[n++] = (struct dxl_setting){9, 1, o->rdt_us / 2};
+	if (o->min_pos >= 0)
+		plan[n++] = (struct dxl_setting){52, 4, o->min_pos};
+	if (o->max_pos >= 0)
+		plan[n++] = (struct dxl_setting){48, 4, o->max_pos};
+	if (o->new_baud >= 0)
+		plan[n++] = (struct dxl_setting){8, 1, (int32_t)o->new_baud}; /* last: it moves the bus */
+	printf("%s ID %u: torque off, then\n", o->dry_run ? "would set" : "setting", id);
+	for (size_t i = 0; i < n; i++)
+		print_value(dxl_table_at(plan[i].addr), plan[i].value);
+	if (o->dry_run)
+		return 0;
+	ret = dxl_bus_write(b, id, 64, &zero, 1);
+	for (size_t i = 0; ret == 0 && i < n; i++) {
+		uint8_t v[4];
+
+		dxl_put_u32(v, (uint32_t)plan[i].value);
+		ret = dxl_bus_write(b, id, plan[i].addr, v, plan[i].size);
+	}
+	return explain(ret, id, b, o);
+}
+
+static int parse_id(const char *s, uint8_t *id)
+{
+	char *end;
+	long v = strtol(s, &end, 0);
+
+	if (*end || v < 0 || v > DXL_MAX_ID) {
+		fprintf(stderr, "aalr-dxl: ID must be 0..%u\n", DXL_MAX_ID);
+		return -1;
+	}
+	*id = (uint8_t)v;
+	return 0;
+}
+
+static int baud_code(long baud)
+{
+	static const long rates[8] = {9600, 57600, 115200, 1000000, 2000000, 3000000,
+				      4000000, 4500000};
+
+	for (int i = 0; i < 8; i++)
+		if (rates[i] == baud)
+			return i;
+	return -1;
+}
+
+int main(int argc, char **argv)
+{
+	static const struct option lo[] = {
+		{"baud", required_argument, NULL, 'b'}, {"all", no_argument, NULL, 'A'},
+		{"set-latency", no_argument, NULL, 'L'}, {"si", no_argument, NULL, 's'},
+		{"hz", required_argument, NULL, 'z'}, {"count", required_argument, NULL, 'n'},
+		{"rdt", required_argument, NULL, 'r'}, {"min-pos", required_argument, NULL, 'm'},
+		{"max-pos", required_argument, NULL, 'M'},
+		{"new-baud", required_argument, NULL, 'B'},
+		{"dry-run", no_argument, NULL, 'd'}, {"help", no_argument, NULL, 'h'},
+		{NULL, 0, NULL, 0},
+	};
+	struct opts o = {.baud = 57600, .hz = 10, .min_pos = -1, .max_pos = -1, .new_baud = -1};
+	const char *cmd;
+	struct dxl_bus *b;
+	uint8_t id;
+	int ch, ret;
+
+	/* Options may come anywhere (GNU permutation); put "--" before a
+	 * negative VALUE. */
+	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
+		switch (ch) {
+		case 'b': o.baud = (uint32_t)atol(optarg); break;
+		case 'A': o.baud_all = true; break;
+		case 'L': o.set_latency = true; break;
+		case 's': o.si = true; break;
+		case 'z': o.hz = atof(optarg); break;
+		case 'n': o.count = atol(optarg); break;
+		case 'r': o.rdt_us = atoi(optarg); break;
+		case 'm': o.min_pos = atoi(optarg); break;
+		case 'M': o.max_pos = atoi(optarg); break;
+		case 'B':
+			o.new_baud = baud_code(atol(optarg));
+			if (o.new_baud < 0) {
+				fprintf(stderr, "aalr-dxl: --new-baud wants 9600 57600 115200 1000000 "
+					"2000000 3000000 4000000 4500000\n");
+				return 2;
+			}
+			break;
+		case 'd': o.dry_run = true; break;
+		case 'h': usage(stdout); return 0;
+		default: usage(stderr); return 2;
+		}
+	}
+	if (optind >= argc) {
+		usage(stderr);
+		return 2;
+	}
+	cmd = argv[optind];
+	argv += optind + 1;
+	argc -= optind + 1;
+	signal(SIGINT, on_signal);
+	if (!strcmp(cmd, "list"))
+		return cmd_list();
+	if (argc < 1) {
+		usage(stderr);
+		return 2;
+	}
+	if (!strcmp(cmd, "scan"))
+		return cmd_scan(argv[0], &o);
+	if (argc < 2 || parse_id(argv[1], &id) != 0) {
+		usage(stderr);
+		return 2;
+	}
+	if (o.rdt_us < 0 || o.rdt_us > 508) {
+		fprintf(stderr, "aalr-dxl: --rdt must be 0..508 us\n");
+		return 2;
+	}
+	b = open_bus(argv[0], o.baud, &o);
+	if (!b)
+		return 1;
+	if (!strcmp(cmd, "ping")) {
+		uint16_t model;
+		uint8_t fw;
+
+		ret = dxl_bus_ping(b, id, &model, &fw);
+		if (ret == 0)
+			printf("ID %u: model %u%s, firmware %u\n", id, model,
+			       model == DXL_XW540_T140_MODEL ? " (XW540-T140)" : "", fw);
+		ret = explain(ret, id, b, &o);
+		warn_alert(b, id);
+	} else if (!strcmp(cmd, "read") && argc >= 3) {
+		ret = cmd_read(b, id, argv[2], argc >= 4 ? argv[3] : NULL, &o);
+	} else if (!strcmp(cmd, "write") && argc >= 4) {
+		ret = cmd_write(b, id, argv[2], argv[3], &o);
+	} else if (!strcmp(cmd, "monitor")) {
+		ret = cmd_monitor(b, id, &o);
+	} else if (!strcmp(cmd, "reboot")) {
+		ret = explain(dxl_bus_recover(b, id, NULL, 0), id, b, &o);
+		if (ret == 0)
+			printf("ID %u rebooted; torque is off\n", id);
+	} else if (!strcmp(cmd, "setup")) {
+		ret = cmd_setup(b, id, &o);
+	} else {
+		usage(stderr);
+		ret = 2;
+	}
+	dxl_bus_close(b);
+	return ret;
+}
