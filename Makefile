@@ -43,6 +43,7 @@ test-tsan: deps
 
 bench: build
 	$(BUILD)/bin/aalr-ringbench $(BENCH_ARGS)
+	$(BUILD)/bin/aalr-dxlbench
 
 # Loop-timing verification: 1 kHz on CPU 1, stress-ng on both cores,
 # cyclictest and aalr interleaved in 4 rounds of 10 s, PASS/FAIL on medians.

@@ -7,6 +7,10 @@ target_link_libraries(aalr-ringbench PRIVATE aalr_cpu aalr_ring aalr_shm PkgConf
 add_executable(aalr-jitter jitter/jitter.c jitter/jitter_ext.c)
 target_link_libraries(aalr-jitter PRIVATE aalr_rt m)
 
+add_executable(aalr-dxlbench dxl/dxl_bench.c)
+target_link_libraries(aalr-dxlbench PRIVATE dxl)
+add_dependencies(aalr-dxlbench aalr-dxl-sim)
+
 # Smoke run: small counts, every record checked (a wrong one exits 1). The
 # figures it prints mean nothing; `make bench` measures. Not under TSan:
 # ck_ring synchronises with compiler barriers, which TSan cannot see.
@@ -18,4 +22,6 @@ if(BUILD_TESTING)
            --histfile ${CMAKE_BINARY_DIR}/jitter-smoke.hist
            --json ${CMAKE_BINARY_DIR}/jitter-smoke.json)
   set_tests_properties(jitter_smoke PROPERTIES TIMEOUT 60 LABELS "bench")
+  add_test(NAME dxlbench_smoke COMMAND aalr-dxlbench --cycles 200 --json)
+  set_tests_properties(dxlbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench")
 endif()
