@@ -14,11 +14,16 @@ endif()
 
 # Sanitizer configurations: -DAALR_SANITIZE=address,undefined or =thread.
 set(AALR_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list (empty: none)")
+option(AALR_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 add_compile_definitions(_GNU_SOURCE)
 add_compile_options(-Wall -Wextra -Werror -Wshadow -Wstrict-prototypes
                     -Wmissing-prototypes -Wpointer-arith -Wformat=2
                     -fno-strict-aliasing)
+if(AALR_FUZZ)
+  # Coverage for the fuzzers in every library they reach.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(AALR_SANITIZE)
   add_compile_options(-fsanitize=${AALR_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
@@ -41,4 +46,7 @@ add_subdirectory(bench)
 if(BUILD_TESTING)
   pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
   add_subdirectory(tests)
+endif()
+if(AALR_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -9,7 +9,10 @@ BENCH_ARGS ?=
 
 CTEST = ctest --output-on-failure --no-tests=error
 
-.PHONY: all deps configure build test test-asan test-tsan bench bench-jitter clean
+BUILD_FUZZ ?= build-fuzz
+FUZZ_SECONDS ?= 60
+
+.PHONY: all deps configure build test test-asan test-tsan fuzz bench bench-jitter clean
 
 all: build
 
@@ -41,6 +44,17 @@ test-tsan: deps
 	cd $(BUILD_TSAN) && TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
 	  setarch $$(uname -m) -R $(CTEST) -L concurrent
 
+# libFuzzer (clang, ASan + UBSan): each target for FUZZ_SECONDS; a crash fails.
+fuzz: deps
+	CC=clang cmake -S . -B $(BUILD_FUZZ) -DCMAKE_BUILD_TYPE=Debug -DAALR_FUZZ=ON \
+	  -DBUILD_TESTING=OFF -DAALR_SANITIZE=address,undefined
+	cmake --build $(BUILD_FUZZ) -j $(JOBS) --target fuzz_dxl_parser fuzz_dxl_emu
+	mkdir -p $(BUILD_FUZZ)/corpus/parser $(BUILD_FUZZ)/corpus/emu
+	$(BUILD_FUZZ)/bin/fuzz_dxl_parser -max_total_time=$(FUZZ_SECONDS) \
+	  -print_final_stats=1 $(BUILD_FUZZ)/corpus/parser
+	$(BUILD_FUZZ)/bin/fuzz_dxl_emu -max_total_time=$(FUZZ_SECONDS) \
+	  -print_final_stats=1 $(BUILD_FUZZ)/corpus/emu
+
 bench: build
 	$(BUILD)/bin/aalr-ringbench $(BENCH_ARGS)
 	$(BUILD)/bin/aalr-dxlbench
@@ -52,4 +66,4 @@ bench-jitter: build
 	  --verify --json $(BUILD)/jitter.json --histfile $(BUILD)/jitter.hist
 
 clean:
-	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN)
+	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN) $(BUILD_FUZZ)

@@ -170,6 +170,11 @@ static uint8_t check_read(uint16_t addr, uint16_t len)
 	size_t n;
 	const struct dxl_item *t = dxl_table(&n);
 
+	/* Found by fuzz_dxl_emu: a 0-byte read at 30464 passed the byte loop. */
+	if (len == 0)
+		return DXL_ERR_DATA_LENGTH;
+	if ((uint32_t)addr + len > DXL_EMU_TABLE_BYTES)
+		return DXL_ERR_ACCESS;
 	for (uint32_t a = addr; a < (uint32_t)addr + len; a++) {
 		bool inside = false;
 
@@ -207,6 +212,11 @@ static uint8_t check_write(const struct emu_servo *s, uint16_t addr, const uint8
 {
 	uint32_t a = addr, end = (uint32_t)addr + len;
 
+	/* A fuzzer find too: an empty sync write at 40192 passed the loop. */
+	if (len == 0)
+		return DXL_ERR_DATA_LENGTH;
+	if (end > DXL_EMU_TABLE_BYTES)
+		return DXL_ERR_ACCESS;
 	while (a < end) {
 		const struct dxl_item *it = dxl_table_at((uint16_t)a);
 		int32_t v;

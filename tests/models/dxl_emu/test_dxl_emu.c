@@ -127,6 +127,16 @@ static void reads_return_the_table_and_refuse_undefined_addresses(void **state)
 	assert_int_equal(xfer(b, txb, dxl_build_read(txb, sizeof(txb), 1, 65, 1)), 1);
 	assert_int_equal(DXL_ERR_NUMBER(b->frames[0].error), DXL_ERR_ACCESS);
 	assert_int_equal(b->frames[0].nparams, 0);
+	/* Zero bytes, or beyond the table: refused, nothing read (the first
+	 * was a fuzzer find). */
+	{
+		uint8_t p[4] = {0x00, 0x77, 0x00, 0x00};
+
+		xfer(b, txb, dxl_build(txb, sizeof(txb), 1, DXL_INST_READ, p, 4));
+		assert_int_equal(DXL_ERR_NUMBER(b->frames[0].error), DXL_ERR_DATA_LENGTH);
+		assert_int_equal(xfer(b, txb, dxl_build_read(txb, sizeof(txb), 1, 660, 8)), 1);
+		assert_int_equal(DXL_ERR_NUMBER(b->frames[0].error), DXL_ERR_ACCESS);
+	}
 	/* The usual servo-loop block: current, velocity, position. */
 	assert_int_equal(xfer(b, txb, dxl_build_read(txb, sizeof(txb), 1, 126, 10)), 1);
 	assert_int_equal(b->frames[0].nparams, 10);
@@ -231,6 +241,10 @@ static void sync_and_bulk_reads_answer_in_list_order(void **state)
 	assert_int_equal(dxl_status_check(&b->frames[0], 1, 4), 0);
 	assert_int_equal(dxl_status_check(&b->frames[1], 2, 1), 0);
 	assert_int_equal(b->frames[1].params[0], 30);
+	/* An empty or out-of-table sync write changes nothing (a fuzzer find). */
+	xfer(b, txb, dxl_build(txb, sizeof(txb), DXL_BROADCAST_ID, DXL_INST_SYNC_WRITE,
+			       (const uint8_t[]){0x00, 0x9D, 0x00, 0x00, 0x01}, 5));
+	assert_int_equal(b->nframes, 0);
 	/* Sync write reaches both, answers nothing. */
 	dxl_put_u32(data, 300);
 	dxl_put_u32(data + 4, 400);

@@ -1,0 +1,8 @@
+# libFuzzer targets: clang only (make fuzz configures build-fuzz with it).
+foreach(t fuzz_dxl_parser fuzz_dxl_emu)
+  add_executable(${t} ${t}.c)
+  target_compile_options(${t} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+endforeach()
+target_link_libraries(fuzz_dxl_parser PRIVATE dxl)
+target_link_libraries(fuzz_dxl_emu PRIVATE dxl_emu)
