@@ -130,7 +130,8 @@ static int receive(struct dxl_bus *b, struct dxl_frame *f, int64_t until)
 static int expect(struct dxl_bus *b, uint8_t id, uint16_t len, struct dxl_frame *f,
 		  int64_t until)
 {
-	struct dxl_servo_state *s = state(b, id);
+	/* A fast reply comes from 0xFE: its servos are accounted by the caller. */
+	struct dxl_servo_state *s = id == DXL_BROADCAST_ID ? NULL : state(b, id);
 	int ret;
 
 	if (s)
@@ -256,6 +257,116 @@ int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uin
 	int tx = dxl_build_sync_write(b->tx, sizeof(b->tx), addr, len, ids, data, n);
 
 	return send(b, tx, deadline(b, tx > 0 ? (size_t)tx : 0, 0, 0));
+}
+
+/* A no-data instruction to @id, acknowledged unless broadcast. */
+static int simple(struct dxl_bus *b, uint8_t id, int len)
+{
+	struct dxl_frame f;
+	int64_t until = deadline(b, len > 0 ? (size_t)len : 0, 11, id == DXL_BROADCAST_ID ? 0 : 1);
+	int ret = send(b, len, until);
+
+	if (ret < 0 || id == DXL_BROADCAST_ID)
+		return ret;
+	return expect(b, id, 0, &f, until);
+}
+
+int dxl_bus_reg_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
+		      uint16_t len)
+{
+	return simple(b, id, dxl_build_reg_write(b->tx, sizeof(b->tx), id, addr, data, len));
+}
+
+int dxl_bus_action(struct dxl_bus *b, uint8_t id)
+{
+	return simple(b, id, dxl_build_action(b->tx, sizeof(b->tx), id));
+}
+
+int dxl_bus_clear(struct dxl_bus *b, uint8_t id)
+{
+	return simple(b, id, dxl_build_clear(b->tx, sizeof(b->tx), id));
+}
+
+int dxl_bus_factory_reset(struct dxl_bus *b, uint8_t id, uint8_t mode, bool i_mean_it)
+{
+	return simple(b, id, dxl_build_factory_reset(b->tx, sizeof(b->tx), id, mode, i_mean_it));
+}
+
+int dxl_bus_bulk_write(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n)
+{
+	int tx = dxl_build_bulk_write(b->tx, sizeof(b->tx), items, n);
+
+	return send(b, tx, deadline(b, tx > 0 ? (size_t)tx : 0, 0, 0));
+}
+
+int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n,
+		      uint8_t *out, int *results)
+{
+	struct dxl_frame f;
+	size_t rx = 0, off = 0;
+	int tx, ret, good = 0;
+	int64_t until;
+
+	for (size_t i = 0; i < n; i++)
+		rx += 11u + items[i].len + items[i].len / 3;
+	tx = dxl_build_bulk_read(b->tx, sizeof(b->tx), items, n, false);
+	until = deadline(b, tx > 0 ? (size_t)tx : 0, rx, n);
+	ret = send(b, tx, until);
+	if (ret < 0)
+		return ret;
+	for (size_t i = 0; i < n; off += items[i].len, i++) {
+		results[i] = expect(b, items[i].id, items[i].len, &f, until);
+		if (results[i] == 0) {
+			memcpy(out + off, f.params, items[i].len);
+			good++;
+		}
+	}
+	return good;
+}
+
+int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
+			   size_t n, uint8_t *out, int *results)
+{
+	uint16_t lens[DXL_BUS_MAX_SERVOS];
+	struct dxl_frame f;
+	int tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, true);
+	int64_t until = deadline(b, tx > 0 ? (size_t)tx : 0, 8 + n * (4u + len), n);
+	int ret = send(b, tx, until), good = 0;
+
+	if (ret < 0)
+		return ret;
+	if (n > DXL_BUS_MAX_SERVOS)
+		return -EINVAL;
+	for (size_t i = 0; i < n; i++)
+		lens[i] = len;
+	/* Blocks: id + data (+ crc) for the first, err + id + data (+ crc)
+	 * after; the last one's CRC is the frame's. */
+	ret = expect(b, DXL_BROADCAST_ID, (uint16_t)(n * (1u + len) + 3u * (n - 1)), &f, until);
+	for (size_t i = 0; i < n; i++) {
+		struct dxl_servo_state *s = state(b, ids[i]);
+		const uint8_t *d;
+		uint8_t err, id;
+
+		results[i] = ret;
+		if (ret == 0 && dxl_fast_block(&f, lens, n, i, &err, &id, &d) == 0) {
+			results[i] = id != ids[i] ? -EPROTO
+				     : DXL_ERR_NUMBER(err) ? -EREMOTEIO : 0;
+			if (s) {
+				s->tx++;
+				s->rx++;
+				s->known = true;
+				s->last_error = err;
+				s->alert = (err & DXL_ERR_ALERT) != 0;
+			}
+			if (results[i] == 0) {
+				memcpy(out + i * len, d, len);
+				good++;
+				if (s)
+					s->last_good_ns = now_ns();
+			}
+		}
+	}
+	return ret < 0 ? ret : good;
 }
 
 int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on)

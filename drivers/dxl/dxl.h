@@ -363,6 +363,28 @@ int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint
 int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
 		       const uint8_t *data, size_t n);
 
+/* Fast Sync Read: the same as dxl_bus_sync_read() in one combined reply
+ * (a missing servo then fails the whole frame: every result -ETIMEDOUT). */
+int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
+			   size_t n, uint8_t *out, int *results);
+
+/* Bulk read: item i's len bytes into out + the sum of the lens before it;
+ * per-item results as for sync read. Returns how many answered well. */
+int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n,
+		      uint8_t *out, int *results);
+int dxl_bus_bulk_write(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n);
+
+/* REG WRITE now, ACTION later (broadcast ACTION: no reply to read). */
+int dxl_bus_reg_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
+		      uint16_t len);
+int dxl_bus_action(struct dxl_bus *b, uint8_t id);
+
+/* CLEAR the multi-turn count (only while stopped, else -EREMOTEIO). */
+int dxl_bus_clear(struct dxl_bus *b, uint8_t id);
+
+/* Factory reset: refused with -EPERM unless @i_mean_it (see the builder). */
+int dxl_bus_factory_reset(struct dxl_bus *b, uint8_t id, uint8_t mode, bool i_mean_it);
+
 /* Torque on without a jump: Goal Position := Present Position first. Off
  * is a plain write. [init or rt] */
 int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on);

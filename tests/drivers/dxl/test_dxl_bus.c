@@ -110,6 +110,48 @@ static void sync_read_keeps_the_servos_that_answer(void **state)
 	rig_stop(r);
 }
 
+static void bulk_and_fast_reads_and_bulk_write(void **state)
+{
+	static const uint8_t ids[2] = {1, 2};
+	static const uint8_t g1[4] = {0x10, 0x00, 0x00, 0x00}, rdt[1] = {7};
+	struct dxl_bulk_item wr[2] = {{1, 116, 4, g1}, {2, 9, 1, rdt}};
+	struct dxl_bulk_item rd[2] = {{1, 116, 4, NULL}, {2, 9, 1, NULL}};
+	struct rig *r = rig_start("1,2", NULL);
+	uint8_t out[8];
+	int res[2];
+
+	(void)state;
+	assert_int_equal(dxl_bus_bulk_write(r->bus, wr, 2), 0);
+	assert_int_equal(dxl_bus_bulk_read(r->bus, rd, 2, out, res), 2);
+	assert_int_equal(dxl_get_u32(out), 16);
+	assert_int_equal(out[4], 7);
+	assert_int_equal(dxl_bus_fast_sync_read(r->bus, 0, 2, ids, 2, out, res), 2);
+	assert_int_equal(res[0], 0);
+	assert_int_equal(res[1], 0);
+	assert_int_equal(dxl_get_u16(out), DXL_XW540_T140_MODEL);
+	assert_int_equal(dxl_get_u16(out + 2), DXL_XW540_T140_MODEL);
+	assert_null(dxl_bus_servo(r->bus, DXL_BROADCAST_ID));
+	rig_stop(r);
+}
+
+static void reg_write_action_clear_and_factory_reset(void **state)
+{
+	struct rig *r = rig_start("1", NULL);
+	uint8_t v[4];
+
+	(void)state;
+	dxl_put_u32(v, 555);
+	assert_int_equal(dxl_bus_reg_write(r->bus, 1, 116, v, 4), 0);
+	assert_int_equal(read_u32(r->bus, 1, 116), 0);
+	assert_int_equal(dxl_bus_action(r->bus, 1), 0);
+	assert_int_equal(read_u32(r->bus, 1, 116), 555);
+	assert_int_equal(dxl_bus_action(r->bus, 1), -EREMOTEIO); /* nothing registered */
+	assert_int_equal(dxl_bus_clear(r->bus, 1), 0);
+	assert_int_equal(dxl_bus_factory_reset(r->bus, 1, 0x02, false), -EPERM);
+	assert_int_equal(dxl_bus_factory_reset(r->bus, 1, 0x02, true), 0);
+	rig_stop(r);
+}
+
 static void a_missing_servo_times_out_by_the_deadline(void **state)
 {
 	struct rig *r = rig_start("1", NULL);
@@ -197,6 +239,8 @@ int main(void)
 		cmocka_unit_test(ping_finds_the_model_and_marks_the_servo_known),
 		cmocka_unit_test(reads_and_writes_every_register_class),
 		cmocka_unit_test(sync_read_keeps_the_servos_that_answer),
+		cmocka_unit_test(bulk_and_fast_reads_and_bulk_write),
+		cmocka_unit_test(reg_write_action_clear_and_factory_reset),
 		cmocka_unit_test(a_missing_servo_times_out_by_the_deadline),
 		cmocka_unit_test(crc_errors_are_reported_and_counted),
 		cmocka_unit_test(the_alert_bit_reaches_the_caller_from_a_sync_read),
