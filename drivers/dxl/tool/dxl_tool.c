@@ -89,6 +89,9 @@ static void warn_alert(const struct dxl_bus *b, uint8_t id)
 			"hardware_error_status, then reboot\n", id);
 }
 
+/* The FTDI latency timer of the port opened last (-1: none, a pty). */
+static int latency_ms = -1;
+
 static struct dxl_bus *open_bus(const char *port, uint32_t baud, const struct opts *o)
 {
 	struct dxl_link_config cfg = {.path = port, .baud = baud,
@@ -103,6 +106,9 @@ static struct dxl_bus *open_bus(const char *port, uint32_t baud, const struct op
 	}
 	if (info.warning[0])
 		fprintf(stderr, "aalr-dxl: warning: %s\n", info.warning);
+	latency_ms = info.latency_timer_ms;
+	/* A person is waiting, not a loop: allow the USB latency and some. */
+	dxl_bus_set_timing(b, 500, latency_ms > 0 ? (uint32_t)(latency_ms + 20) * 1000 : 50000);
 	return b;
 }
 
@@ -137,7 +143,8 @@ static int cmd_scan(const char *port, const struct opts *o)
 
 		if (!b)
 			return 1;
-		dxl_bus_set_timing(b, 500, 1000);
+		/* 253 pings per rate: just the USB latency and a little. */
+		dxl_bus_set_timing(b, 500, latency_ms > 0 ? (uint32_t)(latency_ms + 2) * 1000 : 5000);
 		for (int id = 0; id <= (int)DXL_MAX_ID && !stop; id++) {
 			uint16_t model;
 			uint8_t fw;

@@ -33,6 +33,8 @@ static struct rig *rig_start(const char *ids, char *const extra[])
 	assert_int_equal(sim_proc_start(&r.sim, ids, extra), 0);
 	cfg.path = r.sim.link;
 	assert_int_equal(dxl_bus_open(&r.bus, &cfg, NULL, err, sizeof(err)), 0);
+	/* Correctness, not timing: room for a loaded (or sanitized) machine. */
+	dxl_bus_set_timing(r.bus, 500, 100000);
 	return &r;
 }
 
