@@ -16,12 +16,12 @@ add_dependencies(aalr-dxlbench aalr-dxl-sim)
 # ck_ring synchronises with compiler barriers, which TSan cannot see.
 if(BUILD_TESTING)
   add_test(NAME ringbench_smoke COMMAND aalr-ringbench --quick --json)
-  set_tests_properties(ringbench_smoke PROPERTIES TIMEOUT 300 LABELS "bench")
+  set_tests_properties(ringbench_smoke PROPERTIES TIMEOUT 300 LABELS "bench" RUN_SERIAL TRUE)
   # One second of the task, degraded if need be; the files must come out.
   add_test(NAME jitter_smoke COMMAND aalr-jitter -D 1 --allow-degraded
            --histfile ${CMAKE_BINARY_DIR}/jitter-smoke.hist
            --json ${CMAKE_BINARY_DIR}/jitter-smoke.json)
-  set_tests_properties(jitter_smoke PROPERTIES TIMEOUT 60 LABELS "bench")
+  set_tests_properties(jitter_smoke PROPERTIES TIMEOUT 60 LABELS "bench" RUN_SERIAL TRUE)
   add_test(NAME dxlbench_smoke COMMAND aalr-dxlbench --cycles 200 --json)
   set_tests_properties(dxlbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench")
 endif()

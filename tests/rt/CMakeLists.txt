@@ -8,3 +8,5 @@ target_include_directories(test_rt_stats PRIVATE ${PROJECT_SOURCE_DIR}/rt/task)
 # another thread while the RT thread writes them.
 aalr_add_test(test_rt_task SOURCES task/test_rt_task.c LIBS aalr_rt
               LABELS "unit;concurrent")
+# Its SCHED_FIFO busy steps would steal the CPU from tests running beside it.
+set_tests_properties(test_rt_task PROPERTIES RUN_SERIAL TRUE)

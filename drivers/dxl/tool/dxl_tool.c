@@ -149,7 +149,10 @@ static int cmd_scan(const char *port, const struct opts *o)
 			uint16_t model;
 			uint8_t fw;
 
-			if (dxl_bus_ping(b, (uint8_t)id, &model, &fw) == 0) {
+			/* Twice before calling an ID absent: one lost reply is not a
+			 * missing servo. */
+			if (dxl_bus_ping(b, (uint8_t)id, &model, &fw) == 0 ||
+			    dxl_bus_ping(b, (uint8_t)id, &model, &fw) == 0) {
 				printf("baud %7u  ID %3d  model %u%s  firmware %u\n", baud, id, model,
 				       model == DXL_XW540_T140_MODEL ? " (XW540-T140)" : "", fw);
 				found++;
