@@ -76,6 +76,11 @@ static struct dxl_servo_state *state(struct dxl_bus *b, uint8_t id)
 	return &b->servo[b->nservo++];
 }
 
+void dxl_bus_counts(const struct dxl_bus *b, struct dxl_parser_counts *c)
+{
+	*c = b->parser.counts;
+}
+
 const struct dxl_servo_state *dxl_bus_servo(const struct dxl_bus *b, uint8_t id)
 {
 	for (size_t i = 0; i < b->nservo; i++)

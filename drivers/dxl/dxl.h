@@ -222,6 +222,10 @@ struct dxl_item {
 	const char *si_unit; /* "rad", "rad/s", "rad/s^2", "A", "V", "degC", "s", "" */
 };
 
+/* Hardware Error Status bits in words ("input voltage, overload"), "none"
+ * for 0; into @buf, which is returned. */
+const char *dxl_hw_error_describe(uint8_t bits, char *buf, size_t len);
+
 /* EEPROM items (below this address) are writable only with torque off. */
 #define DXL_EEPROM_END 64u
 
@@ -344,6 +348,11 @@ void dxl_bus_close(struct dxl_bus *b);
 /* The Return Delay Time the servos use (us; the factory's is 500) and the
  * extra margin of every deadline (us; default 2000, for USB turnaround). */
 void dxl_bus_set_timing(struct dxl_bus *b, uint32_t return_delay_us, uint32_t margin_us);
+
+/* The parser's counters: frames, CRC errors, resyncs (bytes skipped) and
+ * impossible lengths, over the bus's life (not per servo: garbage has no
+ * sender). [any] */
+void dxl_bus_counts(const struct dxl_bus *b, struct dxl_parser_counts *c);
 
 /* State of servo @id (NULL when the bus has never addressed it). [any] */
 const struct dxl_servo_state *dxl_bus_servo(const struct dxl_bus *b, uint8_t id);

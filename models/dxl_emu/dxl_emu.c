@@ -26,7 +26,17 @@ struct dxl_emu {
 	int64_t delay_ns;        /* accumulated return delay within one instruction */
 	struct dxl_emu_faults faults;
 	uint64_t packets_in, replies_out;
+	uint32_t line_baud;      /* 0: every servo hears every packet */
 };
+
+static const uint32_t baud_rates[8] = {9600, 57600, 115200, 1000000,
+				       2000000, 3000000, 4000000, 4500000};
+
+/* Whether @s can make sense of what is on the line. */
+static bool hears(const struct dxl_emu *e, const struct emu_servo *s)
+{
+	return !e->line_baud || baud_rates[s->mem[8] & 7] == e->line_baud;
+}
 
 /* ---- control table memory ---- */
 
@@ -107,6 +117,14 @@ static struct emu_servo *by_id(struct dxl_emu *e, uint8_t id)
 		if (e->servo[i].mem[7] == id)
 			return &e->servo[i];
 	return NULL;
+}
+
+/* The servo @id, if it hears the line. */
+static struct emu_servo *listener(struct dxl_emu *e, uint8_t id)
+{
+	struct emu_servo *s = by_id(e, id);
+
+	return s && hears(e, s) ? s : NULL;
 }
 
 /* ---- replies ---- */
@@ -397,7 +415,7 @@ static void do_group(struct dxl_emu *e, uint8_t inst, const uint8_t *p, size_t n
 	}
 	for (size_t off = first; off < n; off += step) {
 		const uint8_t *q = p + off;
-		struct emu_servo *s = by_id(e, q[0]);
+		struct emu_servo *s = listener(e, q[0]);
 
 		if (inst == DXL_INST_SYNC_WRITE) {
 			step = 1u + len;
@@ -478,7 +496,7 @@ static void execute(struct dxl_emu *e, const struct dxl_frame *f)
 	for (size_t i = 0; i < e->n; i++) {
 		struct emu_servo *s = &e->servo[i];
 
-		if (f->id != DXL_BROADCAST_ID && f->id != s->mem[7])
+		if ((f->id != DXL_BROADCAST_ID && f->id != s->mem[7]) || !hears(e, s))
 			continue;
 		switch (f->inst) {
 		case DXL_INST_READ:
@@ -589,10 +607,12 @@ int dxl_emu_poke(struct dxl_emu *e, uint8_t id, uint16_t addr, uint8_t size, int
 
 uint32_t dxl_emu_baud(const struct dxl_emu *e)
 {
-	static const uint32_t rates[8] = {9600, 57600, 115200, 1000000,
-					  2000000, 3000000, 4000000, 4500000};
+	return baud_rates[e->servo[0].mem[8] & 7];
+}
 
-	return rates[e->servo[0].mem[8] & 7];
+void dxl_emu_set_line_baud(struct dxl_emu *e, uint32_t baud)
+{
+	e->line_baud = baud;
 }
 
 void dxl_emu_step(struct dxl_emu *e, double dt_s)

@@ -81,6 +81,10 @@ int dxl_emu_peek(const struct dxl_emu *e, uint8_t id, uint16_t addr, uint8_t siz
 		 int32_t *value);
 int dxl_emu_poke(struct dxl_emu *e, uint8_t id, uint16_t addr, uint8_t size, int32_t value);
 
+/* The rate the line runs at now: servos set to another Baud Rate hear
+ * only garbage and ignore the packets (0, the default: everyone hears). */
+void dxl_emu_set_line_baud(struct dxl_emu *e, uint32_t baud);
+
 /* The bus rate the servos listen at now (Baud Rate item of the first). */
 uint32_t dxl_emu_baud(const struct dxl_emu *e);
 

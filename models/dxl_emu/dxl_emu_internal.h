@@ -20,6 +20,7 @@ struct emu_servo {
 	bool profiling;       /* a profile is under way */
 	double tick_ms;
 	double load_nm;
+	double temp_c;        /* winding temperature, first order */
 };
 
 int32_t _emu_get(const struct emu_servo *s, uint16_t addr);

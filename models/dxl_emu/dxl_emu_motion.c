@@ -19,9 +19,16 @@
 /* Stall torque constant at 12 V, N m per A (e-Manual: 6.9 N m at 4.9 A). */
 #define KT_NM_PER_A 1.408
 #define CURRENT_LSB_A 0.00269
+/* Temperature: first order toward ambient + K * I^2 (an assumption, not a
+ * datasheet figure: about +19 degC at 2.5 A, time constant 2 minutes). */
+#define AMBIENT_C 30.0
+#define HEAT_C_PER_A2 3.0
+#define TEMP_TAU_S 120.0
 
 void _emu_motion_reset(struct emu_servo *s)
 {
+	if (s->temp_c == 0)
+		s->temp_c = AMBIENT_C;
 	s->pos_pulse = _emu_get(s, 132);
 	s->vel_pulse_s = 0;
 	s->target_pulse = s->pos_pulse;
@@ -96,7 +103,23 @@ static void velocity_step(struct emu_servo *s, double dt)
 	s->pos_pulse += s->vel_pulse_s * dt;
 }
 
-static void publish(struct emu_servo *s)
+/* Heat from the current; over the Temperature Limit, the Overheating
+ * error (0x04), and torque off when Shutdown has that bit. */
+static void heat(struct emu_servo *s, double dt, int32_t cur_raw)
+{
+	double amps = cur_raw * CURRENT_LSB_A;
+	double target = AMBIENT_C + HEAT_C_PER_A2 * amps * amps;
+
+	s->temp_c += (target - s->temp_c) * (dt / TEMP_TAU_S);
+	s->mem[146] = (uint8_t)lround(s->temp_c);
+	if (s->temp_c > s->mem[31]) {
+		s->mem[70] |= 0x04;
+		if (s->mem[63] & 0x04)
+			s->mem[64] = 0;
+	}
+}
+
+static void publish(struct emu_servo *s, double dt)
 {
 	int32_t vel = (int32_t)lround(s->vel_pulse_s / VEL_UNIT);
 	int32_t cur = (int32_t)lround(s->load_nm / KT_NM_PER_A / CURRENT_LSB_A);
@@ -116,6 +139,7 @@ static void publish(struct emu_servo *s)
 	_emu_set(s, 123, (s->profiling ? 0x02 : 0) |
 			 (fabs(s->target_pulse - s->pos_pulse) < 1 ? 0x01 : 0));
 	_emu_set(s, 120, (int32_t)fmod(s->tick_ms, 32768.0));
+	heat(s, dt, cur);
 }
 
 void _emu_motion_step(struct emu_servo *s, double dt_s)
@@ -132,7 +156,7 @@ void _emu_motion_step(struct emu_servo *s, double dt_s)
 		s->vel_pulse_s = 0;
 		s->profiling = false;
 	}
-	publish(s);
+	publish(s, dt_s);
 }
 
 bool _emu_motion_moving(const struct emu_servo *s)
@@ -146,5 +170,5 @@ void _emu_motion_clear_turns(struct emu_servo *s)
 	if (s->pos_pulse < 0)
 		s->pos_pulse += 4096.0;
 	s->target_pulse = s->pos_pulse;
-	publish(s);
+	publish(s, 0);
 }

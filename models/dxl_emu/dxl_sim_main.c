@@ -2,7 +2,9 @@
 /*
  * aalr-dxl-sim: XW540-T140 servos on a pseudo-terminal. The driver opens the
  * pty's slave side (or the --link symlink) as if it were the U2D2; replies
- * leave after each servo's Return Delay Time; the motion runs at 1 kHz.
+ * leave after each servo's Return Delay Time; the motion runs at 1 kHz. The
+ * rate the driver sets on the pty counts: a servo set to another rate does
+ * not hear it, as on a real bus.
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -20,6 +22,8 @@
 #include "dxl_emu.h"
 
 static volatile sig_atomic_t stop;
+
+uint32_t sim_pty_baud(int master_fd); /* sim_baud.c */
 
 static void on_signal(int sig)
 {
@@ -221,6 +225,9 @@ int main(int argc, char **argv)
 
 		poll(&p, 1, 1);
 		n = read(fd, buf, sizeof(buf));
+		/* Servos set to another rate than the driver's hear garbage. */
+		if (n > 0)
+			dxl_emu_set_line_baud(e, sim_pty_baud(fd));
 		if (n > 0 && dxl_emu_receive(e, buf, (size_t)n) > 0)
 			send_replies(e, fd, now_ns());
 		/* Motion at 1 kHz, in whole milliseconds of real time. */

@@ -84,9 +84,13 @@ static void warn_alert(const struct dxl_bus *b, uint8_t id)
 {
 	const struct dxl_servo_state *s = dxl_bus_servo(b, id);
 
+	char what[96];
+
 	if (s && s->alert)
-		fprintf(stderr, "aalr-dxl: ID %u has a hardware error latched (Alert): read "
-			"hardware_error_status, then reboot\n", id);
+		fprintf(stderr, "aalr-dxl: ID %u has a hardware error latched (Alert%s%s): "
+			"aalr-dxl reboot PORT %u clears it once the cause is gone\n", id,
+			s->hw_error ? ": " : "",
+			s->hw_error ? dxl_hw_error_describe(s->hw_error, what, sizeof(what)) : "", id);
 }
 
 /* The FTDI latency timer of the port opened last (-1: none, a pty). */

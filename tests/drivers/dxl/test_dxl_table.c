@@ -118,6 +118,18 @@ static void units_convert_both_ways(void **state)
 	assert_true(dxl_item_to_si(id, 3) == 3);
 }
 
+static void hardware_errors_read_as_words(void **state)
+{
+	char buf[96];
+
+	(void)state;
+	assert_string_equal(dxl_hw_error_describe(0, buf, sizeof(buf)), "none");
+	assert_string_equal(dxl_hw_error_describe(0x21, buf, sizeof(buf)), "input voltage, overload");
+	assert_string_equal(dxl_hw_error_describe(0x04, buf, sizeof(buf)), "overheating");
+	assert_string_equal(dxl_hw_error_describe(0x02, buf, sizeof(buf)), "unknown bits");
+	assert_string_equal(dxl_hw_error_describe(0x3D, buf, 12), "input volta");
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -127,6 +139,7 @@ int main(void)
 		cmocka_unit_test(eeprom_is_exactly_the_items_below_64),
 		cmocka_unit_test(values_decode_with_their_sign),
 		cmocka_unit_test(units_convert_both_ways),
+		cmocka_unit_test(hardware_errors_read_as_words),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

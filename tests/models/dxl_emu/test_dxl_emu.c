@@ -406,6 +406,51 @@ static void injected_faults_do_what_they_say(void **state)
 	bus_free(b);
 }
 
+static void a_servo_at_another_rate_hears_nothing(void **state)
+{
+	static const uint8_t ids[2] = {1, 2};
+	struct bus *b = bus_new(ids, 2);
+
+	(void)state;
+	dxl_emu_poke(b->emu, 2, 8, 1, 3); /* ID 2 at 1 Mbps, ID 1 at the factory 57600 */
+	dxl_emu_set_line_baud(b->emu, 1000000);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 0);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), DXL_BROADCAST_ID)), 1);
+	assert_int_equal(b->frames[0].id, 2);
+	dxl_emu_set_line_baud(b->emu, 57600);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 1);
+	/* A new rate takes effect after the reply. */
+	assert_int_equal(write1(b, 1, 8, 3), 0);
+	assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 0);
+	bus_free(b);
+}
+
+static void current_heats_the_servo_until_it_shuts_down(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	int32_t temp = 0, torque = 1, hw, hottest = 0;
+	int seconds = 0;
+
+	(void)state;
+	assert_int_equal(write1(b, 1, 64, 1), 0);
+	dxl_emu_set_load(b->emu, 1, 10.0); /* beyond the current limit: 5.5 A */
+	for (int i = 0; i < 60000 && torque; i++) {
+		dxl_emu_step(b->emu, 0.01);
+		dxl_emu_peek(b->emu, 1, 146, 1, &temp);
+		dxl_emu_peek(b->emu, 1, 64, 1, &torque);
+		hottest = temp > hottest ? temp : hottest;
+		seconds = i / 100;
+	}
+	/* Tripped at the Temperature Limit (80 degC), after a minute or two. */
+	assert_int_equal(torque, 0);
+	assert_true(hottest >= 80 && hottest <= 81);
+	assert_true(seconds > 30 && seconds < 300);
+	dxl_emu_peek(b->emu, 1, 70, 1, &hw);
+	assert_int_equal(hw & 0x04, 0x04);
+	bus_free(b);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -422,6 +467,8 @@ int main(void)
 		cmocka_unit_test(time_based_profile_takes_the_given_time),
 		cmocka_unit_test(load_torque_shows_as_present_current),
 		cmocka_unit_test(injected_faults_do_what_they_say),
+		cmocka_unit_test(a_servo_at_another_rate_hears_nothing),
+		cmocka_unit_test(current_heats_the_servo_until_it_shuts_down),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

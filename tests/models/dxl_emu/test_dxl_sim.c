@@ -139,12 +139,36 @@ static void a_silent_servo_times_out_at_the_deadline(void **state)
 	finish(&s);
 }
 
+/* The sim listens at --baud; the driver's rate on the pty must match. */
+static void the_driver_must_use_the_servos_rate(void **state)
+{
+	char *extra[] = {"--baud", "57600", NULL};
+	struct dxl_link_config cfg = {.baud = 1000000};
+	struct sim s = {0};
+	struct dxl_frame f;
+	uint8_t tx[64];
+	char err[256];
+
+	(void)state;
+	assert_int_equal(sim_proc_start(&s.proc, "1", extra), 0);
+	cfg.path = s.proc.link;
+	assert_int_equal(dxl_link_open(&s.l, &cfg, NULL, err, sizeof(err)), 0);
+	dxl_parser_reset(&s.parser);
+	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 50000000), -ETIMEDOUT);
+	dxl_link_close(s.l);
+	cfg.baud = 57600;
+	assert_int_equal(dxl_link_open(&s.l, &cfg, NULL, err, sizeof(err)), 0);
+	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	finish(&s);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(ping_and_read_over_the_pty),
 		cmocka_unit_test(return_delay_time_is_paid_on_the_wire),
 		cmocka_unit_test(a_silent_servo_times_out_at_the_deadline),
+		cmocka_unit_test(the_driver_must_use_the_servos_rate),
 	};
 
 	signal(SIGPIPE, SIG_IGN);
