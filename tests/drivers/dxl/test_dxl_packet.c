@@ -75,12 +75,14 @@ static void read_and_sync_packets_are_the_emanual_ones(void **state)
 	assert_packet(b, dxl_build_sync_read(b, sizeof(b), 132, 4, ids, 2, false), sync_read,
 		      sizeof(sync_read));
 	/* Sync write of Goal Position 116/4: ID 1 = 150, ID 2 = 170. */
-	n = dxl_build_sync_write(b, sizeof(b), 116, 4, ids, data, 2);
-	assert_int_equal(n, 24);
-	assert_int_equal(b[7], DXL_INST_SYNC_WRITE);
-	assert_int_equal(b[5], 0x11);
-	assert_int_equal(b[n - 2], 0x82);
-	assert_int_equal(b[n - 1], 0x87);
+	{
+		static const uint8_t sync_write[] = {
+			0xFF, 0xFF, 0xFD, 0x00, 0xFE, 0x11, 0x00, 0x83, 0x74, 0x00, 0x04, 0x00,
+			0x01, 0x96, 0x00, 0x00, 0x00, 0x02, 0xAA, 0x00, 0x00, 0x00, 0x82, 0x87};
+
+		n = dxl_build_sync_write(b, sizeof(b), 116, 4, ids, data, 2);
+		assert_packet(b, n, sync_write, sizeof(sync_write));
+	}
 }
 
 static void bulk_packets_are_the_emanual_ones(void **state)
