@@ -226,6 +226,11 @@ struct dxl_item {
  * for 0; into @buf, which is returned. */
 const char *dxl_hw_error_describe(uint8_t bits, char *buf, size_t len);
 
+/* Baud Rate item codes: dxl_baud_code(57600) = 1; -1 for a rate that is
+ * not a DYNAMIXEL one. dxl_baud_rate(code) is the inverse (0 if none). */
+int dxl_baud_code(uint32_t baud);
+uint32_t dxl_baud_rate(uint8_t code);
+
 /* EEPROM items (below this address) are writable only with torque off. */
 #define DXL_EEPROM_END 64u
 

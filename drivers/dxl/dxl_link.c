@@ -101,17 +101,6 @@ int dxl_link_list(struct dxl_port_desc *ports, size_t max)
 	return (int)n;
 }
 
-static bool baud_ok(uint32_t baud)
-{
-	static const uint32_t rates[] = {9600, 57600, 115200, 1000000, 2000000,
-					 3000000, 4000000, 4500000};
-
-	for (size_t i = 0; i < sizeof(rates) / sizeof(rates[0]); i++)
-		if (rates[i] == baud)
-			return true;
-	return false;
-}
-
 /* The USB adapter with @vid:@pid (and @serial if given) among the ports. */
 static int find_usb(const struct dxl_link_config *cfg, char *path, size_t cap, char *err,
 		    size_t errlen)
@@ -251,7 +240,7 @@ int dxl_link_open(struct dxl_link **out, const struct dxl_link_config *cfg,
 	memset(info, 0, sizeof(*info));
 	if (!out || !cfg)
 		return fail(err, errlen, -EINVAL, "dxl_link_open: NULL argument");
-	if (!baud_ok(cfg->baud))
+	if (dxl_baud_code(cfg->baud) < 0)
 		return fail(err, errlen, -EINVAL,
 			    "baud %u is not a DYNAMIXEL rate (9600, 57600, 115200, 1M, 2M, 3M, "
 			    "4M, 4.5M)", cfg->baud);

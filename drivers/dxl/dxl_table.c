@@ -167,3 +167,19 @@ const char *dxl_hw_error_describe(uint8_t bits, char *buf, size_t len)
 		snprintf(buf, len, "%s", bits ? "unknown bits" : "none");
 	return buf;
 }
+
+static const uint32_t baud_rates[8] = {9600, 57600, 115200, 1000000,
+				       2000000, 3000000, 4000000, 4500000};
+
+int dxl_baud_code(uint32_t baud)
+{
+	for (int i = 0; i < 8; i++)
+		if (baud_rates[i] == baud)
+			return i;
+	return -1;
+}
+
+uint32_t dxl_baud_rate(uint8_t code)
+{
+	return code < 8 ? baud_rates[code] : 0;
+}

@@ -29,13 +29,10 @@ struct dxl_emu {
 	uint32_t line_baud;      /* 0: every servo hears every packet */
 };
 
-static const uint32_t baud_rates[8] = {9600, 57600, 115200, 1000000,
-				       2000000, 3000000, 4000000, 4500000};
-
 /* Whether @s can make sense of what is on the line. */
 static bool hears(const struct dxl_emu *e, const struct emu_servo *s)
 {
-	return !e->line_baud || baud_rates[s->mem[8] & 7] == e->line_baud;
+	return !e->line_baud || dxl_baud_rate(s->mem[8]) == e->line_baud;
 }
 
 /* ---- control table memory ---- */
@@ -607,7 +604,7 @@ int dxl_emu_poke(struct dxl_emu *e, uint8_t id, uint16_t addr, uint8_t size, int
 
 uint32_t dxl_emu_baud(const struct dxl_emu *e)
 {
-	return baud_rates[e->servo[0].mem[8] & 7];
+	return dxl_baud_rate(e->servo[0].mem[8]);
 }
 
 void dxl_emu_set_line_baud(struct dxl_emu *e, uint32_t baud)

@@ -79,17 +79,6 @@ static int parse_ids(const char *s, uint8_t *ids, size_t *n)
 	return *n ? 0 : -1;
 }
 
-static int baud_code(long baud)
-{
-	static const long rates[8] = {9600, 57600, 115200, 1000000, 2000000, 3000000,
-				      4000000, 4500000};
-
-	for (int i = 0; i < 8; i++)
-		if (rates[i] == baud)
-			return i;
-	return -1;
-}
-
 static int open_pty(char *slave, size_t len)
 {
 	int fd = posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
@@ -182,7 +171,7 @@ int main(int argc, char **argv)
 		default: usage(stderr); return 2;
 		}
 	}
-	if (optind != argc || baud_code(baud) < 0) {
+	if (optind != argc || dxl_baud_code((uint32_t)baud) < 0) {
 		fprintf(stderr, "aalr-dxl-sim: bad arguments (baud: 9600 57600 115200 1M 2M 3M 4M 4.5M)\n");
 		return 2;
 	}
@@ -191,7 +180,7 @@ int main(int argc, char **argv)
 		return 2;
 	}
 	for (size_t i = 0; i < nids; i++)
-		dxl_emu_poke(e, ids[i], 8, 1, baud_code(baud));
+		dxl_emu_poke(e, ids[i], 8, 1, dxl_baud_code((uint32_t)baud));
 	dxl_emu_set_faults(e, &faults);
 	if (hw_bits && dxl_emu_raise_hw_error(e, hw_id, (uint8_t)hw_bits) != 0) {
 		fprintf(stderr, "aalr-dxl-sim: --hw-error: no servo %u\n", hw_id);

@@ -343,17 +343,6 @@ static int parse_id(const char *s, uint8_t *id)
 	return 0;
 }
 
-static int baud_code(long baud)
-{
-	static const long rates[8] = {9600, 57600, 115200, 1000000, 2000000, 3000000,
-				      4000000, 4500000};
-
-	for (int i = 0; i < 8; i++)
-		if (rates[i] == baud)
-			return i;
-	return -1;
-}
-
 int main(int argc, char **argv)
 {
 	static const struct option lo[] = {
@@ -386,7 +375,7 @@ int main(int argc, char **argv)
 		case 'm': o.min_pos = atoi(optarg); break;
 		case 'M': o.max_pos = atoi(optarg); break;
 		case 'B':
-			o.new_baud = baud_code(atol(optarg));
+			o.new_baud = dxl_baud_code((uint32_t)atol(optarg));
 			if (o.new_baud < 0) {
 				fprintf(stderr, "aalr-dxl: --new-baud wants 9600 57600 115200 1000000 "
 					"2000000 3000000 4000000 4500000\n");
