@@ -400,6 +400,7 @@ static void do_group(struct dxl_emu *e, uint8_t inst, const uint8_t *p, size_t n
 		    inst == DXL_INST_FAST_SYNC_READ;
 	uint8_t block[DXL_MAX_PARAMS];
 	size_t crc_at[DXL_EMU_MAX_SERVOS], blocks = 0;
+	bool in_frame[DXL_EMU_MAX_SERVOS] = {false};
 	size_t w = 0, step, first = sync ? 4 : 0;
 	uint16_t addr = 0, len = 0;
 	int64_t delay = 0;
@@ -434,7 +435,10 @@ static void do_group(struct dxl_emu *e, uint8_t inst, const uint8_t *p, size_t n
 				apply_write(s, addr, d, len);
 		} else if (!fast) {
 			do_read(e, s, DXL_BROADCAST_ID, addr, len, inst);
-		} else if (check_read(addr, len) == 0 && w + 4 + len <= sizeof(block)) {
+		} else if (check_read(addr, len) == 0 && w + 4 + len <= sizeof(block) &&
+			   !in_frame[s - e->servo]) {
+			/* (One block per servo: the fuzzer listed an ID nine times.) */
+			in_frame[s - e->servo] = true;
 			/* Fast reply block: err, id, data, crc (filled below). */
 			block[w++] = s->mem[70] ? DXL_ERR_ALERT : 0;
 			block[w++] = s->mem[7];

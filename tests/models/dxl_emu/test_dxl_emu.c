@@ -285,6 +285,25 @@ static void fast_sync_read_is_one_frame_with_running_crcs(void **state)
 	bus_free(b);
 }
 
+/* A fuzzer find: an ID listed more often than there are servos. */
+static void fast_sync_read_answers_each_servo_once(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	static const uint16_t lens[1] = {4};
+	uint8_t p[4 + 12] = {132, 0, 4, 0};
+	struct bus *b = bus_new(ids, 1);
+	const uint8_t *data;
+	uint8_t err, id;
+
+	(void)state;
+	memset(p + 4, 1, 12);
+	assert_int_equal(xfer(b, txb, dxl_build(txb, sizeof(txb), DXL_BROADCAST_ID,
+					       DXL_INST_FAST_SYNC_READ, p, sizeof(p))), 1);
+	assert_int_equal(dxl_fast_block(&b->frames[0], lens, 1, 0, &err, &id, &data), 0);
+	assert_int_equal(id, 1);
+	bus_free(b);
+}
+
 static void hardware_errors_alert_shut_down_and_reboot_clears(void **state)
 {
 	static const uint8_t ids[1] = {1};
@@ -462,6 +481,7 @@ int main(void)
 		cmocka_unit_test(reg_write_waits_for_action),
 		cmocka_unit_test(sync_and_bulk_reads_answer_in_list_order),
 		cmocka_unit_test(fast_sync_read_is_one_frame_with_running_crcs),
+		cmocka_unit_test(fast_sync_read_answers_each_servo_once),
 		cmocka_unit_test(hardware_errors_alert_shut_down_and_reboot_clears),
 		cmocka_unit_test(velocity_profile_reaches_the_goal_at_its_speed),
 		cmocka_unit_test(time_based_profile_takes_the_given_time),
