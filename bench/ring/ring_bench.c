@@ -804,6 +804,8 @@ static int parse(int argc, char **argv, struct opts *o)
 		default: usage(stderr); return -1;
 		}
 	}
+	if (sysconf(_SC_NPROCESSORS_ONLN) < 2 && o->cpu_b == 1)
+		o->cpu_b = 0; /* one CPU: both sides on it (the figures then mean little) */
 	if (o->quick) {
 		o->runs = 2;
 		o->records = 100000;
