@@ -8,3 +8,8 @@ target_link_libraries(dxl PRIVATE PkgConfig::SERIALPORT m)
 
 add_executable(aalr-dxl dxl/tool/dxl_tool.c)
 target_link_libraries(aalr-dxl PRIVATE dxl m)
+
+# tsens: sysfs temperature sensors, read in a non-RT thread.
+add_library(tsens STATIC tsens/tsens.c tsens/tsens_reader.c)
+target_include_directories(tsens PUBLIC tsens)
+target_link_libraries(tsens PUBLIC Threads::Threads PRIVATE m)

@@ -10,3 +10,5 @@ aalr_add_test(test_dxl_tool SOURCES dxl/test_dxl_tool.c LABELS "integration")
 target_compile_definitions(test_dxl_tool PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>"
                            AALR_DXL_TOOL="$<TARGET_FILE:aalr-dxl>")
 add_dependencies(test_dxl_tool aalr-dxl-sim aalr-dxl)
+
+aalr_add_test(test_tsens SOURCES tsens/test_tsens.c LIBS tsens m LABELS "unit;concurrent")
