@@ -13,3 +13,9 @@ target_link_libraries(aalr-dxl PRIVATE dxl m)
 add_library(tsens STATIC tsens/tsens.c tsens/tsens_reader.c)
 target_include_directories(tsens PUBLIC tsens)
 target_link_libraries(tsens PUBLIC Threads::Threads PRIVATE m)
+
+# heater: the joint heater's GPIO line (libgpiod v1) or a value file.
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
+add_library(heater STATIC heater/heater.c)
+target_include_directories(heater PUBLIC heater)
+target_link_libraries(heater PRIVATE PkgConfig::GPIOD)

@@ -1,0 +1,156 @@
+/* SPDX-License-Identifier: MIT */
+/* The two backends behind heater.h. */
+#include <errno.h>
+#include <fcntl.h>
+#include <gpiod.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "heater.h"
+
+struct heater {
+	enum heater_backend backend;
+	struct gpiod_chip *chip;
+	struct gpiod_line *line;
+	int fd;
+	bool on;
+};
+
+static int fail(char *err, size_t len, int code, const char *fmt, ...)
+	__attribute__((format(printf, 4, 5)));
+
+static int fail(char *err, size_t len, int code, const char *fmt, ...)
+{
+	va_list ap;
+
+	if (err && len) {
+		va_start(ap, fmt);
+		vsnprintf(err, len, fmt, ap);
+		va_end(ap);
+	}
+	return code;
+}
+
+/* libgpiod v1 reports -1 and errno: -errno from here on. */
+static int gpiod_errno(void)
+{
+	return errno > 0 ? -errno : -EIO;
+}
+
+static struct gpiod_chip *open_chip(const char *chip)
+{
+	struct gpiod_chip *c;
+
+	if (chip[0] == '/')
+		return gpiod_chip_open(chip);
+	c = gpiod_chip_open_by_name(chip);
+	return c ? c : gpiod_chip_open_by_label(chip);
+}
+
+static int open_gpiod(struct heater *h, const struct heater_config *cfg, char *err, size_t len)
+{
+	const char *consumer = cfg->consumer ? cfg->consumer : "aalr-heater";
+	int ret;
+
+	if (!cfg->chip)
+		return fail(err, len, -EINVAL, "heater: no GPIO chip given");
+	errno = 0;
+	h->chip = open_chip(cfg->chip);
+	if (!h->chip) {
+		ret = gpiod_errno();
+		return fail(err, len, ret == -EINVAL ? -ENOENT : ret,
+			    "heater: no GPIO chip '%s' (path, name or label; gpiodetect lists them)",
+			    cfg->chip);
+	}
+	h->line = gpiod_chip_get_line(h->chip, cfg->line);
+	if (!h->line) {
+		ret = fail(err, len, -EINVAL, "heater: chip '%s' has no line %u", cfg->chip,
+			   cfg->line);
+		goto err_close;
+	}
+	if (gpiod_line_request_output(h->line, consumer, 0) < 0) {
+		ret = gpiod_errno();
+		fail(err, len, ret, "heater: line %u of '%s': %s%s", cfg->line, cfg->chip,
+		     strerror(-ret), ret == -EBUSY ? " (another consumer has it: gpioinfo)" : "");
+		goto err_close;
+	}
+	return 0;
+err_close:
+	gpiod_chip_close(h->chip);
+	h->chip = NULL;
+	return ret;
+}
+
+static int write_file(int fd, bool on)
+{
+	/* One syscall, always the whole content at offset 0. */
+	return pwrite(fd, on ? "1\n" : "0\n", 2, 0) == 2 ? 0 : (errno ? -errno : -EIO);
+}
+
+int heater_open(struct heater **out, const struct heater_config *cfg, char *err, size_t len)
+{
+	struct heater *h;
+	int ret;
+
+	if (!out || !cfg)
+		return fail(err, len, -EINVAL, "heater: NULL argument");
+	h = calloc(1, sizeof(*h));
+	if (!h)
+		return fail(err, len, -ENOMEM, "out of memory");
+	h->backend = cfg->backend;
+	h->fd = -1;
+	if (cfg->backend == HEATER_GPIOD) {
+		ret = open_gpiod(h, cfg, err, len);
+	} else if (cfg->backend == HEATER_FILE && cfg->path) {
+		h->fd = open(cfg->path, O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+		ret = h->fd < 0 ? fail(err, len, -errno, "heater: %s: %s", cfg->path, strerror(errno))
+				: write_file(h->fd, false);
+		if (h->fd >= 0 && ret == 0 && ftruncate(h->fd, 2) != 0)
+			ret = -errno;
+		if (ret < 0 && h->fd >= 0)
+			close(h->fd);
+	} else {
+		ret = fail(err, len, -EINVAL, "heater: backend must be gpiod (chip, line) or file (path)");
+	}
+	if (ret < 0) {
+		free(h);
+		return ret;
+	}
+	*out = h;
+	return 0;
+}
+
+int heater_set(struct heater *h, bool on)
+{
+	int ret;
+
+	if (h->backend == HEATER_GPIOD)
+		ret = gpiod_line_set_value(h->line, on) < 0 ? gpiod_errno() : 0;
+	else
+		ret = write_file(h->fd, on);
+	if (ret == 0)
+		h->on = on;
+	return ret;
+}
+
+bool heater_is_on(const struct heater *h)
+{
+	return h->on;
+}
+
+void heater_close(struct heater *h)
+{
+	if (!h)
+		return;
+	(void)heater_set(h, false);
+	if (h->backend == HEATER_GPIOD) {
+		gpiod_line_release(h->line);
+		gpiod_chip_close(h->chip);
+	} else {
+		close(h->fd);
+	}
+	free(h);
+}

@@ -1,0 +1,137 @@
+/* SPDX-License-Identifier: MIT */
+/* The heater: the file backend fully, libgpiod's error paths (this kernel
+ * has no GPIO chip: line-busy runs only where one exists). */
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "heater.h"
+
+static void file_content(const char *path, char *buf, size_t len)
+{
+	int fd = open(path, O_RDONLY);
+	ssize_t n;
+
+	assert_true(fd >= 0);
+	n = read(fd, buf, len - 1);
+	close(fd);
+	assert_true(n >= 0);
+	buf[n] = '\0';
+}
+
+static void file_backend_starts_off_switches_and_ends_off(void **state)
+{
+	char path[] = "/tmp/heater-XXXXXX", buf[8];
+	struct heater_config cfg = {.backend = HEATER_FILE, .path = path};
+	struct heater *h;
+	char err[128];
+	int fd = mkstemp(path);
+
+	(void)state;
+	assert_int_equal(write(fd, "1\nstale", 7), 7); /* left on by someone */
+	close(fd);
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), 0);
+	file_content(path, buf, sizeof(buf));
+	assert_string_equal(buf, "0\n"); /* off at once, and nothing stale after */
+	assert_false(heater_is_on(h));
+	assert_int_equal(heater_set(h, true), 0);
+	file_content(path, buf, sizeof(buf));
+	assert_string_equal(buf, "1\n");
+	assert_true(heater_is_on(h));
+	assert_int_equal(heater_set(h, false), 0);
+	file_content(path, buf, sizeof(buf));
+	assert_string_equal(buf, "0\n");
+	assert_int_equal(heater_set(h, true), 0);
+	heater_close(h); /* closing turns it off */
+	file_content(path, buf, sizeof(buf));
+	assert_string_equal(buf, "0\n");
+	heater_close(NULL);
+	unlink(path);
+}
+
+static void file_backend_refuses_what_it_cannot_open(void **state)
+{
+	struct heater_config cfg = {.backend = HEATER_FILE, .path = "/nonexistent/dir/value"};
+	struct heater *h = NULL;
+	char err[128];
+
+	(void)state;
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), -ENOENT);
+	assert_non_null(strstr(err, "/nonexistent/dir/value"));
+	cfg.path = NULL;
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), -EINVAL);
+	cfg.backend = 7;
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), -EINVAL);
+	assert_null(h);
+}
+
+static bool any_gpio_chip(void)
+{
+	DIR *d = opendir("/dev");
+	struct dirent *e;
+	bool found = false;
+
+	while (d && (e = readdir(d)))
+		found |= strncmp(e->d_name, "gpiochip", 8) == 0;
+	if (d)
+		closedir(d);
+	return found;
+}
+
+static void gpiod_backend_refuses_a_missing_chip_or_label(void **state)
+{
+	struct heater_config cfg = {.backend = HEATER_GPIOD, .chip = "gpiochip97", .line = 4};
+	struct heater *h = NULL;
+	char err[160];
+
+	(void)state;
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), -ENOENT);
+	assert_non_null(strstr(err, "gpiochip97"));
+	cfg.chip = "no-such-label";
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), -ENOENT);
+	assert_non_null(strstr(err, "gpiodetect"));
+	cfg.chip = "/dev/gpiochip97";
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), -ENOENT);
+	cfg.chip = NULL;
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), -EINVAL);
+	assert_null(h);
+}
+
+static void gpiod_backend_refuses_a_busy_line(void **state)
+{
+	struct heater_config cfg = {.backend = HEATER_GPIOD, .chip = "gpiochip0", .line = 0};
+	struct heater *a = NULL, *b = NULL;
+	char err[160];
+
+	(void)state;
+	if (!any_gpio_chip()) {
+		skip(); /* no GPIO chip on this kernel (issue 7's VM has gpio-sim) */
+		return;
+	}
+	assert_int_equal(heater_open(&a, &cfg, err, sizeof(err)), 0);
+	assert_int_equal(heater_open(&b, &cfg, err, sizeof(err)), -EBUSY);
+	assert_non_null(strstr(err, "another consumer"));
+	heater_close(a);
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(file_backend_starts_off_switches_and_ends_off),
+		cmocka_unit_test(file_backend_refuses_what_it_cannot_open),
+		cmocka_unit_test(gpiod_backend_refuses_a_missing_chip_or_label),
+		cmocka_unit_test(gpiod_backend_refuses_a_busy_line),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
