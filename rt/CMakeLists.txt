@@ -8,3 +8,7 @@ add_library(aalr_rt STATIC
   task/rt_os_${AALR_RT_BACKEND}.c)
 target_include_directories(aalr_rt PUBLIC task)
 target_link_libraries(aalr_rt PUBLIC Threads::Threads)
+
+# thermal/: the heater zones' PID and time-proportioning (pure, allocation-free).
+add_library(tpid STATIC thermal/tpid.c)
+target_include_directories(tpid PUBLIC thermal)

@@ -10,3 +10,5 @@ aalr_add_test(test_rt_task SOURCES task/test_rt_task.c LIBS aalr_rt
               LABELS "unit;concurrent")
 # Its SCHED_FIFO busy steps would steal the CPU from tests running beside it.
 set_tests_properties(test_rt_task PROPERTIES RUN_SERIAL TRUE)
+
+aalr_add_test(test_tpid SOURCES thermal/test_tpid.c LIBS tpid m LABELS "unit")
