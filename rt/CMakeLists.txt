@@ -12,3 +12,7 @@ target_link_libraries(aalr_rt PUBLIC Threads::Threads)
 # thermal/: the heater zones' PID and time-proportioning (pure, allocation-free).
 add_library(tpid STATIC thermal/tpid.c)
 target_include_directories(tpid PUBLIC thermal)
+
+add_library(tsafe STATIC thermal/tsafe.c)
+target_include_directories(tsafe PUBLIC thermal)
+target_link_libraries(tsafe PRIVATE m)

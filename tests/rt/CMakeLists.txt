@@ -12,3 +12,4 @@ aalr_add_test(test_rt_task SOURCES task/test_rt_task.c LIBS aalr_rt
 set_tests_properties(test_rt_task PROPERTIES RUN_SERIAL TRUE)
 
 aalr_add_test(test_tpid SOURCES thermal/test_tpid.c LIBS tpid m LABELS "unit")
+aalr_add_test(test_tsafe SOURCES thermal/test_tsafe.c LIBS tsafe LABELS "unit")
