@@ -6,3 +6,8 @@ target_link_libraries(dxl_emu PUBLIC dxl PRIVATE m)
 
 add_executable(aalr-dxl-sim dxl_emu/dxl_sim_main.c dxl_emu/sim_baud.c)
 target_link_libraries(aalr-dxl-sim PRIVATE dxl_emu)
+
+# thermal/: the VSJ heat model with the gallium phase change.
+add_library(tmodel STATIC thermal/tmodel.c)
+target_include_directories(tmodel PUBLIC thermal)
+target_link_libraries(tmodel PRIVATE m)

@@ -1,0 +1,141 @@
+/* SPDX-License-Identifier: MIT */
+#include <math.h>
+#include <string.h>
+
+#include "tmodel.h"
+
+/* Geometry (models.md 3, A): an 80 x 20 mm slab; base 1.0 mm, heater
+ * layer 2.0 mm, gallium 0.6 mm (5.67 g), cover 1.0 mm. */
+#define AREA (0.080 * 0.020)
+#define T_BASE 1.0e-3
+#define T_HEAT 2.0e-3
+#define T_GA 0.6e-3
+#define T_COVER 1.0e-3
+/* The outer faces plus half the edge band (perimeter x slab thickness).
+ * Base and cover also carry that rim's heat capacity (F: with it the
+ * reference's 58 / 179 / 201 s come out 55 / 175 / 199 s; without, 51 /
+ * 168 / 190 s). */
+#define AREA_OUT (AREA + 0.5 * 2 * (0.080 + 0.020) * (T_BASE + T_HEAT + T_GA + T_COVER))
+/* Silicone (P density; L c_p and k). */
+#define RHO_SIL 1200.0
+#define CP_SIL 1300.0
+#define K_SIL 0.2
+/* Gallium (L). */
+#define M_GA 5.67e-3
+#define CP_GA_S 371.0
+#define CP_GA_L 397.0
+#define LF_GA 80.1e3
+/* Electrical (models.md 2). */
+#define R_INT 0.15
+#define R_STRING 4.8
+#define L298N_V 1.0
+#define L298N_R 1.2
+
+void tmodel_config_default(struct tmodel_config *c)
+{
+	*c = (struct tmodel_config){
+		.ambient_c = 20, .h_w_m2k = TMODEL_H_AIR, .soc = 0.9, .other_load_a = 1.0,
+		.supercool_k = 20, .start_c = 10, .start_liquid = 0, .sensor_tau_s = 5,
+	};
+}
+
+void tmodel_init(struct tmodel *m, const struct tmodel_config *c)
+{
+	memset(m, 0, sizeof(*m));
+	m->cfg = *c;
+	m->t_base = m->t_heater = m->t_ga = m->t_cover = m->sensor_c = c->start_c;
+	m->phi = c->start_liquid < 0 ? 0 : c->start_liquid > 1 ? 1 : c->start_liquid;
+	m->seed = m->phi < 1;
+}
+
+/* Open-circuit voltage of the 3S pack by state of charge (A). */
+static double ocv(double soc)
+{
+	static const double s[] = {0, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0};
+	static const double v[] = {9.0, 10.5, 10.8, 11.1, 11.45, 11.95, 12.6};
+
+	if (soc <= 0)
+		return v[0];
+	for (int i = 1; i < 7; i++)
+		if (soc <= s[i])
+			return v[i - 1] + (v[i] - v[i - 1]) * (soc - s[i - 1]) / (s[i] - s[i - 1]);
+	return v[6];
+}
+
+double tmodel_string_power_w(const struct tmodel_config *c, double duty)
+{
+	double i = (ocv(c->soc) - R_INT * c->other_load_a - L298N_V) / (R_INT + L298N_R + R_STRING);
+
+	if (i < 0)
+		i = 0;
+	return duty * i * i * R_STRING;
+}
+
+/* Conductance from a node at the middle of a layer to the surroundings. */
+static double to_ambient(double h, double t)
+{
+	return 1.0 / (1.0 / (h * AREA_OUT) + (t / 2) / (K_SIL * AREA_OUT));
+}
+
+/* Gallium: heat @q_j in; melting, sensible heat, supercooling, recalescence. */
+static void gallium(struct tmodel *m, double q)
+{
+	if (m->phi >= 1) {
+		m->t_ga += q / (M_GA * CP_GA_L);
+		if (m->t_ga < TMODEL_MELT_C - m->cfg.supercool_k) {
+			/* Nucleation: freezing at T_m releases the latent heat that
+			 * pulls the gallium back up to T_m. */
+			m->seed = true;
+			m->phi -= (TMODEL_MELT_C - m->t_ga) * CP_GA_L / LF_GA;
+			m->t_ga = TMODEL_MELT_C;
+		}
+		return;
+	}
+	if (m->phi > 0 || (m->t_ga >= TMODEL_MELT_C && q > 0)) {
+		/* Mixed: at T_m, heat goes into (or out of) the liquid fraction. */
+		m->t_ga = TMODEL_MELT_C;
+		m->phi += q / (M_GA * LF_GA);
+		if (m->phi >= 1) {
+			m->t_ga += (m->phi - 1) * LF_GA / CP_GA_L;
+			m->phi = 1;
+			m->seed = false;
+		} else if (m->phi <= 0) {
+			m->t_ga += m->phi * LF_GA / CP_GA_S;
+			m->phi = 0;
+		}
+		return;
+	}
+	/* All solid. */
+	m->t_ga += q / (M_GA * CP_GA_S);
+	if (m->t_ga > TMODEL_MELT_C) {
+		m->phi = (m->t_ga - TMODEL_MELT_C) * CP_GA_S / LF_GA;
+		m->t_ga = TMODEL_MELT_C;
+	}
+}
+
+void tmodel_step(struct tmodel *m, double duty, double dt)
+{
+	const double c_base = RHO_SIL * CP_SIL * AREA_OUT * T_BASE;
+	const double c_heat = RHO_SIL * CP_SIL * AREA * T_HEAT;
+	const double c_cover = RHO_SIL * CP_SIL * AREA_OUT * T_COVER;
+	const double g_hb = K_SIL * AREA / (T_HEAT / 2 + T_BASE / 2);
+	const double g_hg = K_SIL * AREA / (T_HEAT / 2);
+	const double g_gc = K_SIL * AREA / (T_COVER / 2);
+	double g_ba = to_ambient(m->cfg.h_w_m2k, T_BASE);
+	double g_ca = to_ambient(m->cfg.h_w_m2k, T_COVER);
+	double amb = m->cfg.ambient_c, q_hb, q_hg, q_gc;
+
+	duty = duty < 0 ? 0 : duty > 1 ? 1 : duty;
+	m->power_w = tmodel_string_power_w(&m->cfg, duty) / 3;
+	q_hb = g_hb * (m->t_heater - m->t_base);
+	q_hg = g_hg * (m->t_heater - m->t_ga);
+	q_gc = g_gc * (m->t_ga - m->t_cover);
+	m->t_base += (q_hb - g_ba * (m->t_base - amb)) / c_base * dt;
+	m->t_heater += (m->power_w - q_hb - q_hg) / c_heat * dt;
+	m->t_cover += (q_gc - g_ca * (m->t_cover - amb)) / c_cover * dt;
+	gallium(m, (q_hg - q_gc) * dt);
+	if (m->cfg.sensor_tau_s > 0)
+		m->sensor_c += (m->t_cover - m->sensor_c) * (dt / (m->cfg.sensor_tau_s + dt));
+	else
+		m->sensor_c = m->t_cover;
+}

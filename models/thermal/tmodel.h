@@ -1,0 +1,59 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * tmodel: the variable-stiffness joints' heat, after ../shared/docs/models.md
+ * section 3. Each VSJ is four nodes (base, heater layer, gallium, cover);
+ * base and cover lose heat to air or water; the gallium melts at 29.76 degC
+ * with its latent heat, and fully liquid gallium supercools (it freezes only
+ * once it has nucleated, then recalesces to the melting point). The three
+ * joints of an arm are in series on one heater string fed from a 3S pack
+ * through an L298N: all three see the same power and are identical, so one
+ * joint is integrated. Explicit Euler, stable for steps up to 0.2 s.
+ *
+ * Plain data, no allocation; the simulator steps it. [any]
+ */
+#ifndef TMODEL_H
+#define TMODEL_H
+
+#include <stdbool.h>
+
+#define TMODEL_MELT_C 29.76
+
+/* Heat-transfer coefficients to the surroundings, W/(m^2 K). */
+#define TMODEL_H_AIR 13.5      /* still air 8 + radiation 5.5 */
+#define TMODEL_H_WATER 600.0   /* still water */
+#define TMODEL_H_ROWING 2000.0 /* water while rowing */
+
+struct tmodel_config {
+	double ambient_c;     /* air or water temperature */
+	double h_w_m2k;       /* TMODEL_H_AIR, _WATER or _ROWING */
+	double soc;           /* pack state of charge, 0..1 */
+	double other_load_a;  /* pack current of everything else (the Pi: ~1 A) */
+	double supercool_k;   /* nucleation undercooling (20 K) */
+	double start_c;       /* every node's initial temperature */
+	double start_liquid;  /* initial liquid fraction, 0..1 */
+	double sensor_tau_s;  /* first-order lag of the sensor on the cover */
+};
+
+struct tmodel {
+	struct tmodel_config cfg;
+	double t_base, t_heater, t_ga, t_cover; /* degC */
+	double phi;           /* liquid fraction */
+	bool seed;            /* some solid present: freezing and melting at T_m */
+	double sensor_c;      /* what the cover sensor reads (lagged) */
+	double power_w;       /* per joint, at the last step */
+};
+
+/* Defaults: 20 degC air, 90 % charge, 1 A other load, 20 K supercooling,
+ * everything at 10 degC and solid, a 5 s sensor lag (DS18B20). */
+void tmodel_config_default(struct tmodel_config *c);
+
+void tmodel_init(struct tmodel *m, const struct tmodel_config *c);
+
+/* String power (all three joints) at @duty, W: the pack, the L298N drop
+ * and the 4.8 ohm string (models.md section 2). */
+double tmodel_string_power_w(const struct tmodel_config *c, double duty);
+
+/* Advance @dt_s (at most 0.2 s) with the heater at @duty (0..1). */
+void tmodel_step(struct tmodel *m, double duty, double dt_s);
+
+#endif /* TMODEL_H */

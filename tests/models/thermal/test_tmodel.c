@@ -1,0 +1,136 @@
+/* SPDX-License-Identifier: MIT */
+/* The VSJ heat model against models.md's expected results (within 5 %). */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "tmodel.h"
+
+#define DT 0.05
+
+static bool within(double v, double want, double frac)
+{
+	return fabs(v - want) <= frac * fabs(want);
+}
+
+static void the_string_power_matches_the_electrical_check(void **state)
+{
+	struct tmodel_config c;
+
+	(void)state;
+	tmodel_config_default(&c);
+	/* 90 % charge: 1.81 A, 15.7 W in the string, 5.2 W per joint. */
+	assert_true(within(tmodel_string_power_w(&c, 1.0), 15.7, 0.01));
+	assert_true(tmodel_string_power_w(&c, 0.0) == 0);
+	c.soc = 0.5;
+	assert_true(tmodel_string_power_w(&c, 1.0) < 15.7);
+}
+
+/* 10 degC, 20 degC air, full power: melting 58 s, liquid 179 s, cover 40 degC 201 s. */
+static void heating_in_air_takes_about_200_s(void **state)
+{
+	struct tmodel_config c;
+	struct tmodel m;
+	double melt = -1, liquid = -1, c40 = -1, plateau_lo = 99, plateau_hi = 0;
+
+	(void)state;
+	tmodel_config_default(&c);
+	tmodel_init(&m, &c);
+	for (int i = 1; i <= 18000; i++) { /* 900 s */
+		double t = i * DT;
+
+		tmodel_step(&m, 1.0, DT);
+		if (melt < 0 && m.phi > 0)
+			melt = t;
+		if (liquid < 0 && m.phi >= 1)
+			liquid = t;
+		if (c40 < 0 && m.t_cover >= 40)
+			c40 = t;
+		if (t > 80 && t < 150) { /* the cover's melting plateau */
+			plateau_lo = fmin(plateau_lo, m.t_cover);
+			plateau_hi = fmax(plateau_hi, m.t_cover);
+		}
+	}
+	assert_true(within(melt, 58, 0.05));
+	assert_true(within(liquid, 179, 0.05));
+	assert_true(within(c40, 201, 0.05));
+	assert_true(plateau_hi - plateau_lo < 1.0 && plateau_lo > 28.5 && plateau_hi < 29.8);
+	/* Left on for 900 s: heater layer 124, cover 112 degC and rising (the
+	 * over-temperature check is needed). */
+	assert_true(within(m.t_heater, 124, 0.05) && within(m.t_cover, 112, 0.05));
+}
+
+/* Full power cannot melt the gallium in 20 degC water: 29.4 still, 27.9 rowing. */
+static void water_holds_the_gallium_below_its_melting_point(void **state)
+{
+	struct tmodel_config c;
+	struct tmodel m;
+
+	(void)state;
+	tmodel_config_default(&c);
+	c.h_w_m2k = TMODEL_H_WATER;
+	tmodel_init(&m, &c);
+	for (int i = 0; i < 40000; i++)
+		tmodel_step(&m, 1.0, DT);
+	assert_true(fabs(m.t_ga - 29.4) < 0.2);
+	assert_true(m.phi == 0);
+	c.h_w_m2k = TMODEL_H_ROWING;
+	tmodel_init(&m, &c);
+	for (int i = 0; i < 40000; i++)
+		tmodel_step(&m, 1.0, DT);
+	assert_true(fabs(m.t_ga - 27.9) < 0.2);
+}
+
+/* After a full melt: liquid far below T_m in 20 degC air (supercooled); in
+ * 5 degC water it nucleates at ~47 s and is solid at ~85 s, recalescing. */
+static void liquid_gallium_supercools_then_freezes_with_recalescence(void **state)
+{
+	struct tmodel_config c;
+	struct tmodel m, air, water;
+	double nucleate = -1, solid = -1, jump = 0, before = 0;
+
+	(void)state;
+	tmodel_config_default(&c);
+	tmodel_init(&m, &c);
+	while (m.t_cover < 40)
+		tmodel_step(&m, 1.0, DT);
+	assert_true(m.phi == 1);
+	air = m;
+	water = m;
+	water.cfg.ambient_c = 5;
+	water.cfg.h_w_m2k = TMODEL_H_WATER;
+	for (int i = 0; i < 20000; i++)
+		tmodel_step(&air, 0, DT);
+	assert_true(air.phi == 1 && air.t_ga < TMODEL_MELT_C - 8);
+	for (int i = 1; i <= 4000; i++) {
+		double t = i * DT;
+
+		before = water.t_ga;
+		tmodel_step(&water, 0, DT);
+		if (nucleate < 0 && water.seed) {
+			nucleate = t;
+			jump = water.t_ga - before;
+		}
+		if (solid < 0 && water.phi <= 0)
+			solid = t;
+	}
+	assert_true(within(nucleate, 47, 0.05));
+	assert_true(within(solid, 85, 0.05));
+	assert_true(jump > 15); /* back up toward 29.76 degC at once */
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(the_string_power_matches_the_electrical_check),
+		cmocka_unit_test(heating_in_air_takes_about_200_s),
+		cmocka_unit_test(water_holds_the_gallium_below_its_melting_point),
+		cmocka_unit_test(liquid_gallium_supercools_then_freezes_with_recalescence),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
