@@ -65,7 +65,14 @@ static enum tsafe_fault heating_gain(struct tsafe *s, const struct tsafe_input *
 	bool hard = in->target_c > 0 && in->duty >= c->gain_duty &&
 		    in->temp_c < in->target_c - c->runaway_hyst_c;
 
-	if (!hard) {
+	if (in->target_c != s->gain_target_c) {
+		/* A new target: the first window must show the heater works. */
+		s->gain_target_c = in->target_c;
+		s->gain_disarmed = false;
+		s->gain_windows = 0;
+		s->gain_open = false;
+	}
+	if (!hard || s->gain_disarmed) {
 		s->gain_open = false;
 		return TSAFE_OK;
 	}
@@ -78,10 +85,15 @@ static enum tsafe_fault heating_gain(struct tsafe *s, const struct tsafe_input *
 	if (in->now_ns - s->gain_t0 < c->gain_window_ns)
 		return TSAFE_OK;
 	if (in->temp_c - s->gain_temp0 < c->gain_c) {
+		if (s->gain_windows > 0) {
+			s->gain_disarmed = true; /* it heated, then levelled off */
+			return TSAFE_OK;
+		}
 		*value = in->temp_c - s->gain_temp0;
 		*limit = c->gain_c;
 		return TSAFE_NO_HEATING;
 	}
+	s->gain_windows++;
 	s->gain_t0 = in->now_ns; /* risen enough: the next window */
 	s->gain_temp0 = in->temp_c;
 	return TSAFE_OK;
@@ -146,6 +158,8 @@ int tsafe_reset(struct tsafe *s, const struct tsafe_input *in)
 		return -EBUSY;
 	s->fault = TSAFE_OK;
 	s->gain_open = false;
+	s->gain_windows = 0;
+	s->gain_disarmed = false;
 	s->at_target = false;
 	s->low_since = 0;
 	return 0;

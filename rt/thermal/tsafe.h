@@ -8,8 +8,13 @@
  *   min/max temperature   outside [min_c, max_c]
  *   stale sensor          the sample older than stale_ns
  *   heating gain          heating hard (duty >= gain_duty) below the target
- *                         band, the temperature must rise gain_c within
- *                         gain_window_ns
+ *                         band, the temperature must rise gain_c in the
+ *                         first gain_window_ns (a dead heater or a loose
+ *                         sensor); later windows confirm progress, and a
+ *                         plateau below the target after real progress (a
+ *                         heater too weak, as in cold water) disarms the
+ *                         check until the target changes instead of
+ *                         tripping: limits and runaway still watch
  *   runaway               once at the target, below it by more than
  *                         runaway_hyst_c for longer than runaway_ns
  *   disagreement          two fresh sensors more than disagree_c apart
@@ -68,6 +73,9 @@ struct tsafe {
 	bool gain_open;
 	int64_t gain_t0;
 	double gain_temp0;
+	unsigned gain_windows;   /* windows passed with enough rise */
+	bool gain_disarmed;      /* a plateau after progress, for this target */
+	double gain_target_c;
 	bool at_target;
 	double at_target_c;
 	int64_t low_since;       /* 0: not below the band */

@@ -13,3 +13,5 @@ set_tests_properties(test_rt_task PROPERTIES RUN_SERIAL TRUE)
 
 aalr_add_test(test_tpid SOURCES thermal/test_tpid.c LIBS tpid m LABELS "unit")
 aalr_add_test(test_tsafe SOURCES thermal/test_tsafe.c LIBS tsafe LABELS "unit")
+aalr_add_test(test_thermal_loop SOURCES thermal/test_thermal_loop.c
+              LIBS tpid tsafe tmodel m LABELS "integration")

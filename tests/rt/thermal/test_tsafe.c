@@ -157,6 +157,33 @@ static void heating_hard_must_raise_the_temperature(void **state)
 }
 
 /* At 40, then more than 3 degC below for more than 30 s. */
+/* Real progress, then a plateau below the target (a heater too weak, as in
+ * cold water): disarmed, not a fault. A new target arms it again. */
+static void a_plateau_after_progress_is_not_a_dead_heater(void **state)
+{
+	struct tsafe s;
+	struct tsafe_input in = at(0, 20);
+	int64_t t;
+
+	(void)state;
+	tsafe_init(&s, &cfg, 0);
+	in.duty = 1;
+	for (t = 0; t <= 200 * S; t += 100 * MS) {
+		in.now_ns = t;
+		in.temp_c = t < 40 * S ? 20 + 0.2 * (double)t / S : 28; /* 8 degC, then flat */
+		tsafe_renew(&s, t);
+		assert_true(tsafe_check(&s, &in));
+	}
+	in.target_c = 45;
+	for (; t <= 221 * S; t += 100 * MS) {
+		in.now_ns = t;
+		tsafe_renew(&s, t);
+		if (!tsafe_check(&s, &in))
+			break;
+	}
+	assert_int_equal(tsafe_fault(&s), TSAFE_NO_HEATING);
+}
+
 static void dropping_below_the_target_too_long_is_a_runaway(void **state)
 {
 	struct tsafe s;
@@ -214,6 +241,7 @@ int main(void)
 		cmocka_unit_test(redundant_sensors_disagreeing),
 		cmocka_unit_test(lease_runs_out_without_fresh_pid_output),
 		cmocka_unit_test(heating_hard_must_raise_the_temperature),
+		cmocka_unit_test(a_plateau_after_progress_is_not_a_dead_heater),
 		cmocka_unit_test(dropping_below_the_target_too_long_is_a_runaway),
 		cmocka_unit_test(reset_is_refused_while_the_cause_persists),
 	};

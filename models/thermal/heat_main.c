@@ -1,0 +1,66 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * aalr-heat: the heating curve of an arm's three joints (one heater string)
+ * from the VSJ model: every 10 s, and when melting starts, when the gallium
+ * is all liquid and when the cover reaches the target.
+ */
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tmodel.h"
+
+int main(int argc, char **argv)
+{
+	static const struct option lo[] = {
+		{"start", required_argument, NULL, 's'}, {"ambient", required_argument, NULL, 'a'},
+		{"water", no_argument, NULL, 'w'}, {"rowing", no_argument, NULL, 'r'},
+		{"soc", required_argument, NULL, 'c'}, {"target", required_argument, NULL, 't'},
+		{"duty", required_argument, NULL, 'd'}, {"help", no_argument, NULL, 'h'},
+		{NULL, 0, NULL, 0},
+	};
+	struct tmodel_config c;
+	struct tmodel m;
+	double target = 40, duty = 1, melt = -1, liquid = -1, reach = -1;
+	int ch;
+
+	tmodel_config_default(&c);
+	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
+		switch (ch) {
+		case 's': c.start_c = atof(optarg); break;
+		case 'a': c.ambient_c = atof(optarg); break;
+		case 'w': c.h_w_m2k = TMODEL_H_WATER; break;
+		case 'r': c.h_w_m2k = TMODEL_H_ROWING; break;
+		case 'c': c.soc = atof(optarg); break;
+		case 't': target = atof(optarg); break;
+		case 'd': duty = atof(optarg); break;
+		case 'h':
+			printf("usage: aalr-heat [--start C] [--ambient C] [--water|--rowing] [--soc 0..1]\n"
+			       "                 [--target C] [--duty 0..1]\n");
+			return 0;
+		default: return 2;
+		}
+	}
+	tmodel_init(&m, &c);
+	printf("three joints in series, %.1f W in the string, %.1f degC start, %.1f degC %s\n",
+	       tmodel_string_power_w(&c, duty), c.start_c, c.ambient_c,
+	       c.h_w_m2k == TMODEL_H_AIR ? "air" : c.h_w_m2k == TMODEL_H_WATER ? "water" : "water, rowing");
+	printf("%6s %9s %9s %9s %7s\n", "t_s", "heater_C", "gallium_C", "cover_C", "liquid");
+	for (int i = 0; i <= 12000 && reach < 0; i++) {
+		double t = i * 0.05;
+
+		if (i % 200 == 0)
+			printf("%6.0f %9.2f %9.2f %9.2f %7.2f\n", t, m.t_heater, m.t_ga, m.t_cover, m.phi);
+		tmodel_step(&m, duty, 0.05);
+		if (melt < 0 && m.phi > 0)
+			melt = t;
+		if (liquid < 0 && m.phi >= 1)
+			liquid = t;
+		if (reach < 0 && m.t_cover >= target)
+			reach = t;
+	}
+	printf("melting starts %.0f s, all liquid %.0f s, cover at %.0f degC %.0f s%s\n", melt, liquid,
+	       target, reach, reach < 0 ? " (never, within 600 s)" : "");
+	return 0;
+}
