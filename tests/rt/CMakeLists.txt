@@ -15,3 +15,5 @@ aalr_add_test(test_tpid SOURCES thermal/test_tpid.c LIBS tpid m LABELS "unit")
 aalr_add_test(test_tsafe SOURCES thermal/test_tsafe.c LIBS tsafe LABELS "unit")
 aalr_add_test(test_thermal_loop SOURCES thermal/test_thermal_loop.c
               LIBS tpid tsafe tmodel m LABELS "integration")
+aalr_add_test(test_tautotune SOURCES thermal/test_tautotune.c LIBS tautotune tpid tmodel m
+              LABELS "integration")
