@@ -139,3 +139,40 @@ void tmodel_step(struct tmodel *m, double duty, double dt)
 	else
 		m->sensor_c = m->t_cover;
 }
+
+/* Moduli (L): gallium 9.81 GPa (the paper's "9.8"), silicone 3 MPa; the
+ * yield stress of solid gallium about 20 MPa (A). */
+#define E_GA 9.81e9
+#define E_SIL 3.0e6
+#define SIGMA_Y_GA 20e6
+#define JOINT_LEN 0.080
+#define JOINT_WIDTH 0.020
+
+void tmodel_joint_stiffness(double phi, struct tmodel_stiffness *out)
+{
+	/* Layers through the thickness, from the base: base, heater, liquid
+	 * gallium (no load), solid gallium, cover. */
+	double solid = (1 - (phi < 0 ? 0 : phi > 1 ? 1 : phi)) * T_GA;
+	double t[5] = {T_BASE, T_HEAT, T_GA - solid, solid, T_COVER};
+	double e[5] = {E_SIL, E_SIL, 0, E_GA, E_SIL};
+	double z[5], z0 = 0, ea = 0, eaz = 0, ei = 0, ei_vert = 0;
+
+	for (int i = 0; i < 5; i++) {
+		z[i] = z0 + t[i] / 2;
+		z0 += t[i];
+		ea += e[i] * t[i];
+		eaz += e[i] * t[i] * z[i];
+	}
+	z0 = eaz / ea; /* the neutral axis */
+	for (int i = 0; i < 5; i++) {
+		ei += e[i] * JOINT_WIDTH * (t[i] * t[i] * t[i] / 12 + t[i] * (z[i] - z0) * (z[i] - z0));
+		ei_vert += e[i] * t[i] * JOINT_WIDTH * JOINT_WIDTH * JOINT_WIDTH / 12;
+	}
+	out->k_rowing_nm_rad = ei / JOINT_LEN;
+	out->k_vert_nm_rad = ei_vert / JOINT_LEN;
+	/* The gallium's outer fibre is the farther face of its solid layer. */
+	out->yield_nm = solid > 0 ? SIGMA_Y_GA * ei /
+					    (E_GA * fmax(fabs(z[3] - solid / 2 - z0),
+							 fabs(z[3] + solid / 2 - z0)))
+				  : 0;
+}

@@ -56,4 +56,15 @@ double tmodel_string_power_w(const struct tmodel_config *c, double duty);
 /* Advance @dt_s (at most 0.2 s) with the heater at @duty (0..1). */
 void tmodel_step(struct tmodel *m, double duty, double dt_s);
 
+/* A joint's stiffness at liquid fraction @phi (models.md 3, "Stiffness"):
+ * a composite beam 80 mm long whose liquid gallium carries no load, the
+ * solid (1 - phi) of the layer lying next to the cover. */
+struct tmodel_stiffness {
+	double k_rowing_nm_rad;  /* K_J, bending in the rowing plane (thin axis) */
+	double k_vert_nm_rad;    /* bending about the width axis */
+	double yield_nm;         /* moment that cracks the solid gallium (0: none left) */
+};
+
+void tmodel_joint_stiffness(double phi, struct tmodel_stiffness *out);
+
 #endif /* TMODEL_H */

@@ -123,6 +123,47 @@ static void liquid_gallium_supercools_then_freezes_with_recalescence(void **stat
 	assert_true(jump > 15); /* back up toward 29.76 degC at once */
 }
 
+/* models.md prints the stiffness table to two significant figures; the model
+ * must round to those figures (half a unit in the last printed place). */
+static bool rounds_to(double v, double printed, double last_place)
+{
+	return fabs(v - printed) <= 0.5 * last_place + 1e-12;
+}
+
+static void stiffness_falls_as_the_gallium_melts(void **state)
+{
+	(void)state;
+	struct tmodel_stiffness s0, s5, s1;
+
+	tmodel_joint_stiffness(0.0, &s0);
+	tmodel_joint_stiffness(0.5, &s5);
+	tmodel_joint_stiffness(1.0, &s1);
+
+	assert_true(rounds_to(s0.k_rowing_nm_rad, 0.054, 0.001));
+	assert_true(rounds_to(s5.k_rowing_nm_rad, 0.016, 0.001));
+	assert_true(rounds_to(s1.k_rowing_nm_rad, 0.006, 0.001));
+	assert_true(rounds_to(s0.yield_nm, 0.029, 0.001));
+	assert_true(rounds_to(s5.yield_nm, 0.017, 0.001));
+	assert_true(s1.yield_nm == 0.0);
+	assert_true(rounds_to(s0.k_vert_nm_rad, 49.2, 0.1));
+	assert_true(rounds_to(s5.k_vert_nm_rad, 24.6, 0.1));
+	assert_true(rounds_to(s1.k_vert_nm_rad, 0.10, 0.01));
+
+	/* monotone in phi; out-of-range fractions clamp */
+	struct tmodel_stiffness lo, hi;
+	tmodel_joint_stiffness(-1.0, &lo);
+	tmodel_joint_stiffness(2.0, &hi);
+	assert_true(lo.k_rowing_nm_rad == s0.k_rowing_nm_rad);
+	assert_true(hi.k_rowing_nm_rad == s1.k_rowing_nm_rad);
+	double prev = 1e9;
+	for (int i = 0; i <= 20; i++) {
+		struct tmodel_stiffness s;
+		tmodel_joint_stiffness(i / 20.0, &s);
+		assert_true(s.k_rowing_nm_rad <= prev);
+		prev = s.k_rowing_nm_rad;
+	}
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -130,6 +171,7 @@ int main(void)
 		cmocka_unit_test(heating_in_air_takes_about_200_s),
 		cmocka_unit_test(water_holds_the_gallium_below_its_melting_point),
 		cmocka_unit_test(liquid_gallium_supercools_then_freezes_with_recalescence),
+		cmocka_unit_test(stiffness_falls_as_the_gallium_melts),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
