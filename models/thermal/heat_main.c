@@ -85,7 +85,17 @@ int main(int argc, char **argv)
 		if (reach < 0 && m.t_cover >= target)
 			reach = t;
 	}
-	printf("melting starts %.0f s, all liquid %.0f s, cover at %.0f degC %.0f s%s\n", melt, liquid,
-	       target, reach, reach < 0 ? " (never, within 600 s)" : "");
+	/* "never" for an event that did not happen within the 600 s run */
+	char when[3][24];
+	const double ev[3] = {melt, liquid, reach};
+
+	for (int k = 0; k < 3; k++) {
+		if (ev[k] < 0)
+			snprintf(when[k], sizeof when[k], "never");
+		else
+			snprintf(when[k], sizeof when[k], "%.0f s", ev[k]);
+	}
+	printf("melting starts %s, all liquid %s, cover at %.0f degC %s%s\n", when[0], when[1], target,
+	       when[2], reach < 0 ? " (within 600 s)" : "");
 	return 0;
 }
