@@ -13,3 +13,8 @@ target_include_directories(tmodel PUBLIC thermal)
 target_link_libraries(tmodel PRIVATE m)
 add_executable(aalr-heat thermal/heat_main.c)
 target_link_libraries(aalr-heat PRIVATE tmodel tautotune)
+
+# stroke/: the rowing trajectory generator, shared by the RT servo loop and the offline tools.
+add_library(stroke STATIC stroke/stroke.c)
+target_include_directories(stroke PUBLIC stroke)
+target_link_libraries(stroke PRIVATE m)
