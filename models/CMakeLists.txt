@@ -18,3 +18,8 @@ target_link_libraries(aalr-heat PRIVATE tmodel tautotune)
 add_library(stroke STATIC stroke/stroke.c)
 target_include_directories(stroke PUBLIC stroke)
 target_link_libraries(stroke PRIVATE m)
+
+# servo/: XW540-T140 dynamics (profile, P loop, torque-speed line, current limit, overload).
+add_library(servo STATIC servo/servo.c)
+target_include_directories(servo PUBLIC servo)
+target_link_libraries(servo PRIVATE m)

@@ -16,3 +16,4 @@ set_tests_properties(aalr_heat_water PROPERTIES LABELS "integration"
   PASS_REGULAR_EXPRESSION "melting starts never, all liquid never, cover at 40 degC never \\(within 600 s\\)\n")
 
 aalr_add_test(test_stroke SOURCES stroke/test_stroke.c LIBS stroke m LABELS "unit")
+aalr_add_test(test_servo SOURCES servo/test_servo.c LIBS servo m LABELS "unit")
