@@ -23,3 +23,8 @@ target_link_libraries(stroke PRIVATE m)
 add_library(servo STATIC servo/servo.c)
 target_include_directories(servo PUBLIC servo)
 target_link_libraries(servo PRIVATE m)
+
+# tool/: aalr-model, the plant models offline (heat and stiffness now; sweep, point and force
+# with the hydrodynamic model).
+add_executable(aalr-model tool/model_main.c)
+target_link_libraries(aalr-model PRIVATE tmodel m)

@@ -12,6 +12,12 @@
 #include "tautotune.h"
 #include "tmodel.h"
 
+static void print_row(void *ctx, double t, const struct tmodel *m)
+{
+	(void)ctx;
+	printf("%6.0f %9.2f %9.2f %9.2f %7.2f\n", t, m->t_heater, m->t_ga, m->t_cover, m->phi);
+}
+
 int main(int argc, char **argv)
 {
 	static const struct option lo[] = {
@@ -72,28 +78,21 @@ int main(int argc, char **argv)
 	       tmodel_string_power_w(&c, duty), c.start_c, c.ambient_c,
 	       c.h_w_m2k == TMODEL_H_AIR ? "air" : c.h_w_m2k == TMODEL_H_WATER ? "water" : "water, rowing");
 	printf("%6s %9s %9s %9s %7s\n", "t_s", "heater_C", "gallium_C", "cover_C", "liquid");
-	for (int i = 0; i <= 12000 && reach < 0; i++) {
-		double t = i * 0.05;
+	struct tmodel_heat_events ev;
 
-		if (i % 200 == 0)
-			printf("%6.0f %9.2f %9.2f %9.2f %7.2f\n", t, m.t_heater, m.t_ga, m.t_cover, m.phi);
-		tmodel_step(&m, duty, 0.05);
-		if (melt < 0 && m.phi > 0)
-			melt = t;
-		if (liquid < 0 && m.phi >= 1)
-			liquid = t;
-		if (reach < 0 && m.t_cover >= target)
-			reach = t;
-	}
+	tmodel_heat_run(&c, duty, target, 600, 10, print_row, NULL, &ev);
+	melt = ev.melt_s;
+	liquid = ev.liquid_s;
+	reach = ev.reach_s;
 	/* "never" for an event that did not happen within the 600 s run */
 	char when[3][24];
-	const double ev[3] = {melt, liquid, reach};
+	const double at[3] = {melt, liquid, reach};
 
 	for (int k = 0; k < 3; k++) {
-		if (ev[k] < 0)
+		if (at[k] < 0)
 			snprintf(when[k], sizeof when[k], "never");
 		else
-			snprintf(when[k], sizeof when[k], "%.0f s", ev[k]);
+			snprintf(when[k], sizeof when[k], "%.0f s", at[k]);
 	}
 	printf("melting starts %s, all liquid %s, cover at %.0f degC %s%s\n", when[0], when[1], target,
 	       when[2], reach < 0 ? " (within 600 s)" : "");

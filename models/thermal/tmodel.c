@@ -176,3 +176,28 @@ void tmodel_joint_stiffness(double phi, struct tmodel_stiffness *out)
 							 fabs(z[3] + solid / 2 - z0)))
 				  : 0;
 }
+
+void tmodel_heat_run(const struct tmodel_config *c, double duty, double target_c, double max_s,
+		     double every_s, void (*row)(void *ctx, double t_s, const struct tmodel *m),
+		     void *ctx, struct tmodel_heat_events *ev)
+{
+	const double dt = 0.05;
+	long n = lround(max_s / dt), every = every_s > 0 ? lround(every_s / dt) : 0;
+	struct tmodel m;
+
+	ev->melt_s = ev->liquid_s = ev->reach_s = -1;
+	tmodel_init(&m, c);
+	for (long i = 0; i <= n && ev->reach_s < 0; i++) {
+		double t = i * dt;
+
+		if (row && every > 0 && i % every == 0)
+			row(ctx, t, &m);
+		tmodel_step(&m, duty, dt);
+		if (ev->melt_s < 0 && m.phi > 0)
+			ev->melt_s = t;
+		if (ev->liquid_s < 0 && m.phi >= 1)
+			ev->liquid_s = t;
+		if (ev->reach_s < 0 && m.t_cover >= target_c)
+			ev->reach_s = t;
+	}
+}

@@ -67,4 +67,21 @@ struct tmodel_stiffness {
 
 void tmodel_joint_stiffness(double phi, struct tmodel_stiffness *out);
 
+/* A heating run: when melting starts, when all is liquid, when the cover
+ * reaches the target (each -1: not within the run). */
+struct tmodel_heat_events {
+	double melt_s;
+	double liquid_s;
+	double reach_s;
+};
+
+/*
+ * Heat from @c's start at @duty in steps of 50 ms until the cover reaches
+ * @target_c or @max_s passes; @row (may be NULL) sees the model every
+ * @every_s from t = 0.
+ */
+void tmodel_heat_run(const struct tmodel_config *c, double duty, double target_c, double max_s,
+		     double every_s, void (*row)(void *ctx, double t_s, const struct tmodel *m),
+		     void *ctx, struct tmodel_heat_events *ev);
+
 #endif /* TMODEL_H */

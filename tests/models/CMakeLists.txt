@@ -17,3 +17,21 @@ set_tests_properties(aalr_heat_water PROPERTIES LABELS "integration"
 
 aalr_add_test(test_stroke SOURCES stroke/test_stroke.c LIBS stroke m LABELS "unit")
 aalr_add_test(test_servo SOURCES servo/test_servo.c LIBS servo m LABELS "unit")
+
+# aalr-model's contracts: the heating time in its summary and its JSON, the stiffness table,
+# and usage errors with exit 2.
+add_test(NAME aalr_model_heat COMMAND aalr-model heat)
+set_tests_properties(aalr_model_heat PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "cover at 40 degC (19[0-9]|20[0-9]|210) s\n")
+add_test(NAME aalr_model_heat_json COMMAND aalr-model heat --json)
+set_tests_properties(aalr_model_heat_json PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "\"melt_start_s\":5[0-9]\\.[0-9],\"all_liquid_s\":1[67][0-9]\\.[0-9],\"time_to_target_s\":(19[0-9]|20[0-9])\\.[0-9]}\n$")
+add_test(NAME aalr_model_stiffness_json COMMAND aalr-model stiffness --step 0.5 --json)
+set_tests_properties(aalr_model_stiffness_json PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "^{\"model\":\"stiffness\",\"rows\":\\[{\"liquid\":0.000,\"k_j_nm_rad\":0.05[34][0-9]*,[^]]*{\"liquid\":0.500,[^]]*{\"liquid\":1.000,\"k_j_nm_rad\":0.00[56][0-9]*,[^]]*\\]}\n$")
+# (a PASS_REGULAR_EXPRESSION would make ctest ignore the exit code: the shell checks both)
+add_test(NAME aalr_model_bad_number
+  COMMAND sh -c "out=$(\"$0\" heat --duty 1.5 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--duty 1.5: want a number in [0, 1]'*) exit 0;; esac; exit 1" $<TARGET_FILE:aalr-model>)
+set_tests_properties(aalr_model_bad_number PROPERTIES LABELS "integration")
+add_test(NAME aalr_model_unknown COMMAND sh -c "\"$0\" fly; test $? -eq 2" $<TARGET_FILE:aalr-model>)
+set_tests_properties(aalr_model_unknown PROPERTIES LABELS "integration")
