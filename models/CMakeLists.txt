@@ -28,3 +28,8 @@ target_link_libraries(servo PRIVATE m)
 # with the hydrodynamic model).
 add_executable(aalr-model tool/model_main.c)
 target_link_libraries(aalr-model PRIVATE tmodel m)
+
+# hydro/: VSPM hydrodynamics (so far: the element force integrals).
+add_library(hydro STATIC hydro/hydro.c)
+target_include_directories(hydro PUBLIC hydro)
+target_link_libraries(hydro PRIVATE m)

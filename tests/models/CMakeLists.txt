@@ -35,3 +35,4 @@ add_test(NAME aalr_model_bad_number
 set_tests_properties(aalr_model_bad_number PROPERTIES LABELS "integration")
 add_test(NAME aalr_model_unknown COMMAND sh -c "\"$0\" fly; test $? -eq 2" $<TARGET_FILE:aalr-model>)
 set_tests_properties(aalr_model_unknown PROPERTIES LABELS "integration")
+aalr_add_test(test_hydro SOURCES hydro/test_hydro.c LIBS hydro m LABELS "unit")
