@@ -79,8 +79,17 @@ static pid_t start_sim(const char *sim, const char *link)
 		execl(sim, sim, "--ids", "1", "--link", link, (char *)NULL);
 		_exit(127);
 	}
-	for (int i = 0; i < 500 && lstat(link, &st) != 0; i++)
+	/* Up to 30 s: an ASan build on a loaded 2-core machine starts slowly. */
+	for (int i = 0; i < 3000 && lstat(link, &st) != 0; i++) {
+		int status;
+
+		if (pid > 0 && waitpid(pid, &status, WNOHANG) == pid) {
+			fprintf(stderr, "aalr-dxlbench: %s exited (status 0x%x) before making %s\n", sim,
+				(unsigned)status, link);
+			return -1;
+		}
 		usleep(10000);
+	}
 	return pid;
 }
 
@@ -122,7 +131,12 @@ int main(int argc, char **argv)
 	pid = start_sim(sim, link);
 	cfg.path = link;
 	if (pid < 0 || dxl_bus_open(&b, &cfg, NULL, err, sizeof(err)) < 0) {
-		fprintf(stderr, "aalr-dxlbench: cannot reach %s on %s: %s\n", sim, link, err);
+		fprintf(stderr, "aalr-dxlbench: cannot reach %s on %s: %s\n", sim, link,
+			pid < 0 ? "the simulator did not start" : err);
+		if (pid > 0) {
+			kill(pid, SIGTERM);
+			waitpid(pid, NULL, 0);
+		}
 		return 1;
 	}
 	/* The servo loop's settings: no return delay. */
