@@ -33,3 +33,8 @@ target_link_libraries(aalr-model PRIVATE tmodel m)
 add_library(hydro STATIC hydro/hydro.c)
 target_include_directories(hydro PUBLIC hydro)
 target_link_libraries(hydro PRIVATE m)
+
+# body/: the robot on the test rail (surge with added mass, quadratic drag, friction).
+add_library(body STATIC body/body.c)
+target_include_directories(body PUBLIC body)
+target_link_libraries(body PRIVATE m)
