@@ -37,6 +37,7 @@ find_package(Threads REQUIRED)
 
 include(CTest)
 
+add_subdirectory(common)
 add_subdirectory(shm)
 add_subdirectory(drivers)
 add_subdirectory(models)

@@ -7,7 +7,7 @@ add_library(aalr_rt STATIC
   task/rt_task.c task/rt_time.c task/rt_stats.c task/rt_sysinfo.c
   task/rt_os_${AALR_RT_BACKEND}.c)
 target_include_directories(aalr_rt PUBLIC task)
-target_link_libraries(aalr_rt PUBLIC Threads::Threads)
+target_link_libraries(aalr_rt PUBLIC Threads::Threads PRIVATE aalr_common)
 
 # thermal/: the heater zones' PID and time-proportioning (pure, allocation-free).
 add_library(tpid STATIC thermal/tpid.c)

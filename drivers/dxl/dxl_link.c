@@ -11,7 +11,6 @@
 #include <libserialport.h>
 #include <limits.h>
 #include <poll.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +18,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "aalr_err.h"
 #include "dxl.h"
 #include "dxl_internal.h"
 
@@ -28,20 +28,6 @@ struct dxl_link {
 	uint32_t baud;
 };
 
-static int fail(char *err, size_t len, int code, const char *fmt, ...)
-	__attribute__((format(printf, 4, 5)));
-
-static int fail(char *err, size_t len, int code, const char *fmt, ...)
-{
-	va_list ap;
-
-	if (err && len) {
-		va_start(ap, fmt);
-		vsnprintf(err, len, fmt, ap);
-		va_end(ap);
-	}
-	return code;
-}
 
 /* libserialport's result as -errno. */
 static int sp_errno(enum sp_return r)
@@ -111,7 +97,7 @@ static int find_usb(const struct dxl_link_config *cfg, char *path, size_t cap, c
 	int n = dxl_link_list(ports, 32);
 
 	if (n < 0)
-		return fail(err, errlen, n, "cannot list serial ports: %s", strerror(-n));
+		return aalr_fail(err, errlen, n, "cannot list serial ports: %s", strerror(-n));
 	for (int i = 0; i < n; i++) {
 		if (ports[i].vid != vid || ports[i].pid != pid)
 			continue;
@@ -120,7 +106,7 @@ static int find_usb(const struct dxl_link_config *cfg, char *path, size_t cap, c
 		copy_str(path, cap, ports[i].name);
 		return 0;
 	}
-	return fail(err, errlen, -ENODEV,
+	return aalr_fail(err, errlen, -ENODEV,
 		    "no USB serial adapter %04x:%04x%s%s among %d port(s); plug in the U2D2 "
 		    "or give the port's path",
 		    vid, pid, cfg->serial ? " with serial " : "", cfg->serial ? cfg->serial : "", n);
@@ -134,9 +120,9 @@ static int open_pty(struct dxl_link *l, const char *path, uint32_t baud, char *e
 
 	l->fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
 	if (l->fd < 0)
-		return fail(err, errlen, -errno, "open %s: %s", path, strerror(errno));
+		return aalr_fail(err, errlen, -errno, "open %s: %s", path, strerror(errno));
 	if (tcgetattr(l->fd, &t) < 0) {
-		ret = fail(err, errlen, -errno, "%s is not a terminal: %s", path, strerror(errno));
+		ret = aalr_fail(err, errlen, -errno, "%s is not a terminal: %s", path, strerror(errno));
 		goto err_close;
 	}
 	cfmakeraw(&t);
@@ -144,14 +130,14 @@ static int open_pty(struct dxl_link *l, const char *path, uint32_t baud, char *e
 	t.c_cc[VMIN] = 0;
 	t.c_cc[VTIME] = 0;
 	if (tcsetattr(l->fd, TCSANOW, &t) < 0) {
-		ret = fail(err, errlen, -errno, "raw mode on %s: %s", path, strerror(errno));
+		ret = aalr_fail(err, errlen, -errno, "raw mode on %s: %s", path, strerror(errno));
 		goto err_close;
 	}
 	/* A pty carries bytes at memory speed whatever the rate; set it anyway
 	 * so that the configuration reads back as asked. */
 	ret = _dxl_tty_set_baud(l->fd, baud);
 	if (ret < 0) {
-		fail(err, errlen, ret, "baud %u on %s: %s", baud, path, strerror(-ret));
+		aalr_fail(err, errlen, ret, "baud %u on %s: %s", baud, path, strerror(-ret));
 		goto err_close;
 	}
 	return 0;
@@ -167,11 +153,11 @@ static int open_serial(struct dxl_link *l, const char *path, uint32_t baud, char
 	int ret = sp_errno(sp_get_port_by_name(path, &l->port));
 
 	if (ret < 0)
-		return fail(err, errlen, ret, "%s is not a serial port libserialport knows: %s",
+		return aalr_fail(err, errlen, ret, "%s is not a serial port libserialport knows: %s",
 			    path, strerror(-ret));
 	ret = sp_errno(sp_open(l->port, SP_MODE_READ_WRITE));
 	if (ret < 0) {
-		fail(err, errlen, ret, "open %s: %s%s", path, strerror(-ret),
+		aalr_fail(err, errlen, ret, "open %s: %s%s", path, strerror(-ret),
 		     ret == -EACCES ? " (add the user to group dialout)" : "");
 		goto err_free;
 	}
@@ -181,7 +167,7 @@ static int open_serial(struct dxl_link *l, const char *path, uint32_t baud, char
 	    (ret = sp_errno(sp_set_stopbits(l->port, 1))) < 0 ||
 	    (ret = sp_errno(sp_set_flowcontrol(l->port, SP_FLOWCONTROL_NONE))) < 0 ||
 	    (ret = sp_errno(sp_get_port_handle(l->port, &l->fd))) < 0) {
-		fail(err, errlen, ret, "configure %s for %u 8N1: %s", path, baud, strerror(-ret));
+		aalr_fail(err, errlen, ret, "configure %s for %u 8N1: %s", path, baud, strerror(-ret));
 		goto err_close;
 	}
 	/* The RT path waits with ppoll: reads must never block. */
@@ -239,9 +225,9 @@ int dxl_link_open(struct dxl_link **out, const struct dxl_link_config *cfg,
 		info = &local;
 	memset(info, 0, sizeof(*info));
 	if (!out || !cfg)
-		return fail(err, errlen, -EINVAL, "dxl_link_open: NULL argument");
+		return aalr_fail(err, errlen, -EINVAL, "dxl_link_open: NULL argument");
 	if (dxl_baud_code(cfg->baud) < 0)
-		return fail(err, errlen, -EINVAL,
+		return aalr_fail(err, errlen, -EINVAL,
 			    "baud %u is not a DYNAMIXEL rate (9600, 57600, 115200, 1M, 2M, 3M, "
 			    "4M, 4.5M)", cfg->baud);
 	path = cfg->path;
@@ -252,10 +238,10 @@ int dxl_link_open(struct dxl_link **out, const struct dxl_link_config *cfg,
 		path = found;
 	}
 	if (!realpath(path, resolved))
-		return fail(err, errlen, -errno, "%s: %s", path, strerror(errno));
+		return aalr_fail(err, errlen, -errno, "%s: %s", path, strerror(errno));
 	l = calloc(1, sizeof(*l));
 	if (!l)
-		return fail(err, errlen, -ENOMEM, "out of memory");
+		return aalr_fail(err, errlen, -ENOMEM, "out of memory");
 	l->fd = -1;
 	l->baud = cfg->baud;
 	copy_str(info->path, sizeof(info->path), resolved);

@@ -3,12 +3,12 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <gpiod.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "aalr_err.h"
 #include "heater.h"
 
 struct heater {
@@ -19,20 +19,6 @@ struct heater {
 	bool on;
 };
 
-static int fail(char *err, size_t len, int code, const char *fmt, ...)
-	__attribute__((format(printf, 4, 5)));
-
-static int fail(char *err, size_t len, int code, const char *fmt, ...)
-{
-	va_list ap;
-
-	if (err && len) {
-		va_start(ap, fmt);
-		vsnprintf(err, len, fmt, ap);
-		va_end(ap);
-	}
-	return code;
-}
 
 /* libgpiod v1 reports -1 and errno: -errno from here on. */
 static int gpiod_errno(void)
@@ -56,24 +42,24 @@ static int open_gpiod(struct heater *h, const struct heater_config *cfg, char *e
 	int ret;
 
 	if (!cfg->chip)
-		return fail(err, len, -EINVAL, "heater: no GPIO chip given");
+		return aalr_fail(err, len, -EINVAL, "heater: no GPIO chip given");
 	errno = 0;
 	h->chip = open_chip(cfg->chip);
 	if (!h->chip) {
 		ret = gpiod_errno();
-		return fail(err, len, ret == -EINVAL ? -ENOENT : ret,
+		return aalr_fail(err, len, ret == -EINVAL ? -ENOENT : ret,
 			    "heater: no GPIO chip '%s' (path, name or label; gpiodetect lists them)",
 			    cfg->chip);
 	}
 	h->line = gpiod_chip_get_line(h->chip, cfg->line);
 	if (!h->line) {
-		ret = fail(err, len, -EINVAL, "heater: chip '%s' has no line %u", cfg->chip,
+		ret = aalr_fail(err, len, -EINVAL, "heater: chip '%s' has no line %u", cfg->chip,
 			   cfg->line);
 		goto err_close;
 	}
 	if (gpiod_line_request_output(h->line, consumer, 0) < 0) {
 		ret = gpiod_errno();
-		fail(err, len, ret, "heater: line %u of '%s': %s%s", cfg->line, cfg->chip,
+		aalr_fail(err, len, ret, "heater: line %u of '%s': %s%s", cfg->line, cfg->chip,
 		     strerror(-ret), ret == -EBUSY ? " (another consumer has it: gpioinfo)" : "");
 		goto err_close;
 	}
@@ -96,24 +82,24 @@ int heater_open(struct heater **out, const struct heater_config *cfg, char *err,
 	int ret;
 
 	if (!out || !cfg)
-		return fail(err, len, -EINVAL, "heater: NULL argument");
+		return aalr_fail(err, len, -EINVAL, "heater: NULL argument");
 	h = calloc(1, sizeof(*h));
 	if (!h)
-		return fail(err, len, -ENOMEM, "out of memory");
+		return aalr_fail(err, len, -ENOMEM, "out of memory");
 	h->backend = cfg->backend;
 	h->fd = -1;
 	if (cfg->backend == HEATER_GPIOD) {
 		ret = open_gpiod(h, cfg, err, len);
 	} else if (cfg->backend == HEATER_FILE && cfg->path) {
 		h->fd = open(cfg->path, O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
-		ret = h->fd < 0 ? fail(err, len, -errno, "heater: %s: %s", cfg->path, strerror(errno))
+		ret = h->fd < 0 ? aalr_fail(err, len, -errno, "heater: %s: %s", cfg->path, strerror(errno))
 				: write_file(h->fd, false);
 		if (h->fd >= 0 && ret == 0 && ftruncate(h->fd, 2) != 0)
 			ret = -errno;
 		if (ret < 0 && h->fd >= 0)
 			close(h->fd);
 	} else {
-		ret = fail(err, len, -EINVAL, "heater: backend must be gpiod (chip, line) or file (path)");
+		ret = aalr_fail(err, len, -EINVAL, "heater: backend must be gpiod (chip, line) or file (path)");
 	}
 	if (ret < 0) {
 		free(h);

@@ -30,7 +30,7 @@ int main(int argc, char **argv)
 	};
 	struct tmodel_config c;
 	struct tmodel m;
-	double target = 40, duty = 1, melt = -1, liquid = -1, reach = -1, tune_c = 0;
+	double target = 40, duty = 1, tune_c = 0;
 	int ch;
 
 	tmodel_config_default(&c);
@@ -81,20 +81,9 @@ int main(int argc, char **argv)
 	struct tmodel_heat_events ev;
 
 	tmodel_heat_run(&c, duty, target, 600, 10, print_row, NULL, &ev);
-	melt = ev.melt_s;
-	liquid = ev.liquid_s;
-	reach = ev.reach_s;
-	/* "never" for an event that did not happen within the 600 s run */
-	char when[3][24];
-	const double at[3] = {melt, liquid, reach};
+	char line[160];
 
-	for (int k = 0; k < 3; k++) {
-		if (at[k] < 0)
-			snprintf(when[k], sizeof when[k], "never");
-		else
-			snprintf(when[k], sizeof when[k], "%.0f s", at[k]);
-	}
-	printf("melting starts %s, all liquid %s, cover at %.0f degC %s%s\n", when[0], when[1], target,
-	       when[2], reach < 0 ? " (within 600 s)" : "");
+	tmodel_heat_describe(&ev, target, 600, line, sizeof(line));
+	printf("%s\n", line);
 	return 0;
 }

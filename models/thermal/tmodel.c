@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "tmodel.h"
@@ -199,5 +200,26 @@ void tmodel_heat_run(const struct tmodel_config *c, double duty, double target_c
 			ev->liquid_s = t;
 		if (ev->reach_s < 0 && m.t_cover >= target_c)
 			ev->reach_s = t;
+	}
+}
+
+void tmodel_heat_describe(const struct tmodel_heat_events *ev, double target_c, double max_s,
+			  char *buf, size_t len)
+{
+	const double at[3] = {ev->melt_s, ev->liquid_s, ev->reach_s};
+	char w[3][24];
+
+	for (int k = 0; k < 3; k++) {
+		if (at[k] < 0)
+			snprintf(w[k], sizeof w[k], "never");
+		else
+			snprintf(w[k], sizeof w[k], "%.0f s", at[k]);
+	}
+	snprintf(buf, len, "melting starts %s, all liquid %s, cover at %.0f degC %s", w[0], w[1], target_c,
+		 w[2]);
+	if (ev->reach_s < 0) {
+		size_t n = strlen(buf);
+
+		snprintf(buf + n, len - n, " (within %.0f s)", max_s);
 	}
 }

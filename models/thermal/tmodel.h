@@ -15,6 +15,7 @@
 #define TMODEL_H
 
 #include <stdbool.h>
+#include <stddef.h>
 
 #define TMODEL_MELT_C 29.76
 
@@ -83,5 +84,10 @@ struct tmodel_heat_events {
 void tmodel_heat_run(const struct tmodel_config *c, double duty, double target_c, double max_s,
 		     double every_s, void (*row)(void *ctx, double t_s, const struct tmodel *m),
 		     void *ctx, struct tmodel_heat_events *ev);
+
+/* The run's summary line: "melting starts 55 s, all liquid 175 s, cover at
+ * 40 degC 199 s", with "never" for what did not happen within @max_s. */
+void tmodel_heat_describe(const struct tmodel_heat_events *ev, double target_c, double max_s,
+			  char *buf, size_t len);
 
 #endif /* TMODEL_H */

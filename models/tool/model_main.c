@@ -122,13 +122,10 @@ static int cmd_heat(int argc, char **argv)
 		json_time("time_to_target_s", ev.reach_s, false);
 		printf("}\n");
 	} else {
-		char w[3][24];
-		const double at[3] = {ev.melt_s, ev.liquid_s, ev.reach_s};
+		char line[160];
 
-		for (int k = 0; k < 3; k++)
-			snprintf(w[k], sizeof w[k], at[k] < 0 ? "never" : "%.0f s", at[k]);
-		printf("melting starts %s, all liquid %s, cover at %.0f degC %s%s\n", w[0], w[1], target,
-		       w[2], ev.reach_s < 0 ? " (within 600 s)" : "");
+		tmodel_heat_describe(&ev, target, 600, line, sizeof(line));
+		printf("%s\n", line);
 	}
 	return 0;
 }

@@ -3,12 +3,12 @@
 #include <pthread.h>
 #include <sched.h>
 #include <semaphore.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "aalr_err.h"
 #include "rt_internal.h"
 
 struct aalr_rt_task {
@@ -53,20 +53,6 @@ const char *aalr_rt_policy_name(enum aalr_rt_policy policy)
 				      : "SCHED_OTHER";
 }
 
-static int fail(char *err, size_t len, int code, const char *fmt, ...)
-	__attribute__((format(printf, 4, 5)));
-
-static int fail(char *err, size_t len, int code, const char *fmt, ...)
-{
-	va_list ap;
-
-	if (err && len) {
-		va_start(ap, fmt);
-		vsnprintf(err, len, fmt, ap);
-		va_end(ap);
-	}
-	return code;
-}
 
 static void degrade(struct aalr_rt_report *rep, const char *why)
 {
@@ -82,21 +68,21 @@ static int check_config(const struct aalr_rt_config *c, char *err, size_t len)
 	long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
 
 	if (c->period_ns < 10000 || c->period_ns > NSEC_PER_SEC)
-		return fail(err, len, -EINVAL, "period %lld ns is outside 10 us .. 1 s",
+		return aalr_fail(err, len, -EINVAL, "period %lld ns is outside 10 us .. 1 s",
 			    (long long)c->period_ns);
 	if (c->policy != AALR_RT_FIFO && c->policy != AALR_RT_RR)
-		return fail(err, len, -EINVAL, "policy must be SCHED_FIFO or SCHED_RR");
+		return aalr_fail(err, len, -EINVAL, "policy must be SCHED_FIFO or SCHED_RR");
 	if (c->priority < 1 || c->priority > 98)
-		return fail(err, len, -EINVAL, "priority %d is outside 1 .. 98", c->priority);
+		return aalr_fail(err, len, -EINVAL, "priority %d is outside 1 .. 98", c->priority);
 	if (c->hist_bins == 0 || c->hist_bins > 1000000)
-		return fail(err, len, -EINVAL, "histogram of %u bins is outside 1 .. 1000000",
+		return aalr_fail(err, len, -EINVAL, "histogram of %u bins is outside 1 .. 1000000",
 			    c->hist_bins);
 	if (c->stack_bytes < 64 * 1024)
-		return fail(err, len, -EINVAL, "stack of %zu bytes is below 64 KiB", c->stack_bytes);
+		return aalr_fail(err, len, -EINVAL, "stack of %zu bytes is below 64 KiB", c->stack_bytes);
 	if (!c->name || strlen(c->name) > 15)
-		return fail(err, len, -EINVAL, "thread name must be 1 .. 15 characters");
+		return aalr_fail(err, len, -EINVAL, "thread name must be 1 .. 15 characters");
 	if (ncpu > 0 && ncpu < 64 && (c->cpu_mask >> ncpu))
-		return fail(err, len, -EINVAL, "CPU mask 0x%llx names CPUs beyond the %ld online",
+		return aalr_fail(err, len, -EINVAL, "CPU mask 0x%llx names CPUs beyond the %ld online",
 			    (unsigned long long)c->cpu_mask, ncpu);
 	return 0;
 }
@@ -124,7 +110,7 @@ static int process_setup(struct aalr_rt_task *t, char *err, size_t len)
 
 		if (ret < 0) {
 			if (!c->allow_degraded)
-				return fail(err, len, -ENOMEM,
+				return aalr_fail(err, len, -ENOMEM,
 					    "mlockall refused (%s): raise the memlock limit "
 					    "(ulimit -l unlimited, LimitMEMLOCK=infinity) or run "
 					    "as root, or allow degraded mode",
@@ -142,7 +128,7 @@ static int process_setup(struct aalr_rt_task *t, char *err, size_t len)
 			int ret = t->dma_fd;
 
 			if (!c->allow_degraded)
-				return fail(err, len, ret,
+				return aalr_fail(err, len, ret,
 					    "cannot hold /dev/cpu_dma_latency at 0 (%s): run as "
 					    "root, or allow degraded mode",
 					    strerror(-ret));
@@ -306,17 +292,17 @@ static int spawn(struct aalr_rt_task *t, char *err, size_t len)
 		ret = create_thread(t, false);
 	}
 	if (ret == -EPERM)
-		return fail(err, len, -EPERM,
+		return aalr_fail(err, len, -EPERM,
 			    "%s priority %d refused (%s): run as root, or give the user "
 			    "CAP_SYS_NICE or an rtprio limit >= %d (limits.conf), or allow "
 			    "degraded mode",
 			    pol, c->priority, strerror(EPERM), c->priority);
 	if (ret == -EINVAL && c->cpu_mask)
-		return fail(err, len, -EINVAL,
+		return aalr_fail(err, len, -EINVAL,
 			    "CPU mask 0x%llx refused (%s): name CPUs this process may use",
 			    (unsigned long long)c->cpu_mask, strerror(EINVAL));
 	if (ret < 0)
-		return fail(err, len, ret, "cannot create the RT thread: %s", strerror(-ret));
+		return aalr_fail(err, len, ret, "cannot create the RT thread: %s", strerror(-ret));
 	return 0;
 }
 
@@ -328,11 +314,11 @@ static int judge(struct aalr_rt_task *t, char *err, size_t len)
 	struct aalr_rt_report *rep = t->rep;
 
 	if (!rep->degraded && (rep->policy != c->policy || rep->priority != c->priority))
-		return fail(err, len, -EPERM, "asked for %s %d, got %s %d",
+		return aalr_fail(err, len, -EPERM, "asked for %s %d, got %s %d",
 			    aalr_rt_policy_name(c->policy), c->priority,
 			    aalr_rt_policy_name(rep->policy), rep->priority);
 	if (c->cpu_mask && rep->cpu_mask != c->cpu_mask)
-		return fail(err, len, -EPERM, "asked for CPUs 0x%llx, got 0x%llx",
+		return aalr_fail(err, len, -EPERM, "asked for CPUs 0x%llx, got 0x%llx",
 			    (unsigned long long)c->cpu_mask, (unsigned long long)rep->cpu_mask);
 	return 0;
 }
@@ -356,13 +342,13 @@ int aalr_rt_task_start(struct aalr_rt_task **out, const struct aalr_rt_config *c
 	int ret;
 
 	if (!out || !cfg || !step || !rep)
-		return fail(err, errlen, -EINVAL, "aalr_rt_task_start: NULL argument");
+		return aalr_fail(err, errlen, -EINVAL, "aalr_rt_task_start: NULL argument");
 	ret = check_config(cfg, err, errlen);
 	if (ret < 0)
 		return ret;
 	t = calloc(1, sizeof(*t));
 	if (!t)
-		return fail(err, errlen, -ENOMEM, "out of memory");
+		return aalr_fail(err, errlen, -ENOMEM, "out of memory");
 	t->cfg = *cfg;
 	t->step = step;
 	t->ctx = ctx;
@@ -375,7 +361,7 @@ int aalr_rt_task_start(struct aalr_rt_task **out, const struct aalr_rt_config *c
 	_rt_sysinfo_fill(rep, cfg->cpu_mask);
 	if ((ret = _rt_hist_init(&t->hist[0], cfg->hist_bins)) < 0 ||
 	    (ret = _rt_hist_init(&t->hist[1], cfg->hist_bins)) < 0) {
-		fail(err, errlen, ret, "cannot allocate histograms: %s", strerror(-ret));
+		aalr_fail(err, errlen, ret, "cannot allocate histograms: %s", strerror(-ret));
 		goto err_free;
 	}
 	ret = process_setup(t, err, errlen);

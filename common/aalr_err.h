@@ -1,0 +1,20 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The one-line error convention of the [init] paths: a function that can
+ * refuse takes (char *err, size_t err_len), writes its reason there and
+ * returns a negative errno. aalr_fail() does both in one statement:
+ *
+ *	return aalr_fail(err, len, -ENOENT, "no chip labelled '%s'", label);
+ *
+ * Not for the RT path (it formats).
+ */
+#ifndef AALR_ERR_H
+#define AALR_ERR_H
+
+#include <stddef.h>
+
+/* Format into @err (when @err and @len are non-zero) and return @code. */
+int aalr_fail(char *err, size_t len, int code, const char *fmt, ...)
+	__attribute__((format(printf, 4, 5)));
+
+#endif /* AALR_ERR_H */
