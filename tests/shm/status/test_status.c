@@ -10,6 +10,8 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sched.h>
+#include <time.h>
 
 #include <cmocka.h>
 
@@ -155,14 +157,24 @@ static void changed_header_is_refused(void **state)
 	free(mem);
 }
 
+static uint64_t now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (uint64_t)ts.tv_sec;
+}
+
 #define WRITES 200000u
 #define READERS 3
+#define MIN_READS 1000u
 
 struct race {
 	void *mem;
 	size_t size;
 	_Atomic int done;
-	uint64_t reads[READERS];
+	_Atomic int started;
+	_Atomic uint64_t reads[READERS];
 	uint64_t torn[READERS];
 	uint64_t backwards[READERS];
 	uint64_t busy[READERS];
@@ -183,8 +195,10 @@ static void *reader(void *arg)
 
 	if (aalr_status_attach(&st, race->mem, race->size, sizeof(out)) != 0) {
 		race->torn[a->id] = UINT64_MAX;
+		atomic_fetch_add(&race->started, 1);
 		return NULL;
 	}
+	atomic_fetch_add(&race->started, 1);
 	while (!atomic_load_explicit(&race->done, memory_order_acquire)) {
 		int ret = aalr_status_read(&st, &out, 0, &gen);
 
@@ -192,7 +206,7 @@ static void *reader(void *arg)
 			race->busy[a->id]++;
 			continue;
 		}
-		race->reads[a->id]++;
+		atomic_fetch_add_explicit(&race->reads[a->id], 1, memory_order_relaxed);
 		if (ret != 0 || consistent(&out, &g) != 0 || g != gen)
 			race->torn[a->id]++;
 		if (gen < last)
@@ -219,18 +233,36 @@ static void concurrent_readers_never_see_a_torn_record(void **state)
 		args[i] = (struct reader_arg){&race, i};
 		assert_int_equal(pthread_create(&th[i], NULL, reader, &args[i]), 0);
 	}
-	for (uint64_t g = 1; g <= WRITES; g++) {
+	/*
+	 * The writer waits until every reader runs, then writes at least WRITES
+	 * records and on until each reader has completed MIN_READS reads while
+	 * writes were going on (on a loaded 2-core machine a reader may not be
+	 * scheduled at all during a fixed burst). 30 s is the give-up bound.
+	 */
+	while (atomic_load(&race.started) < READERS)
+		sched_yield();
+	uint64_t t0 = now_s();
+	for (uint64_t g = 1;; g++) {
 		fill(&in, g);
 		aalr_status_write(&w, &in);
+		if (g >= WRITES && (g & 1023) == 0) {
+			int all = 1;
+
+			for (int i = 0; i < READERS; i++)
+				all &= atomic_load_explicit(&race.reads[i], memory_order_relaxed) >= MIN_READS;
+			if (all || now_s() - t0 > 30)
+				break;
+		}
 	}
 	atomic_store_explicit(&race.done, 1, memory_order_release);
 	for (int i = 0; i < READERS; i++) {
 		pthread_join(th[i], NULL);
 		assert_int_equal(race.torn[i], 0);
 		assert_int_equal(race.backwards[i], 0);
+		assert_true(race.reads[i] >= MIN_READS);
 		reads += race.reads[i];
 	}
-	assert_true(reads > 0);
+	assert_true(reads >= READERS * MIN_READS);
 	free(race.mem);
 }
 
