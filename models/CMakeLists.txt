@@ -29,7 +29,7 @@ target_link_libraries(servo PRIVATE m)
 add_executable(aalr-model tool/model_main.c)
 target_link_libraries(aalr-model PRIVATE tmodel m)
 
-# hydro/: VSPM hydrodynamics (so far: the element force integrals).
+# hydro/: VSPM hydrodynamics: element integrals, one arm's forces, the passive paddle.
 add_library(hydro STATIC hydro/hydro.c)
 target_include_directories(hydro PUBLIC hydro)
 target_link_libraries(hydro PRIVATE m)
@@ -38,3 +38,8 @@ target_link_libraries(hydro PRIVATE m)
 add_library(body STATIC body/body.c)
 target_include_directories(body PUBLIC body)
 target_link_libraries(body PRIVATE m)
+
+# swim/: the coupled robot (generator, servos, arms, paddles, body) at a fixed step.
+add_library(swim STATIC swim/swim.c)
+target_include_directories(swim PUBLIC swim)
+target_link_libraries(swim PUBLIC stroke servo hydro body PRIVATE tmodel m)

@@ -29,7 +29,9 @@ void body_rail_init(struct body_rail *b, const struct body_params *p)
 
 static double resist(const struct body_params *p, double v)
 {
-	return 0.5 * p->rho_kg_m3 * p->drag_area_m2 * fabs(v) * v + p->coulomb_n * tanh(v / COULOMB_V0);
+	double f = 0.5 * p->rho_kg_m3 * p->drag_area_m2 * fabs(v) * v;
+
+	return p->coulomb_n != 0 ? f + p->coulomb_n * tanh(v / COULOMB_V0) : f;
 }
 
 void body_rail_step(struct body_rail *b, double fx, double dt)
@@ -61,4 +63,41 @@ double body_rail_terminal_mps(const struct body_params *p, double fx)
 			hi = mid;
 	}
 	return (lo + hi) / 2;
+}
+
+void body_planar_params_default(struct body_planar_params *p)
+{
+	body_params_default(&p->surge);
+	p->sway_drag_area_m2 = 0.12;
+	p->yaw_inertia_kgm2 = 0.15;
+}
+
+void body_planar_init(struct body_planar *b, const struct body_planar_params *p)
+{
+	*b = (struct body_planar){0};
+	if (p)
+		b->p = *p;
+	else
+		body_planar_params_default(&b->p);
+}
+
+void body_planar_step(struct body_planar *b, double fx, double fy, double mz, double dt)
+{
+	const struct body_planar_params *p = &b->p;
+	double m = p->surge.mass_kg * (1 + p->surge.added_mass_coef), q = 0.5 * p->surge.rho_kg_m3;
+	double du, dv, dr;
+
+	if (!(dt > 0))
+		return;
+	if (!isfinite(fx) || !isfinite(fy) || !isfinite(mz))
+		fx = fy = mz = 0;
+	du = (fx - q * p->surge.drag_area_m2 * fabs(b->u_mps) * b->u_mps) / m + b->v_mps * b->r_rad_s;
+	dv = (fy - q * p->sway_drag_area_m2 * fabs(b->v_mps) * b->v_mps) / m - b->u_mps * b->r_rad_s;
+	dr = mz / p->yaw_inertia_kgm2;
+	b->u_mps += du * dt;
+	b->v_mps += dv * dt;
+	b->r_rad_s += dr * dt;
+	b->psi_rad += b->r_rad_s * dt;
+	b->x_m += (b->u_mps * cos(b->psi_rad) - b->v_mps * sin(b->psi_rad)) * dt;
+	b->y_m += (b->u_mps * sin(b->psi_rad) + b->v_mps * cos(b->psi_rad)) * dt;
 }

@@ -8,6 +8,7 @@
 
 #define DUTY_LIMIT 885.0
 #define RAD_PER_DEG (3.14159265358979323846 / 180.0)
+#define DEG_PER_RAD (180.0 / 3.14159265358979323846)
 
 void servo_params_default(struct servo_params *p)
 {
@@ -131,7 +132,7 @@ void servo_step(struct servo *s, double load_nm, double dt)
 		load_nm = 0;
 	if (s->torque_on) {
 		profile_step(s, dt);
-		double e_pulses = (s->prof_deg - s->pos_deg) / SERVO_DEG_PER_PULSE;
+		double e_pulses = (s->prof_deg - s->pos_deg) * (1.0 / SERVO_DEG_PER_PULSE);
 		double raw = p->p_gain / 128.0 * e_pulses;
 		bool saturated = fabs(raw) >= DUTY_LIMIT;
 
@@ -139,7 +140,7 @@ void servo_step(struct servo *s, double load_nm, double dt)
 			raw = DUTY_LIMIT;
 		else if (raw < -DUTY_LIMIT)
 			raw = -DUTY_LIMIT;
-		s->duty = raw / DUTY_LIMIT;
+		s->duty = raw * (1.0 / DUTY_LIMIT);
 		tau = stall * (s->duty - omega / wnl);
 		if (s->mode == SERVO_MODE_CURRENT_POSITION) {
 			double lim = p->kt_nm_per_a * fabs(s->goal_current_a);
@@ -166,6 +167,6 @@ void servo_step(struct servo *s, double load_nm, double dt)
 	s->current_a = fabs(tau) / p->kt_nm_per_a + p->i0_a;
 	/* semi-implicit Euler: the new velocity moves the shaft */
 	omega += dt * (tau - p->damping_nms * omega + load_nm) / p->inertia_kgm2;
-	s->vel_dps = omega / RAD_PER_DEG;
+	s->vel_dps = omega * DEG_PER_RAD;
 	s->pos_deg += s->vel_dps * dt;
 }

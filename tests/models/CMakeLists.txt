@@ -37,3 +37,4 @@ add_test(NAME aalr_model_unknown COMMAND sh -c "\"$0\" fly; test $? -eq 2" $<TAR
 set_tests_properties(aalr_model_unknown PROPERTIES LABELS "integration")
 aalr_add_test(test_hydro SOURCES hydro/test_hydro.c LIBS hydro m LABELS "unit")
 aalr_add_test(test_body SOURCES body/test_body.c LIBS body m LABELS "unit")
+aalr_add_test(test_swim SOURCES swim/test_swim.c LIBS swim m LABELS "unit")

@@ -78,6 +78,54 @@ static void friction_holds_a_small_force(void **state)
 	assert_true(isfinite(b.x_m));
 }
 
+static void planar_body_surges_like_the_rail_and_turns_under_a_moment(void **state)
+{
+	struct body_planar b;
+	struct body_rail r;
+	const double dt = 0.001;
+
+	(void)state;
+	body_planar_init(&b, NULL);
+	body_rail_init(&r, NULL);
+	for (int k = 0; k < 3000; k++) {
+		body_planar_step(&b, 1.5, 0, 0, dt);
+		body_rail_step(&r, 1.5, dt);
+	}
+	assert_true(b.u_mps == r.v_mps);
+	assert_true(b.x_m == r.x_m);
+	assert_true(b.v_mps == 0 && b.y_m == 0 && b.psi_rad == 0);
+	/* a pure moment from rest: r = M t / I_z exactly, no translation */
+	body_planar_init(&b, NULL);
+	for (int k = 0; k < 1000; k++)
+		body_planar_step(&b, 0, 0, 0.03, dt);
+	assert_true(fabs(b.r_rad_s - 0.03 * 1.0 / 0.15) < 1e-12);
+	assert_true(b.u_mps == 0 && b.v_mps == 0);
+	/* spinning while coasting without drag: with the same added mass both
+	 * ways no lateral force arises, so the track stays straight in the pool
+	 * while the body turns under it (drag, quadratic per body axis, would
+	 * bend it) */
+	struct body_planar_params np;
+
+	body_planar_params_default(&np);
+	np.surge.drag_area_m2 = np.sway_drag_area_m2 = 0;
+	body_planar_init(&b, &np);
+	b.u_mps = 0.1;
+	b.r_rad_s = 0.5;
+	for (int k = 0; k < 2000; k++)
+		body_planar_step(&b, 0, 0, 0, dt);
+	assert_true(fabs(b.psi_rad - 1.0) < 1e-9);
+	assert_true(fabs(b.x_m - 0.2) < 1e-3);
+	assert_true(fabs(b.y_m) < 1e-3 * b.x_m);
+	assert_true(fabs(b.u_mps * cos(b.psi_rad) - b.v_mps * sin(b.psi_rad) - 0.1) < 1e-3 * 0.1);
+	assert_true(fabs(b.u_mps * sin(b.psi_rad) + b.v_mps * cos(b.psi_rad)) < 1e-3 * 0.1);
+	/* a non-finite force changes nothing but time */
+	struct body_planar before = b;
+
+	body_planar_step(&b, NAN, 0, 0, dt);
+	assert_true(b.u_mps <= before.u_mps + 1e-12);
+	assert_true(isfinite(b.x_m) && isfinite(b.u_mps));
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -85,6 +133,7 @@ int main(void)
 		cmocka_unit_test(the_first_step_accelerates_the_added_mass),
 		cmocka_unit_test(coasting_follows_the_quadratic_decay),
 		cmocka_unit_test(friction_holds_a_small_force),
+		cmocka_unit_test(planar_body_surges_like_the_rail_and_turns_under_a_moment),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

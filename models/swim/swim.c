@@ -1,0 +1,250 @@
+/* SPDX-License-Identifier: MIT */
+/* The coupled swimming robot; see swim.h and models.md section 8. */
+#include "swim.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+
+#include "tmodel.h"
+
+#define DEG (M_PI / 180.0)
+#define N_JOINTS 3
+
+void swim_config_default(struct swim_config *c)
+{
+	struct tmodel_stiffness k;
+
+	memset(c, 0, sizeof(*c));
+	c->stroke = (struct stroke_params){.amplitude_deg = 120, .freq_hz = 1.0};
+	c->body = SWIM_RAIL;
+	c->dt_s = 0.001;
+	c->kc = 1.0;
+	tmodel_joint_stiffness(1.0, &k);
+	c->kj_sum_nm_rad = N_JOINTS * k.k_rowing_nm_rad;
+	servo_params_default(&c->servo);
+	hydro_params_default(&c->hydro);
+	body_planar_params_default(&c->bodyp);
+}
+
+static void arm_setup(struct swim_arm *a, double angle_deg, double weight)
+{
+	double ca = cos(angle_deg * DEG), sa = sin(angle_deg * DEG);
+
+	a->angle_rad = angle_deg * DEG;
+	a->ex[0] = ca;
+	a->ex[1] = sa;
+	/* y' = x' turned +90 deg, flipped when that points backward */
+	if (-sa >= 0) {
+		a->ey[0] = -sa;
+		a->ey[1] = ca;
+		a->hand = 1;
+	} else {
+		a->ey[0] = sa;
+		a->ey[1] = -ca;
+		a->hand = -1;
+	}
+	a->weight = weight;
+}
+
+int swim_init(struct swim *s, const struct swim_config *c, const char **why)
+{
+	static const double planar_deg[4] = {45, -45, 135, -135};
+	struct stroke_plan plan;
+	struct stroke_sample smp;
+	const char *w = NULL;
+
+	if (stroke_plan(&c->stroke, &plan, &w) != 0) {
+		if (why)
+			*why = w;
+		return -EINVAL;
+	}
+	if (!(c->dt_s > 0 && c->dt_s <= 0.01)) {
+		if (why)
+			*why = "step: want (0, 0.01] s";
+		return -EINVAL;
+	}
+	if (!(c->kc > 0 && c->kc <= 3) || !(c->kj_sum_nm_rad >= 0 && c->kj_sum_nm_rad < 100) ||
+	    (c->body != SWIM_RAIL && c->body != SWIM_HELD && c->body != SWIM_PLANAR)) {
+		if (why)
+			*why = "k_c in (0, 3], joint stiffness in [0, 100) N m/rad, body rail|held|planar";
+		return -EINVAL;
+	}
+	memset(s, 0, sizeof(*s));
+	s->cfg = *c;
+	s->plan = plan;
+	if (c->body == SWIM_PLANAR) {
+		s->n_arms = 4;
+		for (int i = 0; i < 4; i++)
+			arm_setup(&s->arm[i], planar_deg[i], 1);
+	} else {
+		s->n_arms = 2;
+		arm_setup(&s->arm[0], 45, 2);
+		arm_setup(&s->arm[1], 135, 2);
+	}
+	stroke_eval(&s->plan, 0, &smp);
+	s->goal_deg = smp.pos_deg;
+	for (int i = 0; i < s->n_arms; i++) {
+		servo_init(&s->arm[i].servo, &c->servo, smp.pos_deg);
+		servo_torque(&s->arm[i].servo, true);
+		hydro_paddle_init(&s->arm[i].paddle, &c->hydro);
+	}
+	body_rail_init(&s->rail, &c->bodyp.surge);
+	body_planar_init(&s->planar, &c->bodyp);
+	return 0;
+}
+
+void swim_step(struct swim *s)
+{
+	const struct swim_config *c = &s->cfg;
+	const double dt = c->dt_s, kc = c->kc;
+	struct stroke_sample smp;
+	double u = 0, v = 0, r = 0, fx = 0, fy = 0, mz = 0;
+
+	if (c->body == SWIM_RAIL) {
+		u = s->rail.v_mps;
+	} else if (c->body == SWIM_PLANAR) {
+		u = s->planar.u_mps;
+		v = s->planar.v_mps;
+		r = s->planar.r_rad_s;
+	}
+	/* generator -> servo profile */
+	stroke_eval(&s->plan, s->t_s, &smp);
+	s->goal_deg = smp.pos_deg;
+	for (int i = 0; i < s->n_arms; i++) {
+		struct swim_arm *a = &s->arm[i];
+		struct hydro_arm_motion m = {
+			.y_rad = kc * a->servo.pos_deg * DEG,
+			.ydot_rad_s = kc * a->servo.vel_dps * DEG,
+			.vx_mps = u * a->ex[0] + v * a->ex[1],
+			.vy_mps = u * a->ey[0] + v * a->ey[1],
+			.omega_rad_s = a->hand * r,
+		};
+
+		servo_set_goal(&a->servo, smp.pos_deg);
+		/* kinematics -> hydro forces (with the paddle as it is) -> paddle */
+		hydro_arm_eval(&c->hydro, a->paddle.kappa, &m, &a->f);
+		hydro_paddle_step(&a->paddle, &c->hydro, a->f.vn_paddle_mps, dt);
+		a->load_nm = kc * (a->f.qy_nm - m.y_rad / (N_JOINTS * N_JOINTS) * c->kj_sum_nm_rad);
+		fx += a->weight * (a->f.fx_n * a->ex[0] + a->f.fy_n * a->ey[0]);
+		fy += a->weight * (a->f.fx_n * a->ex[1] + a->f.fy_n * a->ey[1]);
+		mz += a->weight * a->hand * a->f.mz_nm;
+	}
+	/* -> servo -> body */
+	for (int i = 0; i < s->n_arms; i++)
+		servo_step(&s->arm[i].servo, s->arm[i].load_nm, dt);
+	s->fx_n = fx;
+	s->fy_n = fy;
+	s->mz_nm = mz;
+	if (c->body == SWIM_RAIL)
+		body_rail_step(&s->rail, fx, dt);
+	else if (c->body == SWIM_PLANAR)
+		body_planar_step(&s->planar, fx, fy, mz, dt);
+	s->steps++;
+	s->t_s = (double)s->steps * dt;
+}
+
+double swim_speed_mps(const struct swim *s)
+{
+	if (s->cfg.body == SWIM_RAIL)
+		return s->rail.v_mps;
+	if (s->cfg.body == SWIM_PLANAR)
+		return s->planar.u_mps;
+	return 0;
+}
+
+double swim_x_m(const struct swim *s)
+{
+	if (s->cfg.body == SWIM_RAIL)
+		return s->rail.x_m;
+	if (s->cfg.body == SWIM_PLANAR)
+		return s->planar.x_m;
+	return 0;
+}
+
+static inline double min_(double a, double b)
+{
+	return b < a ? b : a;
+}
+
+static inline double max_(double a, double b)
+{
+	return b > a ? b : a;
+}
+
+static void traced_step(struct swim *s, const struct swim_run_opts *o)
+{
+	swim_step(s);
+	if (o->trace && s->steps % (o->trace_every ? o->trace_every : 1) == 0)
+		o->trace(s, o->arg);
+}
+
+int swim_run(const struct swim_config *c, const struct swim_run_opts *opts, struct swim_result *out,
+	     const char **why)
+{
+	static const struct swim_run_opts none;
+	const struct swim_run_opts *o = opts ? opts : &none;
+	struct swim s;
+	int ret = swim_init(&s, c, why), cycles = o->cycles;
+	double period, x0, t0, pmin = INFINITY, pmax = -INFINITY, fsum = 0;
+	uint64_t k_end, k_from, k_last, n = 0;
+
+	if (ret != 0)
+		return ret;
+	if (cycles == 0) {
+		cycles = (int)ceil(5.0 * c->stroke.freq_hz - 1e-9);
+		if (cycles < 6)
+			cycles = 6;
+	}
+	if (cycles < 2 || cycles > 100000) {
+		if (why)
+			*why = "cycles: want [2, 100000]";
+		return -EINVAL;
+	}
+	period = 1.0 / c->stroke.freq_hz;
+	k_end = (uint64_t)llround(cycles * period / c->dt_s);
+	k_from = (uint64_t)llround((cycles - 2) * period / c->dt_s);
+	k_last = (uint64_t)llround((cycles - 1) * period / c->dt_s);
+	memset(out, 0, sizeof(*out));
+	out->speed_min_mps = out->force_min_n = INFINITY;
+	out->speed_max_mps = out->force_max_n = -INFINITY;
+	out->triangle = s.plan.power.triangle || s.plan.recovery.triangle;
+	while (s.steps < k_from)
+		traced_step(&s, o);
+	x0 = swim_x_m(&s);
+	t0 = s.t_s;
+	while (s.steps < k_end) {
+		double xp = swim_x_m(&s);
+
+		traced_step(&s, o);
+		if (s.steps > k_last) {
+			double dx = swim_x_m(&s) - xp;
+
+			if (dx > 0)
+				out->fwd_m += dx;
+			else
+				out->back_m -= dx;
+		}
+		double sp = swim_speed_mps(&s), f = c->body == SWIM_HELD ? s.arm[0].f.fy_n : s.fx_n;
+
+		n++;
+		out->speed_min_mps = min_(out->speed_min_mps, sp);
+		out->speed_max_mps = max_(out->speed_max_mps, sp);
+		out->force_min_n = min_(out->force_min_n, f);
+		out->force_max_n = max_(out->force_max_n, f);
+		fsum += f;
+		for (int i = 0; i < s.n_arms; i++) {
+			out->torque_peak_nm = max_(out->torque_peak_nm, fabs(s.arm[i].servo.torque_nm));
+			out->current_peak_a = max_(out->current_peak_a, s.arm[i].servo.current_a);
+			out->hw_error |= s.arm[i].servo.hw_error;
+		}
+		pmin = min_(pmin, s.arm[0].servo.pos_deg);
+		pmax = max_(pmax, s.arm[0].servo.pos_deg);
+	}
+	out->duration_s = s.t_s;
+	out->cycles = cycles;
+	out->mean_speed_mps = (swim_x_m(&s) - x0) / (s.t_s - t0);
+	out->force_mean_n = n ? fsum / (double)n : 0;
+	out->reach_deg = pmax - pmin;
+	return 0;
+}
