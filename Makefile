@@ -58,6 +58,7 @@ fuzz: deps
 bench: build
 	$(BUILD)/bin/aalr-ringbench $(BENCH_ARGS)
 	$(BUILD)/bin/aalr-dxlbench
+	$(BUILD)/bin/aalr-swimbench
 
 # Loop-timing verification: 1 kHz on CPU 1, stress-ng on both cores,
 # cyclictest and aalr interleaved in 4 rounds of 10 s, PASS/FAIL on medians.

@@ -11,6 +11,9 @@ add_executable(aalr-dxlbench dxl/dxl_bench.c)
 target_link_libraries(aalr-dxlbench PRIVATE dxl)
 add_dependencies(aalr-dxlbench aalr-dxl-sim)
 
+add_executable(aalr-swimbench swim/swim_bench.c)
+target_link_libraries(aalr-swimbench PRIVATE swim m)
+
 # Smoke run: small counts, every record checked (a wrong one exits 1). The
 # figures it prints mean nothing; `make bench` measures. Not under TSan:
 # ck_ring synchronises with compiler barriers, which TSan cannot see.
@@ -24,4 +27,7 @@ if(BUILD_TESTING)
   set_tests_properties(jitter_smoke PROPERTIES TIMEOUT 60 LABELS "bench" RUN_SERIAL TRUE)
   add_test(NAME dxlbench_smoke COMMAND aalr-dxlbench --cycles 200 --json)
   set_tests_properties(dxlbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench")
+  add_test(NAME swimbench_smoke COMMAND aalr-swimbench --quick --json)
+  set_tests_properties(swimbench_smoke PROPERTIES TIMEOUT 300 LABELS "bench"
+    PASS_REGULAR_EXPRESSION "\"runs\":336,.*\"offset_deg\":0,\"accel_reg\":0,\"amplitude_deg\":120,\"freq_hz\":1.0,")
 endif()

@@ -43,3 +43,9 @@ target_link_libraries(body PRIVATE m)
 add_library(swim STATIC swim/swim.c)
 target_include_directories(swim PUBLIC swim)
 target_link_libraries(swim PUBLIC stroke servo hydro body PRIVATE tmodel m)
+
+# The models' step functions are the offline sweep's inner loop (and the simulator's): -O3 in the
+# optimised builds, measured by aalr-swimbench (bench/swim).
+foreach(t hydro servo stroke body swim)
+  target_compile_options(${t} PRIVATE $<$<CONFIG:RelWithDebInfo,Release>:-O3>)
+endforeach()

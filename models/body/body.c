@@ -42,7 +42,7 @@ void body_rail_step(struct body_rail *b, double fx, double dt)
 		return;
 	if (!isfinite(fx))
 		fx = 0;
-	b->a_mps2 = (fx - resist(p, b->v_mps)) / (p->mass_kg * (1 + p->added_mass_coef));
+	b->a_mps2 = (fx - resist(p, b->v_mps)) * (1.0 / (p->mass_kg * (1 + p->added_mass_coef)));
 	b->v_mps += b->a_mps2 * dt;
 	b->x_m += b->v_mps * dt;
 }
@@ -91,9 +91,9 @@ void body_planar_step(struct body_planar *b, double fx, double fy, double mz, do
 		return;
 	if (!isfinite(fx) || !isfinite(fy) || !isfinite(mz))
 		fx = fy = mz = 0;
-	du = (fx - q * p->surge.drag_area_m2 * fabs(b->u_mps) * b->u_mps) / m + b->v_mps * b->r_rad_s;
-	dv = (fy - q * p->sway_drag_area_m2 * fabs(b->v_mps) * b->v_mps) / m - b->u_mps * b->r_rad_s;
-	dr = mz / p->yaw_inertia_kgm2;
+	du = (fx - q * p->surge.drag_area_m2 * fabs(b->u_mps) * b->u_mps) * (1.0 / m) + b->v_mps * b->r_rad_s;
+	dv = (fy - q * p->sway_drag_area_m2 * fabs(b->v_mps) * b->v_mps) * (1.0 / m) - b->u_mps * b->r_rad_s;
+	dr = mz * (1.0 / p->yaw_inertia_kgm2);
 	b->u_mps += du * dt;
 	b->v_mps += dv * dt;
 	b->r_rad_s += dr * dt;

@@ -27,12 +27,12 @@ void servo_params_default(struct servo_params *p)
 
 double servo_stall_nm(const struct servo_params *p)
 {
-	return p->stall_nm_12v * p->supply_v / 12.0;
+	return p->stall_nm_12v * p->supply_v * (1.0 / 12.0);
 }
 
 double servo_no_load_dps(const struct servo_params *p)
 {
-	return p->no_load_rpm_12v * 6.0 * p->supply_v / 12.0;
+	return p->no_load_rpm_12v * p->supply_v * 0.5; /* rpm -> deg/s is 6, V/12 */
 }
 
 void servo_init(struct servo *s, const struct servo_params *p, double pos_deg)
@@ -141,7 +141,7 @@ void servo_step(struct servo *s, double load_nm, double dt)
 		else if (raw < -DUTY_LIMIT)
 			raw = -DUTY_LIMIT;
 		s->duty = raw * (1.0 / DUTY_LIMIT);
-		tau = stall * (s->duty - omega / wnl);
+		tau = stall * (s->duty - omega * (1.0 / wnl));
 		if (s->mode == SERVO_MODE_CURRENT_POSITION) {
 			double lim = p->kt_nm_per_a * fabs(s->goal_current_a);
 
@@ -166,7 +166,8 @@ void servo_step(struct servo *s, double load_nm, double dt)
 	s->torque_nm = tau;
 	s->current_a = fabs(tau) / p->kt_nm_per_a + p->i0_a;
 	/* semi-implicit Euler: the new velocity moves the shaft */
-	omega += dt * (tau - p->damping_nms * omega + load_nm) / p->inertia_kgm2;
+	/* (reciprocals of parameters: the divisions stay off the step-to-step chain) */
+	omega += dt * (1.0 / p->inertia_kgm2) * (tau - p->damping_nms * omega + load_nm);
 	s->vel_dps = omega * DEG_PER_RAD;
 	s->pos_deg += s->vel_dps * dt;
 }
