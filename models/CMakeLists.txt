@@ -26,8 +26,8 @@ target_link_libraries(servo PRIVATE m)
 
 # tool/: aalr-model, the plant models offline (heat and stiffness now; sweep, point and force
 # with the hydrodynamic model).
-add_executable(aalr-model tool/model_main.c)
-target_link_libraries(aalr-model PRIVATE tmodel m)
+add_executable(aalr-model tool/model_main.c tool/model_swim.c)
+target_link_libraries(aalr-model PRIVATE tmodel swim m)
 
 # hydro/: VSPM hydrodynamics: element integrals, one arm's forces, the passive paddle.
 add_library(hydro STATIC hydro/hydro.c)

@@ -4,6 +4,11 @@
  *
  *   aalr-model heat [--start C] [--ambient C] [--water|--rowing] [--duty D] [--target C] [--json]
  *   aalr-model stiffness [--step PHI] [--json]
+ *   aalr-model sweep [--amplitude A|LO:HI:STEP] [--freq F|LO:HI:STEP] [--accel REG]
+ *                    [--offset DEG] [--reps N] [--duration S] [--csv FILE] [--json]
+ *   aalr-model point --amplitude DEG --freq HZ [--accel REG] [--offset DEG]
+ *                    [--body rail|held|planar] [--duration S] [--trace FILE] [--json]
+ *   aalr-model force --amplitude DEG --freq HZ [--accel REG] [--offset DEG] [--trace FILE] [--json]
  *
  * Readable tables by default, one JSON object with --json. Exit 0, or 2
  * for a usage error (with the reason on stderr).
@@ -16,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "model_tool.h"
 #include "tmodel.h"
 
 static void usage(FILE *f)
@@ -23,11 +29,17 @@ static void usage(FILE *f)
 	fprintf(f, "usage: aalr-model heat [--start C] [--ambient C] [--water|--rowing] [--duty 0..1]\n"
 		   "                       [--target C] [--json]\n"
 		   "       aalr-model stiffness [--step PHI] [--json]\n"
-		   "  (sweep, point and force come with the hydrodynamic model)\n");
+		   "       aalr-model sweep [--amplitude A|LO:HI:STEP] [--freq F|LO:HI:STEP] [--accel REG]\n"
+		   "                        [--offset DEG] [--reps N] [--duration S] [--csv FILE] [--json]\n"
+		   "       aalr-model point --amplitude DEG --freq HZ [--accel REG] [--offset DEG]\n"
+		   "                        [--body rail|held|planar] [--duration S] [--trace FILE] [--json]\n"
+		   "       aalr-model force --amplitude DEG --freq HZ [--accel REG] [--offset DEG]\n"
+		   "                        [--trace FILE] [--json]\n"
+		   "  amplitude is peak to peak; --accel is the Profile Acceleration register\n"
+		   "  (100 = 2146 deg/s^2, 0 = constant speed); offset shortens the power stroke\n");
 }
 
-/* A number in [lo, hi], or a message and false. */
-static bool number(const char *opt, const char *s, double lo, double hi, double *out)
+bool model_number(const char *opt, const char *s, double lo, double hi, double *out)
 {
 	char *end;
 	double v;
@@ -86,12 +98,12 @@ static int cmd_heat(int argc, char **argv)
 		bool ok = true;
 
 		switch (ch) {
-		case 's': ok = number("start", optarg, -20, 60, &c.start_c); break;
-		case 'a': ok = number("ambient", optarg, -20, 60, &c.ambient_c); break;
+		case 's': ok = model_number("start", optarg, -20, 60, &c.start_c); break;
+		case 'a': ok = model_number("ambient", optarg, -20, 60, &c.ambient_c); break;
 		case 'w': c.h_w_m2k = TMODEL_H_WATER; break;
 		case 'r': c.h_w_m2k = TMODEL_H_ROWING; break;
-		case 'd': ok = number("duty", optarg, 0, 1, &duty); break;
-		case 't': ok = number("target", optarg, -20, 80, &target); break;
+		case 'd': ok = model_number("duty", optarg, 0, 1, &duty); break;
+		case 't': ok = model_number("target", optarg, -20, 80, &target); break;
 		case 'j': o.json = true; break;
 		default: usage(stderr); return 2;
 		}
@@ -144,7 +156,7 @@ static int cmd_stiffness(int argc, char **argv)
 	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
 		switch (ch) {
 		case 's':
-			if (!number("step", optarg, 0.01, 1, &step))
+			if (!model_number("step", optarg, 0.01, 1, &step))
 				return 2;
 			break;
 		case 'j': json = true; break;
@@ -190,11 +202,12 @@ int main(int argc, char **argv)
 		return cmd_heat(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "stiffness"))
 		return cmd_stiffness(argc - 1, argv + 1);
-	if (!strcmp(argv[1], "sweep") || !strcmp(argv[1], "point") || !strcmp(argv[1], "force")) {
-		fprintf(stderr, "aalr-model %s: needs the hydrodynamic and body models, which have not landed yet\n",
-			argv[1]);
-		return 2;
-	}
+	if (!strcmp(argv[1], "sweep"))
+		return model_cmd_sweep(argc - 1, argv + 1);
+	if (!strcmp(argv[1], "point"))
+		return model_cmd_point(argc - 1, argv + 1);
+	if (!strcmp(argv[1], "force"))
+		return model_cmd_force(argc - 1, argv + 1);
 	fprintf(stderr, "aalr-model: unknown command '%s'\n", argv[1]);
 	usage(stderr);
 	return 2;

@@ -38,3 +38,24 @@ set_tests_properties(aalr_model_unknown PROPERTIES LABELS "integration")
 aalr_add_test(test_hydro SOURCES hydro/test_hydro.c LIBS hydro m LABELS "unit")
 aalr_add_test(test_body SOURCES body/test_body.c LIBS body m LABELS "unit")
 aalr_add_test(test_swim SOURCES swim/test_swim.c LIBS swim m LABELS "unit")
+
+# aalr-model sweep, point and force: the paper's figures as the tool prints them (models.md 9).
+add_test(NAME aalr_model_sweep COMMAND aalr-model sweep)
+set_tests_properties(aalr_model_sweep PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "\n    120  1[56]\\.[0-9]  [^\n]* 4[1-4]\\.[0-9] \nbest 4[1-4]\\.[0-9] mm/s at 120 deg, 1 Hz\n$")
+add_test(NAME aalr_model_sweep_json COMMAND aalr-model sweep --amplitude 60:120:60 --freq 0.3:1.0:0.7 --json)
+set_tests_properties(aalr_model_sweep_json PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "^{\"model\":\"sweep\",[^\n]*{\"amplitude_deg\":60,\"freq_hz\":0.3,\"speed_mm_s\":1[12]\\.[0-9]+,[^\n]*\"best\":{\"amplitude_deg\":120,\"freq_hz\":1,\"speed_mm_s\":4[1-4]\\.[0-9]+}}\n$")
+add_test(NAME aalr_model_point_accel COMMAND aalr-model point --amplitude 110 --freq 1.0 --accel 100 --json)
+set_tests_properties(aalr_model_point_accel PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "\"accel_reg\":100,[^\n]*\"speed_mm_s\":4[6-9]\\.[0-9]+,")
+add_test(NAME aalr_model_force COMMAND aalr-model force --amplitude 120 --freq 1.0 --json)
+set_tests_properties(aalr_model_force PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "\"body\":\"held\",[^\n]*\"fy_mean_n\":0\\.(8[5-9]|9[0-3])[0-9]*,\"fy_max_n\":5\\.[4-9][0-9]*,\"fy_min_n\":-3\\.[5-9][0-9]*,")
+# The trace and the CSV: their headers, one row per 10 ms / per rep, exit 0.
+add_test(NAME aalr_model_trace_csv
+  COMMAND sh -c "d=$(mktemp -d) && \"$0\" point --amplitude 120 --freq 1 --trace $d/t.csv --trace-ms 10 >/dev/null && \"$0\" sweep --amplitude 60:120:60 --freq 1 --reps 3 --csv $d/s.csv >/dev/null || exit 1; head -1 $d/t.csv | grep -qx 't_s,goal_deg,servo_deg,servo_dps,torque_nm,current_a,kappa,paddle,fx_n,speed_mps,x_m' && test $(wc -l < $d/t.csv) -eq 601 && grep -c '^120,1,0,0,[123],4[1-4]' $d/s.csv | grep -qx 3 && test $(wc -l < $d/s.csv) -eq 7; r=$?; rm -rf $d; exit $r" $<TARGET_FILE:aalr-model>)
+set_tests_properties(aalr_model_trace_csv PROPERTIES LABELS "integration")
+add_test(NAME aalr_model_bad_range
+  COMMAND sh -c "out=$(\"$0\" sweep --amplitude 60:120 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--amplitude 60:120: want a value or LO:HI:STEP'*) ;; *) exit 1;; esac; \"$0\" point --freq 1 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-model>)
+set_tests_properties(aalr_model_bad_range PROPERTIES LABELS "integration")
