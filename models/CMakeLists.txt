@@ -2,7 +2,7 @@
 # Protocol 2.0 through drivers/dxl's codec.
 add_library(dxl_emu STATIC dxl_emu/dxl_emu.c dxl_emu/dxl_emu_motion.c)
 target_include_directories(dxl_emu PUBLIC dxl_emu)
-target_link_libraries(dxl_emu PUBLIC dxl PRIVATE m)
+target_link_libraries(dxl_emu PUBLIC dxl servo PRIVATE m)
 
 add_executable(aalr-dxl-sim dxl_emu/dxl_sim_main.c dxl_emu/sim_baud.c)
 target_link_libraries(aalr-dxl-sim PRIVATE dxl_emu)

@@ -268,8 +268,8 @@ static void apply_write(struct emu_servo *s, uint16_t addr, const uint8_t *data,
 		_emu_set(s, 100, _emu_get(s, 36));
 		_emu_set(s, 102, _emu_get(s, 38));
 	}
-	if (goal || (addr <= 64 && addr + len > 64))
-		_emu_motion_new_goal(s);
+	if (addr + len > 10 && addr <= 119) /* Drive Mode .. Goal Position */
+		_emu_motion_apply(s, goal);
 }
 
 /* ---- instructions ---- */

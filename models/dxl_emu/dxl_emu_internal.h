@@ -7,17 +7,16 @@
 #include <stdint.h>
 
 #include "dxl_emu.h"
+#include "servo.h"
 
 struct emu_servo {
 	uint8_t mem[DXL_EMU_TABLE_BYTES]; /* the control table, little-endian */
 	uint8_t pending[DXL_EMU_TABLE_BYTES]; /* a REG WRITE waiting for ACTION */
 	uint16_t pend_addr, pend_len;
-	/* motion */
-	double pos_pulse;     /* continuous position, pulses */
+	/* motion: models/servo's dynamics in the position modes, kinematic in velocity mode */
+	struct servo dyn;
+	double pos_pulse;     /* continuous position, pulses (published) */
 	double vel_pulse_s;   /* pulses / s */
-	double target_pulse;  /* goal of the move under way */
-	double vmax, amax;    /* this move's profile limits (pulses/s, /s^2; 0 = none) */
-	bool profiling;       /* a profile is under way */
 	double tick_ms;
 	double load_nm;
 	double temp_c;        /* winding temperature, first order */
@@ -28,7 +27,7 @@ void _emu_set(struct emu_servo *s, uint16_t addr, int32_t v);
 
 /* dxl_emu_motion.c */
 void _emu_motion_reset(struct emu_servo *s);
-void _emu_motion_new_goal(struct emu_servo *s);
+void _emu_motion_apply(struct emu_servo *s, bool goal);
 void _emu_motion_step(struct emu_servo *s, double dt_s);
 bool _emu_motion_moving(const struct emu_servo *s);
 void _emu_motion_clear_turns(struct emu_servo *s);

@@ -1,95 +1,91 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * The emulated servo's motion: the profile the XW540 runs toward a goal
- * (velocity-based: Profile Velocity/Acceleration as limits; time-based,
- * Drive Mode bit 2: Profile Velocity is the move time and Profile
- * Acceleration the ramp time, at most half of it), the velocity limit, and
- * Present Current from a load torque. Kinematic: the output follows its
- * profile exactly; the torque-limited dynamics are models/servo's.
+ * The emulated servo's motion. In the position modes (3, 4, 5) the shaft is
+ * models/servo's XW540 dynamics: the servo's own profile toward Goal
+ * Position (velocity-based: Profile Velocity/Acceleration, capped by the
+ * Velocity Limit; time-based, Drive Mode bit 2: the move and ramp times),
+ * the P-gain duty, the supply-scaled torque-speed line, the mode 5 current
+ * limit from Goal Current, the load torque set by dxl_emu_set_load(), and
+ * overload (duty saturated > 2 s: Hardware Error 0x20, torque off). The
+ * inertia is models/servo's default, rotor plus one VSPM arm in water. In
+ * velocity mode (1) the output follows Goal Velocity within Profile
+ * Acceleration, kinematically. Present Current is the motor's torque over
+ * k_t (signed), Present Temperature a first-order heating from it.
  */
 #include <math.h>
 #include <stdlib.h>
 
 #include "dxl_emu_internal.h"
 
-/* Raw units to pulses: 0.229 rpm = 0.229 / 60 * 4096 pulses/s;
+/* Raw units: 0.229 rpm = 0.229 / 60 * 4096 pulses/s;
  * 214.577 rev/min^2 = 214.577 / 3600 * 4096 pulses/s^2. */
 #define VEL_UNIT (0.229 / 60.0 * 4096.0)
 #define ACC_UNIT (214.577 / 3600.0 * 4096.0)
-/* Stall torque constant at 12 V, N m per A (e-Manual: 6.9 N m at 4.9 A). */
-#define KT_NM_PER_A 1.408
+#define PULSE_PER_DEG (4096.0 / 360.0)
 #define CURRENT_LSB_A 0.00269
+#define VOLT_LSB 0.1
 /* Temperature: first order toward ambient + K * I^2 (an assumption, not a
  * datasheet figure: about +19 degC at 2.5 A, time constant 2 minutes). */
 #define AMBIENT_C 30.0
 #define HEAT_C_PER_A2 3.0
 #define TEMP_TAU_S 120.0
 
-void _emu_motion_reset(struct emu_servo *s)
-{
-	if (s->temp_c == 0)
-		s->temp_c = AMBIENT_C;
-	s->pos_pulse = _emu_get(s, 132);
-	s->vel_pulse_s = 0;
-	s->target_pulse = s->pos_pulse;
-	s->profiling = false;
-}
-
 static bool position_mode(const struct emu_servo *s)
 {
 	return s->mem[11] == 3 || s->mem[11] == 4 || s->mem[11] == 5;
 }
 
-void _emu_motion_new_goal(struct emu_servo *s)
+static void sync_from_dyn(struct emu_servo *s)
 {
-	double vlim = _emu_get(s, 44) * VEL_UNIT, d;
-
-	if (!s->mem[64] || !position_mode(s)) {
-		s->profiling = false;
-		return;
-	}
-	s->target_pulse = _emu_get(s, 116);
-	d = fabs(s->target_pulse - s->pos_pulse);
-	if (s->mem[10] & 0x04) {
-		double t = _emu_get(s, 112) / 1000.0, ta = _emu_get(s, 108) / 1000.0;
-
-		if (ta > t / 2)
-			ta = t / 2;
-		s->vmax = t > 0 ? d / (t - ta) : 0;
-		s->amax = ta > 0 ? s->vmax / ta : 0;
-	} else {
-		s->vmax = _emu_get(s, 112) * VEL_UNIT;
-		s->amax = _emu_get(s, 108) * ACC_UNIT;
-	}
-	if (s->vmax == 0 || s->vmax > vlim)
-		s->vmax = vlim;
-	s->profiling = d >= 0.5;
+	s->pos_pulse = s->dyn.pos_deg * PULSE_PER_DEG;
+	s->vel_pulse_s = s->dyn.vel_dps * PULSE_PER_DEG;
 }
 
-/* One step of a trapezoid toward the target. */
-static void profile_step(struct emu_servo *s, double dt)
+void _emu_motion_reset(struct emu_servo *s)
 {
-	double rem = s->target_pulse - s->pos_pulse, dir = rem >= 0 ? 1 : -1;
-	double speed = s->vel_pulse_s * dir, a = s->amax;
+	struct servo_params p;
+	double volts = _emu_get(s, 144) * VOLT_LSB;
 
-	if (fabs(rem) < 0.5 && fabs(s->vel_pulse_s) < a * dt + 1) {
-		s->pos_pulse = s->target_pulse;
-		s->vel_pulse_s = 0;
-		s->profiling = false;
-		return;
+	if (s->temp_c == 0)
+		s->temp_c = AMBIENT_C;
+	servo_params_default(&p);
+	if (volts >= 6 && volts <= 16.8)
+		p.supply_v = volts;
+	p.p_gain = _emu_get(s, 84);
+	servo_init(&s->dyn, &p, _emu_get(s, 132) / PULSE_PER_DEG);
+	sync_from_dyn(s);
+}
+
+/* Registers -> the dynamics: mode, gain, current limit, profile, torque;
+ * the goal when @goal (a Goal Position write) or when torque comes on. */
+void _emu_motion_apply(struct emu_servo *s, bool goal)
+{
+	struct servo *d = &s->dyn;
+	uint32_t pv = (uint32_t)_emu_get(s, 112), pa = (uint32_t)_emu_get(s, 108);
+	uint32_t vlim = (uint32_t)_emu_get(s, 44);
+
+	d->mode = s->mem[11] == 5 ? SERVO_MODE_CURRENT_POSITION : SERVO_MODE_POSITION;
+	d->goal_current_a = abs((int16_t)_emu_get(s, 102)) * CURRENT_LSB_A;
+	d->p.p_gain = _emu_get(s, 84);
+	d->time_based = (s->mem[10] & 0x04) != 0;
+	if (!d->time_based && vlim > 0 && (pv == 0 || pv > vlim))
+		pv = vlim; /* Velocity Limit caps Profile Velocity */
+	d->pv = pv;
+	d->pa = pa;
+	bool on = s->mem[64] && position_mode(s);
+
+	if (on != d->torque_on) {
+		d->hw_error = 0; /* the emulator keeps Hardware Error Status itself */
+		servo_torque(d, on);
+		goal = on;
 	}
-	if (a > 0 && speed > 0 && speed * speed / (2 * a) >= fabs(rem))
-		speed -= a * dt;                /* brake to stop on the target */
-	else
-		speed = a > 0 ? speed + a * dt : s->vmax;
-	if (speed > s->vmax)
-		speed = s->vmax;
-	if (speed < 0)
-		speed = 0;
-	if (speed * dt > fabs(rem))
-		speed = fabs(rem) / dt;         /* land, never overshoot */
-	s->vel_pulse_s = speed * dir;
-	s->pos_pulse += s->vel_pulse_s * dt;
+	if (on && goal)
+		servo_set_goal(d, (int32_t)_emu_get(s, 116) / PULSE_PER_DEG);
+}
+
+static bool profiling(const struct emu_servo *s)
+{
+	return s->dyn.torque_on && (fabs(s->dyn.prof_deg - s->dyn.goal_deg) > 1e-9 || s->dyn.prof_dps != 0);
 }
 
 static void velocity_step(struct emu_servo *s, double dt)
@@ -101,6 +97,9 @@ static void velocity_step(struct emu_servo *s, double dt)
 		dv = dv > 0 ? a * dt : -a * dt;
 	s->vel_pulse_s += dv;
 	s->pos_pulse += s->vel_pulse_s * dt;
+	s->dyn.pos_deg = s->pos_pulse / PULSE_PER_DEG;
+	s->dyn.vel_dps = s->vel_pulse_s / PULSE_PER_DEG;
+	s->dyn.torque_nm = 0;
 }
 
 /* Heat from the current; over the Temperature Limit, the Overheating
@@ -122,9 +121,11 @@ static void heat(struct emu_servo *s, double dt, int32_t cur_raw)
 static void publish(struct emu_servo *s, double dt)
 {
 	int32_t vel = (int32_t)lround(s->vel_pulse_s / VEL_UNIT);
-	int32_t cur = (int32_t)lround(s->load_nm / KT_NM_PER_A / CURRENT_LSB_A);
+	double amps = s->dyn.torque_nm != 0 ? copysign(s->dyn.current_a, s->dyn.torque_nm) : 0;
+	int32_t cur = (int32_t)lround(amps / CURRENT_LSB_A);
 	int32_t lim = _emu_get(s, 38);
-	bool moving = s->profiling || abs(vel) > _emu_get(s, 24);
+	bool prof = profiling(s);
+	bool moving = prof || abs(vel) > _emu_get(s, 24);
 
 	if (!s->mem[64])
 		cur = 0;
@@ -132,12 +133,13 @@ static void publish(struct emu_servo *s, double dt)
 	_emu_set(s, 132, (int32_t)lround(s->pos_pulse));
 	_emu_set(s, 128, vel);
 	_emu_set(s, 126, cur);
-	_emu_set(s, 140, (int32_t)lround(s->pos_pulse));
-	_emu_set(s, 136, vel);
+	_emu_set(s, 140, (int32_t)lround(s->dyn.prof_deg * PULSE_PER_DEG));
+	_emu_set(s, 136, (int32_t)lround(s->dyn.prof_dps * PULSE_PER_DEG / VEL_UNIT));
+	_emu_set(s, 124, (int32_t)lround(s->dyn.duty * 885));
 	_emu_set(s, 122, moving);
 	/* Moving Status: 0x01 in position, 0x02 profile under way. */
-	_emu_set(s, 123, (s->profiling ? 0x02 : 0) |
-			 (fabs(s->target_pulse - s->pos_pulse) < 1 ? 0x01 : 0));
+	_emu_set(s, 123, (prof ? 0x02 : 0) |
+			 (fabs(_emu_get(s, 116) - s->pos_pulse) <= _emu_get(s, 24) + 1 ? 0x01 : 0));
 	_emu_set(s, 120, (int32_t)fmod(s->tick_ms, 32768.0));
 	heat(s, dt, cur);
 }
@@ -145,30 +147,35 @@ static void publish(struct emu_servo *s, double dt)
 void _emu_motion_step(struct emu_servo *s, double dt_s)
 {
 	s->tick_ms += dt_s * 1000.0;
-	if (dt_s > 0 && s->mem[64]) {
-		if (position_mode(s) && s->profiling)
-			profile_step(s, dt_s);
-		else if (s->mem[11] == 1)
+	if (dt_s > 0) {
+		if (s->mem[64] && s->mem[11] == 1) {
 			velocity_step(s, dt_s);
-		else
-			s->vel_pulse_s = 0;
-	} else if (!s->mem[64]) {
-		s->vel_pulse_s = 0;
-		s->profiling = false;
+		} else {
+			/* position modes, or torque off: the shaft under its load */
+			servo_step(&s->dyn, s->load_nm, dt_s);
+			if (s->dyn.hw_error & SERVO_HW_OVERLOAD) {
+				s->mem[70] |= SERVO_HW_OVERLOAD;
+				s->mem[64] = 0; /* the dynamics turned torque off themselves */
+				s->dyn.hw_error = 0;
+			}
+			sync_from_dyn(s);
+		}
 	}
 	publish(s, dt_s);
 }
 
 bool _emu_motion_moving(const struct emu_servo *s)
 {
-	return s->profiling || fabs(s->vel_pulse_s) > 0.5;
+	return profiling(s) || fabs(s->vel_pulse_s) > 0.5;
 }
 
 void _emu_motion_clear_turns(struct emu_servo *s)
 {
-	s->pos_pulse = fmod(s->pos_pulse, 4096.0);
-	if (s->pos_pulse < 0)
-		s->pos_pulse += 4096.0;
-	s->target_pulse = s->pos_pulse;
+	double turns = floor(s->dyn.pos_deg / 360.0) * 360.0;
+
+	s->dyn.pos_deg -= turns;
+	s->dyn.goal_deg -= turns;
+	s->dyn.prof_deg -= turns;
+	sync_from_dyn(s);
 	publish(s, 0);
 }

@@ -7,6 +7,7 @@
  */
 #include <errno.h>
 #include <math.h>
+#include <stdlib.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -78,6 +79,12 @@ static uint8_t txb[512];
 static int write1(struct bus *b, uint8_t id, uint16_t addr, uint8_t v)
 {
 	xfer(b, txb, dxl_build_write(txb, sizeof(txb), id, addr, &v, 1));
+	return b->nframes ? b->frames[0].error : -1;
+}
+
+static int write_n(struct bus *b, uint8_t id, uint16_t addr, const uint8_t *v, uint16_t n)
+{
+	xfer(b, txb, dxl_build_write(txb, sizeof(txb), id, addr, v, n));
 	return b->nframes ? b->frames[0].error : -1;
 }
 
@@ -334,23 +341,27 @@ static void velocity_profile_reaches_the_goal_at_its_speed(void **state)
 	static const uint8_t ids[1] = {1};
 	struct bus *b = bus_new(ids, 1);
 	double pos, vel, vmax = 0;
-	int32_t present;
+	int32_t present, traj, traj_max = 0;
 
 	(void)state;
-	assert_int_equal(write4(b, 1, 112, 100), 0); /* 22.9 rpm = 1563 pulses/s */
+	assert_int_equal(write4(b, 1, 112, 100), 0); /* 22.9 rpm = 2.398 rad/s */
 	assert_int_equal(write4(b, 1, 108, 20), 0);
 	assert_int_equal(write1(b, 1, 64, 1), 0);
 	assert_int_equal(write4(b, 1, 116, 2048), 0);
 	for (int ms = 0; ms < 3000; ms++) {
 		dxl_emu_step(b->emu, 0.001);
 		dxl_emu_motion(b->emu, 1, &pos, &vel);
-		if (vel > vmax)
-			vmax = vel;
+		dxl_emu_peek(b->emu, 1, 136, 4, &traj); /* Velocity Trajectory: the profile's own */
+		vmax = fmax(vmax, vel);
+		traj_max = traj > traj_max ? traj : traj_max;
 	}
+	/* the profile cruises at exactly Profile Velocity; the shaft (P loop,
+	 * inertia, back-EMF) follows it within a few per cent and settles */
+	assert_int_equal(traj_max, 100);
+	assert_true(fabs(vmax / (100 * 0.229 * 2 * M_PI / 60) - 1) < 0.05);
 	dxl_emu_peek(b->emu, 1, 132, 4, &present);
-	assert_int_equal(present, 2048);
-	assert_true(fabs(vmax - 100 * 0.229 * 2 * M_PI / 60) < 0.01);
-	assert_true(fabs(pos - M_PI) < 1e-3);
+	assert_true(abs(present - 2048) <= 1);
+	assert_true(fabs(pos - M_PI) < 2e-3);
 	bus_free(b);
 }
 
@@ -358,8 +369,8 @@ static void time_based_profile_takes_the_given_time(void **state)
 {
 	static const uint8_t ids[1] = {1};
 	struct bus *b = bus_new(ids, 1);
-	int arrive = -1;
-	int32_t present, moving;
+	int arrive = -1, prof_done = -1;
+	int32_t present, moving, status;
 
 	(void)state;
 	assert_int_equal(write1(b, 1, 10, 0x04), 0);   /* time-based profile */
@@ -370,31 +381,56 @@ static void time_based_profile_takes_the_given_time(void **state)
 	for (int ms = 1; ms <= 2000 && arrive < 0; ms++) {
 		dxl_emu_step(b->emu, 0.001);
 		dxl_emu_peek(b->emu, 1, 122, 1, &moving);
+		dxl_emu_peek(b->emu, 1, 123, 1, &status);
+		if (prof_done < 0 && !(status & 0x02))
+			prof_done = ms;
 		if (!moving)
 			arrive = ms;
 	}
+	/* the profile ends at 1 s to the step; the shaft stops moving soon after */
+	assert_true(prof_done >= 999 && prof_done <= 1001);
+	assert_true(arrive >= prof_done && arrive <= 1150);
+	for (int ms = 0; ms < 1000; ms++)
+		dxl_emu_step(b->emu, 0.001);
 	dxl_emu_peek(b->emu, 1, 132, 4, &present);
-	assert_int_equal(present, 1000);
-	assert_true(arrive >= 950 && arrive <= 1100);
+	assert_true(abs(present - 1000) <= 1);
+	dxl_emu_peek(b->emu, 1, 123, 1, &status);
+	assert_int_equal(status, 0x01); /* in position, no profile */
 	bus_free(b);
 }
 
-static void load_torque_shows_as_present_current(void **state)
+static void load_torque_deflects_and_shows_as_present_current(void **state)
 {
 	static const uint8_t ids[1] = {1};
 	struct bus *b = bus_new(ids, 1);
-	int32_t cur;
+	int32_t cur, pos, hw, torque;
 
 	(void)state;
 	assert_int_equal(write1(b, 1, 64, 1), 0);
-	dxl_emu_set_load(b->emu, 1, 1.0);
-	dxl_emu_step(b->emu, 0.001);
+	dxl_emu_set_load(b->emu, 1, 1.0); /* 1 N m pushing the shaft forward */
+	for (int ms = 0; ms < 1500; ms++)
+		dxl_emu_step(b->emu, 0.001);
+	/* the P loop holds it 1.0 * 885 / (6.9 * 800/128) = 20.5 pulses off,
+	 * the motor pushing back with -1 N m: -1/1.408 A - I0 */
+	dxl_emu_peek(b->emu, 1, 132, 4, &pos);
+	assert_true(abs(pos - 21) <= 1);
 	dxl_emu_peek(b->emu, 1, 126, 2, &cur);
-	assert_int_equal((int16_t)cur, (int)lround(1.0 / 1.408 / 0.00269));
-	dxl_emu_set_load(b->emu, 1, -100.0); /* beyond the current limit */
-	dxl_emu_step(b->emu, 0.001);
+	assert_true(abs((int16_t)cur - (int)lround(-(1.0 / 1.408 + 0.1) / 0.00269)) <= 2);
+	/* beyond stall: the duty saturates, the current is clipped to the
+	 * Current Limit, and after 2 s the Overload error turns torque off */
+	dxl_emu_set_load(b->emu, 1, -100.0);
+	for (int ms = 0; ms < 50; ms++)
+		dxl_emu_step(b->emu, 0.001);
 	dxl_emu_peek(b->emu, 1, 126, 2, &cur);
-	assert_int_equal((int16_t)cur, -2047);
+	assert_int_equal((int16_t)cur, 2047);
+	for (int ms = 0; ms < 2100; ms++)
+		dxl_emu_step(b->emu, 0.001);
+	dxl_emu_peek(b->emu, 1, 70, 1, &hw);
+	assert_int_equal(hw, 0x20);
+	dxl_emu_peek(b->emu, 1, 64, 1, &torque);
+	assert_int_equal(torque, 0);
+	dxl_emu_peek(b->emu, 1, 126, 2, &cur);
+	assert_int_equal(cur, 0);
 	bus_free(b);
 }
 
@@ -444,6 +480,47 @@ static void a_servo_at_another_rate_hears_nothing(void **state)
 	bus_free(b);
 }
 
+static void ram_writes_mid_move_keep_the_profile_and_gains_apply_at_once(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	int32_t status, pos;
+	int prof_done = -1;
+
+	(void)state;
+	assert_int_equal(write1(b, 1, 10, 0x04), 0);   /* time-based: 1 s move, 0.2 s ramps */
+	assert_int_equal(write4(b, 1, 112, 1000), 0);
+	assert_int_equal(write4(b, 1, 108, 200), 0);
+	assert_int_equal(write1(b, 1, 64, 1), 0);
+	assert_int_equal(write4(b, 1, 116, 1000), 0);
+	for (int ms = 1; ms <= 1500 && prof_done < 0; ms++) {
+		dxl_emu_step(b->emu, 0.001);
+		if (ms == 500) { /* an unrelated RAM write mid-move: Position D Gain 0 */
+			uint8_t zero[2] = {0, 0};
+
+			assert_int_equal(write_n(b, 1, 80, zero, 2), 0);
+		}
+		dxl_emu_peek(b->emu, 1, 123, 1, &status);
+		if (!(status & 0x02))
+			prof_done = ms;
+	}
+	assert_true(prof_done >= 999 && prof_done <= 1001);
+	/* a softer P gain under load: twice the deflection */
+	dxl_emu_set_load(b->emu, 1, 1.0);
+	for (int ms = 0; ms < 1500; ms++)
+		dxl_emu_step(b->emu, 0.001);
+	dxl_emu_peek(b->emu, 1, 132, 4, &pos);
+	assert_true(abs(pos - 1021) <= 1);
+	uint8_t gain[2] = {400 & 0xFF, 400 >> 8};
+
+	assert_int_equal(write_n(b, 1, 84, gain, 2), 0);
+	for (int ms = 0; ms < 1500; ms++)
+		dxl_emu_step(b->emu, 0.001);
+	dxl_emu_peek(b->emu, 1, 132, 4, &pos);
+	assert_true(abs(pos - 1041) <= 1);
+	bus_free(b);
+}
+
 static void current_heats_the_servo_until_it_shuts_down(void **state)
 {
 	static const uint8_t ids[1] = {1};
@@ -453,7 +530,8 @@ static void current_heats_the_servo_until_it_shuts_down(void **state)
 
 	(void)state;
 	assert_int_equal(write1(b, 1, 64, 1), 0);
-	dxl_emu_set_load(b->emu, 1, 10.0); /* beyond the current limit: 5.5 A */
+	/* 6.5 N m: held at 94 % duty (below the 2 s overload), 4.7 A */
+	dxl_emu_set_load(b->emu, 1, 6.5);
 	for (int i = 0; i < 60000 && torque; i++) {
 		dxl_emu_step(b->emu, 0.01);
 		dxl_emu_peek(b->emu, 1, 146, 1, &temp);
@@ -485,7 +563,8 @@ int main(void)
 		cmocka_unit_test(hardware_errors_alert_shut_down_and_reboot_clears),
 		cmocka_unit_test(velocity_profile_reaches_the_goal_at_its_speed),
 		cmocka_unit_test(time_based_profile_takes_the_given_time),
-		cmocka_unit_test(load_torque_shows_as_present_current),
+		cmocka_unit_test(load_torque_deflects_and_shows_as_present_current),
+		cmocka_unit_test(ram_writes_mid_move_keep_the_profile_and_gains_apply_at_once),
 		cmocka_unit_test(injected_faults_do_what_they_say),
 		cmocka_unit_test(a_servo_at_another_rate_hears_nothing),
 		cmocka_unit_test(current_heats_the_servo_until_it_shuts_down),
