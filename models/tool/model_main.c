@@ -35,6 +35,8 @@ static void usage(FILE *f)
 		   "                        [--body rail|held|planar] [--duration S] [--trace FILE] [--json]\n"
 		   "       aalr-model force --amplitude DEG --freq HZ [--accel REG] [--offset DEG]\n"
 		   "                        [--trace FILE] [--json]\n"
+		   "  sweep, point and force also take --dt S and --param NAME=VALUE (a model\n"
+		   "  parameter; --param help lists them)\n"
 		   "  amplitude is peak to peak; --accel is the Profile Acceleration register\n"
 		   "  (100 = 2146 deg/s^2, 0 = constant speed); offset shortens the power stroke\n");
 }

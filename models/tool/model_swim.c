@@ -9,6 +9,7 @@
  * agree exactly.
  */
 #include <errno.h>
+#include <stddef.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdbool.h>
@@ -29,10 +30,58 @@ struct common {
 	bool json;
 	const char *trace;
 	double trace_ms;
+	int params; /* --param given: the model is not the calibrated one */
 };
 
+/* Model parameters a calibration study may change: --param NAME=VALUE. */
+struct tunable {
+	const char *name;
+	const char *what;
+	double lo, hi;
+	size_t off; /* in struct swim_config */
+};
+
+#define T(n, w, l, h, f) {n, w, l, h, offsetof(struct swim_config, f)}
+static const struct tunable tunables[] = {
+	T("kappa_recovery", "folded paddle's area fraction (0.36)", 0, 1, hydro.kappa_recovery),
+	T("switch_hold_s", "paddle hold after a reversal (0.01)", 0, 1, hydro.switch_hold_s),
+	T("switch_ramp_s", "paddle ramp after the hold (0.09)", 0, 1, hydro.switch_ramp_s),
+	T("cn", "normal force coefficient C_n (0.6)", 0, 5, hydro.cn),
+	T("link_width_m", "link width h (0.030)", 0, 0.2, hydro.link_width_m),
+	T("paddle_len_m", "paddle length L (0.090)", 0, 0.5, hydro.paddle_len_m),
+	T("paddle_width_m", "paddle width W (0.060)", 0, 0.5, hydro.paddle_width_m),
+	T("drag_area_m2", "body drag area C_dA (0.12)", 0, 2, bodyp.surge.drag_area_m2),
+	T("added_mass", "added-mass coefficient C_a (0.6)", 0, 5, bodyp.surge.added_mass_coef),
+	T("mass_kg", "robot mass (2.2)", 0.1, 20, bodyp.surge.mass_kg),
+	T("coulomb_n", "rail friction F_c (0)", 0, 10, bodyp.surge.coulomb_n),
+	T("supply_v", "servo supply (12)", 6, 16.8, servo.supply_v),
+	T("p_gain", "Position P Gain register (800)", 1, 16383, servo.p_gain),
+	T("kc", "cable ratio k_c, y per servo angle (1)", 0.1, 3, kc),
+};
+#undef T
+
+static int set_param(struct swim_config *c, const char *arg)
+{
+	const char *eq = strchr(arg, '=');
+
+	for (size_t i = 0; eq && i < sizeof(tunables) / sizeof(tunables[0]); i++) {
+		const struct tunable *t = &tunables[i];
+
+		if (strlen(t->name) != (size_t)(eq - arg) || strncmp(arg, t->name, (size_t)(eq - arg)) != 0)
+			continue;
+		char opt[48];
+
+		snprintf(opt, sizeof(opt), "param %s", t->name);
+		return model_number(opt, eq + 1, t->lo, t->hi, (double *)((char *)c + t->off)) ? 0 : -1;
+	}
+	fprintf(stderr, "aalr-model: --param %s: want NAME=VALUE, NAME one of:\n", arg);
+	for (size_t i = 0; i < sizeof(tunables) / sizeof(tunables[0]); i++)
+		fprintf(stderr, "  %-15s %s\n", tunables[i].name, tunables[i].what);
+	return -1;
+}
+
 enum { O_AMP = 1000, O_FREQ, O_ACCEL, O_OFFSET, O_REPS, O_DURATION, O_CSV, O_JSON, O_BODY, O_TRACE,
-       O_TRACE_MS, O_DT };
+       O_TRACE_MS, O_DT, O_PARAM };
 
 /* A value or LO:HI:STEP, each in [lo, hi]; at most MAX_POINTS values. */
 static int range(const char *opt, const char *s, double lo, double hi, double *v, int *n)
@@ -103,6 +152,11 @@ static int common_opt(struct common *m, int ch, const char *arg)
 	case O_JSON:
 		m->json = true;
 		return 1;
+	case O_PARAM:
+		if (set_param(&m->c, arg) != 0)
+			return -1;
+		m->params++;
+		return 1;
 	case O_TRACE:
 		m->trace = arg;
 		return 1;
@@ -141,7 +195,8 @@ int model_cmd_sweep(int argc, char **argv)
 		{"accel", required_argument, NULL, O_ACCEL},    {"offset", required_argument, NULL, O_OFFSET},
 		{"reps", required_argument, NULL, O_REPS},      {"duration", required_argument, NULL, O_DURATION},
 		{"csv", required_argument, NULL, O_CSV},        {"json", no_argument, NULL, O_JSON},
-		{"dt", required_argument, NULL, O_DT},          {NULL, 0, NULL, 0},
+		{"dt", required_argument, NULL, O_DT},          {"param", required_argument, NULL, O_PARAM},
+		{NULL, 0, NULL, 0},
 	};
 	struct common m = {0};
 	double amp[MAX_POINTS], fr[MAX_POINTS], reps = 1;
@@ -249,9 +304,9 @@ int model_cmd_sweep(int argc, char **argv)
 			any_tri |= tri[i][j];
 		}
 	if (m.json) {
-		printf("{\"model\":\"sweep\",\"accel_reg\":%.0f,\"accel_dps2\":%.1f,\"offset_deg\":%g,\"reps\":%.0f,"
+		printf("{\"model\":\"sweep\",\"params_changed\":%d,\"accel_reg\":%.0f,\"accel_dps2\":%.1f,\"offset_deg\":%g,\"reps\":%.0f,"
 		       "\"dt_s\":%g,\"points\":[",
-		       m.accel_reg, m.c.stroke.accel_dps2, m.c.stroke.offset_deg, reps, m.c.dt_s);
+		       m.params, m.accel_reg, m.c.stroke.accel_dps2, m.c.stroke.offset_deg, reps, m.c.dt_s);
 		for (int i = 0; i < na; i++)
 			for (int j = 0; j < nf; j++)
 				printf("%s{\"amplitude_deg\":%g,\"freq_hz\":%g,\"speed_mm_s\":%.2f,\"triangle\":%s}",
@@ -260,8 +315,9 @@ int model_cmd_sweep(int argc, char **argv)
 		       speed[bi][bj]);
 		return 0;
 	}
-	printf("mean rail speed, mm/s (last 2 cycles); %s, offset %g deg%s\n",
-	       m.accel_reg > 0 ? "accelerated" : "constant speed", m.c.stroke.offset_deg, reps > 1 ? ", mean of reps" : "");
+	printf("mean rail speed, mm/s (last 2 cycles); %s, offset %g deg%s%s\n",
+	       m.accel_reg > 0 ? "accelerated" : "constant speed", m.c.stroke.offset_deg, reps > 1 ? ", mean of reps" : "",
+	       m.params ? "; model parameters changed by --param" : "");
 	if (m.accel_reg > 0)
 		printf("accel register %.0f = %.0f deg/s^2\n", m.accel_reg, m.c.stroke.accel_dps2);
 	printf("%7s", "deg\\Hz");
@@ -313,7 +369,7 @@ static int point_or_force(int argc, char **argv, bool force)
 		{"duration", required_argument, NULL, O_DURATION}, {"json", no_argument, NULL, O_JSON},
 		{"trace", required_argument, NULL, O_TRACE},    {"trace-ms", required_argument, NULL, O_TRACE_MS},
 		{"body", required_argument, NULL, O_BODY},      {"dt", required_argument, NULL, O_DT},
-		{NULL, 0, NULL, 0},
+		{"param", required_argument, NULL, O_PARAM},    {NULL, 0, NULL, 0},
 	};
 	const char *cmd = force ? "force" : "point";
 	struct common m = {.trace_ms = 1};
@@ -412,9 +468,9 @@ static int point_or_force(int argc, char **argv, bool force)
 	static const char *bodies[] = {"rail", "held", "planar"};
 
 	if (m.json) {
-		printf("{\"model\":\"%s\",\"amplitude_deg\":%g,\"freq_hz\":%g,\"accel_reg\":%.0f,\"offset_deg\":%g,"
+		printf("{\"model\":\"%s\",\"params_changed\":%d,\"amplitude_deg\":%g,\"freq_hz\":%g,\"accel_reg\":%.0f,\"offset_deg\":%g,"
 		       "\"body\":\"%s\",\"dt_s\":%g,\"cycles\":%d,\"duration_s\":%.3f,",
-		       cmd, p->amplitude_deg, p->freq_hz, m.accel_reg, p->offset_deg, bodies[m.c.body], m.c.dt_s,
+		       cmd, m.params, p->amplitude_deg, p->freq_hz, m.accel_reg, p->offset_deg, bodies[m.c.body], m.c.dt_s,
 		       r.cycles, r.duration_s);
 		if (held)
 			printf("\"fy_mean_n\":%.4f,\"fy_max_n\":%.4f,\"fy_min_n\":%.4f,", r.force_mean_n, r.force_max_n,
@@ -429,6 +485,8 @@ static int point_or_force(int argc, char **argv, bool force)
 		       r.torque_peak_nm, r.current_peak_a, r.reach_deg, r.hw_error, r.triangle ? "true" : "false");
 		return 0;
 	}
+	if (m.params)
+		printf("(model parameters changed by --param)\n");
 	printf("%g deg peak to peak, %g Hz, %s, offset %g deg, %s; %d cycles (%.1f s), the last 2 measured\n",
 	       p->amplitude_deg, p->freq_hz, m.accel_reg > 0 ? "accelerated" : "constant speed", p->offset_deg,
 	       held ? "arm held still" : m.c.body == SWIM_PLANAR ? "swimming free" : "on the rail", r.cycles,

@@ -59,3 +59,10 @@ set_tests_properties(aalr_model_trace_csv PROPERTIES LABELS "integration")
 add_test(NAME aalr_model_bad_range
   COMMAND sh -c "out=$(\"$0\" sweep --amplitude 60:120 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--amplitude 60:120: want a value or LO:HI:STEP'*) ;; *) exit 1;; esac; \"$0\" point --freq 1 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-model>)
 set_tests_properties(aalr_model_bad_range PROPERTIES LABELS "integration")
+# --param: a calibration study's knob (the 77 mm/s question), flagged in the output; bad names refused.
+add_test(NAME aalr_model_param COMMAND aalr-model point --amplitude 110 --freq 1.0 --offset 20 --param kappa_recovery=0.1 --json)
+set_tests_properties(aalr_model_param PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "^{\"model\":\"point\",\"params_changed\":1,[^\n]*\"speed_mm_s\":7[5-9]\\.[0-9]+,")
+add_test(NAME aalr_model_param_bad
+  COMMAND sh -c "out=$(\"$0\" sweep --param supply_v=30 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--param supply_v 30: want a number in [6, 16.8]'*) ;; *) exit 1;; esac; \"$0\" sweep --param nope=1 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-model>)
+set_tests_properties(aalr_model_param_bad PROPERTIES LABELS "integration")
