@@ -21,14 +21,14 @@ static inline void element_integrals(double a, double b, double l, struct hydro_
 		out->i1 = ((u * u2 - a * a2) * 0.25 - a * (u2 - a2) * (1.0 / 3)) * ib * ib;
 		return;
 	}
-	/* 3-point Gauss-Legendre on [0, l]: nodes l/2 (1 -+ sqrt(3/5)), weights 5/18, 8/18, 5/18 of l */
-	const double r = 0.7745966692414834; /* sqrt(3/5) */
-	const double b0 = l * ((1 - r) / 2), b1 = l * 0.5, b2 = l * ((1 + r) / 2);
-	const double f0 = sq_abs(a + b * b0) * (5.0 / 18), f1 = sq_abs(a + b * b1) * (8.0 / 18),
-		     f2 = sq_abs(a + b * b2) * (5.0 / 18);
+	/* Gauss-Legendre with 2 points is exact up to degree 3, and with one sign x|x| is
+	 * +-x^2 (degree 2) and beta x|x| degree 3: nodes l/2 (1 -+ 1/sqrt 3), weights l/2 */
+	const double r = 0.5773502691896257; /* 1/sqrt(3) */
+	const double b0 = l * ((1 - r) / 2), b1 = l * ((1 + r) / 2);
+	const double f0 = sq_abs(a + b * b0), f1 = sq_abs(a + b * b1);
 
-	out->i0 = (f0 + f1 + f2) * l;
-	out->i1 = (f0 * b0 + f1 * b1 + f2 * b2) * l;
+	out->i0 = (f0 + f1) * (l * 0.5);
+	out->i1 = (f0 * b0 + f1 * b1) * (l * 0.5);
 }
 
 void hydro_element_integrals(double a, double b, double l, struct hydro_integrals *out)
