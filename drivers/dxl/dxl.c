@@ -59,6 +59,20 @@ void dxl_bus_close(struct dxl_bus *b)
 	free(b);
 }
 
+bool dxl_bus_lost(const struct dxl_bus *b)
+{
+	return dxl_link_lost(b->link);
+}
+
+int dxl_bus_reopen(struct dxl_bus *b, struct dxl_link_info *info, char *err, size_t errlen)
+{
+	int ret = dxl_link_reopen(b->link, info, err, errlen);
+
+	dxl_parser_reset(&b->parser);
+	b->npend = 0;
+	return ret;
+}
+
 void dxl_bus_set_timing(struct dxl_bus *b, uint32_t return_delay_us, uint32_t margin_us)
 {
 	b->rdt_ns = (int64_t)return_delay_us * 1000;

@@ -306,16 +306,31 @@ int dxl_link_open(struct dxl_link **out, const struct dxl_link_config *cfg,
 /* Close; accepts NULL. [init] */
 void dxl_link_close(struct dxl_link *l);
 
+/*
+ * The device went away (USB adapter unplugged, or the pty's other end
+ * closed): every call since answers -ENODEV. [any]
+ */
+bool dxl_link_lost(const struct dxl_link *l);
+
+/*
+ * Close the port and open it again from the configuration it was opened
+ * with: the same path, or the USB adapter found again by VID:PID (and
+ * serial), wherever it came back. 0, or dxl_link_open's codes with @err;
+ * the link stays lost until this succeeds. [init]
+ */
+int dxl_link_reopen(struct dxl_link *l, struct dxl_link_info *info, char *err, size_t errlen);
+
 uint32_t dxl_link_baud(const struct dxl_link *l);     /* [any] */
 /* Time of one byte on the wire (10 bits) in ns. [any] */
 int64_t dxl_link_byte_ns(const struct dxl_link *l);
 
-/* Write all @n bytes by @deadline_ns (CLOCK_MONOTONIC). 0, -ETIMEDOUT or
- * -errno. [rt] */
+/* Write all @n bytes by @deadline_ns (CLOCK_MONOTONIC). 0, -ETIMEDOUT,
+ * -ENODEV (the port is lost) or -errno. [rt] */
 int dxl_link_write(struct dxl_link *l, const uint8_t *buf, size_t n, int64_t deadline_ns);
 
 /* Read what is there, waiting until at least one byte arrives or
- * @deadline_ns passes. Returns bytes read (> 0), -ETIMEDOUT or -errno. [rt] */
+ * @deadline_ns passes. Returns bytes read (> 0), -ETIMEDOUT, -ENODEV (the
+ * port is lost) or -errno. [rt] */
 int dxl_link_read(struct dxl_link *l, uint8_t *buf, size_t cap, int64_t deadline_ns);
 
 /* Drop input not read yet (late bytes of a timed-out reply). 0 or -errno. [rt] */
@@ -328,7 +343,8 @@ int dxl_link_discard_input(struct dxl_link *l);
  * sync read, sync write) are [rt]: no allocation, only the link's syscalls.
  * Results: 0 (or a count), -ETIMEDOUT (no status by the deadline), -EIO
  * (bad CRC), -EPROTO (not the reply asked for), -EREMOTEIO (the servo
- * answered with an error number: see dxl_bus_servo()->last_error). */
+ * answered with an error number: see dxl_bus_servo()->last_error), -ENODEV
+ * (the port is lost: dxl_bus_reopen()). */
 
 #define DXL_BUS_MAX_SERVOS 16u
 
@@ -349,6 +365,14 @@ struct dxl_bus;
 int dxl_bus_open(struct dxl_bus **out, const struct dxl_link_config *cfg,
 		 struct dxl_link_info *info, char *err, size_t errlen);
 void dxl_bus_close(struct dxl_bus *b);
+
+/* The port went away (unplugged): transactions answer -ENODEV. [any] */
+bool dxl_bus_lost(const struct dxl_bus *b);
+
+/* Open the port again (dxl_link_reopen()); the parser starts afresh and the
+ * servos' state is kept. What the servos lost with the power is the
+ * caller's to restore (dxl_bus_recover()). [init] */
+int dxl_bus_reopen(struct dxl_bus *b, struct dxl_link_info *info, char *err, size_t errlen);
 
 /* The Return Delay Time the servos use (us; the factory's is 500) and the
  * extra margin of every deadline (us; default 2000, for USB turnaround). */

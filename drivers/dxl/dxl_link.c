@@ -26,6 +26,11 @@ struct dxl_link {
 	int fd;
 	struct sp_port *port; /* NULL for a pty */
 	uint32_t baud;
+	bool lost;            /* the device went away (unplugged, or the pty's other end closed) */
+	/* the configuration, kept for dxl_link_reopen() */
+	struct dxl_link_config cfg;
+	char cfg_path[PATH_MAX];
+	char cfg_serial[64];
 };
 
 
@@ -212,13 +217,47 @@ static void check_latency_timer(const struct dxl_link_config *cfg, struct dxl_li
 		 info->path, info->latency_timer_ms);
 }
 
+/* Find (when by USB id) and open the port of l->cfg into @l. */
+static int open_into(struct dxl_link *l, struct dxl_link_info *info, char *err, size_t errlen)
+{
+	const struct dxl_link_config *cfg = &l->cfg;
+	char found[128], resolved[PATH_MAX];
+	const char *path = cfg->path;
+	int ret;
+
+	memset(info, 0, sizeof(*info));
+	l->fd = -1;
+	l->port = NULL;
+	if (!path) {
+		ret = find_usb(cfg, found, sizeof(found), err, errlen);
+		if (ret < 0)
+			return ret;
+		path = found;
+	}
+	if (!realpath(path, resolved))
+		return aalr_fail(err, errlen, -errno, "%s: %s", path, strerror(errno));
+	copy_str(info->path, sizeof(info->path), resolved);
+	info->pty = strncmp(resolved, "/dev/pts/", 9) == 0;
+	ret = info->pty ? open_pty(l, resolved, cfg->baud, err, errlen)
+			: open_serial(l, resolved, cfg->baud, err, errlen);
+	if (ret < 0)
+		return ret;
+	copy_str(info->description, sizeof(info->description),
+		 info->pty ? "pseudo-terminal" : sp_get_port_description(l->port));
+	if (info->pty)
+		info->latency_timer_ms = -1;
+	else
+		check_latency_timer(cfg, info);
+	tcflush(l->fd, TCIOFLUSH);
+	l->lost = false;
+	return 0;
+}
+
 int dxl_link_open(struct dxl_link **out, const struct dxl_link_config *cfg,
 		  struct dxl_link_info *info, char *err, size_t errlen)
 {
 	struct dxl_link_info local;
-	char found[128], resolved[PATH_MAX];
 	struct dxl_link *l;
-	const char *path;
 	int ret;
 
 	if (!info)
@@ -230,49 +269,65 @@ int dxl_link_open(struct dxl_link **out, const struct dxl_link_config *cfg,
 		return aalr_fail(err, errlen, -EINVAL,
 			    "baud %u is not a DYNAMIXEL rate (9600, 57600, 115200, 1M, 2M, 3M, "
 			    "4M, 4.5M)", cfg->baud);
-	path = cfg->path;
-	if (!path) {
-		ret = find_usb(cfg, found, sizeof(found), err, errlen);
-		if (ret < 0)
-			return ret;
-		path = found;
-	}
-	if (!realpath(path, resolved))
-		return aalr_fail(err, errlen, -errno, "%s: %s", path, strerror(errno));
+	if ((cfg->path && strlen(cfg->path) >= PATH_MAX) || (cfg->serial && strlen(cfg->serial) >= 64))
+		return aalr_fail(err, errlen, -EINVAL, "dxl_link_open: path or serial too long");
 	l = calloc(1, sizeof(*l));
 	if (!l)
 		return aalr_fail(err, errlen, -ENOMEM, "out of memory");
-	l->fd = -1;
+	l->cfg = *cfg;
+	if (cfg->path) {
+		strcpy(l->cfg_path, cfg->path);
+		l->cfg.path = l->cfg_path;
+	}
+	if (cfg->serial) {
+		strcpy(l->cfg_serial, cfg->serial);
+		l->cfg.serial = l->cfg_serial;
+	}
 	l->baud = cfg->baud;
-	copy_str(info->path, sizeof(info->path), resolved);
-	info->pty = strncmp(resolved, "/dev/pts/", 9) == 0;
-	ret = info->pty ? open_pty(l, resolved, cfg->baud, err, errlen)
-			: open_serial(l, resolved, cfg->baud, err, errlen);
+	ret = open_into(l, info, err, errlen);
 	if (ret < 0) {
 		free(l);
 		return ret;
 	}
-	copy_str(info->description, sizeof(info->description),
-		 info->pty ? "pseudo-terminal" : sp_get_port_description(l->port));
-	if (info->pty)
-		info->latency_timer_ms = -1;
-	else
-		check_latency_timer(cfg, info);
-	tcflush(l->fd, TCIOFLUSH);
 	*out = l;
 	return 0;
+}
+
+static void close_port(struct dxl_link *l)
+{
+	if (l->port) {
+		sp_close(l->port);
+		sp_free_port(l->port);
+		l->port = NULL;
+	} else if (l->fd >= 0) {
+		close(l->fd);
+	}
+	l->fd = -1;
+}
+
+bool dxl_link_lost(const struct dxl_link *l)
+{
+	return l->lost;
+}
+
+int dxl_link_reopen(struct dxl_link *l, struct dxl_link_info *info, char *err, size_t errlen)
+{
+	struct dxl_link_info local;
+	int ret;
+
+	close_port(l);
+	l->lost = true; /* until the open below succeeds */
+	ret = open_into(l, info ? info : &local, err, errlen);
+	if (ret < 0)
+		l->lost = true;
+	return ret;
 }
 
 void dxl_link_close(struct dxl_link *l)
 {
 	if (!l)
 		return;
-	if (l->port) {
-		sp_close(l->port);
-		sp_free_port(l->port);
-	} else if (l->fd >= 0) {
-		close(l->fd);
-	}
+	close_port(l);
 	free(l);
 }
 
@@ -294,10 +349,26 @@ static int64_t now_ns(void)
 	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
-/* Wait for @events until @deadline_ns: 1 ready, 0 deadline passed, -errno. */
-static int wait_fd(int fd, short events, int64_t deadline_ns)
+/*
+ * The device went away: a USB adapter unplugged hangs its tty up (poll says
+ * POLLHUP, write EIO), and a pty whose other end closed does the same.
+ * Counted once as lost; every call then answers -ENODEV until reopened.
+ */
+static int lost(struct dxl_link *l)
 {
-	struct pollfd p = {.fd = fd, .events = events};
+	l->lost = true;
+	return -ENODEV;
+}
+
+static bool gone_errno(int e)
+{
+	return e == EIO || e == ENODEV || e == ENXIO;
+}
+
+/* Wait for @events until @deadline_ns: 1 ready, 0 deadline passed, -errno. */
+static int wait_fd(struct dxl_link *l, short events, int64_t deadline_ns)
+{
+	struct pollfd p = {.fd = l->fd, .events = events};
 
 	for (;;) {
 		int64_t left = deadline_ns - now_ns();
@@ -309,6 +380,8 @@ static int wait_fd(int fd, short events, int64_t deadline_ns)
 		ts.tv_sec = (time_t)(left / 1000000000);
 		ts.tv_nsec = (long)(left % 1000000000);
 		r = ppoll(&p, 1, &ts, NULL);
+		if (r > 0 && (p.revents & POLLHUP))
+			return lost(l);
 		if (r > 0)
 			return (p.revents & (POLLERR | POLLNVAL)) ? -EIO : 1;
 		if (r == 0)
@@ -322,6 +395,8 @@ int dxl_link_write(struct dxl_link *l, const uint8_t *buf, size_t n, int64_t dea
 {
 	size_t done = 0;
 
+	if (l->lost)
+		return -ENODEV;
 	while (done < n) {
 		ssize_t w = write(l->fd, buf + done, n - done);
 
@@ -329,9 +404,11 @@ int dxl_link_write(struct dxl_link *l, const uint8_t *buf, size_t n, int64_t dea
 			done += (size_t)w;
 			continue;
 		}
+		if (w < 0 && gone_errno(errno))
+			return lost(l);
 		if (w < 0 && errno != EAGAIN && errno != EINTR)
 			return -errno;
-		w = wait_fd(l->fd, POLLOUT, deadline_ns);
+		w = wait_fd(l, POLLOUT, deadline_ns);
 		if (w < 0)
 			return (int)w;
 		if (w == 0)
@@ -342,16 +419,21 @@ int dxl_link_write(struct dxl_link *l, const uint8_t *buf, size_t n, int64_t dea
 
 int dxl_link_read(struct dxl_link *l, uint8_t *buf, size_t cap, int64_t deadline_ns)
 {
+	if (l->lost)
+		return -ENODEV;
 	for (;;) {
 		ssize_t r = read(l->fd, buf, cap);
 		int w;
 
 		if (r > 0)
 			return (int)r;
+		if (r < 0 && gone_errno(errno))
+			return lost(l);
 		if (r < 0 && errno != EAGAIN && errno != EINTR)
 			return -errno;
-		/* r == 0 on a tty with VMIN 0 means no data yet. */
-		w = wait_fd(l->fd, POLLIN, deadline_ns);
+		/* r == 0 on a tty with VMIN 0 means no data yet (or a hang-up,
+		 * which the poll below reports). */
+		w = wait_fd(l, POLLIN, deadline_ns);
 		if (w < 0)
 			return w;
 		if (w == 0)
@@ -361,5 +443,9 @@ int dxl_link_read(struct dxl_link *l, uint8_t *buf, size_t cap, int64_t deadline
 
 int dxl_link_discard_input(struct dxl_link *l)
 {
-	return tcflush(l->fd, TCIFLUSH) == 0 ? 0 : -errno;
+	if (l->lost)
+		return -ENODEV;
+	if (tcflush(l->fd, TCIFLUSH) == 0)
+		return 0;
+	return gone_errno(errno) ? lost(l) : -errno;
 }

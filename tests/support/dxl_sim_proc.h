@@ -17,7 +17,8 @@ struct sim_proc {
 };
 
 /* Start the simulator with IDs @ids and @extra arguments (NULL-terminated);
- * returns once its link exists. 0 or -1. */
+ * returns once its link exists. A @s whose link is already named (a
+ * restart) keeps it. 0 or -1. */
 static inline int sim_proc_start(struct sim_proc *s, const char *ids, char *const extra[])
 {
 	char *argv[24] = {AALR_DXL_SIM, "--ids", (char *)ids, "--link", s->link};
@@ -25,7 +26,8 @@ static inline int sim_proc_start(struct sim_proc *s, const char *ids, char *cons
 	struct stat st;
 	int k = 5;
 
-	snprintf(s->link, sizeof(s->link), "/tmp/aalr-dxl-sim-%d-%d", (int)getpid(), serial++);
+	if (!s->link[0])
+		snprintf(s->link, sizeof(s->link), "/tmp/aalr-dxl-sim-%d-%d", (int)getpid(), serial++);
 	argv[4] = s->link;
 	for (int i = 0; extra && extra[i] && k < 23; i++)
 		argv[k++] = extra[i];

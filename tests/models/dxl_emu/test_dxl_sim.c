@@ -162,6 +162,42 @@ static void the_driver_must_use_the_servos_rate(void **state)
 	finish(&s);
 }
 
+/* The emulator's pty closing is what an unplugged adapter looks like to
+ * the driver: the port is lost (-ENODEV, once and for all), reopening fails
+ * while it is away and succeeds when it is back. */
+static void a_vanished_port_is_lost_until_reopened(void **state)
+{
+	struct dxl_link_config cfg = {.baud = 1000000};
+	struct sim_proc proc = {0};
+	struct dxl_link_info info;
+	struct dxl_bus *b;
+	uint16_t model;
+	uint8_t fw;
+	char err[256];
+
+	(void)state;
+	assert_int_equal(sim_proc_start(&proc, "1", NULL), 0);
+	cfg.path = proc.link;
+	assert_int_equal(dxl_bus_open(&b, &cfg, &info, err, sizeof(err)), 0);
+	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), 0);
+	assert_false(dxl_bus_lost(b));
+	assert_int_equal(sim_proc_stop(&proc), 0);
+	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), -ENODEV);
+	assert_true(dxl_bus_lost(b));
+	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), -ENODEV);
+	assert_int_equal(dxl_bus_reopen(b, &info, err, sizeof(err)), -ENOENT);
+	assert_non_null(strstr(err, proc.link));
+	assert_true(dxl_bus_lost(b));
+	assert_int_equal(sim_proc_start(&proc, "1", NULL), 0); /* plugged back in */
+	assert_int_equal(dxl_bus_reopen(b, &info, err, sizeof(err)), 0);
+	assert_false(dxl_bus_lost(b));
+	assert_true(info.pty);
+	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), 0);
+	assert_int_equal(model, DXL_XW540_T140_MODEL);
+	dxl_bus_close(b);
+	assert_int_equal(sim_proc_stop(&proc), 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -169,6 +205,7 @@ int main(void)
 		cmocka_unit_test(return_delay_time_is_paid_on_the_wire),
 		cmocka_unit_test(a_silent_servo_times_out_at_the_deadline),
 		cmocka_unit_test(the_driver_must_use_the_servos_rate),
+		cmocka_unit_test(a_vanished_port_is_lost_until_reopened),
 	};
 
 	signal(SIGPIPE, SIG_IGN);
