@@ -12,7 +12,7 @@ CTEST = ctest --output-on-failure --no-tests=error
 BUILD_FUZZ ?= build-fuzz
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps configure build test test-asan test-tsan fuzz bench bench-jitter clean
+.PHONY: all deps configure build test test-asan test-tsan test-vm fuzz bench bench-jitter clean
 
 all: build
 
@@ -59,6 +59,12 @@ bench: build
 	$(BUILD)/bin/aalr-ringbench $(BENCH_ARGS)
 	$(BUILD)/bin/aalr-dxlbench
 	$(BUILD)/bin/aalr-swimbench
+
+# The hardware paths in a qemu VM: Debian's PREEMPT_RT kernel, an emulated FTDI adapter
+# (libserialport, unplug/replug), gpio-sim (libgpiod) and the RT setup. Needs root; the
+# image is built from Debian packages and cached in $(BUILD)/vm (tools/vm/README.md).
+test-vm: build
+	./tools/vm/run.sh $(BUILD)
 
 # Loop-timing verification: 1 kHz on CPU 1, stress-ng on both cores,
 # cyclictest and aalr interleaved in 4 rounds of 10 s, PASS/FAIL on medians.

@@ -52,10 +52,13 @@ static void usage(FILE *out)
 	fprintf(out,
 		"usage: aalr-dxl-sim [--ids 1,2,...] [--link PATH] [--baud N]\n"
 		"                    [--drop-every N] [--corrupt-every N] [--delay-us N]\n"
-		"                    [--silent-after N] [--split N] [--hw-error ID:BITS]\n"
+		"                    [--silent-after N] [--split N] [--hw-error ID:BITS] [--any-rate]\n"
 		"  --ids        servo IDs (default 1)\n"
 		"  --link PATH  make PATH a symlink to the pty the driver opens\n"
 		"  --baud N     the servos' Baud Rate setting (default 1000000)\n"
+		"  --any-rate   do not check the rate the driver set on the pty (behind qemu's\n"
+		"               serial chardev the pty gets the nearest termios rate: 921600\n"
+		"               for 1 Mbaud)\n"
 		"  faults: drop / corrupt the CRC of every Nth reply, delay every reply,\n"
 		"  go silent after N packets, send replies in N-byte pieces, raise\n"
 		"  Hardware Error Status BITS (hex or decimal) on servo ID\n");
@@ -128,6 +131,7 @@ int main(int argc, char **argv)
 		{"silent-after", required_argument, NULL, 's'},
 		{"split", required_argument, NULL, 'S'},
 		{"hw-error", required_argument, NULL, 'E'},
+		{"any-rate", no_argument, NULL, 'A'},
 		{"help", no_argument, NULL, 'h'},
 		{NULL, 0, NULL, 0},
 	};
@@ -140,6 +144,8 @@ int main(int argc, char **argv)
 	struct dxl_emu *e;
 	int64_t last_step;
 	int ch, fd, keep;
+	bool any_rate = false;
+	uint32_t seen_rate = 0;
 
 	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
 		switch (ch) {
@@ -167,6 +173,7 @@ int main(int argc, char **argv)
 			hw_bits = strtol(colon + 1, NULL, 0);
 			break;
 		}
+		case 'A': any_rate = true; break;
 		case 'h': usage(stdout); return 0;
 		default: usage(stderr); return 2;
 		}
@@ -215,8 +222,16 @@ int main(int argc, char **argv)
 		poll(&p, 1, 1);
 		n = read(fd, buf, sizeof(buf));
 		/* Servos set to another rate than the driver's hear garbage. */
-		if (n > 0)
-			dxl_emu_set_line_baud(e, sim_pty_baud(fd));
+		if (n > 0 && !any_rate) {
+			uint32_t rate = sim_pty_baud(fd);
+
+			if (rate != seen_rate) {
+				printf("aalr-dxl-sim: the line runs at %u baud\n", rate);
+				fflush(stdout);
+				seen_rate = rate;
+			}
+			dxl_emu_set_line_baud(e, rate);
+		}
 		if (n > 0 && dxl_emu_receive(e, buf, (size_t)n) > 0)
 			send_replies(e, fd, now_ns());
 		/* Motion at 1 kHz, in whole milliseconds of real time. */
