@@ -12,7 +12,7 @@ CTEST = ctest --output-on-failure --no-tests=error
 BUILD_FUZZ ?= build-fuzz
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps configure build test test-asan test-tsan test-vm fuzz bench bench-jitter clean
+.PHONY: all deps configure build test demo test-asan test-tsan test-vm fuzz bench bench-jitter clean
 
 all: build
 
@@ -27,6 +27,10 @@ build: configure
 
 test: build
 	cd $(BUILD) && $(CTEST) -j $(JOBS)
+
+# The simulated robot's switch to aquatic mode with what exists so far (tools/demo.sh).
+demo: build
+	./tools/demo.sh $(BUILD)
 
 # ASan + UBSan: every test.
 test-asan: deps

@@ -23,3 +23,8 @@ add_subdirectory(models)
 add_subdirectory(rt)
 add_subdirectory(bench)
 add_subdirectory(vm)
+
+# `make demo` stays working: the script's three steps, end to end.
+add_test(NAME make_demo COMMAND sh ${CMAKE_SOURCE_DIR}/tools/demo.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(make_demo PROPERTIES LABELS "integration" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "cover at 40 degC 19[0-9] s.*model 1180 \\(XW540-T140\\).*= 60\\.029 deg.* 6[01]\\.[0-9][0-9] .*mean speed 4[6-9]\\.[0-9] mm/s.*the paper: 46 mm/s")

@@ -13,6 +13,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <asm/termbits.h> /* termios2: the rate as the tty holds it (no <termios.h> here) */
+#include <fcntl.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -105,6 +108,16 @@ static void found_by_usb_id_and_the_latency_timer_set(void **state)
 	assert_non_null(strstr(info.warning, "latency_timer is 16 ms"));
 	assert_int_equal(read_latency("ttyUSB0"), 16);
 	assert_int_equal(dxl_link_baud(l), 1000000);
+	/* libserialport set 1 Mbaud 8N1 on the tty itself (root may open it twice) */
+	int fd = open("/dev/ttyUSB0", O_RDONLY | O_NONBLOCK | O_NOCTTY);
+	struct termios2 t;
+
+	assert_true(fd >= 0);
+	assert_int_equal(ioctl(fd, TCGETS2, &t), 0);
+	close(fd);
+	assert_int_equal(t.c_ospeed, 1000000);
+	assert_int_equal(t.c_cflag & CSIZE, CS8);
+	assert_int_equal(t.c_cflag & (PARENB | CSTOPB | CRTSCTS), 0);
 	dxl_link_close(l);
 	/* allowed to set it: 1 ms, no warning */
 	c = cfg(true);

@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include <gpiod.h>
 
 #include "heater.h"
 #include "vm_test.h"
@@ -101,6 +102,17 @@ static void a_line_in_use_is_busy(void **state)
 	assert_true(strlen(err) > 0);
 	printf("# %s\n", err);
 	assert_int_equal(sim_value(LINE), 1); /* the refused open changed nothing */
+	/* what gpioinfo shows: an output used by "aalr-heater" */
+	struct gpiod_chip *chip = gpiod_chip_open_by_label("pinctrl-rp1");
+	struct gpiod_line *line;
+
+	assert_non_null(chip);
+	line = gpiod_chip_get_line(chip, LINE);
+	assert_non_null(line);
+	assert_true(gpiod_line_is_used(line));
+	assert_int_equal(gpiod_line_direction(line), GPIOD_LINE_DIRECTION_OUTPUT);
+	assert_string_equal(gpiod_line_consumer(line), "aalr-heater");
+	gpiod_chip_close(chip);
 	heater_close(a);
 }
 

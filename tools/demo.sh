@@ -1,0 +1,36 @@
+#!/bin/sh
+# make demo: the simulated robot's switch to aquatic mode, with what has landed so far (the RT
+# servo loop and the supervisor that will run this as one job are later issues):
+#   1. heat the three gallium joints of an arm until melted (the VSJ thermal model),
+#   2. bring a servo up over real Protocol 2.0 bytes on a pty (aalr-dxl against aalr-dxl-sim,
+#      whose XW540 moves by the servo dynamics) and move it to the stroke's start,
+#   3. row at the paper's best accelerated point on the rail (the coupled plant model).
+set -eu
+BUILD=${1:-build}
+bin="$BUILD/bin"
+link="${TMPDIR:-/tmp}/aalr-demo-dxl-$$"
+dxl="$bin/aalr-dxl --baud 1000000"
+sim_pid=""
+trap '[ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null; rm -f "$link"' EXIT INT TERM
+
+echo "== 1. aquatic mode: heat the joints until the gallium has melted (3 VSJs, 12 V string, in air)"
+"$bin/aalr-heat" | tail -1
+
+echo
+echo "== 2. the servo on the bus (Protocol 2.0 at 1 Mbaud on a pty; the emulated XW540-T140)"
+"$bin/aalr-dxl-sim" --ids 1 --baud 1000000 --link "$link" >/dev/null &
+sim_pid=$!
+i=0
+while [ ! -L "$link" ] && [ $i -lt 100 ]; do sleep 0.05; i=$((i + 1)); done
+$dxl scan "$link"
+$dxl write "$link" 1 profile_velocity 100 >/dev/null
+$dxl write "$link" 1 profile_acceleration 20 >/dev/null
+$dxl write "$link" 1 torque_enable 1
+$dxl write "$link" 1 goal_position 683   # +60 deg: the start of a 120 deg power stroke
+$dxl monitor "$link" 1 --hz 5 --count 10
+
+echo
+echo "== 3. row: 110 deg, 1.0 Hz, Profile Acceleration 100, on the test rail (model)"
+"$bin/aalr-model" point --amplitude 110 --freq 1.0 --accel 100
+echo
+echo "(the paper: 46 mm/s at this point; 'aalr-model sweep' prints the whole Fig. 9 grid)"
