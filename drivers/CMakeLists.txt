@@ -15,7 +15,7 @@ target_include_directories(tsens PUBLIC tsens)
 target_link_libraries(tsens PUBLIC Threads::Threads PRIVATE m)
 
 # heater: the joint heater's GPIO line (libgpiod v1) or a value file.
-pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET GLOBAL libgpiod)
 add_library(heater STATIC heater/heater.c)
 target_include_directories(heater PUBLIC heater)
 target_link_libraries(heater PRIVATE aalr_common PkgConfig::GPIOD)
