@@ -205,6 +205,13 @@ static void a_power_stroke_pushes_the_arm_along_plus_y(void **state)
 
 	(void)state;
 	hydro_params_default(&p);
+	/* at rest, bent or straight, the water does nothing */
+	for (double y = -1.0; y <= 1.0; y += 0.5) {
+		struct hydro_arm_motion still = {.y_rad = y};
+
+		hydro_arm_eval(&p, 1.0, &still, &f);
+		assert_true(f.fx_n == 0 && f.fy_n == 0 && f.qy_nm == 0 && f.mz_nm == 0 && f.vn_paddle_mps == 0);
+	}
 	hydro_arm_eval(&p, 1.0, &m, &f);
 	assert_true(f.fy_n > 0);
 	assert_true(f.qy_nm > 0); /* the water resists the swing */
