@@ -8,11 +8,11 @@ add_executable(aalr-jitter jitter/jitter.c jitter/jitter_ext.c)
 target_link_libraries(aalr-jitter PRIVATE aalr_rt m)
 
 add_executable(aalr-dxlbench dxl/dxl_bench.c)
-target_link_libraries(aalr-dxlbench PRIVATE dxl)
+target_link_libraries(aalr-dxlbench PRIVATE dxl aalr_common)
 add_dependencies(aalr-dxlbench aalr-dxl-sim)
 
 add_executable(aalr-swimbench swim/swim_bench.c)
-target_link_libraries(aalr-swimbench PRIVATE swim m)
+target_link_libraries(aalr-swimbench PRIVATE swim aalr_common m)
 
 # Smoke run: small counts, every record checked (a wrong one exits 1). The
 # figures it prints mean nothing; `make bench` measures. Not under TSan:

@@ -12,7 +12,7 @@ target_link_libraries(aalr-dxl PRIVATE dxl m)
 # tsens: sysfs temperature sensors, read in a non-RT thread.
 add_library(tsens STATIC tsens/tsens.c tsens/tsens_reader.c)
 target_include_directories(tsens PUBLIC tsens)
-target_link_libraries(tsens PUBLIC Threads::Threads PRIVATE m)
+target_link_libraries(tsens PUBLIC Threads::Threads PRIVATE aalr_common m)
 
 # heater: the joint heater's GPIO line (libgpiod v1) or a value file.
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET GLOBAL libgpiod)

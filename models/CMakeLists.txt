@@ -5,7 +5,7 @@ target_include_directories(dxl_emu PUBLIC dxl_emu)
 target_link_libraries(dxl_emu PUBLIC dxl servo PRIVATE m)
 
 add_executable(aalr-dxl-sim dxl_emu/dxl_sim_main.c dxl_emu/sim_baud.c)
-target_link_libraries(aalr-dxl-sim PRIVATE dxl_emu)
+target_link_libraries(aalr-dxl-sim PRIVATE dxl_emu aalr_common)
 
 # thermal/: the VSJ heat model with the gallium phase change.
 add_library(tmodel STATIC thermal/tmodel.c)

@@ -1,10 +1,10 @@
 #!/bin/sh
-# Install the Debian packages listed in tools/debian-packages.txt that are not
-# installed yet. Idempotent: when everything is present it changes nothing and
+# Install the Debian packages listed in LIST (default tools/debian-packages.txt;
+# tools/vm/image.sh passes tools/vm/host-packages.txt) that are not installed yet. Idempotent: when everything is present it changes nothing and
 # needs no privileges. As root it runs apt-get directly, otherwise through sudo.
 set -eu
 
-list="$(dirname "$0")/debian-packages.txt"
+list=${1:-"$(dirname "$0")/debian-packages.txt"}
 pkgs=$(sed -e 's/#.*//' -e 's/[[:space:]]*$//' "$list" | grep -v '^$')
 
 missing=""

@@ -19,14 +19,7 @@
 #include <unistd.h>
 
 #include "dxl.h"
-
-static int64_t now_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-}
+#include "aalr_time.h"
 
 static int cmp(const void *a, const void *b)
 {
@@ -49,22 +42,22 @@ static void codec(long n, double *build_per_s, double *parse_per_s)
 
 	for (int i = 0; i < 16; i++)
 		data[i] = (uint8_t)(i * 37);
-	t0 = now_ns();
+	t0 = aalr_mono_ns();
 	for (long i = 0; i < n; i++) {
 		data[0] = (uint8_t)i;
 		sink += (unsigned)dxl_build_sync_write(buf, sizeof(buf), 116, 4, ids, data, 4);
 	}
-	*build_per_s = n * 1e9 / (double)(now_ns() - t0);
+	*build_per_s = n * 1e9 / (double)(aalr_mono_ns() - t0);
 	for (int i = 1; i < 11; i++)
 		params[i] = (uint8_t)(0xF0 + i);
 	len = dxl_build(status, sizeof(status), 1, DXL_INST_STATUS, params, 11);
 	dxl_parser_reset(&p);
-	t0 = now_ns();
+	t0 = aalr_mono_ns();
 	for (long i = 0; i < n; i++) {
 		dxl_parser_feed(&p, status, (size_t)len, &f, &got);
 		sink += f.nparams;
 	}
-	*parse_per_s = n * 1e9 / (double)(now_ns() - t0);
+	*parse_per_s = n * 1e9 / (double)(aalr_mono_ns() - t0);
 	(void)sink;
 }
 
@@ -144,11 +137,11 @@ int main(int argc, char **argv)
 	dxl_bus_set_timing(b, 0, 5000);
 	rtt = calloc((size_t)cycles, sizeof(*rtt));
 	for (long i = 0; i < cycles; i++) {
-		int64_t t0 = now_ns();
+		int64_t t0 = aalr_mono_ns();
 
 		if (dxl_bus_read(b, 1, 126, 10, v) != 0 || dxl_bus_write(b, 1, 116, v + 6, 4) != 0)
 			fails++;
-		rtt[i] = now_ns() - t0;
+		rtt[i] = aalr_mono_ns() - t0;
 	}
 	qsort(rtt, (size_t)cycles, sizeof(*rtt), cmp);
 	dxl_bus_close(b);

@@ -23,14 +23,12 @@
 #include <string.h>
 #include <time.h>
 
+#include "aalr_time.h"
 #include "swim.h"
 
 static double now_s(void)
 {
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+	return (double)aalr_mono_ns() * 1e-9;
 }
 
 static int run(const struct swim_config *c, int cycles, struct swim_result *r)

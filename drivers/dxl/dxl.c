@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "dxl.h"
+#include "aalr_time.h"
 
 struct dxl_bus {
 	struct dxl_link *link;
@@ -22,14 +23,6 @@ struct dxl_bus {
 	size_t nservo;
 	int64_t rdt_ns, margin_ns;
 };
-
-static int64_t now_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-}
 
 int dxl_bus_open(struct dxl_bus **out, const struct dxl_link_config *cfg,
 		 struct dxl_link_info *info, char *err, size_t errlen)
@@ -108,7 +101,7 @@ const struct dxl_servo_state *dxl_bus_servo(const struct dxl_bus *b, uint8_t id)
 static int64_t deadline(const struct dxl_bus *b, size_t tx_bytes, size_t rx_bytes,
 			size_t replies)
 {
-	return now_ns() + (int64_t)(tx_bytes + rx_bytes) * dxl_link_byte_ns(b->link) +
+	return aalr_mono_ns() + (int64_t)(tx_bytes + rx_bytes) * dxl_link_byte_ns(b->link) +
 	       (int64_t)replies * b->rdt_ns + b->margin_ns;
 }
 
@@ -177,7 +170,7 @@ static int expect(struct dxl_bus *b, uint8_t id, uint16_t len, struct dxl_frame 
 			break;
 		}
 		if (s)
-			s->last_good_ns = now_ns();
+			s->last_good_ns = aalr_mono_ns();
 		return 0;
 	}
 	if (s) {
@@ -381,7 +374,7 @@ int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const
 				memcpy(out + i * len, d, len);
 				good++;
 				if (s)
-					s->last_good_ns = now_ns();
+					s->last_good_ns = aalr_mono_ns();
 			}
 		}
 	}

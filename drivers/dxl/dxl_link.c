@@ -21,6 +21,7 @@
 #include "aalr_err.h"
 #include "dxl.h"
 #include "dxl_internal.h"
+#include "aalr_time.h"
 
 struct dxl_link {
 	int fd;
@@ -341,14 +342,6 @@ int64_t dxl_link_byte_ns(const struct dxl_link *l)
 	return (10ll * 1000000000ll + l->baud - 1) / l->baud;
 }
 
-static int64_t now_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-}
-
 /*
  * The device went away: a USB adapter unplugged hangs its tty up (poll says
  * POLLHUP, write EIO), and a pty whose other end closed does the same.
@@ -371,7 +364,7 @@ static int wait_fd(struct dxl_link *l, short events, int64_t deadline_ns)
 	struct pollfd p = {.fd = l->fd, .events = events};
 
 	for (;;) {
-		int64_t left = deadline_ns - now_ns();
+		int64_t left = deadline_ns - aalr_mono_ns();
 		struct timespec ts;
 		int r;
 

@@ -14,6 +14,7 @@
 #include <time.h>
 
 #include "tsens.h"
+#include "aalr_time.h"
 
 #define TEMP_BIAS (1 << 19) /* +-524 degC in 20 bits */
 
@@ -29,14 +30,6 @@ struct tsens_reader {
 	_Atomic uint64_t good;
 };
 
-static int64_t now_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-}
-
 static uint64_t pack(int64_t t_ns, int32_t mC)
 {
 	uint64_t ms = (uint64_t)(t_ns / 1000000) & ((1ull << 40) - 1);
@@ -49,7 +42,7 @@ static void publish(struct tsens_reader *r, enum tsens_status st, int32_t mC)
 {
 	if (st == TSENS_OK) {
 		/* Release pairs with the acquire load in tsens_latest(). */
-		atomic_store_explicit(&r->sample, pack(now_ns(), mC), memory_order_release);
+		atomic_store_explicit(&r->sample, pack(aalr_mono_ns(), mC), memory_order_release);
 		atomic_fetch_add_explicit(&r->good, 1, memory_order_relaxed);
 	} else {
 		atomic_fetch_add_explicit(&r->refused[st], 1, memory_order_relaxed);
@@ -60,7 +53,7 @@ static void publish(struct tsens_reader *r, enum tsens_status st, int32_t mC)
 static void *reader_main(void *arg)
 {
 	struct tsens_reader *r = arg;
-	int64_t next = now_ns();
+	int64_t next = aalr_mono_ns();
 
 	while (!atomic_load_explicit(&r->stop, memory_order_acquire)) {
 		struct timespec ts;
@@ -71,8 +64,8 @@ static void *reader_main(void *arg)
 		/* Fixed rate; a read that took longer than a period does not
 		 * cause a burst of catch-up reads. */
 		next += (int64_t)r->period_ms * 1000000;
-		if (next < now_ns())
-			next = now_ns();
+		if (next < aalr_mono_ns())
+			next = aalr_mono_ns();
 		ts.tv_sec = next / 1000000000;
 		ts.tv_nsec = next % 1000000000;
 		while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
@@ -131,7 +124,7 @@ enum tsens_status tsens_latest(const struct tsens_reader *r, int32_t *temp_mC, i
 		int64_t t_ms = (int64_t)(w >> 24);
 
 		*temp_mC = (int32_t)((w >> 4) & 0xFFFFF) - TEMP_BIAS;
-		*age_ns = now_ns() - t_ms * 1000000;
+		*age_ns = aalr_mono_ns() - t_ms * 1000000;
 	}
 	return st;
 }

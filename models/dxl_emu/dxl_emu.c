@@ -628,7 +628,7 @@ int dxl_emu_motion(const struct dxl_emu *e, uint8_t id, double *pos_rad, double 
 
 	if (!s)
 		return -ENOENT;
-	*pos_rad = s->pos_pulse * 2.0 * 3.14159265358979323846 / 4096.0;
-	*vel_rad_s = s->vel_pulse_s * 2.0 * 3.14159265358979323846 / 4096.0;
+	*pos_rad = s->dyn.pos_deg * (3.14159265358979323846 / 180.0);
+	*vel_rad_s = s->dyn.vel_dps * (3.14159265358979323846 / 180.0);
 	return 0;
 }

@@ -13,10 +13,9 @@ struct emu_servo {
 	uint8_t mem[DXL_EMU_TABLE_BYTES]; /* the control table, little-endian */
 	uint8_t pending[DXL_EMU_TABLE_BYTES]; /* a REG WRITE waiting for ACTION */
 	uint16_t pend_addr, pend_len;
-	/* motion: models/servo's dynamics in the position modes, kinematic in velocity mode */
+	/* motion: models/servo's dynamics in the position modes, kinematic in
+	 * velocity mode; its pos_deg/vel_dps are the shaft either way */
 	struct servo dyn;
-	double pos_pulse;     /* continuous position, pulses (published) */
-	double vel_pulse_s;   /* pulses / s */
 	double tick_ms;
 	double load_nm;
 	double temp_c;        /* winding temperature, first order */

@@ -35,12 +35,6 @@ static bool position_mode(const struct emu_servo *s)
 	return s->mem[11] == 3 || s->mem[11] == 4 || s->mem[11] == 5;
 }
 
-static void sync_from_dyn(struct emu_servo *s)
-{
-	s->pos_pulse = s->dyn.pos_deg * PULSE_PER_DEG;
-	s->vel_pulse_s = s->dyn.vel_dps * PULSE_PER_DEG;
-}
-
 void _emu_motion_reset(struct emu_servo *s)
 {
 	struct servo_params p;
@@ -53,7 +47,6 @@ void _emu_motion_reset(struct emu_servo *s)
 		p.supply_v = volts;
 	p.p_gain = _emu_get(s, 84);
 	servo_init(&s->dyn, &p, _emu_get(s, 132) / PULSE_PER_DEG);
-	sync_from_dyn(s);
 }
 
 /* Registers -> the dynamics: mode, gain, current limit, profile, torque;
@@ -90,15 +83,13 @@ static bool profiling(const struct emu_servo *s)
 
 static void velocity_step(struct emu_servo *s, double dt)
 {
-	double goal = _emu_get(s, 104) * VEL_UNIT, a = _emu_get(s, 108) * ACC_UNIT;
-	double dv = goal - s->vel_pulse_s;
+	double goal = _emu_get(s, 104) * VEL_UNIT / PULSE_PER_DEG, a = _emu_get(s, 108) * ACC_UNIT / PULSE_PER_DEG;
+	double dv = goal - s->dyn.vel_dps;
 
 	if (a > 0 && fabs(dv) > a * dt)
 		dv = dv > 0 ? a * dt : -a * dt;
-	s->vel_pulse_s += dv;
-	s->pos_pulse += s->vel_pulse_s * dt;
-	s->dyn.pos_deg = s->pos_pulse / PULSE_PER_DEG;
-	s->dyn.vel_dps = s->vel_pulse_s / PULSE_PER_DEG;
+	s->dyn.vel_dps += dv;
+	s->dyn.pos_deg += s->dyn.vel_dps * dt;
 	s->dyn.torque_nm = 0;
 }
 
@@ -120,7 +111,8 @@ static void heat(struct emu_servo *s, double dt, int32_t cur_raw)
 
 static void publish(struct emu_servo *s, double dt)
 {
-	int32_t vel = (int32_t)lround(s->vel_pulse_s / VEL_UNIT);
+	double pos_pulse = s->dyn.pos_deg * PULSE_PER_DEG;
+	int32_t vel = (int32_t)lround(s->dyn.vel_dps * PULSE_PER_DEG / VEL_UNIT);
 	double amps = s->dyn.torque_nm != 0 ? copysign(s->dyn.current_a, s->dyn.torque_nm) : 0;
 	int32_t cur = (int32_t)lround(amps / CURRENT_LSB_A);
 	int32_t lim = _emu_get(s, 38);
@@ -130,7 +122,7 @@ static void publish(struct emu_servo *s, double dt)
 	if (!s->mem[64])
 		cur = 0;
 	cur = cur > lim ? lim : cur < -lim ? -lim : cur;
-	_emu_set(s, 132, (int32_t)lround(s->pos_pulse));
+	_emu_set(s, 132, (int32_t)lround(pos_pulse));
 	_emu_set(s, 128, vel);
 	_emu_set(s, 126, cur);
 	_emu_set(s, 140, (int32_t)lround(s->dyn.prof_deg * PULSE_PER_DEG));
@@ -139,7 +131,7 @@ static void publish(struct emu_servo *s, double dt)
 	_emu_set(s, 122, moving);
 	/* Moving Status: 0x01 in position, 0x02 profile under way. */
 	_emu_set(s, 123, (prof ? 0x02 : 0) |
-			 (fabs(_emu_get(s, 116) - s->pos_pulse) <= _emu_get(s, 24) + 1 ? 0x01 : 0));
+			 (fabs(_emu_get(s, 116) - pos_pulse) <= _emu_get(s, 24) + 1 ? 0x01 : 0));
 	_emu_set(s, 120, (int32_t)fmod(s->tick_ms, 32768.0));
 	heat(s, dt, cur);
 }
@@ -158,7 +150,6 @@ void _emu_motion_step(struct emu_servo *s, double dt_s)
 				s->mem[64] = 0; /* the dynamics turned torque off themselves */
 				s->dyn.hw_error = 0;
 			}
-			sync_from_dyn(s);
 		}
 	}
 	publish(s, dt_s);
@@ -166,7 +157,7 @@ void _emu_motion_step(struct emu_servo *s, double dt_s)
 
 bool _emu_motion_moving(const struct emu_servo *s)
 {
-	return profiling(s) || fabs(s->vel_pulse_s) > 0.5;
+	return profiling(s) || fabs(s->dyn.vel_dps * PULSE_PER_DEG) > 0.5;
 }
 
 void _emu_motion_clear_turns(struct emu_servo *s)
@@ -176,6 +167,5 @@ void _emu_motion_clear_turns(struct emu_servo *s)
 	s->dyn.pos_deg -= turns;
 	s->dyn.goal_deg -= turns;
 	s->dyn.prof_deg -= turns;
-	sync_from_dyn(s);
 	publish(s, 0);
 }

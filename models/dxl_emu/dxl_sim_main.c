@@ -20,6 +20,7 @@
 
 #include "dxl.h"
 #include "dxl_emu.h"
+#include "aalr_time.h"
 
 static volatile sig_atomic_t stop;
 
@@ -29,14 +30,6 @@ static void on_signal(int sig)
 {
 	(void)sig;
 	stop = 1;
-}
-
-static int64_t now_ns(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
 static void sleep_until(int64_t t)
@@ -213,7 +206,7 @@ int main(int argc, char **argv)
 	printf("aalr-dxl-sim: %zu servo(s) on %s%s%s\n", nids, slave, link ? " = " : "",
 	       link ? link : "");
 	fflush(stdout);
-	last_step = now_ns();
+	last_step = aalr_mono_ns();
 	while (!stop) {
 		struct pollfd p = {.fd = fd, .events = POLLIN};
 		int64_t t;
@@ -233,9 +226,9 @@ int main(int argc, char **argv)
 			dxl_emu_set_line_baud(e, rate);
 		}
 		if (n > 0 && dxl_emu_receive(e, buf, (size_t)n) > 0)
-			send_replies(e, fd, now_ns());
+			send_replies(e, fd, aalr_mono_ns());
 		/* Motion at 1 kHz, in whole milliseconds of real time. */
-		for (t = now_ns(); t - last_step >= 1000000; last_step += 1000000)
+		for (t = aalr_mono_ns(); t - last_step >= 1000000; last_step += 1000000)
 			dxl_emu_step(e, 0.001);
 	}
 	if (link)

@@ -31,7 +31,6 @@ static void arm_setup(struct swim_arm *a, double angle_deg, double weight)
 {
 	double ca = cos(angle_deg * DEG), sa = sin(angle_deg * DEG);
 
-	a->angle_rad = angle_deg * DEG;
 	a->ex[0] = ca;
 	a->ex[1] = sa;
 	/* y' = x' turned +90 deg, flipped when that points backward */

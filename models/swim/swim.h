@@ -52,7 +52,6 @@ struct swim_config {
 void swim_config_default(struct swim_config *c);
 
 struct swim_arm {
-	double angle_rad;    /* x' from the body's X axis */
 	double ex[2], ey[2]; /* x' and y' in the body frame */
 	double hand;         /* +1: (x', y') right-handed, -1 left */
 	double weight;       /* how many arms this one stands for */

@@ -17,16 +17,7 @@ die() { say "$*"; exit 1; }
 
 [ "$(id -u)" = 0 ] || die "needs root (debootstrap, chroot and mount); run 'make test-vm' as root"
 list() { grep -v '^#' "$1" | grep -v '^$' | tr '\n' ' '; }
-missing=""
-for p in $(list "$here/host-packages.txt"); do
-	dpkg-query -W -f='${Status}\n' "$p" 2>/dev/null | grep -q '^install ok installed$' || missing="$missing $p"
-done
-if [ -n "$missing" ]; then
-	say "installing on the host:$missing"
-	DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $missing >&2 ||
-		{ apt-get update -q >&2 && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $missing >&2; } ||
-		die "apt-get install$missing failed"
-fi
+"$here/../deps.sh" "$here/host-packages.txt" >&2 || die "could not install the host packages of $here/host-packages.txt"
 
 # The RT kernel's ABI name and version: the host's headers for it decide, so that the module
 # built here and the kernel in the guest are the same build.
