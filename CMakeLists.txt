@@ -2,8 +2,9 @@ cmake_minimum_required(VERSION 3.25)
 project(aalr VERSION 0.1.0 LANGUAGES C)
 
 # Real-time control stack of the aerial-aquatic locomotion robot.
-# Modules are added in dependency order: shm first; rt, drivers, models,
-# supervisor and hmi join as their issues land. See ARCHITECTURE in README.md.
+# Layers are added in dependency order (README "Layout"): common, shm, rt (ctl, task),
+# drivers, models; supervisor and hmi join as their issues land. Each module is one
+# static library, and its target_link_libraries line is its arrow in the graph.
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -39,9 +40,9 @@ include(CTest)
 
 add_subdirectory(common)
 add_subdirectory(shm)
+add_subdirectory(rt)
 add_subdirectory(drivers)
 add_subdirectory(models)
-add_subdirectory(rt)
 add_subdirectory(bench)
 
 if(BUILD_TESTING)

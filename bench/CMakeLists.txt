@@ -1,7 +1,7 @@
 pkg_check_modules(CK REQUIRED IMPORTED_TARGET ck)
 
 add_executable(aalr-ringbench ring/ring_bench.c)
-target_link_libraries(aalr-ringbench PRIVATE aalr_cpu aalr_ring aalr_shm PkgConfig::CK
+target_link_libraries(aalr-ringbench PRIVATE aalr_common aalr_ring aalr_shm PkgConfig::CK
                       Threads::Threads rt m)
 
 add_executable(aalr-jitter jitter/jitter.c jitter/jitter_ext.c)
@@ -12,7 +12,7 @@ target_link_libraries(aalr-dxlbench PRIVATE dxl aalr_common)
 add_dependencies(aalr-dxlbench aalr-dxl-sim)
 
 add_executable(aalr-swimbench swim/swim_bench.c)
-target_link_libraries(aalr-swimbench PRIVATE swim aalr_common m)
+target_link_libraries(aalr-swimbench PRIVATE model_swim aalr_common m)
 
 # Smoke run: small counts, every record checked (a wrong one exits 1). The
 # figures it prints mean nothing; `make bench` measures. Not under TSan:

@@ -1,10 +1,15 @@
-# drivers: what talks to hardware. dxl/ is DYNAMIXEL Protocol 2.0 (the codec
-# now; the link, bus and control table join it).
+# drivers: what talks to hardware.
+# dxl/: DYNAMIXEL Protocol 2.0. dxl_proto is the codec and the XW540 control table (no I/O,
+# no library: the emulator and the fuzzers use it alone); dxl is the link and the bus on it.
 pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
 
-add_library(dxl STATIC dxl/dxl.c dxl/dxl_packet.c dxl/dxl_table.c dxl/dxl_link.c dxl/dxl_baud.c)
+add_library(dxl_proto STATIC dxl/dxl_packet.c dxl/dxl_table.c)
+target_include_directories(dxl_proto PUBLIC dxl)
+target_link_libraries(dxl_proto PRIVATE m)
+
+add_library(dxl STATIC dxl/dxl_bus.c dxl/dxl_link.c)
 target_include_directories(dxl PUBLIC dxl)
-target_link_libraries(dxl PRIVATE aalr_common PkgConfig::SERIALPORT m)
+target_link_libraries(dxl PUBLIC dxl_proto PRIVATE aalr_common PkgConfig::SERIALPORT m)
 
 add_executable(aalr-dxl dxl/tool/dxl_tool.c)
 target_link_libraries(aalr-dxl PRIVATE dxl m)

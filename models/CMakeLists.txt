@@ -1,51 +1,51 @@
-# models: plant models and the servo emulator. dxl_emu/ speaks DYNAMIXEL
-# Protocol 2.0 through drivers/dxl's codec.
-add_library(dxl_emu STATIC dxl_emu/dxl_emu.c dxl_emu/dxl_emu_motion.c)
-target_include_directories(dxl_emu PUBLIC dxl_emu)
-target_link_libraries(dxl_emu PUBLIC dxl servo PRIVATE m)
-
-add_executable(aalr-dxl-sim dxl_emu/dxl_sim_main.c dxl_emu/sim_baud.c)
-target_link_libraries(aalr-dxl-sim PRIVATE dxl_emu aalr_common)
+# models: the plant, pure maths (thermal, hydro, xw540, body, swim), the servo's firmware
+# emulated (dxl_emu), and the programs on them. They depend on rt/ctl (a simulation runs the
+# controller's own trajectory and laws), drivers/dxl's codec and common; nothing in rt/ or
+# drivers/ links a model.
 
 # thermal/: the VSJ heat model with the gallium phase change.
-add_library(tmodel STATIC thermal/tmodel.c)
-target_include_directories(tmodel PUBLIC thermal)
-target_link_libraries(tmodel PRIVATE m)
-add_executable(aalr-heat thermal/heat_main.c)
-target_link_libraries(aalr-heat PRIVATE tmodel tautotune)
-
-# stroke/: the rowing trajectory generator, shared by the RT servo loop and the offline tools.
-add_library(stroke STATIC stroke/stroke.c)
-target_include_directories(stroke PUBLIC stroke)
-target_link_libraries(stroke PRIVATE m)
-
-# servo/: XW540-T140 dynamics (profile, P loop, torque-speed line, current limit, overload).
-add_library(servo STATIC servo/servo.c)
-target_include_directories(servo PUBLIC servo)
-target_link_libraries(servo PRIVATE m)
-
-# tool/: aalr-model, the plant models offline (heat and stiffness now; sweep, point and force
-# with the hydrodynamic model).
-add_executable(aalr-model tool/model_main.c tool/model_swim.c)
-target_link_libraries(aalr-model PRIVATE tmodel swim m)
+add_library(model_thermal STATIC thermal/tmodel.c)
+target_include_directories(model_thermal PUBLIC thermal)
+target_link_libraries(model_thermal PRIVATE m)
 
 # hydro/: VSPM hydrodynamics: element integrals, one arm's forces, the passive paddle.
-add_library(hydro STATIC hydro/hydro.c)
-target_include_directories(hydro PUBLIC hydro)
-target_link_libraries(hydro PRIVATE m)
+add_library(model_hydro STATIC hydro/hydro.c)
+target_include_directories(model_hydro PUBLIC hydro)
+target_link_libraries(model_hydro PRIVATE m)
+
+# xw540/: XW540-T140 dynamics (profile, P loop, torque-speed line, current limit, overload).
+add_library(model_xw540 STATIC xw540/xw540.c)
+target_include_directories(model_xw540 PUBLIC xw540)
+target_link_libraries(model_xw540 PRIVATE m)
 
 # body/: the robot on the test rail (surge with added mass, quadratic drag, friction).
-add_library(body STATIC body/body.c)
-target_include_directories(body PUBLIC body)
-target_link_libraries(body PRIVATE m)
+add_library(model_body STATIC body/body.c)
+target_include_directories(model_body PUBLIC body)
+target_link_libraries(model_body PRIVATE m)
 
-# swim/: the coupled robot (generator, servos, arms, paddles, body) at a fixed step.
-add_library(swim STATIC swim/swim.c)
-target_include_directories(swim PUBLIC swim)
-target_link_libraries(swim PUBLIC stroke servo hydro body PRIVATE tmodel m)
+# swim/: the coupled robot (the controller's stroke generator, servos, arms, paddles, body).
+add_library(model_swim STATIC swim/swim.c)
+target_include_directories(model_swim PUBLIC swim)
+target_link_libraries(model_swim PUBLIC aalr_ctl model_xw540 model_hydro model_body
+                      PRIVATE model_thermal m)
 
 # The models' step functions are the offline sweep's inner loop (and the simulator's): -O3 in the
 # optimised builds, measured by aalr-swimbench (bench/swim).
-foreach(t hydro servo stroke body swim)
+foreach(t model_hydro model_xw540 model_body model_swim)
   target_compile_options(${t} PRIVATE $<$<CONFIG:RelWithDebInfo,Release>:-O3>)
 endforeach()
+
+# dxl_emu/: the servo's firmware (control table, access rules, faults) over dxl_proto's codec,
+# moving by the xw540 model; aalr-dxl-sim serves it on a pty.
+add_library(dxl_emu STATIC dxl_emu/dxl_emu.c dxl_emu/dxl_emu_motion.c)
+target_include_directories(dxl_emu PUBLIC dxl_emu)
+target_link_libraries(dxl_emu PUBLIC dxl_proto PRIVATE model_xw540 m)
+
+add_executable(aalr-dxl-sim dxl_emu/dxl_sim_main.c)
+target_link_libraries(aalr-dxl-sim PRIVATE dxl_emu aalr_common)
+
+# tool/: aalr-heat and aalr-model, the plant models offline.
+add_executable(aalr-heat tool/heat_main.c)
+target_link_libraries(aalr-heat PRIVATE model_thermal aalr_ctl)
+add_executable(aalr-model tool/model_main.c tool/model_swim.c tool/model_args.c)
+target_link_libraries(aalr-model PRIVATE model_thermal model_swim m)

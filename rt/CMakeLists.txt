@@ -1,4 +1,14 @@
-# rt: the real-time side. task/ is the periodic SCHED_FIFO task.
+# rt: the real-time side.
+#   ctl/   control laws (stroke generator, heater PID, heater safety, autotune, envelope):
+#          pure and OS-free, [rt], no library beyond libm. The controller runs them; the
+#          plant models and the supervisor may too. Nothing in rt/ links models/.
+#   task/  the periodic SCHED_FIFO task and the process setup before it.
+add_library(aalr_ctl STATIC ctl/stroke.c ctl/tpid.c ctl/tsafe.c ctl/tautotune.c)
+target_include_directories(aalr_ctl PUBLIC ctl)
+target_link_libraries(aalr_ctl PRIVATE m)
+# The stroke generator is also the offline sweep's inner loop (bench/swim measures it).
+target_compile_options(aalr_ctl PRIVATE $<$<CONFIG:RelWithDebInfo,Release>:-O3>)
+
 set(AALR_RT_BACKEND "posix" CACHE STRING
     "OS backend of the RT task: posix (PREEMPT_RT or stock); cobalt/evl would be further files")
 set_property(CACHE AALR_RT_BACKEND PROPERTY STRINGS posix)
@@ -8,14 +18,3 @@ add_library(aalr_rt STATIC
   task/rt_os_${AALR_RT_BACKEND}.c)
 target_include_directories(aalr_rt PUBLIC task)
 target_link_libraries(aalr_rt PUBLIC Threads::Threads PRIVATE aalr_common)
-
-# thermal/: the heater zones' PID and time-proportioning (pure, allocation-free).
-add_library(tpid STATIC thermal/tpid.c)
-target_include_directories(tpid PUBLIC thermal)
-
-add_library(tsafe STATIC thermal/tsafe.c)
-target_include_directories(tsafe PUBLIC thermal)
-target_link_libraries(tsafe PRIVATE m)
-add_library(tautotune STATIC thermal/tautotune.c)
-target_include_directories(tautotune PUBLIC thermal)
-target_link_libraries(tautotune PUBLIC tpid PRIVATE m)

@@ -1,19 +1,17 @@
-# shm: everything that crosses the process boundary. No dependency on other
-# aalr modules; rt, supervisor and hmi depend on it.
-add_library(aalr_cpu INTERFACE)
-target_include_directories(aalr_cpu INTERFACE cpu)
-
+# shm: everything that crosses the process boundary. Depends on common only;
+# rt/ctrl, the supervisor and the HMI depend on it.
 add_library(aalr_ring STATIC ring/ring.c)
 target_include_directories(aalr_ring PUBLIC ring)
-target_link_libraries(aalr_ring PUBLIC aalr_cpu)
+# aalr_ring.h's inline fast path uses aalr_cpu.h.
+target_link_libraries(aalr_ring PUBLIC aalr_common)
 
 add_library(aalr_status STATIC status/status.c)
 target_include_directories(aalr_status PUBLIC status)
-target_link_libraries(aalr_status PRIVATE aalr_cpu)
+target_link_libraries(aalr_status PRIVATE aalr_common)
 
 add_library(aalr_seq STATIC seq/seq.c)
 target_include_directories(aalr_seq PUBLIC seq)
 
 add_library(aalr_shm STATIC region/shm.c)
 target_include_directories(aalr_shm PUBLIC region)
-target_link_libraries(aalr_shm PRIVATE rt)
+target_link_libraries(aalr_shm PRIVATE aalr_common rt)

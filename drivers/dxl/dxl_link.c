@@ -20,7 +20,7 @@
 
 #include "aalr_err.h"
 #include "dxl.h"
-#include "dxl_internal.h"
+#include "aalr_tty.h"
 #include "aalr_time.h"
 
 struct dxl_link {
@@ -121,27 +121,23 @@ static int find_usb(const struct dxl_link_config *cfg, char *path, size_t cap, c
 static int open_pty(struct dxl_link *l, const char *path, uint32_t baud, char *err,
 		    size_t errlen)
 {
-	struct termios t;
 	int ret;
 
 	l->fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
 	if (l->fd < 0)
 		return aalr_fail(err, errlen, -errno, "open %s: %s", path, strerror(errno));
-	if (tcgetattr(l->fd, &t) < 0) {
-		ret = aalr_fail(err, errlen, -errno, "%s is not a terminal: %s", path, strerror(errno));
+	ret = aalr_tty_raw(l->fd);
+	if (ret == -ENOTTY) {
+		aalr_fail(err, errlen, ret, "%s is not a terminal: %s", path, strerror(-ret));
 		goto err_close;
 	}
-	cfmakeraw(&t);
-	t.c_cflag |= CLOCAL | CREAD;
-	t.c_cc[VMIN] = 0;
-	t.c_cc[VTIME] = 0;
-	if (tcsetattr(l->fd, TCSANOW, &t) < 0) {
-		ret = aalr_fail(err, errlen, -errno, "raw mode on %s: %s", path, strerror(errno));
+	if (ret < 0) {
+		aalr_fail(err, errlen, ret, "raw mode on %s: %s", path, strerror(-ret));
 		goto err_close;
 	}
 	/* A pty carries bytes at memory speed whatever the rate; set it anyway
 	 * so that the configuration reads back as asked. */
-	ret = _dxl_tty_set_baud(l->fd, baud);
+	ret = aalr_tty_set_baud(l->fd, baud);
 	if (ret < 0) {
 		aalr_fail(err, errlen, ret, "baud %u on %s: %s", baud, path, strerror(-ret));
 		goto err_close;

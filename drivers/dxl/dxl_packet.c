@@ -6,7 +6,7 @@
 #include <errno.h>
 #include <string.h>
 
-#include "dxl.h"
+#include "dxl_proto.h"
 
 #define HEADER_LEN 7u /* FF FF FD 00 ID LEN_L LEN_H */
 

@@ -8,7 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "dxl.h"
+#include "dxl_proto.h"
 
 /* SI per raw unit. */
 #define PULSE (2.0 * M_PI / 4096.0)          /* rad: 0.088 deg */

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dxl.h"
+#include "dxl_proto.h"
 #include "dxl_emu.h"
 #include "dxl_emu_internal.h"
 

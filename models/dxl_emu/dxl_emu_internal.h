@@ -7,15 +7,15 @@
 #include <stdint.h>
 
 #include "dxl_emu.h"
-#include "servo.h"
+#include "xw540.h"
 
 struct emu_servo {
 	uint8_t mem[DXL_EMU_TABLE_BYTES]; /* the control table, little-endian */
 	uint8_t pending[DXL_EMU_TABLE_BYTES]; /* a REG WRITE waiting for ACTION */
 	uint16_t pend_addr, pend_len;
-	/* motion: models/servo's dynamics in the position modes, kinematic in
+	/* motion: models/xw540's dynamics in the position modes, kinematic in
 	 * velocity mode; its pos_deg/vel_dps are the shaft either way */
-	struct servo dyn;
+	struct xw540 dyn;
 	double tick_ms;
 	double load_nm;
 	double temp_c;        /* winding temperature, first order */

@@ -1,13 +1,13 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * The emulated servo's motion. In the position modes (3, 4, 5) the shaft is
- * models/servo's XW540 dynamics: the servo's own profile toward Goal
+ * models/xw540's XW540 dynamics: the servo's own profile toward Goal
  * Position (velocity-based: Profile Velocity/Acceleration, capped by the
  * Velocity Limit; time-based, Drive Mode bit 2: the move and ramp times),
  * the P-gain duty, the supply-scaled torque-speed line, the mode 5 current
  * limit from Goal Current, the load torque set by dxl_emu_set_load(), and
  * overload (duty saturated > 2 s: Hardware Error 0x20, torque off). The
- * inertia is models/servo's default, rotor plus one VSPM arm in water. In
+ * inertia is models/xw540's default, rotor plus one VSPM arm in water. In
  * velocity mode (1) the output follows Goal Velocity within Profile
  * Acceleration, kinematically. Present Current is the motor's torque over
  * k_t (signed), Present Temperature a first-order heating from it.
@@ -37,27 +37,27 @@ static bool position_mode(const struct emu_servo *s)
 
 void _emu_motion_reset(struct emu_servo *s)
 {
-	struct servo_params p;
+	struct xw540_params p;
 	double volts = _emu_get(s, 144) * VOLT_LSB;
 
 	if (s->temp_c == 0)
 		s->temp_c = AMBIENT_C;
-	servo_params_default(&p);
+	xw540_params_default(&p);
 	if (volts >= 6 && volts <= 16.8)
 		p.supply_v = volts;
 	p.p_gain = _emu_get(s, 84);
-	servo_init(&s->dyn, &p, _emu_get(s, 132) / PULSE_PER_DEG);
+	xw540_init(&s->dyn, &p, _emu_get(s, 132) / PULSE_PER_DEG);
 }
 
 /* Registers -> the dynamics: mode, gain, current limit, profile, torque;
  * the goal when @goal (a Goal Position write) or when torque comes on. */
 void _emu_motion_apply(struct emu_servo *s, bool goal)
 {
-	struct servo *d = &s->dyn;
+	struct xw540 *d = &s->dyn;
 	uint32_t pv = (uint32_t)_emu_get(s, 112), pa = (uint32_t)_emu_get(s, 108);
 	uint32_t vlim = (uint32_t)_emu_get(s, 44);
 
-	d->mode = s->mem[11] == 5 ? SERVO_MODE_CURRENT_POSITION : SERVO_MODE_POSITION;
+	d->mode = s->mem[11] == 5 ? XW540_MODE_CURRENT_POSITION : XW540_MODE_POSITION;
 	d->goal_current_a = abs((int16_t)_emu_get(s, 102)) * CURRENT_LSB_A;
 	d->p.p_gain = _emu_get(s, 84);
 	d->time_based = (s->mem[10] & 0x04) != 0;
@@ -69,11 +69,11 @@ void _emu_motion_apply(struct emu_servo *s, bool goal)
 
 	if (on != d->torque_on) {
 		d->hw_error = 0; /* the emulator keeps Hardware Error Status itself */
-		servo_torque(d, on);
+		xw540_torque(d, on);
 		goal = on;
 	}
 	if (on && goal)
-		servo_set_goal(d, (int32_t)_emu_get(s, 116) / PULSE_PER_DEG);
+		xw540_set_goal(d, (int32_t)_emu_get(s, 116) / PULSE_PER_DEG);
 }
 
 static bool profiling(const struct emu_servo *s)
@@ -144,9 +144,9 @@ void _emu_motion_step(struct emu_servo *s, double dt_s)
 			velocity_step(s, dt_s);
 		} else {
 			/* position modes, or torque off: the shaft under its load */
-			servo_step(&s->dyn, s->load_nm, dt_s);
-			if (s->dyn.hw_error & SERVO_HW_OVERLOAD) {
-				s->mem[70] |= SERVO_HW_OVERLOAD;
+			xw540_step(&s->dyn, s->load_nm, dt_s);
+			if (s->dyn.hw_error & XW540_HW_OVERLOAD) {
+				s->mem[70] |= XW540_HW_OVERLOAD;
 				s->mem[64] = 0; /* the dynamics turned torque off themselves */
 				s->dyn.hw_error = 0;
 			}

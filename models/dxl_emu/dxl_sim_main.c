@@ -14,17 +14,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <termios.h>
 #include <time.h>
 #include <unistd.h>
 
-#include "dxl.h"
+#include "dxl_proto.h"
 #include "dxl_emu.h"
 #include "aalr_time.h"
+#include "aalr_tty.h"
 
 static volatile sig_atomic_t stop;
 
-uint32_t sim_pty_baud(int master_fd); /* sim_baud.c */
 
 static void on_signal(int sig)
 {
@@ -73,23 +72,6 @@ static int parse_ids(const char *s, uint8_t *ids, size_t *n)
 			return -1;
 	}
 	return *n ? 0 : -1;
-}
-
-static int open_pty(char *slave, size_t len)
-{
-	int fd = posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
-	struct termios t;
-
-	if (fd < 0 || grantpt(fd) || unlockpt(fd))
-		return -1;
-	snprintf(slave, len, "%s", ptsname(fd));
-	/* Raw on the slave side too, whatever the driver does later. */
-	if (tcgetattr(fd, &t) == 0) {
-		cfmakeraw(&t);
-		tcsetattr(fd, TCSANOW, &t);
-	}
-	fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
-	return fd;
 }
 
 /* Send the replies queued by the last instruction, each when it is due. */
@@ -186,9 +168,9 @@ int main(int argc, char **argv)
 		fprintf(stderr, "aalr-dxl-sim: --hw-error: no servo %u\n", hw_id);
 		return 2;
 	}
-	fd = open_pty(slave, sizeof(slave));
+	fd = aalr_tty_open_pty(slave, sizeof(slave));
 	if (fd < 0) {
-		perror("aalr-dxl-sim: pty");
+		fprintf(stderr, "aalr-dxl-sim: pty: %s\n", strerror(-fd));
 		return 1;
 	}
 	/* Hold the slave open ourselves: with no slave open, the master reads
@@ -216,7 +198,9 @@ int main(int argc, char **argv)
 		n = read(fd, buf, sizeof(buf));
 		/* Servos set to another rate than the driver's hear garbage. */
 		if (n > 0 && !any_rate) {
-			uint32_t rate = sim_pty_baud(fd);
+			uint32_t rate = 0;
+
+			aalr_tty_get_baud(fd, &rate);
 
 			if (rate != seen_rate) {
 				printf("aalr-dxl-sim: the line runs at %u baud\n", rate);

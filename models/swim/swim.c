@@ -22,7 +22,7 @@ void swim_config_default(struct swim_config *c)
 	c->kc = 1.0;
 	tmodel_joint_stiffness(1.0, &k);
 	c->kj_sum_nm_rad = N_JOINTS * k.k_rowing_nm_rad;
-	servo_params_default(&c->servo);
+	xw540_params_default(&c->servo);
 	hydro_params_default(&c->hydro);
 	body_planar_params_default(&c->bodyp);
 }
@@ -84,8 +84,8 @@ int swim_init(struct swim *s, const struct swim_config *c, const char **why)
 	stroke_eval(&s->plan, 0, &smp);
 	s->goal_deg = smp.pos_deg;
 	for (int i = 0; i < s->n_arms; i++) {
-		servo_init(&s->arm[i].servo, &c->servo, smp.pos_deg);
-		servo_torque(&s->arm[i].servo, true);
+		xw540_init(&s->arm[i].servo, &c->servo, smp.pos_deg);
+		xw540_torque(&s->arm[i].servo, true);
 		hydro_paddle_init(&s->arm[i].paddle, &c->hydro);
 	}
 	body_rail_init(&s->rail, &c->bodyp.surge);
@@ -120,7 +120,7 @@ void swim_step(struct swim *s)
 			.omega_rad_s = a->hand * r,
 		};
 
-		servo_set_goal(&a->servo, smp.pos_deg);
+		xw540_set_goal(&a->servo, smp.pos_deg);
 		/* kinematics -> hydro forces (with the paddle as it is) -> paddle */
 		hydro_arm_eval(&c->hydro, a->paddle.kappa, &m, &a->f);
 		hydro_paddle_step(&a->paddle, &c->hydro, a->f.vn_paddle_mps, dt);
@@ -131,7 +131,7 @@ void swim_step(struct swim *s)
 	}
 	/* -> servo -> body */
 	for (int i = 0; i < s->n_arms; i++)
-		servo_step(&s->arm[i].servo, s->arm[i].load_nm, dt);
+		xw540_step(&s->arm[i].servo, s->arm[i].load_nm, dt);
 	s->fx_n = fx;
 	s->fy_n = fy;
 	s->mz_nm = mz;

@@ -26,7 +26,7 @@
 
 #include "body.h"
 #include "hydro.h"
-#include "servo.h"
+#include "xw540.h"
 #include "stroke.h"
 
 enum swim_body {
@@ -43,7 +43,7 @@ struct swim_config {
 	double dt_s;            /* 0.001 */
 	double kc;              /* k_c, y per servo angle: 1 (A) */
 	double kj_sum_nm_rad;   /* sum of the arm's three joint stiffnesses (liquid gallium) */
-	struct servo_params servo;
+	struct xw540_params servo;
 	struct hydro_params hydro;
 	struct body_planar_params bodyp; /* .surge is the rail's body too */
 };
@@ -55,7 +55,7 @@ struct swim_arm {
 	double ex[2], ey[2]; /* x' and y' in the body frame */
 	double hand;         /* +1: (x', y') right-handed, -1 left */
 	double weight;       /* how many arms this one stands for */
-	struct servo servo;
+	struct xw540 servo;
 	struct hydro_paddle paddle;
 	struct hydro_arm_force f; /* at the last step */
 	double load_nm;           /* on the servo at the last step */

@@ -41,21 +41,6 @@ static void usage(FILE *f)
 		   "  (100 = 2146 deg/s^2, 0 = constant speed); offset shortens the power stroke\n");
 }
 
-bool model_number(const char *opt, const char *s, double lo, double hi, double *out)
-{
-	char *end;
-	double v;
-
-	errno = 0;
-	v = strtod(s, &end);
-	if (errno || end == s || *end || !(v >= lo && v <= hi)) {
-		fprintf(stderr, "aalr-model: --%s %s: want a number in [%g, %g]\n", opt, s, lo, hi);
-		return false;
-	}
-	*out = v;
-	return true;
-}
-
 struct heat_out {
 	bool json;
 	int rows;

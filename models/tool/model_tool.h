@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
-/* aalr-model's commands and their shared argument parsing (one program, several files). */
+/* aalr-model: its commands (model_main.c: heat, stiffness; model_swim.c: sweep, point,
+ * force) and their shared argument parsing (model_args.c). */
 #ifndef MODEL_TOOL_H
 #define MODEL_TOOL_H
 

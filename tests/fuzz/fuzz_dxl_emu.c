@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dxl.h"
+#include "dxl_proto.h"
 #include "dxl_emu.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);

@@ -11,9 +11,11 @@ aalr_add_test(test_rt_task SOURCES task/test_rt_task.c LIBS aalr_rt
 # Its SCHED_FIFO busy steps would steal the CPU from tests running beside it.
 set_tests_properties(test_rt_task PROPERTIES RUN_SERIAL TRUE)
 
-aalr_add_test(test_tpid SOURCES thermal/test_tpid.c LIBS tpid m LABELS "unit")
-aalr_add_test(test_tsafe SOURCES thermal/test_tsafe.c LIBS tsafe LABELS "unit")
-aalr_add_test(test_thermal_loop SOURCES thermal/test_thermal_loop.c
-              LIBS tpid tsafe tmodel m LABELS "integration")
-aalr_add_test(test_tautotune SOURCES thermal/test_tautotune.c LIBS tautotune tpid tmodel m
+# The control laws alone, then on the plant models they will drive.
+aalr_add_test(test_stroke SOURCES ctl/test_stroke.c LIBS aalr_ctl m LABELS "unit")
+aalr_add_test(test_tpid SOURCES ctl/test_tpid.c LIBS aalr_ctl m LABELS "unit")
+aalr_add_test(test_tsafe SOURCES ctl/test_tsafe.c LIBS aalr_ctl LABELS "unit")
+aalr_add_test(test_thermal_loop SOURCES ctl/test_thermal_loop.c
+              LIBS aalr_ctl model_thermal m LABELS "integration")
+aalr_add_test(test_tautotune SOURCES ctl/test_tautotune.c LIBS aalr_ctl model_thermal m
               LABELS "integration")

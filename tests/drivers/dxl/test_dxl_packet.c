@@ -13,7 +13,7 @@
 
 #include <cmocka.h>
 
-#include "dxl.h"
+#include "dxl_proto.h"
 
 #define BUF 256
 

@@ -10,7 +10,7 @@
 
 #include <cmocka.h>
 
-#include "dxl.h"
+#include "dxl_proto.h"
 
 static void items_are_sorted_disjoint_and_well_formed(void **state)
 {

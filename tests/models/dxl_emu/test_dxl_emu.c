@@ -16,7 +16,7 @@
 
 #include <cmocka.h>
 
-#include "dxl.h"
+#include "dxl_proto.h"
 #include "dxl_emu.h"
 
 #define MAXF 8

@@ -19,25 +19,25 @@
  *             (Hardware Error Status 0x20) and turns torque off.
  *
  * Angles in degrees at the output shaft, torques in N m, current in A.
- * servo_step() is [rt]: no allocation, no I/O.
+ * xw540_step() is [rt]: no allocation, no I/O.
  */
-#ifndef SERVO_H
-#define SERVO_H
+#ifndef XW540_H
+#define XW540_H
 
 #include <stdbool.h>
 #include <stdint.h>
 
-#define SERVO_DEG_PER_PULSE (360.0 / 4096.0)
-#define SERVO_PV_UNIT_DPS (0.229 * 360.0 / 60.0)    /* Profile Velocity LSB in deg/s */
-#define SERVO_PA_UNIT_DPS2 (214.577 * 360.0 / 3600.0) /* Profile Acceleration LSB in deg/s^2 */
-#define SERVO_HW_OVERLOAD 0x20
+#define XW540_DEG_PER_PULSE (360.0 / 4096.0)
+#define XW540_PV_UNIT_DPS (0.229 * 360.0 / 60.0)    /* Profile Velocity LSB in deg/s */
+#define XW540_PA_UNIT_DPS2 (214.577 * 360.0 / 3600.0) /* Profile Acceleration LSB in deg/s^2 */
+#define XW540_HW_OVERLOAD 0x20
 
-enum servo_mode {
-	SERVO_MODE_POSITION = 3,
-	SERVO_MODE_CURRENT_POSITION = 5,
+enum xw540_mode {
+	XW540_MODE_POSITION = 3,
+	XW540_MODE_CURRENT_POSITION = 5,
 };
 
-struct servo_params {
+struct xw540_params {
 	double supply_v;        /* 12 */
 	double stall_nm_12v;    /* 6.9 */
 	double no_load_rpm_12v; /* 72 */
@@ -50,11 +50,11 @@ struct servo_params {
 };
 
 /* models.md's values. */
-void servo_params_default(struct servo_params *p);
+void xw540_params_default(struct xw540_params *p);
 
-struct servo {
-	struct servo_params p;
-	enum servo_mode mode;
+struct xw540 {
+	struct xw540_params p;
+	enum xw540_mode mode;
 	double goal_current_a; /* mode 5's torque limit, as k_t * this */
 	uint32_t pv, pa;       /* Profile Velocity / Acceleration registers */
 	bool time_based;       /* Drive Mode bit 2 */
@@ -75,26 +75,26 @@ struct servo {
 };
 
 /* At rest at @pos_deg, torque off, mode 3, no profile; @p NULL for the defaults. */
-void servo_init(struct servo *s, const struct servo_params *p, double pos_deg);
+void xw540_init(struct xw540 *s, const struct xw540_params *p, double pos_deg);
 
 /*
  * Torque on: the goal (and the profile) start at the present position, so
  * it does not jump. Refused (-EIO) while a hardware error is latched, as the
  * servo refuses Torque Enable then.
  */
-int servo_torque(struct servo *s, bool on);
+int xw540_torque(struct xw540 *s, bool on);
 
 /* Clear the hardware error (what a reboot does); torque stays off. */
-void servo_reboot(struct servo *s);
+void xw540_reboot(struct xw540 *s);
 
 /* Goal Position: plans the profile from the present profile state. */
-void servo_set_goal(struct servo *s, double goal_deg);
+void xw540_set_goal(struct xw540 *s, double goal_deg);
 
 /* Advance @dt_s with @load_nm acting on the output shaft. */
-void servo_step(struct servo *s, double load_nm, double dt_s);
+void xw540_step(struct xw540 *s, double load_nm, double dt_s);
 
 /* The two supply-scaled motor constants. */
-double servo_stall_nm(const struct servo_params *p);
-double servo_no_load_dps(const struct servo_params *p);
+double xw540_stall_nm(const struct xw540_params *p);
+double xw540_no_load_dps(const struct xw540_params *p);
 
-#endif /* SERVO_H */
+#endif /* XW540_H */

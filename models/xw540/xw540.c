@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
-/* XW540-T140-R dynamics; see servo.h and models.md section 4. */
-#include "servo.h"
+/* XW540-T140-R dynamics; see xw540.h and models.md section 4. */
+#include "xw540.h"
 
 #include <errno.h>
 #include <math.h>
@@ -10,9 +10,9 @@
 #define RAD_PER_DEG (3.14159265358979323846 / 180.0)
 #define DEG_PER_RAD (180.0 / 3.14159265358979323846)
 
-void servo_params_default(struct servo_params *p)
+void xw540_params_default(struct xw540_params *p)
 {
-	*p = (struct servo_params){
+	*p = (struct xw540_params){
 		.supply_v = 12.0,
 		.stall_nm_12v = 6.9,
 		.no_load_rpm_12v = 72.0,
@@ -25,28 +25,28 @@ void servo_params_default(struct servo_params *p)
 	};
 }
 
-double servo_stall_nm(const struct servo_params *p)
+double xw540_stall_nm(const struct xw540_params *p)
 {
 	return p->stall_nm_12v * p->supply_v * (1.0 / 12.0);
 }
 
-double servo_no_load_dps(const struct servo_params *p)
+double xw540_no_load_dps(const struct xw540_params *p)
 {
 	return p->no_load_rpm_12v * p->supply_v * 0.5; /* rpm -> deg/s is 6, V/12 */
 }
 
-void servo_init(struct servo *s, const struct servo_params *p, double pos_deg)
+void xw540_init(struct xw540 *s, const struct xw540_params *p, double pos_deg)
 {
-	*s = (struct servo){0};
+	*s = (struct xw540){0};
 	if (p)
 		s->p = *p;
 	else
-		servo_params_default(&s->p);
-	s->mode = SERVO_MODE_POSITION;
+		xw540_params_default(&s->p);
+	s->mode = XW540_MODE_POSITION;
 	s->pos_deg = s->goal_deg = s->prof_deg = pos_deg;
 }
 
-int servo_torque(struct servo *s, bool on)
+int xw540_torque(struct xw540 *s, bool on)
 {
 	if (on && s->hw_error)
 		return -EIO;
@@ -59,14 +59,14 @@ int servo_torque(struct servo *s, bool on)
 	return 0;
 }
 
-void servo_reboot(struct servo *s)
+void xw540_reboot(struct xw540 *s)
 {
 	s->hw_error = 0;
 	s->torque_on = false;
 	s->saturated_s = 0;
 }
 
-void servo_set_goal(struct servo *s, double goal_deg)
+void xw540_set_goal(struct xw540 *s, double goal_deg)
 {
 	double d = fabs(goal_deg - s->prof_deg);
 
@@ -79,13 +79,13 @@ void servo_set_goal(struct servo *s, double goal_deg)
 		s->prof_vmax_dps = t > 0 ? d / (t - ta) : 0;
 		s->prof_amax_dps2 = ta > 0 ? s->prof_vmax_dps / ta : 0;
 	} else {
-		s->prof_vmax_dps = s->pv * SERVO_PV_UNIT_DPS;
-		s->prof_amax_dps2 = s->pa * SERVO_PA_UNIT_DPS2;
+		s->prof_vmax_dps = s->pv * XW540_PV_UNIT_DPS;
+		s->prof_amax_dps2 = s->pa * XW540_PA_UNIT_DPS2;
 	}
 }
 
 /* One step of the trapezoid toward the goal, from the present profile velocity. */
-static void profile_step(struct servo *s, double dt)
+static void profile_step(struct xw540 *s, double dt)
 {
 	double vmax = s->prof_vmax_dps > 0 ? s->prof_vmax_dps : INFINITY, a = s->prof_amax_dps2;
 	double rem = s->goal_deg - s->prof_deg, dir = rem >= 0 ? 1 : -1;
@@ -119,11 +119,11 @@ static void profile_step(struct servo *s, double dt)
 	s->prof_deg += s->prof_dps * dt;
 }
 
-void servo_step(struct servo *s, double load_nm, double dt)
+void xw540_step(struct xw540 *s, double load_nm, double dt)
 {
-	const struct servo_params *p = &s->p;
+	const struct xw540_params *p = &s->p;
 	double omega = s->vel_dps * RAD_PER_DEG;
-	double stall = servo_stall_nm(p), wnl = servo_no_load_dps(p) * RAD_PER_DEG;
+	double stall = xw540_stall_nm(p), wnl = xw540_no_load_dps(p) * RAD_PER_DEG;
 	double tau = 0;
 
 	if (!(dt > 0))
@@ -132,7 +132,7 @@ void servo_step(struct servo *s, double load_nm, double dt)
 		load_nm = 0;
 	if (s->torque_on) {
 		profile_step(s, dt);
-		double e_pulses = (s->prof_deg - s->pos_deg) * (1.0 / SERVO_DEG_PER_PULSE);
+		double e_pulses = (s->prof_deg - s->pos_deg) * (1.0 / XW540_DEG_PER_PULSE);
 		double raw = p->p_gain / 128.0 * e_pulses;
 		bool saturated = fabs(raw) >= DUTY_LIMIT;
 
@@ -142,7 +142,7 @@ void servo_step(struct servo *s, double load_nm, double dt)
 			raw = -DUTY_LIMIT;
 		s->duty = raw * (1.0 / DUTY_LIMIT);
 		tau = stall * (s->duty - omega * (1.0 / wnl));
-		if (s->mode == SERVO_MODE_CURRENT_POSITION) {
+		if (s->mode == XW540_MODE_CURRENT_POSITION) {
 			double lim = p->kt_nm_per_a * fabs(s->goal_current_a);
 
 			if (tau > lim)
@@ -152,7 +152,7 @@ void servo_step(struct servo *s, double load_nm, double dt)
 		}
 		s->saturated_s = saturated ? s->saturated_s + dt : 0;
 		if (s->saturated_s > p->overload_s) {
-			s->hw_error |= SERVO_HW_OVERLOAD;
+			s->hw_error |= XW540_HW_OVERLOAD;
 			s->torque_on = false;
 			tau = 0;
 		}

@@ -9,37 +9,37 @@
 
 #include <cmocka.h>
 
-#include "servo.h"
+#include "xw540.h"
 
 #define DT 0.001
 
-static void run(struct servo *s, double load_nm, double seconds)
+static void run(struct xw540 *s, double load_nm, double seconds)
 {
 	for (long i = 0; i < lround(seconds / DT); i++)
-		servo_step(s, load_nm, DT);
+		xw540_step(s, load_nm, DT);
 }
 
 static void constants_scale_with_the_supply(void **state)
 {
-	struct servo_params p;
+	struct xw540_params p;
 
 	(void)state;
-	servo_params_default(&p);
-	assert_true(fabs(servo_stall_nm(&p) - 6.9) < 1e-12);
-	assert_true(fabs(servo_no_load_dps(&p) - 432) < 1e-9);
+	xw540_params_default(&p);
+	assert_true(fabs(xw540_stall_nm(&p) - 6.9) < 1e-12);
+	assert_true(fabs(xw540_no_load_dps(&p) - 432) < 1e-9);
 	p.supply_v = 11.1;
-	assert_true(fabs(servo_stall_nm(&p) - 6.9 * 11.1 / 12) < 1e-12);
-	assert_true(fabs(servo_no_load_dps(&p) - 432 * 11.1 / 12) < 1e-9);
+	assert_true(fabs(xw540_stall_nm(&p) - 6.9 * 11.1 / 12) < 1e-12);
+	assert_true(fabs(xw540_no_load_dps(&p) - 432 * 11.1 / 12) < 1e-9);
 }
 
 static void torque_on_does_not_move_the_arm(void **state)
 {
-	struct servo s;
+	struct xw540 s;
 
 	(void)state;
-	servo_init(&s, NULL, 10);
+	xw540_init(&s, NULL, 10);
 	s.goal_deg = 200; /* a stale goal from before must not be taken */
-	assert_int_equal(servo_torque(&s, true), 0);
+	assert_int_equal(xw540_torque(&s, true), 0);
 	run(&s, 0, 1.0);
 	assert_true(fabs(s.pos_deg - 10) < 1e-9);
 	assert_true(fabs(s.current_a - 0.1) < 1e-9); /* I0 only */
@@ -47,15 +47,15 @@ static void torque_on_does_not_move_the_arm(void **state)
 
 static void an_unprofiled_step_runs_at_no_load_speed_and_settles(void **state)
 {
-	struct servo s;
+	struct xw540 s;
 	double vmax = 0;
 
 	(void)state;
-	servo_init(&s, NULL, 0);
-	servo_torque(&s, true);
-	servo_set_goal(&s, 300);
+	xw540_init(&s, NULL, 0);
+	xw540_torque(&s, true);
+	xw540_set_goal(&s, 300);
 	for (int i = 0; i < 2000; i++) {
-		servo_step(&s, 0, DT);
+		xw540_step(&s, 0, DT);
 		vmax = fmax(vmax, s.vel_dps);
 	}
 	print_message("no-load top speed %.1f deg/s (omega_nl 432)\n", vmax);
@@ -67,18 +67,18 @@ static void an_unprofiled_step_runs_at_no_load_speed_and_settles(void **state)
 
 static void velocity_based_profile_timing(void **state)
 {
-	struct servo s;
+	struct xw540 s;
 	double vmax, t_reach = -1, v_at_t1 = 0;
 
 	(void)state;
-	servo_init(&s, NULL, 0);
-	servo_torque(&s, true);
+	xw540_init(&s, NULL, 0);
+	xw540_torque(&s, true);
 	s.pv = 100; /* 22.9 rpm = 137.4 deg/s */
 	s.pa = 20;  /* 429.2 deg/s^2: t1 = 64 * 100 / 20 = 320 ms */
-	vmax = 100 * SERVO_PV_UNIT_DPS;
-	servo_set_goal(&s, 90);
+	vmax = 100 * XW540_PV_UNIT_DPS;
+	xw540_set_goal(&s, 90);
 	for (int i = 1; i <= 2000 && t_reach < 0; i++) {
-		servo_step(&s, 0, DT);
+		xw540_step(&s, 0, DT);
 		if (i == 320)
 			v_at_t1 = s.prof_dps;
 		if (s.prof_deg == 90 && s.prof_dps == 0)
@@ -92,18 +92,18 @@ static void velocity_based_profile_timing(void **state)
 
 static void time_based_profile_timing(void **state)
 {
-	struct servo s;
+	struct xw540 s;
 	double t_reach = -1, v_mid = 0;
 
 	(void)state;
-	servo_init(&s, NULL, -55);
-	servo_torque(&s, true);
+	xw540_init(&s, NULL, -55);
+	xw540_torque(&s, true);
 	s.time_based = true;
 	s.pv = 500; /* ms: move time */
 	s.pa = 144; /* ms: ramp */
-	servo_set_goal(&s, 55);
+	xw540_set_goal(&s, 55);
 	for (int i = 1; i <= 1000 && t_reach < 0; i++) {
-		servo_step(&s, 0, DT);
+		xw540_step(&s, 0, DT);
 		if (i == 250)
 			v_mid = s.prof_dps;
 		if (s.prof_deg == 55 && s.prof_dps == 0)
@@ -113,15 +113,15 @@ static void time_based_profile_timing(void **state)
 	assert_true(fabs(v_mid - 110 / 0.356) < 0.5);
 	assert_true(fabs(t_reach - 0.5) < 0.003);
 	/* a PA over half the move time is capped at PV/2: a triangle in 500 ms */
-	servo_init(&s, NULL, 0);
-	servo_torque(&s, true);
+	xw540_init(&s, NULL, 0);
+	xw540_torque(&s, true);
 	s.time_based = true;
 	s.pv = 500;
 	s.pa = 400;
-	servo_set_goal(&s, 50);
+	xw540_set_goal(&s, 50);
 	t_reach = -1;
 	for (int i = 1; i <= 1000 && t_reach < 0; i++) {
-		servo_step(&s, 0, DT);
+		xw540_step(&s, 0, DT);
 		if (s.prof_deg == 50 && s.prof_dps == 0)
 			t_reach = i * DT;
 	}
@@ -130,45 +130,45 @@ static void time_based_profile_timing(void **state)
 
 static void a_new_goal_replans_from_the_present_velocity(void **state)
 {
-	struct servo s;
+	struct xw540 s;
 	double prev, max_dv = 0;
 
 	(void)state;
-	servo_init(&s, NULL, 0);
-	servo_torque(&s, true);
+	xw540_init(&s, NULL, 0);
+	xw540_torque(&s, true);
 	s.pv = 200;
 	s.pa = 50;
-	servo_set_goal(&s, 120);
+	xw540_set_goal(&s, 120);
 	run(&s, 0, 0.4);
 	assert_true(s.prof_dps > 100);
 	prev = s.prof_dps;
-	servo_set_goal(&s, -30); /* reverse mid-move */
+	xw540_set_goal(&s, -30); /* reverse mid-move */
 	for (int i = 0; i < 3000; i++) {
-		servo_step(&s, 0, DT);
+		xw540_step(&s, 0, DT);
 		max_dv = fmax(max_dv, fabs(s.prof_dps - prev));
 		prev = s.prof_dps;
 	}
 	/* a * dt per step, except the landing step, which takes up the last
 	 * fraction of a step (at most half as much again at 1 ms) */
 	print_message("max dv %.4f\n", max_dv);
-	assert_true(max_dv <= 1.5 * 50 * SERVO_PA_UNIT_DPS2 * DT);
+	assert_true(max_dv <= 1.5 * 50 * XW540_PA_UNIT_DPS2 * DT);
 	assert_true(s.prof_deg == -30);
 	assert_true(fabs(s.pos_deg + 30) < 0.05);
 }
 
 static void current_based_mode_limits_the_torque(void **state)
 {
-	struct servo s;
+	struct xw540 s;
 	double max_tau = 0, max_i = 0;
 
 	(void)state;
-	servo_init(&s, NULL, 0);
-	s.mode = SERVO_MODE_CURRENT_POSITION;
+	xw540_init(&s, NULL, 0);
+	s.mode = XW540_MODE_CURRENT_POSITION;
 	s.goal_current_a = 1.0;
-	servo_torque(&s, true);
-	servo_set_goal(&s, 45);
+	xw540_torque(&s, true);
+	xw540_set_goal(&s, 45);
 	for (int i = 0; i < 1500; i++) { /* against 2 N m: more than 1 A can hold */
-		servo_step(&s, -2.0, DT);
+		xw540_step(&s, -2.0, DT);
 		max_tau = fmax(max_tau, fabs(s.torque_nm));
 		max_i = fmax(max_i, s.current_a);
 	}
@@ -176,11 +176,11 @@ static void current_based_mode_limits_the_torque(void **state)
 	assert_true(max_i <= 1.0 + 0.1 + 1e-12);
 	assert_true(s.pos_deg < 0); /* pushed back */
 	/* mode 3 holds the same load (steady error 2 / (6.9 * 6.25 / 885 / 0.088) deg) */
-	servo_init(&s, NULL, 0);
-	servo_torque(&s, true);
-	servo_set_goal(&s, 45);
+	xw540_init(&s, NULL, 0);
+	xw540_torque(&s, true);
+	xw540_set_goal(&s, 45);
 	run(&s, -2.0, 1.5);
-	double k_nm_per_deg = 6.9 * 800.0 / 128 / 885 / SERVO_DEG_PER_PULSE;
+	double k_nm_per_deg = 6.9 * 800.0 / 128 / 885 / XW540_DEG_PER_PULSE;
 
 	assert_true(fabs(s.pos_deg - (45 - 2.0 / k_nm_per_deg)) < 0.05);
 	assert_true(fabs(s.current_a - (2.0 / 1.408 + 0.1)) < 0.01);
@@ -188,26 +188,26 @@ static void current_based_mode_limits_the_torque(void **state)
 
 static void a_saturated_duty_for_two_seconds_is_an_overload(void **state)
 {
-	struct servo s;
+	struct xw540 s;
 
 	(void)state;
-	servo_init(&s, NULL, 0);
-	servo_torque(&s, true);
-	servo_set_goal(&s, 60);
+	xw540_init(&s, NULL, 0);
+	xw540_torque(&s, true);
+	xw540_set_goal(&s, 60);
 	run(&s, -8.0, 1.99); /* beyond stall: the duty saturates at once */
 	assert_true(s.torque_on);
 	assert_int_equal(s.hw_error, 0);
 	assert_true(fabs(s.duty) == 1.0);
 	run(&s, -8.0, 0.02);
 	assert_false(s.torque_on);
-	assert_int_equal(s.hw_error, SERVO_HW_OVERLOAD);
+	assert_int_equal(s.hw_error, XW540_HW_OVERLOAD);
 	assert_true(s.torque_nm == 0);
-	assert_int_equal(servo_torque(&s, true), -EIO);
-	servo_reboot(&s);
-	assert_int_equal(servo_torque(&s, true), 0);
+	assert_int_equal(xw540_torque(&s, true), -EIO);
+	xw540_reboot(&s);
+	assert_int_equal(xw540_torque(&s, true), 0);
 	/* an unsaturated hold never trips */
-	servo_init(&s, NULL, 0);
-	servo_torque(&s, true);
+	xw540_init(&s, NULL, 0);
+	xw540_torque(&s, true);
 	run(&s, -3.0, 5.0);
 	assert_true(s.torque_on && s.hw_error == 0);
 }
