@@ -32,6 +32,12 @@ if(AALR_SANITIZE)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# compile_commands.json: the clang pass of the tests (tools/clang-check.cmake) reads it.
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(CMAKE_C_COMPILER_ID MATCHES "Clang")
+  # C11 7.1.3: no identifier of ours may start with an underscore (make fuzz builds with clang).
+  add_compile_options(-Wreserved-identifier -Wreserved-macro-identifier)
+endif()
 
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)

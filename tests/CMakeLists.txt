@@ -3,12 +3,18 @@
 # (make test-tsan); every test runs in the ASan/UBSan build (make test-asan).
 set(AALR_TEST_BIN ${CMAKE_BINARY_DIR}/tests/bin)
 
+# NOMALLOC: the executable's allocator calls go through tests/support/aalr_nomalloc.h's
+# wrappers (ld --wrap), which count them for the no-allocation proofs of [rt] functions.
 function(aalr_add_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "NOMALLOC" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE PkgConfig::CMOCKA Threads::Threads ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${AALR_TEST_BIN})
+  if(T_NOMALLOC)
+    target_link_options(${name} PRIVATE
+      -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free)
+  endif()
   add_test(NAME ${name} COMMAND ${name})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
@@ -23,6 +29,19 @@ add_subdirectory(models)
 add_subdirectory(rt)
 add_subdirectory(bench)
 add_subdirectory(vm)
+
+# The clang pass: every file of this build with clang's reserved-identifier checks (gcc has
+# none), so a leading underscore cannot come back.
+find_program(AALR_CLANG NAMES clang clang-14)
+if(AALR_CLANG)
+  add_test(NAME clang_reserved_identifiers
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DCLANG=${AALR_CLANG}
+                   -P ${PROJECT_SOURCE_DIR}/tools/clang-check.cmake)
+  set_tests_properties(clang_reserved_identifiers PROPERTIES LABELS "lint" TIMEOUT 600)
+else()
+  message(WARNING "clang not found: the reserved-identifier pass is not a test here "
+                  "(tools/debian-packages.txt lists clang; make deps installs it)")
+endif()
 
 # `make demo` stays working: the script's three steps, end to end.
 add_test(NAME make_demo COMMAND sh ${CMAKE_SOURCE_DIR}/tools/demo.sh ${CMAKE_BINARY_DIR})

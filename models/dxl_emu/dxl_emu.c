@@ -63,15 +63,15 @@ static void ram_defaults(struct emu_servo *s)
 	memcpy(eeprom, s->mem, sizeof(eeprom));
 	factory_defaults(s, false, false);
 	memcpy(s->mem, eeprom, sizeof(eeprom));
-	_emu_motion_reset(s);
+	dxl_emu__motion_reset(s);
 }
 
-int32_t _emu_get(const struct emu_servo *s, uint16_t addr)
+int32_t dxl_emu__get(const struct emu_servo *s, uint16_t addr)
 {
 	return dxl_item_decode(dxl_table_at(addr), s->mem + addr);
 }
 
-void _emu_set(struct emu_servo *s, uint16_t addr, int32_t v)
+void dxl_emu__set(struct emu_servo *s, uint16_t addr, int32_t v)
 {
 	dxl_item_encode(dxl_table_at(addr), v, s->mem + addr);
 }
@@ -95,7 +95,7 @@ int dxl_emu_new(struct dxl_emu **out, const uint8_t *ids, size_t n)
 	for (size_t i = 0; i < n; i++) {
 		factory_defaults(&e->servo[i], false, false);
 		e->servo[i].mem[7] = ids[i];
-		_emu_motion_reset(&e->servo[i]);
+		dxl_emu__motion_reset(&e->servo[i]);
 	}
 	e->n = n;
 	dxl_parser_reset(&e->parser);
@@ -204,11 +204,11 @@ static uint8_t check_read(uint16_t addr, uint16_t len)
 /* Limits that depend on other items (Data Limit Error). */
 static bool within_limits(const struct emu_servo *s, const struct dxl_item *it, int32_t v)
 {
-	int32_t vel_lim = _emu_get(s, 44), cur_lim = _emu_get(s, 38), pwm_lim = _emu_get(s, 36);
+	int32_t vel_lim = dxl_emu__get(s, 44), cur_lim = dxl_emu__get(s, 38), pwm_lim = dxl_emu__get(s, 36);
 
 	switch (it->addr) {
 	case 116: /* Goal Position: within the position limits in position mode */
-		return s->mem[11] != 3 || (v >= _emu_get(s, 52) && v <= _emu_get(s, 48));
+		return s->mem[11] != 3 || (v >= dxl_emu__get(s, 52) && v <= dxl_emu__get(s, 48));
 	case 104:
 		return v >= -vel_lim && v <= vel_lim;
 	case 102:
@@ -263,13 +263,13 @@ static void apply_write(struct emu_servo *s, uint16_t addr, const uint8_t *data,
 	memcpy(s->mem + addr, data, len);
 	if (mode) {
 		/* A new operating mode clears the profile and goal PWM/current. */
-		_emu_set(s, 108, 0);
-		_emu_set(s, 112, 0);
-		_emu_set(s, 100, _emu_get(s, 36));
-		_emu_set(s, 102, _emu_get(s, 38));
+		dxl_emu__set(s, 108, 0);
+		dxl_emu__set(s, 112, 0);
+		dxl_emu__set(s, 100, dxl_emu__get(s, 36));
+		dxl_emu__set(s, 102, dxl_emu__get(s, 38));
 	}
 	if (addr + len > 10 && addr <= 119) /* Drive Mode .. Goal Position */
-		_emu_motion_apply(s, goal);
+		dxl_emu__motion_apply(s, goal);
 }
 
 /* ---- instructions ---- */
@@ -370,10 +370,10 @@ static void do_other(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint8_t
 	case DXL_INST_CLEAR:
 		if (n != 5 || memcmp(p, clear_key, 5) != 0)
 			err = DXL_ERR_DATA_RANGE;
-		else if (_emu_motion_moving(s))
+		else if (dxl_emu__motion_moving(s))
 			err = DXL_ERR_RESULT_FAIL;
 		else
-			_emu_motion_clear_turns(s);
+			dxl_emu__motion_clear_turns(s);
 		break;
 	case DXL_INST_FACTORY_RESET:
 		if (n != 1 || (p[0] != 0xFF && p[0] != 0x01 && p[0] != 0x02))
@@ -388,7 +388,7 @@ static void do_other(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint8_t
 		reply(e, s, err, NULL, 0);
 	if (inst == DXL_INST_FACTORY_RESET && !err) {
 		factory_defaults(s, p[0] != 0xFF, p[0] == 0x02);
-		_emu_motion_reset(s);
+		dxl_emu__motion_reset(s);
 	}
 }
 
@@ -619,7 +619,7 @@ void dxl_emu_set_line_baud(struct dxl_emu *e, uint32_t baud)
 void dxl_emu_step(struct dxl_emu *e, double dt_s)
 {
 	for (size_t i = 0; i < e->n; i++)
-		_emu_motion_step(&e->servo[i], dt_s);
+		dxl_emu__motion_step(&e->servo[i], dt_s);
 }
 
 int dxl_emu_motion(const struct dxl_emu *e, uint8_t id, double *pos_rad, double *vel_rad_s)

@@ -21,14 +21,14 @@ struct emu_servo {
 	double temp_c;        /* winding temperature, first order */
 };
 
-int32_t _emu_get(const struct emu_servo *s, uint16_t addr);
-void _emu_set(struct emu_servo *s, uint16_t addr, int32_t v);
+int32_t dxl_emu__get(const struct emu_servo *s, uint16_t addr);
+void dxl_emu__set(struct emu_servo *s, uint16_t addr, int32_t v);
 
 /* dxl_emu_motion.c */
-void _emu_motion_reset(struct emu_servo *s);
-void _emu_motion_apply(struct emu_servo *s, bool goal);
-void _emu_motion_step(struct emu_servo *s, double dt_s);
-bool _emu_motion_moving(const struct emu_servo *s);
-void _emu_motion_clear_turns(struct emu_servo *s);
+void dxl_emu__motion_reset(struct emu_servo *s);
+void dxl_emu__motion_apply(struct emu_servo *s, bool goal);
+void dxl_emu__motion_step(struct emu_servo *s, double dt_s);
+bool dxl_emu__motion_moving(const struct emu_servo *s);
+void dxl_emu__motion_clear_turns(struct emu_servo *s);
 
 #endif /* DXL_EMU_INTERNAL_H */

@@ -35,31 +35,31 @@ static bool position_mode(const struct emu_servo *s)
 	return s->mem[11] == 3 || s->mem[11] == 4 || s->mem[11] == 5;
 }
 
-void _emu_motion_reset(struct emu_servo *s)
+void dxl_emu__motion_reset(struct emu_servo *s)
 {
 	struct xw540_params p;
-	double volts = _emu_get(s, 144) * VOLT_LSB;
+	double volts = dxl_emu__get(s, 144) * VOLT_LSB;
 
 	if (s->temp_c == 0)
 		s->temp_c = AMBIENT_C;
 	xw540_params_default(&p);
 	if (volts >= 6 && volts <= 16.8)
 		p.supply_v = volts;
-	p.p_gain = _emu_get(s, 84);
-	xw540_init(&s->dyn, &p, _emu_get(s, 132) / PULSE_PER_DEG);
+	p.p_gain = dxl_emu__get(s, 84);
+	xw540_init(&s->dyn, &p, dxl_emu__get(s, 132) / PULSE_PER_DEG);
 }
 
 /* Registers -> the dynamics: mode, gain, current limit, profile, torque;
  * the goal when @goal (a Goal Position write) or when torque comes on. */
-void _emu_motion_apply(struct emu_servo *s, bool goal)
+void dxl_emu__motion_apply(struct emu_servo *s, bool goal)
 {
 	struct xw540 *d = &s->dyn;
-	uint32_t pv = (uint32_t)_emu_get(s, 112), pa = (uint32_t)_emu_get(s, 108);
-	uint32_t vlim = (uint32_t)_emu_get(s, 44);
+	uint32_t pv = (uint32_t)dxl_emu__get(s, 112), pa = (uint32_t)dxl_emu__get(s, 108);
+	uint32_t vlim = (uint32_t)dxl_emu__get(s, 44);
 
 	d->mode = s->mem[11] == 5 ? XW540_MODE_CURRENT_POSITION : XW540_MODE_POSITION;
-	d->goal_current_a = abs((int16_t)_emu_get(s, 102)) * CURRENT_LSB_A;
-	d->p.p_gain = _emu_get(s, 84);
+	d->goal_current_a = abs((int16_t)dxl_emu__get(s, 102)) * CURRENT_LSB_A;
+	d->p.p_gain = dxl_emu__get(s, 84);
 	d->time_based = (s->mem[10] & 0x04) != 0;
 	if (!d->time_based && vlim > 0 && (pv == 0 || pv > vlim))
 		pv = vlim; /* Velocity Limit caps Profile Velocity */
@@ -73,7 +73,7 @@ void _emu_motion_apply(struct emu_servo *s, bool goal)
 		goal = on;
 	}
 	if (on && goal)
-		xw540_set_goal(d, (int32_t)_emu_get(s, 116) / PULSE_PER_DEG);
+		xw540_set_goal(d, (int32_t)dxl_emu__get(s, 116) / PULSE_PER_DEG);
 }
 
 static bool profiling(const struct emu_servo *s)
@@ -83,7 +83,7 @@ static bool profiling(const struct emu_servo *s)
 
 static void velocity_step(struct emu_servo *s, double dt)
 {
-	double goal = _emu_get(s, 104) * VEL_UNIT / PULSE_PER_DEG, a = _emu_get(s, 108) * ACC_UNIT / PULSE_PER_DEG;
+	double goal = dxl_emu__get(s, 104) * VEL_UNIT / PULSE_PER_DEG, a = dxl_emu__get(s, 108) * ACC_UNIT / PULSE_PER_DEG;
 	double dv = goal - s->dyn.vel_dps;
 
 	if (a > 0 && fabs(dv) > a * dt)
@@ -115,28 +115,28 @@ static void publish(struct emu_servo *s, double dt)
 	int32_t vel = (int32_t)lround(s->dyn.vel_dps * PULSE_PER_DEG / VEL_UNIT);
 	double amps = s->dyn.torque_nm != 0 ? copysign(s->dyn.current_a, s->dyn.torque_nm) : 0;
 	int32_t cur = (int32_t)lround(amps / CURRENT_LSB_A);
-	int32_t lim = _emu_get(s, 38);
+	int32_t lim = dxl_emu__get(s, 38);
 	bool prof = profiling(s);
-	bool moving = prof || abs(vel) > _emu_get(s, 24);
+	bool moving = prof || abs(vel) > dxl_emu__get(s, 24);
 
 	if (!s->mem[64])
 		cur = 0;
 	cur = cur > lim ? lim : cur < -lim ? -lim : cur;
-	_emu_set(s, 132, (int32_t)lround(pos_pulse));
-	_emu_set(s, 128, vel);
-	_emu_set(s, 126, cur);
-	_emu_set(s, 140, (int32_t)lround(s->dyn.prof_deg * PULSE_PER_DEG));
-	_emu_set(s, 136, (int32_t)lround(s->dyn.prof_dps * PULSE_PER_DEG / VEL_UNIT));
-	_emu_set(s, 124, (int32_t)lround(s->dyn.duty * 885));
-	_emu_set(s, 122, moving);
+	dxl_emu__set(s, 132, (int32_t)lround(pos_pulse));
+	dxl_emu__set(s, 128, vel);
+	dxl_emu__set(s, 126, cur);
+	dxl_emu__set(s, 140, (int32_t)lround(s->dyn.prof_deg * PULSE_PER_DEG));
+	dxl_emu__set(s, 136, (int32_t)lround(s->dyn.prof_dps * PULSE_PER_DEG / VEL_UNIT));
+	dxl_emu__set(s, 124, (int32_t)lround(s->dyn.duty * 885));
+	dxl_emu__set(s, 122, moving);
 	/* Moving Status: 0x01 in position, 0x02 profile under way. */
-	_emu_set(s, 123, (prof ? 0x02 : 0) |
-			 (fabs(_emu_get(s, 116) - pos_pulse) <= _emu_get(s, 24) + 1 ? 0x01 : 0));
-	_emu_set(s, 120, (int32_t)fmod(s->tick_ms, 32768.0));
+	dxl_emu__set(s, 123, (prof ? 0x02 : 0) |
+			 (fabs(dxl_emu__get(s, 116) - pos_pulse) <= dxl_emu__get(s, 24) + 1 ? 0x01 : 0));
+	dxl_emu__set(s, 120, (int32_t)fmod(s->tick_ms, 32768.0));
 	heat(s, dt, cur);
 }
 
-void _emu_motion_step(struct emu_servo *s, double dt_s)
+void dxl_emu__motion_step(struct emu_servo *s, double dt_s)
 {
 	s->tick_ms += dt_s * 1000.0;
 	if (dt_s > 0) {
@@ -155,12 +155,12 @@ void _emu_motion_step(struct emu_servo *s, double dt_s)
 	publish(s, dt_s);
 }
 
-bool _emu_motion_moving(const struct emu_servo *s)
+bool dxl_emu__motion_moving(const struct emu_servo *s)
 {
 	return profiling(s) || fabs(s->dyn.vel_dps * PULSE_PER_DEG) > 0.5;
 }
 
-void _emu_motion_clear_turns(struct emu_servo *s)
+void dxl_emu__motion_clear_turns(struct emu_servo *s)
 {
 	double turns = floor(s->dyn.pos_deg / 360.0) * 360.0;
 

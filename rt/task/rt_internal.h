@@ -17,13 +17,13 @@
 /* ---- time arithmetic (rt_time.c), pure ---- */
 
 /* @ns as a normalised timespec (0 <= tv_nsec < 1e9, also for negative ns). */
-struct timespec _rt_ts_from_ns(int64_t ns);
-int64_t _rt_ns_from_ts(const struct timespec *ts);
+struct timespec aalr_rt__ts_from_ns(int64_t ns);
+int64_t aalr_rt__ns_from_ts(const struct timespec *ts);
 
 /*
  * The release schedule: release k = start + k * period, kept as an integer
  * count so that it never drifts. After a step that ended at @end_ns,
- * _rt_sched_advance() moves to the first release after @end_ns and returns
+ * aalr_rt__sched_advance() moves to the first release after @end_ns and returns
  * how many releases were skipped (0 when the step ended in time).
  */
 struct rt_sched {
@@ -32,9 +32,9 @@ struct rt_sched {
 	uint64_t k;          /* index of the next release */
 };
 
-void _rt_sched_init(struct rt_sched *s, int64_t start_ns, int64_t period_ns);
-int64_t _rt_sched_next_ns(const struct rt_sched *s);
-uint64_t _rt_sched_advance(struct rt_sched *s, int64_t end_ns);
+void aalr_rt__sched_init(struct rt_sched *s, int64_t start_ns, int64_t period_ns);
+int64_t aalr_rt__sched_next_ns(const struct rt_sched *s);
+uint64_t aalr_rt__sched_advance(struct rt_sched *s, int64_t end_ns);
 
 /* ---- histograms (rt_stats.c): one writer, lock-free readers ---- */
 
@@ -43,8 +43,8 @@ struct rt_range {
 	_Atomic int64_t min_ns, max_ns, sum_ns;
 };
 
-void _rt_range_init(struct rt_range *r);                /* [init] */
-void _rt_range_record(struct rt_range *r, int64_t ns); /* [rt] */
+void aalr_rt__range_init(struct rt_range *r);                /* [init] */
+void aalr_rt__range_record(struct rt_range *r, int64_t ns); /* [rt] */
 
 struct rt_hist {
 	uint32_t bins;
@@ -53,13 +53,13 @@ struct rt_hist {
 	struct rt_range range;
 };
 
-int _rt_hist_init(struct rt_hist *h, uint32_t bins);   /* [init] allocates */
-void _rt_hist_free(struct rt_hist *h);                 /* [init] */
-void _rt_hist_record(struct rt_hist *h, int64_t ns);   /* [rt] */
-int _rt_hist_snapshot(const struct rt_hist *h, struct aalr_rt_hist_snap *snap); /* [any] */
+int aalr_rt__hist_init(struct rt_hist *h, uint32_t bins);   /* [init] allocates */
+void aalr_rt__hist_free(struct rt_hist *h);                 /* [init] */
+void aalr_rt__hist_record(struct rt_hist *h, int64_t ns);   /* [rt] */
+int aalr_rt__hist_snapshot(const struct rt_hist *h, struct aalr_rt_hist_snap *snap); /* [any] */
 
 /* Single-writer counter update: plain load + store, no locked RMW. */
-static inline void _rt_add(_Atomic uint64_t *c, uint64_t n)
+static inline void aalr_rt__add(_Atomic uint64_t *c, uint64_t n)
 {
 	atomic_store_explicit(c, atomic_load_explicit(c, memory_order_relaxed) + n,
 			      memory_order_relaxed);
@@ -68,17 +68,17 @@ static inline void _rt_add(_Atomic uint64_t *c, uint64_t n)
 /* ---- the OS calls of the RT thread (rt_os_posix.c; a Cobalt/EVL port is
  * another file with these functions) ---- */
 
-int64_t _rt_os_now_ns(void);                      /* [rt] CLOCK_MONOTONIC */
-void _rt_os_sleep_until_ns(int64_t t_ns);         /* [rt] absolute, EINTR-safe */
-int _rt_os_lock_memory(void);                     /* [init] mlockall; -errno */
-void _rt_os_malloc_no_trim(void);                 /* [init] */
-int _rt_os_dma_latency_hold(void);                /* [init] fd or -errno */
-void _rt_os_timer_slack_min(void);                /* [init] 1 ns for SCHED_OTHER */
-int _rt_os_policy(enum aalr_rt_policy p);         /* to SCHED_* */
-enum aalr_rt_policy _rt_os_policy_from(int sched_policy);
+int64_t aalr_rt__os_now_ns(void);                      /* [rt] CLOCK_MONOTONIC */
+void aalr_rt__os_sleep_until_ns(int64_t t_ns);         /* [rt] absolute, EINTR-safe */
+int aalr_rt__os_lock_memory(void);                     /* [init] mlockall; -errno */
+void aalr_rt__os_malloc_no_trim(void);                 /* [init] */
+int aalr_rt__os_dma_latency_hold(void);                /* [init] fd or -errno */
+void aalr_rt__os_timer_slack_min(void);                /* [init] 1 ns for SCHED_OTHER */
+int aalr_rt__os_policy(enum aalr_rt_policy p);         /* to SCHED_* */
+enum aalr_rt_policy aalr_rt__os_policy_from(int sched_policy);
 
 /* ---- the system context (rt_sysinfo.c), read at start, not [rt] ---- */
 
-void _rt_sysinfo_fill(struct aalr_rt_report *rep, uint64_t cpu_mask);
+void aalr_rt__sysinfo_fill(struct aalr_rt_report *rep, uint64_t cpu_mask);
 
 #endif /* AALR_RT_INTERNAL_H */

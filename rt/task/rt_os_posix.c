@@ -16,29 +16,29 @@
 
 #include "rt_internal.h"
 
-int64_t _rt_os_now_ns(void)
+int64_t aalr_rt__os_now_ns(void)
 {
 	struct timespec ts;
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return _rt_ns_from_ts(&ts);
+	return aalr_rt__ns_from_ts(&ts);
 }
 
-void _rt_os_sleep_until_ns(int64_t t_ns)
+void aalr_rt__os_sleep_until_ns(int64_t t_ns)
 {
-	struct timespec ts = _rt_ts_from_ns(t_ns);
+	struct timespec ts = aalr_rt__ts_from_ns(t_ns);
 
 	/* Absolute: a signal only interrupts, it never shifts the release. */
 	while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
 		;
 }
 
-int _rt_os_lock_memory(void)
+int aalr_rt__os_lock_memory(void)
 {
 	return mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 0 : -errno;
 }
 
-void _rt_os_malloc_no_trim(void)
+void aalr_rt__os_malloc_no_trim(void)
 {
 	/* Freed memory stays in the heap (no trim) and no allocation gets its
 	 * own mmap, so a locked, prefaulted heap stays locked and faulted. */
@@ -46,7 +46,7 @@ void _rt_os_malloc_no_trim(void)
 	mallopt(M_MMAP_MAX, 0);
 }
 
-int _rt_os_dma_latency_hold(void)
+int aalr_rt__os_dma_latency_hold(void)
 {
 	int32_t zero = 0;
 	int fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
@@ -63,18 +63,18 @@ int _rt_os_dma_latency_hold(void)
 	return fd;
 }
 
-void _rt_os_timer_slack_min(void)
+void aalr_rt__os_timer_slack_min(void)
 {
 	/* SCHED_OTHER threads get 50 us of nanosleep slack by default. */
 	prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
 }
 
-int _rt_os_policy(enum aalr_rt_policy p)
+int aalr_rt__os_policy(enum aalr_rt_policy p)
 {
 	return p == AALR_RT_RR ? SCHED_RR : p == AALR_RT_OTHER ? SCHED_OTHER : SCHED_FIFO;
 }
 
-enum aalr_rt_policy _rt_os_policy_from(int sched_policy)
+enum aalr_rt_policy aalr_rt__os_policy_from(int sched_policy)
 {
 	return sched_policy == SCHED_FIFO ? AALR_RT_FIFO
 	       : sched_policy == SCHED_RR ? AALR_RT_RR

@@ -5,14 +5,14 @@
 
 #include "rt_internal.h"
 
-void _rt_range_init(struct rt_range *r)
+void aalr_rt__range_init(struct rt_range *r)
 {
 	atomic_store_explicit(&r->min_ns, INT64_MAX, memory_order_relaxed);
 	atomic_store_explicit(&r->max_ns, INT64_MIN, memory_order_relaxed);
 	atomic_store_explicit(&r->sum_ns, 0, memory_order_relaxed);
 }
 
-void _rt_range_record(struct rt_range *r, int64_t ns)
+void aalr_rt__range_record(struct rt_range *r, int64_t ns)
 {
 	/* One writer: plain loads and stores of atomic words, no locked RMW. */
 	if (ns < atomic_load_explicit(&r->min_ns, memory_order_relaxed))
@@ -24,7 +24,7 @@ void _rt_range_record(struct rt_range *r, int64_t ns)
 			      memory_order_relaxed);
 }
 
-int _rt_hist_init(struct rt_hist *h, uint32_t bins)
+int aalr_rt__hist_init(struct rt_hist *h, uint32_t bins)
 {
 	memset(h, 0, sizeof(*h));
 	if (bins == 0 || bins > 10000000)
@@ -33,30 +33,30 @@ int _rt_hist_init(struct rt_hist *h, uint32_t bins)
 	if (!h->counts)
 		return -ENOMEM;
 	h->bins = bins;
-	_rt_range_init(&h->range);
+	aalr_rt__range_init(&h->range);
 	return 0;
 }
 
-void _rt_hist_free(struct rt_hist *h)
+void aalr_rt__hist_free(struct rt_hist *h)
 {
 	free(h->counts);
 	h->counts = NULL;
 }
 
-void _rt_hist_record(struct rt_hist *h, int64_t ns)
+void aalr_rt__hist_record(struct rt_hist *h, int64_t ns)
 {
 	/* Truncated whole microseconds, as cyclictest bins them; an early
 	 * wake (negative) lands in bin 0 but keeps its exact value in min. */
 	int64_t us = ns > 0 ? ns / 1000 : 0;
 
 	if (us < h->bins)
-		_rt_add(&h->counts[us], 1);
+		aalr_rt__add(&h->counts[us], 1);
 	else
-		_rt_add(&h->overflow, 1);
-	_rt_range_record(&h->range, ns);
+		aalr_rt__add(&h->overflow, 1);
+	aalr_rt__range_record(&h->range, ns);
 }
 
-int _rt_hist_snapshot(const struct rt_hist *h, struct aalr_rt_hist_snap *snap)
+int aalr_rt__hist_snapshot(const struct rt_hist *h, struct aalr_rt_hist_snap *snap)
 {
 	uint64_t in_bins = 0, beyond = 0;
 

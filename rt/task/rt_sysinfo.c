@@ -56,7 +56,7 @@ static void preemption_model(char *out, size_t len, const struct utsname *u)
 		snprintf(out, len, "none or voluntary (uname)");
 }
 
-void _rt_sysinfo_fill(struct aalr_rt_report *rep, uint64_t cpu_mask)
+void aalr_rt__sysinfo_fill(struct aalr_rt_report *rep, uint64_t cpu_mask)
 {
 	struct utsname u;
 	char path[96];

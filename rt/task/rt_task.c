@@ -106,7 +106,7 @@ static int process_setup(struct aalr_rt_task *t, char *err, size_t len)
 	const struct aalr_rt_config *c = &t->cfg;
 
 	if (c->lock_memory) {
-		int ret = _rt_os_lock_memory();
+		int ret = aalr_rt__os_lock_memory();
 
 		if (ret < 0) {
 			if (!c->allow_degraded)
@@ -119,11 +119,11 @@ static int process_setup(struct aalr_rt_task *t, char *err, size_t len)
 		} else {
 			t->rep->memory_locked = true;
 		}
-		_rt_os_malloc_no_trim();
+		aalr_rt__os_malloc_no_trim();
 		prefault_heap(c->prefault_heap_bytes);
 	}
 	if (c->dma_latency_hold) {
-		t->dma_fd = _rt_os_dma_latency_hold();
+		t->dma_fd = aalr_rt__os_dma_latency_hold();
 		if (t->dma_fd < 0) {
 			int ret = t->dma_fd;
 
@@ -173,8 +173,8 @@ static void account_overrun(struct aalr_rt_task *t, uint64_t skipped)
 	uint32_t streak = 0;
 
 	if (skipped) {
-		_rt_add(&t->overruns, 1);
-		_rt_add(&t->skipped, skipped);
+		aalr_rt__add(&t->overruns, 1);
+		aalr_rt__add(&t->skipped, skipped);
 		streak = atomic_load_explicit(&t->streak, memory_order_relaxed) + 1;
 		if (streak >= t->cfg.overrun_fault_limit)
 			atomic_store_explicit(&t->fault, AALR_RT_FAULT_OVERRUNS,
@@ -190,13 +190,13 @@ static void run_loop(struct aalr_rt_task *t)
 	struct rt_sched s;
 	int64_t prev_wake = 0;
 
-	_rt_sched_init(&s, _rt_os_now_ns(), t->cfg.period_ns);
+	aalr_rt__sched_init(&s, aalr_rt__os_now_ns(), t->cfg.period_ns);
 	while (!atomic_load_explicit(&t->stop, memory_order_acquire)) {
-		int64_t release = _rt_sched_next_ns(&s), wake, end;
+		int64_t release = aalr_rt__sched_next_ns(&s), wake, end;
 		struct aalr_rt_cycle cyc;
 
-		_rt_os_sleep_until_ns(release);
-		wake = _rt_os_now_ns();
+		aalr_rt__os_sleep_until_ns(release);
+		wake = aalr_rt__os_now_ns();
 		cyc = (struct aalr_rt_cycle){
 			.index = s.k,
 			.release_ns = release,
@@ -204,16 +204,16 @@ static void run_loop(struct aalr_rt_task *t)
 			.period_ns = prev_wake ? wake - prev_wake : t->cfg.period_ns,
 		};
 		t->step(t->ctx, &cyc);
-		end = _rt_os_now_ns();
-		_rt_hist_record(&t->hist[AALR_RT_HIST_WAKE], wake - release);
-		_rt_hist_record(&t->hist[AALR_RT_HIST_STEP], end - wake);
+		end = aalr_rt__os_now_ns();
+		aalr_rt__hist_record(&t->hist[AALR_RT_HIST_WAKE], wake - release);
+		aalr_rt__hist_record(&t->hist[AALR_RT_HIST_STEP], end - wake);
 		if (prev_wake) {
-			_rt_range_record(&t->period, wake - prev_wake);
-			_rt_add(&t->periods, 1);
+			aalr_rt__range_record(&t->period, wake - prev_wake);
+			aalr_rt__add(&t->periods, 1);
 		}
 		prev_wake = wake;
-		_rt_add(&t->cycles, 1);
-		account_overrun(t, _rt_sched_advance(&s, end));
+		aalr_rt__add(&t->cycles, 1);
+		account_overrun(t, aalr_rt__sched_advance(&s, end));
 	}
 }
 
@@ -224,7 +224,7 @@ static void read_back(struct aalr_rt_task *t)
 	int policy;
 
 	if (pthread_getschedparam(pthread_self(), &policy, &sp) == 0) {
-		t->rep->policy = _rt_os_policy_from(policy);
+		t->rep->policy = aalr_rt__os_policy_from(policy);
 		t->rep->priority = sp.sched_priority;
 	}
 	t->rep->cpu_mask = 0;
@@ -242,7 +242,7 @@ static void *rt_main(void *arg)
 	prefault_stack(stack_left());
 	read_back(t);
 	if (t->rep->policy == AALR_RT_OTHER)
-		_rt_os_timer_slack_min();
+		aalr_rt__os_timer_slack_min();
 	sem_post(&t->started);
 	while (sem_wait(&t->go) != 0)
 		;
@@ -262,7 +262,7 @@ static int create_thread(struct aalr_rt_task *t, bool rt)
 	pthread_attr_setstacksize(&attr, c->stack_bytes);
 	if (rt) {
 		pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
-		pthread_attr_setschedpolicy(&attr, _rt_os_policy(c->policy));
+		pthread_attr_setschedpolicy(&attr, aalr_rt__os_policy(c->policy));
 		pthread_attr_setschedparam(&attr, &sp);
 	}
 	if (c->cpu_mask) {
@@ -325,8 +325,8 @@ static int judge(struct aalr_rt_task *t, char *err, size_t len)
 
 static void task_free(struct aalr_rt_task *t)
 {
-	_rt_hist_free(&t->hist[0]);
-	_rt_hist_free(&t->hist[1]);
+	aalr_rt__hist_free(&t->hist[0]);
+	aalr_rt__hist_free(&t->hist[1]);
 	if (t->dma_fd >= 0)
 		close(t->dma_fd);
 	sem_destroy(&t->started);
@@ -355,12 +355,12 @@ int aalr_rt_task_start(struct aalr_rt_task **out, const struct aalr_rt_config *c
 	t->rep = rep;
 	t->dma_fd = -1;
 	memset(rep, 0, sizeof(*rep));
-	_rt_range_init(&t->period);
+	aalr_rt__range_init(&t->period);
 	sem_init(&t->started, 0, 0);
 	sem_init(&t->go, 0, 0);
-	_rt_sysinfo_fill(rep, cfg->cpu_mask);
-	if ((ret = _rt_hist_init(&t->hist[0], cfg->hist_bins)) < 0 ||
-	    (ret = _rt_hist_init(&t->hist[1], cfg->hist_bins)) < 0) {
+	aalr_rt__sysinfo_fill(rep, cfg->cpu_mask);
+	if ((ret = aalr_rt__hist_init(&t->hist[0], cfg->hist_bins)) < 0 ||
+	    (ret = aalr_rt__hist_init(&t->hist[1], cfg->hist_bins)) < 0) {
 		aalr_fail(err, errlen, ret, "cannot allocate histograms: %s", strerror(-ret));
 		goto err_free;
 	}
@@ -421,5 +421,5 @@ int aalr_rt_task_hist(const struct aalr_rt_task *t, enum aalr_rt_hist_id id,
 {
 	if (!t || (id != AALR_RT_HIST_WAKE && id != AALR_RT_HIST_STEP))
 		return -EINVAL;
-	return _rt_hist_snapshot(&t->hist[id], snap);
+	return aalr_rt__hist_snapshot(&t->hist[id], snap);
 }

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "rt_internal.h"
 
-struct timespec _rt_ts_from_ns(int64_t ns)
+struct timespec aalr_rt__ts_from_ns(int64_t ns)
 {
 	struct timespec ts;
 	int64_t sec = ns / NSEC_PER_SEC, rem = ns % NSEC_PER_SEC;
@@ -16,30 +16,30 @@ struct timespec _rt_ts_from_ns(int64_t ns)
 	return ts;
 }
 
-int64_t _rt_ns_from_ts(const struct timespec *ts)
+int64_t aalr_rt__ns_from_ts(const struct timespec *ts)
 {
 	return (int64_t)ts->tv_sec * NSEC_PER_SEC + ts->tv_nsec;
 }
 
-void _rt_sched_init(struct rt_sched *s, int64_t start_ns, int64_t period_ns)
+void aalr_rt__sched_init(struct rt_sched *s, int64_t start_ns, int64_t period_ns)
 {
 	s->start_ns = start_ns;
 	s->period_ns = period_ns;
 	s->k = 1;
 }
 
-int64_t _rt_sched_next_ns(const struct rt_sched *s)
+int64_t aalr_rt__sched_next_ns(const struct rt_sched *s)
 {
 	return s->start_ns + (int64_t)s->k * s->period_ns;
 }
 
-uint64_t _rt_sched_advance(struct rt_sched *s, int64_t end_ns)
+uint64_t aalr_rt__sched_advance(struct rt_sched *s, int64_t end_ns)
 {
 	int64_t next;
 	uint64_t skipped = 0;
 
 	s->k++;
-	next = _rt_sched_next_ns(s);
+	next = aalr_rt__sched_next_ns(s);
 	if (end_ns > next) {
 		/* Releases at or before end_ns are gone: jump past them at once
 		 * rather than running them back to back. */

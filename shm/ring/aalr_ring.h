@@ -52,7 +52,7 @@ enum aalr_ring_role {
 };
 
 /* The geometry as the shared header holds it (a layout detail, not API). */
-struct _aalr_ring_geometry {
+struct aalr_ring__geometry {
 	uint32_t capacity;
 	uint32_t record_size;
 };
@@ -76,7 +76,7 @@ struct aalr_ring {
 	 * per record, and the store buffer is what bounds a streaming side. */
 	_Atomic uint32_t *own_shared;         /* producer: tail; consumer: head */
 	const _Atomic uint32_t *other_shared; /* producer: head; consumer: tail */
-	const struct _aalr_ring_geometry *geometry; /* the shared copy */
+	const struct aalr_ring__geometry *geometry; /* the shared copy */
 	void *shared;           /* the formatted memory */
 };
 
@@ -176,25 +176,25 @@ void aalr_ring_stats(const struct aalr_ring *r, struct aalr_ring_stats *st);
 
 /* ---- inline fast paths; internal, don't call the _aalr_ functions ---- */
 
-int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size);
-int _aalr_ring_pop_slow(struct aalr_ring *r, void *out, uint32_t size);
+int aalr_ring__push_slow(struct aalr_ring *r, const void *rec, uint32_t size);
+int aalr_ring__pop_slow(struct aalr_ring *r, void *out, uint32_t size);
 
 /* How far ahead the producer claims slot lines for writing. */
-#define _AALR_RING_PREFETCH_BYTES 1024u
+#define AALR_RING__PREFETCH_BYTES 1024u
 
 /* This side's own index (a relaxed load: only this side writes it). */
-static inline uint32_t _aalr_ring_own(const struct aalr_ring *r)
+static inline uint32_t aalr_ring__own(const struct aalr_ring *r)
 {
 	return atomic_load_explicit(r->own_shared, memory_order_relaxed);
 }
 
-static inline unsigned char *_aalr_ring_slot(const struct aalr_ring *r, uint32_t index)
+static inline unsigned char *aalr_ring__slot(const struct aalr_ring *r, uint32_t index)
 {
 	return r->slots + (size_t)(index & r->mask) * r->record_size;
 }
 
 /* The shared header's geometry still matches the validated copies. */
-static inline bool _aalr_ring_geometry_ok(const struct aalr_ring *r)
+static inline bool aalr_ring__geometry_ok(const struct aalr_ring *r)
 {
 	return r->geometry->capacity == r->capacity &&
 	       r->geometry->record_size == r->record_size;
@@ -205,8 +205,8 @@ static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t 
 	uint32_t own;
 
 	if (__builtin_expect(r->role != AALR_RING_PRODUCER || size != r->record_size, 0))
-		return _aalr_ring_push_slow(r, rec, size);
-	own = _aalr_ring_own(r);
+		return aalr_ring__push_slow(r, rec, size);
+	own = aalr_ring__own(r);
 	if (own - r->cached >= r->capacity) {
 		/*
 		 * The cached head says full: look again. Acquire pairs with the
@@ -216,8 +216,8 @@ static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t 
 		uint32_t head = atomic_load_explicit(r->other_shared, memory_order_acquire);
 
 		/* Still full, or a hostile head: the slow path counts it. */
-		if (own - head >= r->capacity || !_aalr_ring_geometry_ok(r))
-			return _aalr_ring_push_slow(r, rec, size);
+		if (own - head >= r->capacity || !aalr_ring__geometry_ok(r))
+			return aalr_ring__push_slow(r, rec, size);
 		r->cached = head;
 	}
 	/* size == record_size here: a constant @size makes the slot a shift. */
@@ -229,7 +229,7 @@ static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t 
 	 * store buffer at the store itself. Never a slot still unread.
 	 */
 	if (r->prefetch_write) {
-		uint32_t ahead = own + _AALR_RING_PREFETCH_BYTES / size + 1;
+		uint32_t ahead = own + AALR_RING__PREFETCH_BYTES / size + 1;
 
 		if (ahead - r->cached < r->capacity)
 			aalr_cpu_prefetch_write(r->slots + (size_t)(ahead & r->mask) * size);
@@ -245,8 +245,8 @@ static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size)
 	uint32_t own;
 
 	if (__builtin_expect(r->role != AALR_RING_CONSUMER || size != r->record_size, 0))
-		return _aalr_ring_pop_slow(r, out, size);
-	own = _aalr_ring_own(r);
+		return aalr_ring__pop_slow(r, out, size);
+	own = aalr_ring__own(r);
 	if (r->cached == own) {
 		/*
 		 * The cached tail says empty: look again. Acquire pairs with the
@@ -258,8 +258,8 @@ static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size)
 		if (tail == own)
 			return -EAGAIN;
 		/* A hostile tail: the slow path counts it and refuses. */
-		if (tail - own > r->capacity || !_aalr_ring_geometry_ok(r))
-			return _aalr_ring_pop_slow(r, out, size);
+		if (tail - own > r->capacity || !aalr_ring__geometry_ok(r))
+			return aalr_ring__pop_slow(r, out, size);
 		r->cached = tail;
 	}
 	memcpy(out, r->slots + (size_t)(own & r->mask) * size, size);

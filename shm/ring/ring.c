@@ -118,9 +118,9 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 static int prod_refresh(struct aalr_ring *r)
 {
 	struct ring_shared *s = r->shared;
-	uint32_t tail = _aalr_ring_own(r), head;
+	uint32_t tail = aalr_ring__own(r), head;
 
-	if (unlikely(!_aalr_ring_geometry_ok(r)))
+	if (unlikely(!aalr_ring__geometry_ok(r)))
 		goto corrupt;
 	/*
 	 * Acquire pairs with the consumer's release store of head in
@@ -149,7 +149,7 @@ static void prod_publish(struct aalr_ring *r, uint32_t tail)
 	atomic_store_explicit(&s->tail, tail, memory_order_release);
 }
 
-int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size)
+int aalr_ring__push_slow(struct aalr_ring *r, const void *rec, uint32_t size)
 {
 	uint32_t tail;
 
@@ -157,7 +157,7 @@ int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size)
 		return -EPERM;
 	if (unlikely(size != r->record_size))
 		return -EINVAL;
-	tail = _aalr_ring_own(r);
+	tail = aalr_ring__own(r);
 	if (unlikely(tail - r->cached >= r->capacity)) {
 		int space = prod_refresh(r);
 
@@ -168,7 +168,7 @@ int _aalr_ring_push_slow(struct aalr_ring *r, const void *rec, uint32_t size)
 			return -EAGAIN;
 		}
 	}
-	memcpy(_aalr_ring_slot(r, tail), rec, r->record_size);
+	memcpy(aalr_ring__slot(r, tail), rec, r->record_size);
 	prod_publish(r, tail + 1);
 	return 0;
 }
@@ -183,10 +183,10 @@ static void copy_run(const struct aalr_ring *r, uint32_t index, uint32_t n,
 	if (first > n)
 		first = n;
 	if (to_ring) {
-		memcpy(_aalr_ring_slot(r, index), flat, first * rs);
+		memcpy(aalr_ring__slot(r, index), flat, first * rs);
 		memcpy(r->slots, flat + first * rs, (n - first) * rs);
 	} else {
-		memcpy(flat, _aalr_ring_slot(r, index), first * rs);
+		memcpy(flat, aalr_ring__slot(r, index), first * rs);
 		memcpy(flat + first * rs, r->slots, (n - first) * rs);
 	}
 }
@@ -195,7 +195,7 @@ static void copy_run(const struct aalr_ring *r, uint32_t index, uint32_t n,
  * once per cache line, 1 KiB ahead, only into slots known to be free. */
 static void prefetch_ahead(const struct aalr_ring *r, uint32_t tail, uint32_t n)
 {
-	uint32_t ahead = _AALR_RING_PREFETCH_BYTES / r->record_size + 1;
+	uint32_t ahead = AALR_RING__PREFETCH_BYTES / r->record_size + 1;
 	uint32_t step = r->record_size >= 64 ? 1 : 64 / r->record_size;
 
 	if (!r->prefetch_write)
@@ -204,7 +204,7 @@ static void prefetch_ahead(const struct aalr_ring *r, uint32_t tail, uint32_t n)
 		uint32_t index = tail + i + ahead;
 
 		if (index - r->cached < r->capacity)
-			aalr_cpu_prefetch_write(_aalr_ring_slot(r, index));
+			aalr_cpu_prefetch_write(aalr_ring__slot(r, index));
 	}
 }
 
@@ -216,7 +216,7 @@ int aalr_ring_push_n(struct aalr_ring *r, const void *recs, uint32_t n, uint32_t
 		return -EPERM;
 	if (unlikely(size != r->record_size))
 		return -EINVAL;
-	tail = _aalr_ring_own(r);
+	tail = aalr_ring__own(r);
 	space = r->capacity - (tail - r->cached);
 	if (space < n) {
 		int fresh = prod_refresh(r);
@@ -247,9 +247,9 @@ int aalr_ring_space(struct aalr_ring *r)
 static int cons_refresh(struct aalr_ring *r)
 {
 	struct ring_shared *s = r->shared;
-	uint32_t head = _aalr_ring_own(r), tail;
+	uint32_t head = aalr_ring__own(r), tail;
 
-	if (unlikely(!_aalr_ring_geometry_ok(r)))
+	if (unlikely(!aalr_ring__geometry_ok(r)))
 		goto corrupt;
 	/*
 	 * Acquire pairs with the producer's release store of tail in
@@ -278,7 +278,7 @@ static void cons_publish(struct aalr_ring *r, uint32_t head)
 	atomic_store_explicit(&s->head, head, memory_order_release);
 }
 
-int _aalr_ring_pop_slow(struct aalr_ring *r, void *out, uint32_t size)
+int aalr_ring__pop_slow(struct aalr_ring *r, void *out, uint32_t size)
 {
 	uint32_t head;
 
@@ -286,14 +286,14 @@ int _aalr_ring_pop_slow(struct aalr_ring *r, void *out, uint32_t size)
 		return -EPERM;
 	if (unlikely(size != r->record_size))
 		return -EINVAL;
-	head = _aalr_ring_own(r);
+	head = aalr_ring__own(r);
 	if (r->cached == head) {
 		int ready = cons_refresh(r);
 
 		if (ready <= 0)
 			return ready < 0 ? ready : -EAGAIN;
 	}
-	memcpy(out, _aalr_ring_slot(r, head), r->record_size);
+	memcpy(out, aalr_ring__slot(r, head), r->record_size);
 	cons_publish(r, head + 1);
 	return 0;
 }
@@ -306,7 +306,7 @@ int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max, uint32_t size)
 		return -EPERM;
 	if (unlikely(size != r->record_size))
 		return -EINVAL;
-	head = _aalr_ring_own(r);
+	head = aalr_ring__own(r);
 	ready = r->cached - head;
 	if (ready < max) {
 		int fresh = cons_refresh(r);

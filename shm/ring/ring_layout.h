@@ -26,7 +26,7 @@ struct ring_shared {
 	uint64_t magic;
 	uint32_t version;
 	uint32_t reserved;
-	struct _aalr_ring_geometry geom;
+	struct aalr_ring__geometry geom;
 	uint64_t footprint;
 
 	/* Written by the producer only. */

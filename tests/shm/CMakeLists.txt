@@ -1,5 +1,5 @@
 aalr_add_test(test_ring SOURCES ring/test_ring.c LIBS aalr_ring aalr_seq
-              LABELS "unit")
+              LABELS "unit" NOMALLOC)
 target_include_directories(test_ring PRIVATE ${PROJECT_SOURCE_DIR}/shm/ring)
 
 aalr_add_test(test_ring_threads SOURCES ring/test_ring_threads.c
@@ -17,4 +17,3 @@ aalr_add_test(test_shm SOURCES region/test_shm.c LIBS aalr_shm rt
 aalr_add_test(test_shm_ipc SOURCES ipc/test_shm_ipc.c
               LIBS aalr_shm aalr_ring aalr_status aalr_seq rt
               LABELS "integration;concurrent")
-target_link_options(test_ring PRIVATE -Wl,--wrap=malloc)

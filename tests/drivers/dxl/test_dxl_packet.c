@@ -48,6 +48,29 @@ static void crc_matches_the_catalogue_and_the_sdk_table(void **state)
 	}
 }
 
+/* The written-out table against the polynomial, bit by bit, for every byte
+ * and for a register that is not zero. */
+static uint16_t crc_bitwise(uint16_t crc, const uint8_t *d, size_t n)
+{
+	for (size_t i = 0; i < n; i++) {
+		crc ^= (uint16_t)(d[i] << 8);
+		for (int b = 0; b < 8; b++)
+			crc = (uint16_t)(crc & 0x8000u ? ((unsigned)crc << 1) ^ 0x8005u : (unsigned)crc << 1);
+	}
+	return crc;
+}
+
+static void crc_table_matches_the_polynomial_bit_by_bit(void **state)
+{
+	(void)state;
+	for (unsigned v = 0; v < 256; v++) {
+		uint8_t b = (uint8_t)v;
+
+		assert_int_equal(dxl_crc16(0, &b, 1), crc_bitwise(0, &b, 1));
+		assert_int_equal(dxl_crc16(0xA5C3, &b, 1), crc_bitwise(0xA5C3, &b, 1));
+	}
+}
+
 static void ping_packets_are_the_emanual_ones(void **state)
 {
 	static const uint8_t ping1[] = {0xFF, 0xFF, 0xFD, 0x00, 0x01, 0x03, 0x00, 0x01, 0x19, 0x4E};
@@ -436,6 +459,7 @@ int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(crc_matches_the_catalogue_and_the_sdk_table),
+		cmocka_unit_test(crc_table_matches_the_polynomial_bit_by_bit),
 		cmocka_unit_test(ping_packets_are_the_emanual_ones),
 		cmocka_unit_test(read_and_sync_packets_are_the_emanual_ones),
 		cmocka_unit_test(bulk_packets_are_the_emanual_ones),

@@ -17,15 +17,15 @@ static void samples_land_in_truncated_microsecond_bins(void **state)
 	struct aalr_rt_hist_snap snap = {.bins = 10, .counts = counts};
 
 	(void)state;
-	assert_int_equal(_rt_hist_init(&h, 10), 0);
-	_rt_hist_record(&h, 0);
-	_rt_hist_record(&h, 999);
-	_rt_hist_record(&h, 1000);
-	_rt_hist_record(&h, 9999);
-	_rt_hist_record(&h, 10000);  /* overflow */
-	_rt_hist_record(&h, 6000000); /* overflow */
-	_rt_hist_record(&h, -5);     /* early: bin 0, exact in min */
-	assert_int_equal(_rt_hist_snapshot(&h, &snap), 0);
+	assert_int_equal(aalr_rt__hist_init(&h, 10), 0);
+	aalr_rt__hist_record(&h, 0);
+	aalr_rt__hist_record(&h, 999);
+	aalr_rt__hist_record(&h, 1000);
+	aalr_rt__hist_record(&h, 9999);
+	aalr_rt__hist_record(&h, 10000);  /* overflow */
+	aalr_rt__hist_record(&h, 6000000); /* overflow */
+	aalr_rt__hist_record(&h, -5);     /* early: bin 0, exact in min */
+	assert_int_equal(aalr_rt__hist_snapshot(&h, &snap), 0);
 	assert_int_equal(counts[0], 3);
 	assert_int_equal(counts[1], 1);
 	assert_int_equal(counts[9], 1);
@@ -34,7 +34,7 @@ static void samples_land_in_truncated_microsecond_bins(void **state)
 	assert_int_equal(snap.min_ns, -5);
 	assert_int_equal(snap.max_ns, 6000000);
 	assert_int_equal(snap.sum_ns, 0 + 999 + 1000 + 9999 + 10000 + 6000000 - 5);
-	_rt_hist_free(&h);
+	aalr_rt__hist_free(&h);
 }
 
 static void a_smaller_snapshot_folds_the_rest_into_overflow(void **state)
@@ -44,17 +44,17 @@ static void a_smaller_snapshot_folds_the_rest_into_overflow(void **state)
 	struct aalr_rt_hist_snap snap = {.bins = 4, .counts = counts};
 
 	(void)state;
-	assert_int_equal(_rt_hist_init(&h, 100), 0);
+	assert_int_equal(aalr_rt__hist_init(&h, 100), 0);
 	for (int us = 0; us < 10; us++)
-		_rt_hist_record(&h, us * 1000 + 500);
-	assert_int_equal(_rt_hist_snapshot(&h, &snap), 0);
+		aalr_rt__hist_record(&h, us * 1000 + 500);
+	assert_int_equal(aalr_rt__hist_snapshot(&h, &snap), 0);
 	assert_int_equal(snap.samples, 10);
 	assert_int_equal(snap.overflow, 6);
 	assert_int_equal(counts[3], 1);
 	snap.counts = NULL;
-	assert_int_equal(_rt_hist_snapshot(&h, &snap), -EINVAL);
-	_rt_hist_free(&h);
-	assert_int_equal(_rt_hist_init(&h, 0), -EINVAL);
+	assert_int_equal(aalr_rt__hist_snapshot(&h, &snap), -EINVAL);
+	aalr_rt__hist_free(&h);
+	assert_int_equal(aalr_rt__hist_init(&h, 0), -EINVAL);
 }
 
 static void quantiles_follow_the_cumulative_count(void **state)

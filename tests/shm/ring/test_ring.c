@@ -11,22 +11,10 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "aalr_ring.h"
 #include "aalr_seq.h"
 #include "ring_layout.h"
-
-/* --wrap=malloc: count allocations made while `counting` is set. */
-void *__real_malloc(size_t size);
-void *__wrap_malloc(size_t size);
-static int counting;
-static unsigned mallocs;
-
-void *__wrap_malloc(size_t size)
-{
-	if (counting)
-		mallocs++;
-	return __real_malloc(size);
-}
 
 struct rec {
 	uint64_t seq;
@@ -443,8 +431,8 @@ static void push_and_pop_never_allocate(void **state)
 	unsigned char rec[64] = {1}, batch[64 * 8];
 
 	(void)state;
-	mallocs = 0;
-	counting = 1;
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
 	for (int i = 0; i < 10000; i++) {
 		(void)aalr_ring_push(&f->prod, rec, sizeof(rec));
 		(void)aalr_ring_push_n(&f->prod, batch, 8, sizeof(rec));
@@ -453,8 +441,7 @@ static void push_and_pop_never_allocate(void **state)
 		(void)aalr_ring_space(&f->prod);
 		(void)aalr_ring_count(&f->cons);
 	}
-	counting = 0;
-	assert_int_equal(mallocs, 0);
+	assert_int_equal(aalr_nomalloc_end(), 0);
 	drop(f);
 }
 
