@@ -502,7 +502,7 @@ struct bench {
 
 static void bench_open(struct bench *b, uint32_t capacity, uint32_t size)
 {
-	struct aalr_shm_diag diag;
+	char err[256];
 	size_t ring = aalr_ring_footprint(capacity, size);
 
 	if (ck_footprint(capacity, size) > ring)
@@ -514,8 +514,8 @@ static void bench_open(struct bench *b, uint32_t capacity, uint32_t size)
 	b->regions[2] = (struct aalr_shm_region_spec){REGION_B, AALR_SHM_KIND_RING, ring};
 	b->cfg = (struct aalr_shm_config){.name = b->name, .regions = b->regions,
 					  .n_regions = 3};
-	if (aalr_shm_create(&b->shm, &b->cfg, &diag) != 0 || aalr_shm_publish(b->shm) != 0) {
-		fprintf(stderr, "aalr-ringbench: %s\n", diag.msg);
+	if (aalr_shm_create(&b->shm, &b->cfg, err, sizeof(err)) != 0 || aalr_shm_publish(b->shm) != 0) {
+		fprintf(stderr, "aalr-ringbench: %s\n", err);
 		exit(1);
 	}
 }
@@ -531,12 +531,12 @@ static void side_from(struct side *s, struct aalr_shm *shm, int cpu)
 /* Child of an shm run: attach the segment by name, play the remote side. */
 static void child_side(struct bench *b)
 {
-	struct aalr_shm_diag diag;
+	char err[256];
 	struct aalr_shm *shm;
 	struct side s;
 
-	if (aalr_shm_attach(&shm, &b->cfg, AALR_SHM_READ_WRITE, &diag) != 0) {
-		fprintf(stderr, "aalr-ringbench child: %s\n", diag.msg);
+	if (aalr_shm_attach(&shm, &b->cfg, AALR_SHM_READ_WRITE, err, sizeof(err)) != 0) {
+		fprintf(stderr, "aalr-ringbench child: %s\n", err);
 		_exit(1);
 	}
 	side_from(&s, shm, b->o->cpu_b);

@@ -77,7 +77,8 @@ struct swim {
 /*
  * Check @c (the stroke as stroke_plan does, the step in (0, 0.01] s) and
  * set the robot at rest with every arm at the start of the power stroke,
- * torque on. 0, or -EINVAL with *@why naming what is wrong.
+ * torque on. 0, or -EINVAL with *@why (a static string) naming what is
+ * wrong. [any]
  */
 int swim_init(struct swim *s, const struct swim_config *c, const char **why);
 

@@ -11,10 +11,11 @@
  * time. It holds offsets, never pointers.
  *
  * Attach validates all of it and refuses, with a one-line reason in the
- * diag, a segment that is not aalr's, of another layout version or size,
- * too open (any access for others; group access without a configured
- * group), owned by another user, not yet published, or stale: created by a
- * process that is gone or in another boot. Only the owner replaces a stale
+ * caller's err buffer (the [init] convention of common/aalr_err.h: @err of
+ * @errlen bytes, may be NULL; "" on success), a segment that is not aalr's,
+ * of another layout version or size, too open (any access for others;
+ * group access without a configured group), owned by another user, not yet
+ * published, or stale: created by a process that is gone or in another boot. Only the owner replaces a stale
  * segment, and only in aalr_shm_create(); attach never reuses one.
  *
  * Handles are not shared between threads without external locking; the
@@ -70,12 +71,6 @@ enum aalr_shm_access {
 	AALR_SHM_READ_ONLY = 2,
 };
 
-/* Why a call failed (or what it replaced), for the program to print. */
-struct aalr_shm_diag {
-	char msg[256];        /* one line, no trailing newline; "" on success */
-	int32_t replaced_pid; /* create: pid of the stale creator replaced, or 0 */
-};
-
 /* The header's facts, for reports. */
 struct aalr_shm_info {
 	char name[64];
@@ -88,6 +83,8 @@ struct aalr_shm_info {
 	char boot_id[40];
 	bool read_only; /* this handle's mapping */
 	bool creator;   /* this handle created the segment */
+	int32_t replaced_pid; /* create: pid of the stale creator it replaced, -1 when
+			       * that creator died before sizing it, 0 when none */
 };
 
 struct aalr_shm;
@@ -96,7 +93,7 @@ struct aalr_shm;
  * Create the segment for @cfg's layout, zero-filled and mapped read-write,
  * in the "initialising" state: attach refuses it (-EAGAIN) until
  * aalr_shm_publish(). A stale segment of the same name owned by this user
- * is unlinked and replaced (diag->replaced_pid says whose it was).
+ * is unlinked and replaced (aalr_shm_info()'s replaced_pid says whose it was).
  * On success *@out is set; free it with aalr_shm_close(), which also
  * unlinks the name. Returns 0 or:
  *   -EINVAL  bad name or layout (no regions, duplicate ids, zero size)
@@ -104,8 +101,8 @@ struct aalr_shm;
  *   -EPERM   the existing segment belongs to another user
  *   -errno   from shm_open, fchmod, fchown, ftruncate or mmap
  */
-int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg,
-		    struct aalr_shm_diag *diag);
+int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg, char *err,
+		    size_t errlen);
 
 /* Mark a created segment ready for attach (after formatting its regions).
  * Returns 0 or -EPERM (not the creator's handle). */
@@ -126,7 +123,7 @@ int aalr_shm_publish(struct aalr_shm *s);
  *   -EINVAL           bad arguments
  */
 int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
-		    enum aalr_shm_access access, struct aalr_shm_diag *diag);
+		    enum aalr_shm_access access, char *err, size_t errlen);
 
 /*
  * Address and size of region @id, or NULL when the layout has no such

@@ -23,21 +23,37 @@ struct aalr_shm {
 	ino_t ino;
 	bool read_only;
 	bool creator;
+	int32_t replaced_pid;
 };
 
-static int fail(struct aalr_shm_diag *diag, int err, const char *fmt, ...)
+/* Where the [init] calls' one-line reason goes (the caller's err/errlen),
+ * and what create replaced, carried through the helpers below. */
+struct shm_why {
+	char *err;
+	size_t len;
+	int32_t replaced_pid;
+};
+
+static int fail(struct shm_why *w, int err, const char *fmt, ...)
 	__attribute__((format(printf, 3, 4)));
 
-static int fail(struct aalr_shm_diag *diag, int err, const char *fmt, ...)
+static int fail(struct shm_why *w, int err, const char *fmt, ...)
 {
 	va_list ap;
 
-	if (diag) {
+	if (w->err && w->len) {
 		va_start(ap, fmt);
-		vsnprintf(diag->msg, sizeof(diag->msg), fmt, ap);
+		vsnprintf(w->err, w->len, fmt, ap);
 		va_end(ap);
 	}
 	return err;
+}
+
+static struct shm_why why_start(char *err, size_t errlen)
+{
+	if (err && errlen)
+		err[0] = '\0';
+	return (struct shm_why){.err = err, .len = errlen};
 }
 
 static int read_small_file(const char *path, char *buf, size_t len)
@@ -111,33 +127,33 @@ static const char *shm_name(const struct aalr_shm_config *cfg)
 	return cfg->name ? cfg->name : AALR_SHM_DEFAULT_NAME;
 }
 
-static int check_name(const char *name, struct aalr_shm_diag *diag)
+static int check_name(const char *name, struct shm_why *w)
 {
 	size_t len = strlen(name);
 
 	if (name[0] != '/' || len < 2 || len >= sizeof(((struct aalr_shm *)0)->name) ||
 	    strchr(name + 1, '/'))
-		return fail(diag, -EINVAL,
+		return fail(w, -EINVAL,
 			    "shared memory name '%s' must be '/' and 1..62 characters without '/'",
 			    name);
 	return 0;
 }
 
-static int check_layout(const struct aalr_shm_config *cfg, struct aalr_shm_diag *diag)
+static int check_layout(const struct aalr_shm_config *cfg, struct shm_why *w)
 {
 	if (!cfg->regions || cfg->n_regions == 0 || cfg->n_regions > AALR_SHM_MAX_REGIONS)
-		return fail(diag, -EINVAL, "layout must have 1..%u regions, has %u",
+		return fail(w, -EINVAL, "layout must have 1..%u regions, has %u",
 			    AALR_SHM_MAX_REGIONS, cfg->n_regions);
 	for (uint32_t i = 0; i < cfg->n_regions; i++) {
 		if (cfg->regions[i].size == 0 || cfg->regions[i].size > (1ull << 40))
-			return fail(diag, -EINVAL, "region %u has size %" PRIu64,
+			return fail(w, -EINVAL, "region %u has size %" PRIu64,
 				    cfg->regions[i].id, cfg->regions[i].size);
 		for (uint32_t j = 0; j < i; j++)
 			if (cfg->regions[j].id == cfg->regions[i].id)
-				return fail(diag, -EINVAL, "region id %u appears twice",
+				return fail(w, -EINVAL, "region id %u appears twice",
 					    cfg->regions[i].id);
 	}
-	return check_name(shm_name(cfg), diag);
+	return check_name(shm_name(cfg), w);
 }
 
 static uint64_t align_up(uint64_t v, uint64_t a)
@@ -193,7 +209,7 @@ static int fill_header(struct shm_header *h, const struct aalr_shm_config *cfg,
  * The name exists. Decide whether it is a stale segment of ours (return 0:
  * the caller unlinks it) or must be left alone (return the error).
  */
-static int judge_existing(const char *name, struct aalr_shm_diag *diag)
+static int judge_existing(const char *name, struct shm_why *w)
 {
 	struct shm_header h;
 	struct stat st;
@@ -202,22 +218,21 @@ static int judge_existing(const char *name, struct aalr_shm_diag *diag)
 
 	fd = shm_open(name, O_RDONLY, 0);
 	if (fd < 0)
-		return fail(diag, -errno, "%s exists but cannot be opened: %s", name,
+		return fail(w, -errno, "%s exists but cannot be opened: %s", name,
 			    strerror(errno));
 	if (fstat(fd, &st) < 0) {
-		ret = fail(diag, -errno, "fstat %s: %s", name, strerror(errno));
+		ret = fail(w, -errno, "fstat %s: %s", name, strerror(errno));
 		goto out;
 	}
 	if (st.st_uid != geteuid()) {
-		ret = fail(diag, -EPERM,
+		ret = fail(w, -EPERM,
 			   "%s exists and belongs to uid %u, not to us (uid %u): not replacing it",
 			   name, (unsigned)st.st_uid, (unsigned)geteuid());
 		goto out;
 	}
 	if (st.st_size == 0) {
 		/* Our creator died between shm_open and ftruncate. */
-		if (diag)
-			diag->replaced_pid = -1;
+		w->replaced_pid = -1;
 		ret = 0;
 		goto out;
 	}
@@ -225,25 +240,24 @@ static int judge_existing(const char *name, struct aalr_shm_diag *diag)
 	n = pread(fd, &h, sizeof(h), 0);
 	if (n < (ssize_t)offsetof(struct shm_header, created_realtime_ns) ||
 	    h.magic != SHM_MAGIC) {
-		ret = fail(diag, -EEXIST,
+		ret = fail(w, -EEXIST,
 			   "%s exists and is not an aalr segment: remove /dev/shm%s if it is junk",
 			   name, name);
 		goto out;
 	}
 	if (creator_alive(&h)) {
-		ret = fail(diag, -EEXIST, "%s is in use: its creator pid %d is running", name,
+		ret = fail(w, -EEXIST, "%s is in use: its creator pid %d is running", name,
 			   (int)h.creator_pid);
 		goto out;
 	}
-	if (diag)
-		diag->replaced_pid = h.creator_pid;
+	w->replaced_pid = h.creator_pid;
 	ret = 0;
 out:
 	close(fd);
 	return ret;
 }
 
-static int open_exclusive(const char *name, mode_t mode, struct aalr_shm_diag *diag)
+static int open_exclusive(const char *name, mode_t mode, struct shm_why *w)
 {
 	for (int attempt = 0; attempt < 2; attempt++) {
 		int fd = shm_open(name, O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, mode);
@@ -252,21 +266,22 @@ static int open_exclusive(const char *name, mode_t mode, struct aalr_shm_diag *d
 		if (fd >= 0)
 			return fd;
 		if (errno != EEXIST)
-			return fail(diag, -errno, "shm_open %s: %s", name, strerror(errno));
-		ret = judge_existing(name, diag);
+			return fail(w, -errno, "shm_open %s: %s", name, strerror(errno));
+		ret = judge_existing(name, w);
 		if (ret < 0)
 			return ret;
 		if (shm_unlink(name) < 0 && errno != ENOENT)
-			return fail(diag, -errno, "shm_unlink stale %s: %s", name,
+			return fail(w, -errno, "shm_unlink stale %s: %s", name,
 				    strerror(errno));
 	}
-	return fail(diag, -EEXIST, "%s was created again by someone else while replacing it",
+	return fail(w, -EEXIST, "%s was created again by someone else while replacing it",
 		    name);
 }
 
-int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg,
-		    struct aalr_shm_diag *diag)
+int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg, char *err,
+		    size_t errlen)
 {
+	struct shm_why why = why_start(err, errlen), *w = &why;
 	mode_t mode = cfg && cfg->use_group ? 0660 : 0600;
 	struct aalr_shm *s;
 	struct stat st;
@@ -275,11 +290,9 @@ int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 	void *base;
 	int fd, ret;
 
-	if (diag)
-		*diag = (struct aalr_shm_diag){0};
 	if (!out || !cfg)
-		return fail(diag, -EINVAL, "aalr_shm_create: NULL argument");
-	ret = check_layout(cfg, diag);
+		return fail(w, -EINVAL, "aalr_shm_create: NULL argument");
+	ret = check_layout(cfg, w);
 	if (ret < 0)
 		return ret;
 	name = shm_name(cfg);
@@ -287,35 +300,35 @@ int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 
 	s = calloc(1, sizeof(*s));
 	if (!s)
-		return fail(diag, -ENOMEM, "out of memory");
-	fd = open_exclusive(name, mode, diag);
+		return fail(w, -ENOMEM, "out of memory");
+	fd = open_exclusive(name, mode, w);
 	if (fd < 0) {
 		ret = fd;
 		goto err_free;
 	}
 	/* shm_open applies the umask: set the mode we mean. */
 	if (fchmod(fd, mode) < 0) {
-		ret = fail(diag, -errno, "fchmod %s %04o: %s", name, mode, strerror(errno));
+		ret = fail(w, -errno, "fchmod %s %04o: %s", name, mode, strerror(errno));
 		goto err_unlink;
 	}
 	if (cfg->use_group && fchown(fd, (uid_t)-1, cfg->group) < 0) {
-		ret = fail(diag, -errno, "give %s to group %u: %s", name,
+		ret = fail(w, -errno, "give %s to group %u: %s", name,
 			   (unsigned)cfg->group, strerror(errno));
 		goto err_unlink;
 	}
 	if (ftruncate(fd, (off_t)total) < 0 || fstat(fd, &st) < 0) {
-		ret = fail(diag, -errno, "size %s to %zu bytes: %s", name, total,
+		ret = fail(w, -errno, "size %s to %zu bytes: %s", name, total,
 			   strerror(errno));
 		goto err_unlink;
 	}
 	base = mmap(NULL, total, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, fd, 0);
 	if (base == MAP_FAILED) {
-		ret = fail(diag, -errno, "mmap %s: %s", name, strerror(errno));
+		ret = fail(w, -errno, "mmap %s: %s", name, strerror(errno));
 		goto err_unlink;
 	}
 	ret = fill_header(base, cfg, total);
 	if (ret < 0) {
-		fail(diag, ret, "read own identity from /proc: %s", strerror(-ret));
+		fail(w, ret, "read own identity from /proc: %s", strerror(-ret));
 		goto err_unmap;
 	}
 	close(fd);
@@ -324,6 +337,7 @@ int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 	s->size = total;
 	s->ino = st.st_ino;
 	s->creator = true;
+	s->replaced_pid = w->replaced_pid;
 	*out = s;
 	return 0;
 
@@ -350,56 +364,56 @@ int aalr_shm_publish(struct aalr_shm *s)
 }
 
 static int check_owner_mode(const char *name, const struct stat *st,
-			    const struct aalr_shm_config *cfg, struct aalr_shm_diag *diag)
+			    const struct aalr_shm_config *cfg, struct shm_why *w)
 {
 	uid_t owner = cfg->owner_set ? cfg->owner : geteuid();
 	unsigned perms = st->st_mode & 0777;
 
 	if (st->st_uid != owner)
-		return fail(diag, -EPERM, "%s belongs to uid %u, expected uid %u", name,
+		return fail(w, -EPERM, "%s belongs to uid %u, expected uid %u", name,
 			    (unsigned)st->st_uid, (unsigned)owner);
 	if (perms & 0007)
-		return fail(diag, -EACCES,
+		return fail(w, -EACCES,
 			    "%s has mode %04o: others may access it; expected 0600 (0660 with a group)",
 			    name, perms);
 	if ((perms & 0070) && !cfg->use_group)
-		return fail(diag, -EACCES,
+		return fail(w, -EACCES,
 			    "%s has mode %04o: group access but no group is configured", name,
 			    perms);
 	if ((perms & 0070) && st->st_gid != cfg->group)
-		return fail(diag, -EPERM, "%s belongs to group %u, expected group %u", name,
+		return fail(w, -EPERM, "%s belongs to group %u, expected group %u", name,
 			    (unsigned)st->st_gid, (unsigned)cfg->group);
 	return 0;
 }
 
 static int check_regions(const char *name, const struct shm_header *h,
-			 const struct aalr_shm_config *cfg, struct aalr_shm_diag *diag)
+			 const struct aalr_shm_config *cfg, struct shm_why *w)
 {
 	uint64_t end = h->header_size;
 
 	if (h->n_regions == 0 || h->n_regions > AALR_SHM_MAX_REGIONS)
-		return fail(diag, -EBADMSG, "%s: region table has %u entries", name,
+		return fail(w, -EBADMSG, "%s: region table has %u entries", name,
 			    h->n_regions);
 	for (uint32_t i = 0; i < h->n_regions; i++) {
 		const struct shm_region_entry *e = &h->regions[i];
 
 		if (e->offset % AALR_SHM_REGION_ALIGN || e->offset < end || e->size == 0 ||
 		    e->size > h->total_size || e->offset > h->total_size - e->size)
-			return fail(diag, -EBADMSG,
+			return fail(w, -EBADMSG,
 				    "%s: region %u (offset %" PRIu64 ", size %" PRIu64
 				    ") overlaps or lies outside the segment",
 				    name, e->id, e->offset, e->size);
 		end = e->offset + e->size;
 	}
 	if (h->n_regions != cfg->n_regions)
-		return fail(diag, -EMSGSIZE, "%s has %u regions, expected %u", name,
+		return fail(w, -EMSGSIZE, "%s has %u regions, expected %u", name,
 			    h->n_regions, cfg->n_regions);
 	for (uint32_t i = 0; i < cfg->n_regions; i++) {
 		const struct aalr_shm_region_spec *want = &cfg->regions[i];
 		const struct shm_region_entry *e = &h->regions[i];
 
 		if (e->id != want->id || e->kind != want->kind || e->size != want->size)
-			return fail(diag, -EMSGSIZE,
+			return fail(w, -EMSGSIZE,
 				    "%s: region %u is id %u kind %u size %" PRIu64
 				    ", expected id %u kind %u size %" PRIu64,
 				    name, i, e->id, e->kind, e->size, want->id, want->kind,
@@ -409,40 +423,41 @@ static int check_regions(const char *name, const struct shm_header *h,
 }
 
 static int validate_header(const char *name, const struct shm_header *h, size_t size,
-			   const struct aalr_shm_config *cfg, struct aalr_shm_diag *diag)
+			   const struct aalr_shm_config *cfg, struct shm_why *w)
 {
 	if (h->magic != SHM_MAGIC)
-		return fail(diag, -EBADMSG, "%s is not an aalr segment (bad magic)", name);
+		return fail(w, -EBADMSG, "%s is not an aalr segment (bad magic)", name);
 	if (h->layout_version != AALR_SHM_LAYOUT_VERSION)
-		return fail(diag, -EPROTONOSUPPORT,
+		return fail(w, -EPROTONOSUPPORT,
 			    "%s has layout version %u, this program speaks %u", name,
 			    h->layout_version, AALR_SHM_LAYOUT_VERSION);
 	if (h->header_size != sizeof(*h) || h->total_size != size)
-		return fail(diag, -EMSGSIZE,
+		return fail(w, -EMSGSIZE,
 			    "%s is %zu bytes with a %u-byte header; its header says %" PRIu64
 			    " and this program expects a %zu-byte header",
 			    name, size, h->header_size, h->total_size, sizeof(*h));
 	if (!same_boot(h))
-		return fail(diag, -ESTALE,
+		return fail(w, -ESTALE,
 			    "%s is stale: created in another boot (%.36s) by pid %d", name,
 			    h->boot_id, (int)h->creator_pid);
 	if (!creator_alive(h))
-		return fail(diag, -ESTALE,
+		return fail(w, -ESTALE,
 			    "%s is stale: its creator pid %d has exited; restart aalr-rt", name,
 			    (int)h->creator_pid);
 	/* Acquire pairs with the release store in aalr_shm_publish(). */
 	if (atomic_load_explicit(&h->state, memory_order_acquire) != STATE_READY)
-		return fail(diag, -EAGAIN, "%s is still being set up by pid %d", name,
+		return fail(w, -EAGAIN, "%s is still being set up by pid %d", name,
 			    (int)h->creator_pid);
 	if (layout_total(cfg) != size)
-		return fail(diag, -EMSGSIZE, "%s is %zu bytes, this layout needs %zu", name,
+		return fail(w, -EMSGSIZE, "%s is %zu bytes, this layout needs %zu", name,
 			    size, layout_total(cfg));
-	return check_regions(name, h, cfg, diag);
+	return check_regions(name, h, cfg, w);
 }
 
 int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
-		    enum aalr_shm_access access, struct aalr_shm_diag *diag)
+		    enum aalr_shm_access access, char *err, size_t errlen)
 {
+	struct shm_why why = why_start(err, errlen), *w = &why;
 	bool ro = access == AALR_SHM_READ_ONLY;
 	struct aalr_shm *s;
 	const char *name;
@@ -450,11 +465,9 @@ int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 	void *base;
 	int fd, ret;
 
-	if (diag)
-		*diag = (struct aalr_shm_diag){0};
 	if (!out || !cfg || (access != AALR_SHM_READ_ONLY && access != AALR_SHM_READ_WRITE))
-		return fail(diag, -EINVAL, "aalr_shm_attach: bad argument");
-	ret = check_layout(cfg, diag);
+		return fail(w, -EINVAL, "aalr_shm_attach: bad argument");
+	ret = check_layout(cfg, w);
 	if (ret < 0)
 		return ret;
 	name = shm_name(cfg);
@@ -462,34 +475,34 @@ int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 	fd = shm_open(name, (ro ? O_RDONLY : O_RDWR) | O_CLOEXEC, 0);
 	if (fd < 0) {
 		if (errno == ENOENT)
-			return fail(diag, -ENOENT,
+			return fail(w, -ENOENT,
 				    "no shared memory segment %s (is aalr-rt running?)", name);
-		return fail(diag, -errno, "shm_open %s: %s", name, strerror(errno));
+		return fail(w, -errno, "shm_open %s: %s", name, strerror(errno));
 	}
 	if (fstat(fd, &st) < 0) {
-		ret = fail(diag, -errno, "fstat %s: %s", name, strerror(errno));
+		ret = fail(w, -errno, "fstat %s: %s", name, strerror(errno));
 		goto err_close;
 	}
-	ret = check_owner_mode(name, &st, cfg, diag);
+	ret = check_owner_mode(name, &st, cfg, w);
 	if (ret < 0)
 		goto err_close;
 	if ((size_t)st.st_size < sizeof(struct shm_header)) {
-		ret = fail(diag, -EMSGSIZE, "%s is %jd bytes, smaller than its header", name,
+		ret = fail(w, -EMSGSIZE, "%s is %jd bytes, smaller than its header", name,
 			   (intmax_t)st.st_size);
 		goto err_close;
 	}
 	base = mmap(NULL, (size_t)st.st_size, ro ? PROT_READ : PROT_READ | PROT_WRITE,
 		    MAP_SHARED, fd, 0);
 	if (base == MAP_FAILED) {
-		ret = fail(diag, -errno, "mmap %s: %s", name, strerror(errno));
+		ret = fail(w, -errno, "mmap %s: %s", name, strerror(errno));
 		goto err_close;
 	}
-	ret = validate_header(name, base, (size_t)st.st_size, cfg, diag);
+	ret = validate_header(name, base, (size_t)st.st_size, cfg, w);
 	if (ret < 0)
 		goto err_unmap;
 	s = calloc(1, sizeof(*s));
 	if (!s) {
-		ret = fail(diag, -ENOMEM, "out of memory");
+		ret = fail(w, -ENOMEM, "out of memory");
 		goto err_unmap;
 	}
 	close(fd);
@@ -537,6 +550,7 @@ void aalr_shm_info(const struct aalr_shm *s, struct aalr_shm_info *info)
 	memcpy(info->boot_id, h->boot_id, sizeof(info->boot_id) - 1);
 	info->read_only = s->read_only;
 	info->creator = s->creator;
+	info->replaced_pid = s->replaced_pid;
 }
 
 bool aalr_shm_creator_alive(const struct aalr_shm *s)

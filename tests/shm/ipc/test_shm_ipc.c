@@ -82,7 +82,7 @@ static int child_producer(const char *name, uint64_t count)
 	size_t size;
 	void *mem;
 
-	if (aalr_shm_attach(&shm, &cfg, AALR_SHM_READ_WRITE, NULL) != 0)
+	if (aalr_shm_attach(&shm, &cfg, AALR_SHM_READ_WRITE, NULL, 0) != 0)
 		return 10;
 	mem = aalr_shm_region(shm, REGION_RING, &size);
 	if (aalr_ring_attach(&ring, mem, size, AALR_RING_PRODUCER, sizeof(r), CAPACITY) != 0)
@@ -119,7 +119,7 @@ static int child_readonly(const char *name)
 	volatile unsigned char *p;
 
 	signal(SIGSEGV, on_segv);
-	if (aalr_shm_attach(&shm, &cfg, AALR_SHM_READ_ONLY, NULL) != 0)
+	if (aalr_shm_attach(&shm, &cfg, AALR_SHM_READ_ONLY, NULL, 0) != 0)
 		return 20;
 	mem = aalr_shm_region(shm, REGION_RING, &size);
 	if (aalr_ring_attach(&ring, mem, size, AALR_RING_OBSERVER, sizeof(r), CAPACITY) != 0)
@@ -168,7 +168,7 @@ static int setup(void **state)
 
 	snprintf(f->name, sizeof(f->name), "/aalr-ipc-%d-%d", (int)getpid(), counter++);
 	cfg = config(f->name);
-	if (aalr_shm_create(&f->shm, &cfg, NULL) != 0)
+	if (aalr_shm_create(&f->shm, &cfg, NULL, 0) != 0)
 		return -1;
 	mem = aalr_shm_region(f->shm, REGION_RING, &size);
 	if (aalr_ring_init(mem, size, &rc) != 0 ||

@@ -31,7 +31,7 @@ struct fx {
 	char name[64];
 	struct aalr_shm_config cfg;
 	struct aalr_shm *owner;
-	struct aalr_shm_diag diag;
+	char err[256];
 };
 
 static int setup(void **state)
@@ -62,7 +62,7 @@ static int teardown(void **state)
 
 static void create_published(struct fx *f)
 {
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), 0);
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), 0);
 	assert_int_equal(aalr_shm_publish(f->owner), 0);
 }
 
@@ -85,7 +85,7 @@ static struct shm_header *raw_header(struct fx *f, size_t *size)
 static int attach_rw(struct fx *f, struct aalr_shm **out)
 {
 	*out = NULL;
-	return aalr_shm_attach(out, &f->cfg, AALR_SHM_READ_WRITE, &f->diag);
+	return aalr_shm_attach(out, &f->cfg, AALR_SHM_READ_WRITE, f->err, sizeof(f->err));
 }
 
 static void chmod_segment(struct fx *f, mode_t mode)
@@ -119,14 +119,14 @@ static void create_then_attach_shares_the_regions(void **state)
 	memset(a, 0x5A, size7);
 
 	assert_int_equal(attach_rw(f, &rw), 0);
-	assert_string_equal(f->diag.msg, "");
+	assert_string_equal(f->err, "");
 	b = aalr_shm_region(rw, 7, NULL);
 	assert_int_equal(b[0], 0x5A);
 	assert_int_equal(b[9999], 0x5A);
 	b[5] = 1;
 	assert_int_equal(a[5], 1);
 
-	assert_int_equal(aalr_shm_attach(&ro, &f->cfg, AALR_SHM_READ_ONLY, &f->diag), 0);
+	assert_int_equal(aalr_shm_attach(&ro, &f->cfg, AALR_SHM_READ_ONLY, f->err, sizeof(f->err)), 0);
 	assert_int_equal(((unsigned char *)aalr_shm_region(ro, 7, &size_ro))[5], 1);
 	aalr_shm_info(ro, &info);
 	assert_string_equal(info.name, f->name);
@@ -159,7 +159,7 @@ static void segment_is_created_with_mode_0600_despite_the_umask(void **state)
 	mode_t old = umask(0);
 	int fd;
 
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), 0);
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), 0);
 	umask(old);
 	fd = shm_open(f->name, O_RDONLY, 0);
 	assert_true(fd >= 0);
@@ -189,11 +189,11 @@ static void group_segment_is_0660_and_needs_the_group_on_attach(void **state)
 
 	f->cfg.use_group = false;
 	assert_int_equal(attach_rw(f, &s), -EACCES);
-	assert_non_null(strstr(f->diag.msg, "no group is configured"));
+	assert_non_null(strstr(f->err, "no group is configured"));
 	f->cfg.use_group = true;
 	f->cfg.group = getegid() + 1;
 	assert_int_equal(attach_rw(f, &s), -EPERM);
-	assert_non_null(strstr(f->diag.msg, "group"));
+	assert_non_null(strstr(f->err, "group"));
 	assert_null(s);
 }
 
@@ -203,7 +203,7 @@ static void attach_refuses_a_missing_segment(void **state)
 	struct aalr_shm *s;
 
 	assert_int_equal(attach_rw(f, &s), -ENOENT);
-	assert_non_null(strstr(f->diag.msg, "is aalr-rt running?"));
+	assert_non_null(strstr(f->err, "is aalr-rt running?"));
 }
 
 static void attach_refuses_until_published(void **state)
@@ -211,9 +211,9 @@ static void attach_refuses_until_published(void **state)
 	struct fx *f = *state;
 	struct aalr_shm *s;
 
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), 0);
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), 0);
 	assert_int_equal(attach_rw(f, &s), -EAGAIN);
-	assert_non_null(strstr(f->diag.msg, "still being set up"));
+	assert_non_null(strstr(f->err, "still being set up"));
 	assert_int_equal(aalr_shm_publish(f->owner), 0);
 	assert_int_equal(attach_rw(f, &s), 0);
 	assert_int_equal(aalr_shm_publish(s), -EPERM);
@@ -231,7 +231,7 @@ static void attach_refuses_bad_magic(void **state)
 	h = raw_header(f, &size);
 	h->magic = 0x1234;
 	assert_int_equal(attach_rw(f, &s), -EBADMSG);
-	assert_non_null(strstr(f->diag.msg, "not an aalr segment"));
+	assert_non_null(strstr(f->err, "not an aalr segment"));
 	munmap(h, size);
 }
 
@@ -246,7 +246,7 @@ static void attach_refuses_another_layout_version(void **state)
 	h = raw_header(f, &size);
 	h->layout_version = AALR_SHM_LAYOUT_VERSION + 1;
 	assert_int_equal(attach_rw(f, &s), -EPROTONOSUPPORT);
-	assert_non_null(strstr(f->diag.msg, "layout version 2"));
+	assert_non_null(strstr(f->err, "layout version 2"));
 	munmap(h, size);
 }
 
@@ -263,7 +263,7 @@ static void attach_refuses_a_wrong_size(void **state)
 	other[1].size = 208;
 	f->cfg.regions = other;
 	assert_int_equal(attach_rw(f, &s), -EMSGSIZE);
-	assert_non_null(strstr(f->diag.msg, "region 1"));
+	assert_non_null(strstr(f->err, "region 1"));
 	/* Same size, other kind. */
 	other[1].size = 200;
 	other[1].kind = AALR_SHM_KIND_RAW;
@@ -309,8 +309,8 @@ static void attach_refuses_mode_0666(void **state)
 	create_published(f);
 	chmod_segment(f, 0666);
 	assert_int_equal(attach_rw(f, &s), -EACCES);
-	assert_non_null(strstr(f->diag.msg, "mode 0666"));
-	assert_int_equal(aalr_shm_attach(&s, &f->cfg, AALR_SHM_READ_ONLY, &f->diag), -EACCES);
+	assert_non_null(strstr(f->err, "mode 0666"));
+	assert_int_equal(aalr_shm_attach(&s, &f->cfg, AALR_SHM_READ_ONLY, f->err, sizeof(f->err)), -EACCES);
 	chmod_segment(f, 0604);
 	assert_int_equal(attach_rw(f, &s), -EACCES);
 }
@@ -326,7 +326,7 @@ static void attach_refuses_another_owner(void **state)
 	f->cfg.owner_set = true;
 	f->cfg.owner = geteuid() + 1000;
 	assert_int_equal(attach_rw(f, &s), -EPERM);
-	assert_non_null(strstr(f->diag.msg, "belongs to uid"));
+	assert_non_null(strstr(f->err, "belongs to uid"));
 	f->cfg.owner_set = false;
 	if (geteuid() != 0) {
 		skip();
@@ -362,7 +362,7 @@ static void attach_refuses_a_segment_whose_creator_died(void **state)
 	h = raw_header(f, &size);
 	h->creator_pid = dead_pid();
 	assert_int_equal(attach_rw(f, &s), -ESTALE);
-	assert_non_null(strstr(f->diag.msg, "has exited"));
+	assert_non_null(strstr(f->err, "has exited"));
 	/* Same pid, other start time: the pid was reused. */
 	h->creator_pid = getpid();
 	h->creator_start_ticks += 1;
@@ -381,7 +381,7 @@ static void attach_refuses_a_segment_from_another_boot(void **state)
 	h = raw_header(f, &size);
 	h->boot_id[0] = h->boot_id[0] == '0' ? '1' : '0';
 	assert_int_equal(attach_rw(f, &s), -ESTALE);
-	assert_non_null(strstr(f->diag.msg, "another boot"));
+	assert_non_null(strstr(f->err, "another boot"));
 	munmap(h, size);
 }
 
@@ -391,8 +391,8 @@ static void create_refuses_a_live_segment(void **state)
 	struct aalr_shm *second = NULL;
 
 	create_published(f);
-	assert_int_equal(aalr_shm_create(&second, &f->cfg, &f->diag), -EEXIST);
-	assert_non_null(strstr(f->diag.msg, "is in use"));
+	assert_int_equal(aalr_shm_create(&second, &f->cfg, f->err, sizeof(f->err)), -EEXIST);
+	assert_non_null(strstr(f->err, "is in use"));
 	assert_null(second);
 }
 
@@ -404,13 +404,18 @@ static void create_replaces_a_stale_segment_of_its_owner(void **state)
 	struct shm_header *h;
 	pid_t gone = dead_pid();
 
-	assert_int_equal(aalr_shm_create(&first, &f->cfg, &f->diag), 0);
+	assert_int_equal(aalr_shm_create(&first, &f->cfg, f->err, sizeof(f->err)), 0);
 	h = raw_header(f, &size);
 	h->creator_pid = gone;
 	munmap(h, size);
 	/* The stale segment's creator is gone; the owner may replace it. */
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), 0);
-	assert_int_equal(f->diag.replaced_pid, gone);
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), 0);
+	{
+		struct aalr_shm_info info;
+
+		aalr_shm_info(f->owner, &info);
+		assert_int_equal(info.replaced_pid, gone);
+	}
 	assert_int_equal(aalr_shm_publish(f->owner), 0);
 	assert_int_equal(attach_rw(f, &s), 0);
 	aalr_shm_close(s);
@@ -432,15 +437,15 @@ static void create_leaves_a_stale_segment_of_another_user_alone(void **state)
 		skip();
 		return;
 	}
-	assert_int_equal(aalr_shm_create(&first, &f->cfg, &f->diag), 0);
+	assert_int_equal(aalr_shm_create(&first, &f->cfg, f->err, sizeof(f->err)), 0);
 	h = raw_header(f, &size);
 	h->creator_pid = dead_pid();
 	munmap(h, size);
 	fd = shm_open(f->name, O_RDWR, 0);
 	assert_int_equal(fchown(fd, 65534, (gid_t)-1), 0);
 	close(fd);
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), -EPERM);
-	assert_non_null(strstr(f->diag.msg, "not replacing it"));
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), -EPERM);
+	assert_non_null(strstr(f->err, "not replacing it"));
 	assert_null(f->owner);
 	aalr_shm_close(first);
 }
@@ -453,8 +458,8 @@ static void create_leaves_a_foreign_segment_alone(void **state)
 	assert_true(fd >= 0);
 	assert_int_equal(write(fd, "not ours, just junk", 19), 19);
 	close(fd);
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), -EEXIST);
-	assert_non_null(strstr(f->diag.msg, "not an aalr segment"));
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), -EEXIST);
+	assert_non_null(strstr(f->err, "not an aalr segment"));
 }
 
 static void create_rejects_bad_names_and_layouts(void **state)
@@ -463,16 +468,16 @@ static void create_rejects_bad_names_and_layouts(void **state)
 	struct aalr_shm_region_spec dup[2] = {layout[0], layout[0]};
 
 	f->cfg.name = "no-slash";
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), -EINVAL);
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), -EINVAL);
 	f->cfg.name = "/a/b";
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), -EINVAL);
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), -EINVAL);
 	f->cfg.name = f->name;
 	f->cfg.n_regions = 0;
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), -EINVAL);
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), -EINVAL);
 	f->cfg.regions = dup;
 	f->cfg.n_regions = 2;
-	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, &f->diag), -EINVAL);
-	assert_non_null(strstr(f->diag.msg, "appears twice"));
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), -EINVAL);
+	assert_non_null(strstr(f->err, "appears twice"));
 	assert_null(f->owner);
 }
 
@@ -515,7 +520,7 @@ static void read_only_mapping_faults_on_write(void **state)
 		volatile unsigned char *p;
 
 		signal(SIGSEGV, on_segv);
-		if (aalr_shm_attach(&ro, &f->cfg, AALR_SHM_READ_ONLY, NULL) != 0)
+		if (aalr_shm_attach(&ro, &f->cfg, AALR_SHM_READ_ONLY, NULL, 0) != 0)
 			_exit(2);
 		p = aalr_shm_region(ro, 7, NULL);
 		if (p[0] != 0)
