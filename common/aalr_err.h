@@ -6,7 +6,13 @@
  *
  *	return aalr_fail(err, len, -ENOENT, "no chip labelled '%s'", label);
  *
- * Not for the RT path (it formats).
+ * Not for the RT path (it formats). Every [init] call that can say why it
+ * refused uses this form (shm, dxl, heater, rt/task).
+ *
+ * The other form, for pure validators that may run in the RT thread
+ * ([rt]/[any]: stroke_plan(), swim_init(), the envelope checks): a
+ * `const char **why` that receives a static string, so nothing formats or
+ * copies on that path.
  */
 #ifndef AALR_ERR_H
 #define AALR_ERR_H
