@@ -235,6 +235,91 @@ uint32_t dxl_baud_rate(uint8_t code);
 /* EEPROM items (below this address) are writable only with torque off. */
 #define DXL_EEPROM_END 64u
 
+/* One past the last address of the table (Indirect Data 56 is at 661). */
+#define DXL_TABLE_END 662u
+
+/*
+ * The addresses and sizes of the items the bus, the tools and the emulator
+ * use by name: DXL_ADDR_<KEY> and DXL_SIZE_<KEY> for the item whose key is
+ * <key> ("torque_enable": DXL_ADDR_TORQUE_ENABLE). dxl_table() stays the
+ * one source: test_dxl_table checks every pair against dxl_table_find(key),
+ * so a new pair goes into that test too.
+ */
+#define DXL_ADDR_MODEL_NUMBER             0u
+#define DXL_SIZE_MODEL_NUMBER             2u
+#define DXL_ADDR_FIRMWARE_VERSION         6u
+#define DXL_SIZE_FIRMWARE_VERSION         1u
+#define DXL_ADDR_ID                       7u
+#define DXL_SIZE_ID                       1u
+#define DXL_ADDR_BAUD_RATE                8u
+#define DXL_SIZE_BAUD_RATE                1u
+#define DXL_ADDR_RETURN_DELAY_TIME        9u
+#define DXL_SIZE_RETURN_DELAY_TIME        1u
+#define DXL_ADDR_DRIVE_MODE              10u
+#define DXL_SIZE_DRIVE_MODE               1u
+#define DXL_ADDR_OPERATING_MODE          11u
+#define DXL_SIZE_OPERATING_MODE           1u
+#define DXL_ADDR_MOVING_THRESHOLD        24u
+#define DXL_SIZE_MOVING_THRESHOLD         4u
+#define DXL_ADDR_TEMPERATURE_LIMIT       31u
+#define DXL_SIZE_TEMPERATURE_LIMIT        1u
+#define DXL_ADDR_PWM_LIMIT               36u
+#define DXL_SIZE_PWM_LIMIT                2u
+#define DXL_ADDR_CURRENT_LIMIT           38u
+#define DXL_SIZE_CURRENT_LIMIT            2u
+#define DXL_ADDR_VELOCITY_LIMIT          44u
+#define DXL_SIZE_VELOCITY_LIMIT           4u
+#define DXL_ADDR_MAX_POSITION_LIMIT      48u
+#define DXL_SIZE_MAX_POSITION_LIMIT       4u
+#define DXL_ADDR_MIN_POSITION_LIMIT      52u
+#define DXL_SIZE_MIN_POSITION_LIMIT       4u
+#define DXL_ADDR_SHUTDOWN                63u
+#define DXL_SIZE_SHUTDOWN                 1u
+#define DXL_ADDR_TORQUE_ENABLE           64u
+#define DXL_SIZE_TORQUE_ENABLE            1u
+#define DXL_ADDR_STATUS_RETURN_LEVEL     68u
+#define DXL_SIZE_STATUS_RETURN_LEVEL      1u
+#define DXL_ADDR_REGISTERED_INSTRUCTION  69u
+#define DXL_SIZE_REGISTERED_INSTRUCTION   1u
+#define DXL_ADDR_HARDWARE_ERROR_STATUS   70u
+#define DXL_SIZE_HARDWARE_ERROR_STATUS    1u
+#define DXL_ADDR_POSITION_P_GAIN         84u
+#define DXL_SIZE_POSITION_P_GAIN          2u
+#define DXL_ADDR_GOAL_PWM               100u
+#define DXL_SIZE_GOAL_PWM                 2u
+#define DXL_ADDR_GOAL_CURRENT           102u
+#define DXL_SIZE_GOAL_CURRENT             2u
+#define DXL_ADDR_GOAL_VELOCITY          104u
+#define DXL_SIZE_GOAL_VELOCITY            4u
+#define DXL_ADDR_PROFILE_ACCELERATION   108u
+#define DXL_SIZE_PROFILE_ACCELERATION     4u
+#define DXL_ADDR_PROFILE_VELOCITY       112u
+#define DXL_SIZE_PROFILE_VELOCITY         4u
+#define DXL_ADDR_GOAL_POSITION          116u
+#define DXL_SIZE_GOAL_POSITION            4u
+#define DXL_ADDR_REALTIME_TICK          120u
+#define DXL_SIZE_REALTIME_TICK            2u
+#define DXL_ADDR_MOVING                 122u
+#define DXL_SIZE_MOVING                   1u
+#define DXL_ADDR_MOVING_STATUS          123u
+#define DXL_SIZE_MOVING_STATUS            1u
+#define DXL_ADDR_PRESENT_PWM            124u
+#define DXL_SIZE_PRESENT_PWM              2u
+#define DXL_ADDR_PRESENT_CURRENT        126u
+#define DXL_SIZE_PRESENT_CURRENT          2u
+#define DXL_ADDR_PRESENT_VELOCITY       128u
+#define DXL_SIZE_PRESENT_VELOCITY         4u
+#define DXL_ADDR_PRESENT_POSITION       132u
+#define DXL_SIZE_PRESENT_POSITION         4u
+#define DXL_ADDR_VELOCITY_TRAJECTORY    136u
+#define DXL_SIZE_VELOCITY_TRAJECTORY      4u
+#define DXL_ADDR_POSITION_TRAJECTORY    140u
+#define DXL_SIZE_POSITION_TRAJECTORY      4u
+#define DXL_ADDR_PRESENT_INPUT_VOLTAGE  144u
+#define DXL_SIZE_PRESENT_INPUT_VOLTAGE    2u
+#define DXL_ADDR_PRESENT_TEMPERATURE    146u
+#define DXL_SIZE_PRESENT_TEMPERATURE      1u
+
 /* Every item, sorted by address; @n receives the count. */
 const struct dxl_item *dxl_table(size_t *n);
 

@@ -56,6 +56,70 @@ static void the_items_the_servo_loop_uses_are_where_the_emanual_says(void **stat
 	assert_int_equal(dxl_table_find("present_temperature")->addr, 146);
 }
 
+/* Every DXL_ADDR_/DXL_SIZE_ pair of dxl_proto.h, with the key it names. */
+#define NAMED(key, KEY) {#key, DXL_ADDR_##KEY, DXL_SIZE_##KEY}
+
+static void every_named_address_and_size_is_the_tables_entry(void **state)
+{
+	static const struct {
+		const char *key;
+		unsigned addr, size;
+	} named[] = {
+		NAMED(model_number, MODEL_NUMBER),
+		NAMED(firmware_version, FIRMWARE_VERSION),
+		NAMED(id, ID),
+		NAMED(baud_rate, BAUD_RATE),
+		NAMED(return_delay_time, RETURN_DELAY_TIME),
+		NAMED(drive_mode, DRIVE_MODE),
+		NAMED(operating_mode, OPERATING_MODE),
+		NAMED(moving_threshold, MOVING_THRESHOLD),
+		NAMED(temperature_limit, TEMPERATURE_LIMIT),
+		NAMED(pwm_limit, PWM_LIMIT),
+		NAMED(current_limit, CURRENT_LIMIT),
+		NAMED(velocity_limit, VELOCITY_LIMIT),
+		NAMED(max_position_limit, MAX_POSITION_LIMIT),
+		NAMED(min_position_limit, MIN_POSITION_LIMIT),
+		NAMED(shutdown, SHUTDOWN),
+		NAMED(torque_enable, TORQUE_ENABLE),
+		NAMED(status_return_level, STATUS_RETURN_LEVEL),
+		NAMED(registered_instruction, REGISTERED_INSTRUCTION),
+		NAMED(hardware_error_status, HARDWARE_ERROR_STATUS),
+		NAMED(position_p_gain, POSITION_P_GAIN),
+		NAMED(goal_pwm, GOAL_PWM),
+		NAMED(goal_current, GOAL_CURRENT),
+		NAMED(goal_velocity, GOAL_VELOCITY),
+		NAMED(profile_acceleration, PROFILE_ACCELERATION),
+		NAMED(profile_velocity, PROFILE_VELOCITY),
+		NAMED(goal_position, GOAL_POSITION),
+		NAMED(realtime_tick, REALTIME_TICK),
+		NAMED(moving, MOVING),
+		NAMED(moving_status, MOVING_STATUS),
+		NAMED(present_pwm, PRESENT_PWM),
+		NAMED(present_current, PRESENT_CURRENT),
+		NAMED(present_velocity, PRESENT_VELOCITY),
+		NAMED(present_position, PRESENT_POSITION),
+		NAMED(velocity_trajectory, VELOCITY_TRAJECTORY),
+		NAMED(position_trajectory, POSITION_TRAJECTORY),
+		NAMED(present_input_voltage, PRESENT_INPUT_VOLTAGE),
+		NAMED(present_temperature, PRESENT_TEMPERATURE),
+	};
+	size_t n;
+	const struct dxl_item *t = dxl_table(&n);
+
+	(void)state;
+	for (size_t i = 0; i < sizeof(named) / sizeof(named[0]); i++) {
+		const struct dxl_item *it = dxl_table_find(named[i].key);
+
+		assert_non_null(it);
+		assert_string_equal(it->key, named[i].key);
+		assert_int_equal(it->addr, named[i].addr);
+		assert_int_equal(it->size, named[i].size);
+		assert_ptr_equal(dxl_table_at((uint16_t)named[i].addr), it);
+	}
+	/* The table's end lies past every item. */
+	assert_true(t[n - 1].addr + t[n - 1].size <= DXL_TABLE_END);
+}
+
 static void gaps_and_unknown_names_are_not_items(void **state)
 {
 	(void)state;
@@ -135,6 +199,7 @@ int main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(items_are_sorted_disjoint_and_well_formed),
 		cmocka_unit_test(the_items_the_servo_loop_uses_are_where_the_emanual_says),
+		cmocka_unit_test(every_named_address_and_size_is_the_tables_entry),
 		cmocka_unit_test(gaps_and_unknown_names_are_not_items),
 		cmocka_unit_test(eeprom_is_exactly_the_items_below_64),
 		cmocka_unit_test(values_decode_with_their_sign),
