@@ -21,6 +21,12 @@
 #include "dxl.h"
 #include "aalr_time.h"
 
+/* The cycle reads Present Current .. Present Position and writes the
+ * position it read back as Goal Position. */
+#define CYCLE_READ                                                                                 \
+	(DXL_ADDR_PRESENT_POSITION + DXL_SIZE_PRESENT_POSITION - DXL_ADDR_PRESENT_CURRENT)
+#define CYCLE_POSITION (DXL_ADDR_PRESENT_POSITION - DXL_ADDR_PRESENT_CURRENT)
+
 static int cmp(const void *a, const void *b)
 {
 	int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
@@ -45,7 +51,8 @@ static void codec(long n, double *build_per_s, double *parse_per_s)
 	t0 = aalr_mono_ns();
 	for (long i = 0; i < n; i++) {
 		data[0] = (uint8_t)i;
-		sink += (unsigned)dxl_build_sync_write(buf, sizeof(buf), 116, 4, ids, data, 4);
+		sink += (unsigned)dxl_build_sync_write(buf, sizeof(buf), DXL_ADDR_GOAL_POSITION,
+						       DXL_SIZE_GOAL_POSITION, ids, data, 4);
 	}
 	*build_per_s = n * 1e9 / (double)(aalr_mono_ns() - t0);
 	for (int i = 1; i < 11; i++)
@@ -100,7 +107,7 @@ int main(int argc, char **argv)
 	double bps, pps;
 	struct dxl_bus *b;
 	int64_t *rtt;
-	uint8_t v[10], zero = 0;
+	uint8_t v[CYCLE_READ], zero = 0;
 	pid_t pid;
 	int ch;
 
@@ -133,13 +140,15 @@ int main(int argc, char **argv)
 		return 1;
 	}
 	/* The servo loop's settings: no return delay. */
-	dxl_bus_write(b, 1, 9, &zero, 1);
+	dxl_bus_write(b, 1, DXL_ADDR_RETURN_DELAY_TIME, &zero, DXL_SIZE_RETURN_DELAY_TIME);
 	dxl_bus_set_timing(b, 0, 5000);
 	rtt = calloc((size_t)cycles, sizeof(*rtt));
 	for (long i = 0; i < cycles; i++) {
 		int64_t t0 = aalr_mono_ns();
 
-		if (dxl_bus_read(b, 1, 126, 10, v) != 0 || dxl_bus_write(b, 1, 116, v + 6, 4) != 0)
+		if (dxl_bus_read(b, 1, DXL_ADDR_PRESENT_CURRENT, sizeof(v), v) != 0 ||
+		    dxl_bus_write(b, 1, DXL_ADDR_GOAL_POSITION, v + CYCLE_POSITION,
+				  DXL_SIZE_GOAL_POSITION) != 0)
 			fails++;
 		rtt[i] = aalr_mono_ns() - t0;
 	}

@@ -207,11 +207,11 @@ int dxl_bus_read(struct dxl_bus *b, uint8_t id, uint16_t addr, uint16_t len, uin
 	if (ret < 0 || (ret = expect(b, id, len, &f, until)) < 0)
 		return ret;
 	memcpy(out, f.params, len);
-	if (addr <= 70 && addr + len > 70) {
+	if (addr <= DXL_ADDR_HARDWARE_ERROR_STATUS && addr + len > DXL_ADDR_HARDWARE_ERROR_STATUS) {
 		struct dxl_servo_state *s = state(b, id);
 
 		if (s)
-			s->hw_error = out[70 - addr];
+			s->hw_error = out[DXL_ADDR_HARDWARE_ERROR_STATUS - addr];
 	}
 	return 0;
 }
@@ -383,19 +383,20 @@ int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const
 
 int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on)
 {
-	uint8_t pos[4], one = on;
+	uint8_t pos[DXL_SIZE_PRESENT_POSITION], one = on;
 	int ret;
 
 	if (on) {
 		/* Never a jump: hold where it is before the torque comes on. */
-		ret = dxl_bus_read(b, id, 132, 4, pos);
+		ret = dxl_bus_read(b, id, DXL_ADDR_PRESENT_POSITION, DXL_SIZE_PRESENT_POSITION,
+				   pos);
 		if (ret < 0)
 			return ret;
-		ret = dxl_bus_write(b, id, 116, pos, 4);
+		ret = dxl_bus_write(b, id, DXL_ADDR_GOAL_POSITION, pos, DXL_SIZE_GOAL_POSITION);
 		if (ret < 0)
 			return ret;
 	}
-	return dxl_bus_write(b, id, 64, &one, 1);
+	return dxl_bus_write(b, id, DXL_ADDR_TORQUE_ENABLE, &one, DXL_SIZE_TORQUE_ENABLE);
 }
 
 int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *settings, size_t n)
@@ -426,7 +427,8 @@ int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *set
 		if (ret < 0)
 			return ret;
 	}
-	ret = dxl_bus_read(b, id, 70, 1, &hw);
+	ret = dxl_bus_read(b, id, DXL_ADDR_HARDWARE_ERROR_STATUS, DXL_SIZE_HARDWARE_ERROR_STATUS,
+			   &hw);
 	if (ret < 0)
 		return ret;
 	return hw == 0 ? 0 : -EREMOTEIO;

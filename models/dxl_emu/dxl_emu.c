@@ -32,30 +32,30 @@ struct dxl_emu {
 /* Whether @s can make sense of what is on the line. */
 static bool hears(const struct dxl_emu *e, const struct emu_servo *s)
 {
-	return !e->line_baud || dxl_baud_rate(s->mem[8]) == e->line_baud;
+	return !e->line_baud || dxl_baud_rate(s->mem[DXL_ADDR_BAUD_RATE]) == e->line_baud;
 }
 
 /* ---- control table memory ---- */
 
 static void factory_defaults(struct emu_servo *s, bool keep_id, bool keep_baud)
 {
-	uint8_t id = s->mem[7], baud = s->mem[8];
+	uint8_t id = s->mem[DXL_ADDR_ID], baud = s->mem[DXL_ADDR_BAUD_RATE];
 	size_t n;
 	const struct dxl_item *t = dxl_table(&n);
 
 	memset(s->mem, 0, sizeof(s->mem));
 	for (size_t i = 0; i < n; i++)
 		dxl_item_encode(&t[i], t[i].init, s->mem + t[i].addr);
-	s->mem[6] = 46;            /* firmware version */
-	dxl_put_u16(s->mem + 144, 120); /* 12.0 V */
-	s->mem[146] = 30;          /* deg C */
+	s->mem[DXL_ADDR_FIRMWARE_VERSION] = 46;
+	dxl_emu__set(s, DXL_ADDR_PRESENT_INPUT_VOLTAGE, 120); /* 12.0 V */
+	s->mem[DXL_ADDR_PRESENT_TEMPERATURE] = 30;           /* deg C */
 	if (keep_id)
-		s->mem[7] = id;
+		s->mem[DXL_ADDR_ID] = id;
 	if (keep_baud)
-		s->mem[8] = baud;
+		s->mem[DXL_ADDR_BAUD_RATE] = baud;
 }
 
-/* RAM (64 and up) back to its defaults, as after power-up or reboot. */
+/* RAM (DXL_EEPROM_END and up) back to its defaults, as after power-up or reboot. */
 static void ram_defaults(struct emu_servo *s)
 {
 	uint8_t eeprom[DXL_EEPROM_END];
@@ -94,7 +94,7 @@ int dxl_emu_new(struct dxl_emu **out, const uint8_t *ids, size_t n)
 		return -ENOMEM;
 	for (size_t i = 0; i < n; i++) {
 		factory_defaults(&e->servo[i], false, false);
-		e->servo[i].mem[7] = ids[i];
+		e->servo[i].mem[DXL_ADDR_ID] = ids[i];
 		dxl_emu__motion_reset(&e->servo[i]);
 	}
 	e->n = n;
@@ -111,7 +111,7 @@ void dxl_emu_free(struct dxl_emu *e)
 static struct emu_servo *by_id(struct dxl_emu *e, uint8_t id)
 {
 	for (size_t i = 0; i < e->n; i++)
-		if (e->servo[i].mem[7] == id)
+		if (e->servo[i].mem[DXL_ADDR_ID] == id)
 			return &e->servo[i];
 	return NULL;
 }
@@ -145,14 +145,15 @@ static void reply(struct dxl_emu *e, struct emu_servo *s, uint8_t err, const uin
 	int n;
 
 	e->replies_out++;
-	e->delay_ns += (int64_t)s->mem[9] * 2000 + (int64_t)e->faults.extra_delay_us * 1000;
+	e->delay_ns += (int64_t)s->mem[DXL_ADDR_RETURN_DELAY_TIME] * 2000 +
+		       (int64_t)e->faults.extra_delay_us * 1000;
 	if (e->faults.drop_every && e->replies_out % e->faults.drop_every == 0)
 		return;
-	params[0] = err | (s->mem[70] ? DXL_ERR_ALERT : 0);
+	params[0] = err | (s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] ? DXL_ERR_ALERT : 0);
 	if (len)
 		memcpy(params + 1, data, len);
-	n = dxl_build(e->out + e->out_len, OUT_BYTES - e->out_len, s->mem[7], DXL_INST_STATUS,
-		      params, len + 1);
+	n = dxl_build(e->out + e->out_len, OUT_BYTES - e->out_len, s->mem[DXL_ADDR_ID],
+		      DXL_INST_STATUS, params, len + 1);
 	if (n < 0)
 		return;
 	if (e->faults.corrupt_crc_every && e->replies_out % e->faults.corrupt_crc_every == 0)
@@ -204,16 +205,20 @@ static uint8_t check_read(uint16_t addr, uint16_t len)
 /* Limits that depend on other items (Data Limit Error). */
 static bool within_limits(const struct emu_servo *s, const struct dxl_item *it, int32_t v)
 {
-	int32_t vel_lim = dxl_emu__get(s, 44), cur_lim = dxl_emu__get(s, 38), pwm_lim = dxl_emu__get(s, 36);
+	int32_t vel_lim = dxl_emu__get(s, DXL_ADDR_VELOCITY_LIMIT);
+	int32_t cur_lim = dxl_emu__get(s, DXL_ADDR_CURRENT_LIMIT);
+	int32_t pwm_lim = dxl_emu__get(s, DXL_ADDR_PWM_LIMIT);
 
 	switch (it->addr) {
-	case 116: /* Goal Position: within the position limits in position mode */
-		return s->mem[11] != 3 || (v >= dxl_emu__get(s, 52) && v <= dxl_emu__get(s, 48));
-	case 104:
+	case DXL_ADDR_GOAL_POSITION: /* within the position limits in position mode */
+		return s->mem[DXL_ADDR_OPERATING_MODE] != 3 ||
+		       (v >= dxl_emu__get(s, DXL_ADDR_MIN_POSITION_LIMIT) &&
+			v <= dxl_emu__get(s, DXL_ADDR_MAX_POSITION_LIMIT));
+	case DXL_ADDR_GOAL_VELOCITY:
 		return v >= -vel_lim && v <= vel_lim;
-	case 102:
+	case DXL_ADDR_GOAL_CURRENT:
 		return v >= -cur_lim && v <= cur_lim;
-	case 100:
+	case DXL_ADDR_GOAL_PWM:
 		return v >= -pwm_lim && v <= pwm_lim;
 	default:
 		return true;
@@ -243,7 +248,7 @@ static uint8_t check_write(const struct emu_servo *s, uint16_t addr, const uint8
 			return DXL_ERR_ACCESS;
 		if (a + it->size > end)
 			return DXL_ERR_DATA_LENGTH;
-		if (it->addr < DXL_EEPROM_END && s->mem[64])
+		if (it->addr < DXL_EEPROM_END && s->mem[DXL_ADDR_TORQUE_ENABLE])
 			return DXL_ERR_ACCESS;
 		v = dxl_item_decode(it, data + (a - addr));
 		if (it->has_range && (v < it->min || v > it->max))
@@ -257,18 +262,21 @@ static uint8_t check_write(const struct emu_servo *s, uint16_t addr, const uint8
 
 static void apply_write(struct emu_servo *s, uint16_t addr, const uint8_t *data, uint16_t len)
 {
-	bool goal = addr <= 116 && addr + len > 116;
-	bool mode = addr <= 11 && addr + len > 11 && data[11 - addr] != s->mem[11];
+	bool goal = addr <= DXL_ADDR_GOAL_POSITION && addr + len > DXL_ADDR_GOAL_POSITION;
+	bool mode = addr <= DXL_ADDR_OPERATING_MODE && addr + len > DXL_ADDR_OPERATING_MODE &&
+		    data[DXL_ADDR_OPERATING_MODE - addr] != s->mem[DXL_ADDR_OPERATING_MODE];
 
 	memcpy(s->mem + addr, data, len);
 	if (mode) {
 		/* A new operating mode clears the profile and goal PWM/current. */
-		dxl_emu__set(s, 108, 0);
-		dxl_emu__set(s, 112, 0);
-		dxl_emu__set(s, 100, dxl_emu__get(s, 36));
-		dxl_emu__set(s, 102, dxl_emu__get(s, 38));
+		dxl_emu__set(s, DXL_ADDR_PROFILE_ACCELERATION, 0);
+		dxl_emu__set(s, DXL_ADDR_PROFILE_VELOCITY, 0);
+		dxl_emu__set(s, DXL_ADDR_GOAL_PWM, dxl_emu__get(s, DXL_ADDR_PWM_LIMIT));
+		dxl_emu__set(s, DXL_ADDR_GOAL_CURRENT, dxl_emu__get(s, DXL_ADDR_CURRENT_LIMIT));
 	}
-	if (addr + len > 10 && addr <= 119) /* Drive Mode .. Goal Position */
+	/* Drive Mode .. Goal Position: what the motion depends on. */
+	if (addr + len > DXL_ADDR_DRIVE_MODE &&
+	    addr < DXL_ADDR_GOAL_POSITION + DXL_SIZE_GOAL_POSITION)
 		dxl_emu__motion_apply(s, goal);
 }
 
@@ -276,7 +284,7 @@ static void apply_write(struct emu_servo *s, uint16_t addr, const uint8_t *data,
 
 static bool may_reply(const struct emu_servo *s, uint8_t inst, uint8_t id)
 {
-	uint8_t srl = s->mem[68];
+	uint8_t srl = s->mem[DXL_ADDR_STATUS_RETURN_LEVEL];
 	bool read = inst == DXL_INST_READ || inst == DXL_INST_SYNC_READ ||
 		    inst == DXL_INST_BULK_READ || inst == DXL_INST_FAST_SYNC_READ ||
 		    inst == DXL_INST_FAST_BULK_READ;
@@ -303,7 +311,7 @@ static void do_write(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint8_t
 {
 	uint16_t addr, len;
 	uint8_t err;
-	uint8_t old_id = s->mem[7];
+	uint8_t old_id = s->mem[DXL_ADDR_ID];
 	/* Judged under the rules in force when it arrived (a write of Status
 	 * Return Level is still acknowledged at the old level). */
 	bool answer = may_reply(s, inst, id);
@@ -321,18 +329,18 @@ static void do_write(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint8_t
 		memcpy(s->pending, p + 2, len);
 		s->pend_addr = addr;
 		s->pend_len = len;
-		s->mem[69] = 1;
+		s->mem[DXL_ADDR_REGISTERED_INSTRUCTION] = 1;
 	} else if (!err) {
 		/* Reply from the old ID first; a new ID takes effect after. */
-		s->mem[7] = old_id;
+		s->mem[DXL_ADDR_ID] = old_id;
 		apply_write(s, addr, p + 2, len);
 	}
 	if (answer) {
-		uint8_t new_id = s->mem[7];
+		uint8_t new_id = s->mem[DXL_ADDR_ID];
 
-		s->mem[7] = old_id;
+		s->mem[DXL_ADDR_ID] = old_id;
 		reply(e, s, err, NULL, 0);
-		s->mem[7] = new_id;
+		s->mem[DXL_ADDR_ID] = new_id;
 	}
 }
 
@@ -340,11 +348,11 @@ static void do_action(struct dxl_emu *e, struct emu_servo *s, uint8_t id)
 {
 	uint8_t err = 0;
 
-	if (!s->mem[69])
+	if (!s->mem[DXL_ADDR_REGISTERED_INSTRUCTION])
 		err = DXL_ERR_INSTRUCTION;
 	else
 		apply_write(s, s->pend_addr, s->pending, s->pend_len);
-	s->mem[69] = 0;
+	s->mem[DXL_ADDR_REGISTERED_INSTRUCTION] = 0;
 	if (may_reply(s, DXL_INST_ACTION, id))
 		reply(e, s, err, NULL, 0);
 }
@@ -357,7 +365,9 @@ static void do_other(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint8_t
 
 	switch (inst) {
 	case DXL_INST_PING: {
-		uint8_t d[3] = {s->mem[0], s->mem[1], s->mem[6]};
+		/* Model Number, little-endian, and Firmware Version. */
+		uint8_t d[3] = {s->mem[DXL_ADDR_MODEL_NUMBER], s->mem[DXL_ADDR_MODEL_NUMBER + 1],
+				s->mem[DXL_ADDR_FIRMWARE_VERSION]};
 
 		reply(e, s, 0, d, 3);
 		return;
@@ -378,7 +388,7 @@ static void do_other(struct dxl_emu *e, struct emu_servo *s, uint8_t id, uint8_t
 	case DXL_INST_FACTORY_RESET:
 		if (n != 1 || (p[0] != 0xFF && p[0] != 0x01 && p[0] != 0x02))
 			err = DXL_ERR_DATA_RANGE;
-		else if (s->mem[64])
+		else if (s->mem[DXL_ADDR_TORQUE_ENABLE])
 			err = DXL_ERR_ACCESS;
 		break;
 	default:
@@ -440,13 +450,13 @@ static void do_group(struct dxl_emu *e, uint8_t inst, const uint8_t *p, size_t n
 			/* (One block per servo: the fuzzer listed an ID nine times.) */
 			in_frame[s - e->servo] = true;
 			/* Fast reply block: err, id, data, crc (filled below). */
-			block[w++] = s->mem[70] ? DXL_ERR_ALERT : 0;
-			block[w++] = s->mem[7];
+			block[w++] = s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] ? DXL_ERR_ALERT : 0;
+			block[w++] = s->mem[DXL_ADDR_ID];
 			memcpy(block + w, s->mem + addr, len);
 			w += len;
 			crc_at[blocks++] = w;
 			w += 2;
-			delay += (int64_t)s->mem[9] * 2000;
+			delay += (int64_t)s->mem[DXL_ADDR_RETURN_DELAY_TIME] * 2000;
 		}
 	}
 	if (fast && w >= 4) {
@@ -497,7 +507,7 @@ static void execute(struct dxl_emu *e, const struct dxl_frame *f)
 	for (size_t i = 0; i < e->n; i++) {
 		struct emu_servo *s = &e->servo[i];
 
-		if ((f->id != DXL_BROADCAST_ID && f->id != s->mem[7]) || !hears(e, s))
+		if ((f->id != DXL_BROADCAST_ID && f->id != s->mem[DXL_ADDR_ID]) || !hears(e, s))
 			continue;
 		switch (f->inst) {
 		case DXL_INST_READ:
@@ -552,9 +562,9 @@ int dxl_emu_raise_hw_error(struct dxl_emu *e, uint8_t id, uint8_t bits)
 
 	if (!s)
 		return -ENOENT;
-	s->mem[70] |= bits;
-	if (s->mem[70] & s->mem[63])
-		s->mem[64] = 0; /* shutdown: torque off until reboot */
+	s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] |= bits;
+	if (s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] & s->mem[DXL_ADDR_SHUTDOWN])
+		s->mem[DXL_ADDR_TORQUE_ENABLE] = 0; /* shutdown: torque off until reboot */
 	return 0;
 }
 
@@ -608,7 +618,7 @@ int dxl_emu_poke(struct dxl_emu *e, uint8_t id, uint16_t addr, uint8_t size, int
 
 uint32_t dxl_emu_baud(const struct dxl_emu *e)
 {
-	return dxl_baud_rate(e->servo[0].mem[8]);
+	return dxl_baud_rate(e->servo[0].mem[DXL_ADDR_BAUD_RATE]);
 }
 
 void dxl_emu_set_line_baud(struct dxl_emu *e, uint32_t baud)

@@ -22,8 +22,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "dxl_proto.h"
+
 #define DXL_EMU_MAX_SERVOS 8u
-#define DXL_EMU_TABLE_BYTES 662u
+#define DXL_EMU_TABLE_BYTES DXL_TABLE_END
 
 struct dxl_emu;
 

@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "dxl_emu.h"
+#include "dxl_proto.h"
 #include "xw540.h"
 
 struct emu_servo {

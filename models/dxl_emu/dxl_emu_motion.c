@@ -32,21 +32,23 @@
 
 static bool position_mode(const struct emu_servo *s)
 {
-	return s->mem[11] == 3 || s->mem[11] == 4 || s->mem[11] == 5;
+	uint8_t mode = s->mem[DXL_ADDR_OPERATING_MODE];
+
+	return mode == 3 || mode == 4 || mode == 5;
 }
 
 void dxl_emu__motion_reset(struct emu_servo *s)
 {
 	struct xw540_params p;
-	double volts = dxl_emu__get(s, 144) * VOLT_LSB;
+	double volts = dxl_emu__get(s, DXL_ADDR_PRESENT_INPUT_VOLTAGE) * VOLT_LSB;
 
 	if (s->temp_c == 0)
 		s->temp_c = AMBIENT_C;
 	xw540_params_default(&p);
 	if (volts >= 6 && volts <= 16.8)
 		p.supply_v = volts;
-	p.p_gain = dxl_emu__get(s, 84);
-	xw540_init(&s->dyn, &p, dxl_emu__get(s, 132) / PULSE_PER_DEG);
+	p.p_gain = dxl_emu__get(s, DXL_ADDR_POSITION_P_GAIN);
+	xw540_init(&s->dyn, &p, dxl_emu__get(s, DXL_ADDR_PRESENT_POSITION) / PULSE_PER_DEG);
 }
 
 /* Registers -> the dynamics: mode, gain, current limit, profile, torque;
@@ -54,18 +56,20 @@ void dxl_emu__motion_reset(struct emu_servo *s)
 void dxl_emu__motion_apply(struct emu_servo *s, bool goal)
 {
 	struct xw540 *d = &s->dyn;
-	uint32_t pv = (uint32_t)dxl_emu__get(s, 112), pa = (uint32_t)dxl_emu__get(s, 108);
-	uint32_t vlim = (uint32_t)dxl_emu__get(s, 44);
+	uint32_t pv = (uint32_t)dxl_emu__get(s, DXL_ADDR_PROFILE_VELOCITY);
+	uint32_t pa = (uint32_t)dxl_emu__get(s, DXL_ADDR_PROFILE_ACCELERATION);
+	uint32_t vlim = (uint32_t)dxl_emu__get(s, DXL_ADDR_VELOCITY_LIMIT);
 
-	d->mode = s->mem[11] == 5 ? XW540_MODE_CURRENT_POSITION : XW540_MODE_POSITION;
-	d->goal_current_a = abs((int16_t)dxl_emu__get(s, 102)) * CURRENT_LSB_A;
-	d->p.p_gain = dxl_emu__get(s, 84);
-	d->time_based = (s->mem[10] & 0x04) != 0;
+	d->mode = s->mem[DXL_ADDR_OPERATING_MODE] == 5 ? XW540_MODE_CURRENT_POSITION
+						       : XW540_MODE_POSITION;
+	d->goal_current_a = abs((int16_t)dxl_emu__get(s, DXL_ADDR_GOAL_CURRENT)) * CURRENT_LSB_A;
+	d->p.p_gain = dxl_emu__get(s, DXL_ADDR_POSITION_P_GAIN);
+	d->time_based = (s->mem[DXL_ADDR_DRIVE_MODE] & 0x04) != 0;
 	if (!d->time_based && vlim > 0 && (pv == 0 || pv > vlim))
 		pv = vlim; /* Velocity Limit caps Profile Velocity */
 	d->pv = pv;
 	d->pa = pa;
-	bool on = s->mem[64] && position_mode(s);
+	bool on = s->mem[DXL_ADDR_TORQUE_ENABLE] && position_mode(s);
 
 	if (on != d->torque_on) {
 		d->hw_error = 0; /* the emulator keeps Hardware Error Status itself */
@@ -73,7 +77,7 @@ void dxl_emu__motion_apply(struct emu_servo *s, bool goal)
 		goal = on;
 	}
 	if (on && goal)
-		xw540_set_goal(d, (int32_t)dxl_emu__get(s, 116) / PULSE_PER_DEG);
+		xw540_set_goal(d, (int32_t)dxl_emu__get(s, DXL_ADDR_GOAL_POSITION) / PULSE_PER_DEG);
 }
 
 static bool profiling(const struct emu_servo *s)
@@ -83,7 +87,8 @@ static bool profiling(const struct emu_servo *s)
 
 static void velocity_step(struct emu_servo *s, double dt)
 {
-	double goal = dxl_emu__get(s, 104) * VEL_UNIT / PULSE_PER_DEG, a = dxl_emu__get(s, 108) * ACC_UNIT / PULSE_PER_DEG;
+	double goal = dxl_emu__get(s, DXL_ADDR_GOAL_VELOCITY) * VEL_UNIT / PULSE_PER_DEG;
+	double a = dxl_emu__get(s, DXL_ADDR_PROFILE_ACCELERATION) * ACC_UNIT / PULSE_PER_DEG;
 	double dv = goal - s->dyn.vel_dps;
 
 	if (a > 0 && fabs(dv) > a * dt)
@@ -101,11 +106,11 @@ static void heat(struct emu_servo *s, double dt, int32_t cur_raw)
 	double target = AMBIENT_C + HEAT_C_PER_A2 * amps * amps;
 
 	s->temp_c += (target - s->temp_c) * (dt / TEMP_TAU_S);
-	s->mem[146] = (uint8_t)lround(s->temp_c);
-	if (s->temp_c > s->mem[31]) {
-		s->mem[70] |= 0x04;
-		if (s->mem[63] & 0x04)
-			s->mem[64] = 0;
+	s->mem[DXL_ADDR_PRESENT_TEMPERATURE] = (uint8_t)lround(s->temp_c);
+	if (s->temp_c > s->mem[DXL_ADDR_TEMPERATURE_LIMIT]) {
+		s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] |= 0x04;
+		if (s->mem[DXL_ADDR_SHUTDOWN] & 0x04)
+			s->mem[DXL_ADDR_TORQUE_ENABLE] = 0;
 	}
 }
 
@@ -115,24 +120,28 @@ static void publish(struct emu_servo *s, double dt)
 	int32_t vel = (int32_t)lround(s->dyn.vel_dps * PULSE_PER_DEG / VEL_UNIT);
 	double amps = s->dyn.torque_nm != 0 ? copysign(s->dyn.current_a, s->dyn.torque_nm) : 0;
 	int32_t cur = (int32_t)lround(amps / CURRENT_LSB_A);
-	int32_t lim = dxl_emu__get(s, 38);
+	int32_t lim = dxl_emu__get(s, DXL_ADDR_CURRENT_LIMIT);
+	int32_t threshold = dxl_emu__get(s, DXL_ADDR_MOVING_THRESHOLD);
 	bool prof = profiling(s);
-	bool moving = prof || abs(vel) > dxl_emu__get(s, 24);
+	bool moving = prof || abs(vel) > threshold;
+	bool in_position =
+		fabs(dxl_emu__get(s, DXL_ADDR_GOAL_POSITION) - pos_pulse) <= threshold + 1;
 
-	if (!s->mem[64])
+	if (!s->mem[DXL_ADDR_TORQUE_ENABLE])
 		cur = 0;
 	cur = cur > lim ? lim : cur < -lim ? -lim : cur;
-	dxl_emu__set(s, 132, (int32_t)lround(pos_pulse));
-	dxl_emu__set(s, 128, vel);
-	dxl_emu__set(s, 126, cur);
-	dxl_emu__set(s, 140, (int32_t)lround(s->dyn.prof_deg * PULSE_PER_DEG));
-	dxl_emu__set(s, 136, (int32_t)lround(s->dyn.prof_dps * PULSE_PER_DEG / VEL_UNIT));
-	dxl_emu__set(s, 124, (int32_t)lround(s->dyn.duty * 885));
-	dxl_emu__set(s, 122, moving);
+	dxl_emu__set(s, DXL_ADDR_PRESENT_POSITION, (int32_t)lround(pos_pulse));
+	dxl_emu__set(s, DXL_ADDR_PRESENT_VELOCITY, vel);
+	dxl_emu__set(s, DXL_ADDR_PRESENT_CURRENT, cur);
+	dxl_emu__set(s, DXL_ADDR_POSITION_TRAJECTORY,
+		     (int32_t)lround(s->dyn.prof_deg * PULSE_PER_DEG));
+	dxl_emu__set(s, DXL_ADDR_VELOCITY_TRAJECTORY,
+		     (int32_t)lround(s->dyn.prof_dps * PULSE_PER_DEG / VEL_UNIT));
+	dxl_emu__set(s, DXL_ADDR_PRESENT_PWM, (int32_t)lround(s->dyn.duty * 885));
+	dxl_emu__set(s, DXL_ADDR_MOVING, moving);
 	/* Moving Status: 0x01 in position, 0x02 profile under way. */
-	dxl_emu__set(s, 123, (prof ? 0x02 : 0) |
-			 (fabs(dxl_emu__get(s, 116) - pos_pulse) <= dxl_emu__get(s, 24) + 1 ? 0x01 : 0));
-	dxl_emu__set(s, 120, (int32_t)fmod(s->tick_ms, 32768.0));
+	dxl_emu__set(s, DXL_ADDR_MOVING_STATUS, (prof ? 0x02 : 0) | (in_position ? 0x01 : 0));
+	dxl_emu__set(s, DXL_ADDR_REALTIME_TICK, (int32_t)fmod(s->tick_ms, 32768.0));
 	heat(s, dt, cur);
 }
 
@@ -140,14 +149,15 @@ void dxl_emu__motion_step(struct emu_servo *s, double dt_s)
 {
 	s->tick_ms += dt_s * 1000.0;
 	if (dt_s > 0) {
-		if (s->mem[64] && s->mem[11] == 1) {
+		if (s->mem[DXL_ADDR_TORQUE_ENABLE] && s->mem[DXL_ADDR_OPERATING_MODE] == 1) {
 			velocity_step(s, dt_s);
 		} else {
 			/* position modes, or torque off: the shaft under its load */
 			xw540_step(&s->dyn, s->load_nm, dt_s);
 			if (s->dyn.hw_error & XW540_HW_OVERLOAD) {
-				s->mem[70] |= XW540_HW_OVERLOAD;
-				s->mem[64] = 0; /* the dynamics turned torque off themselves */
+				s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] |= XW540_HW_OVERLOAD;
+				/* the dynamics turned torque off themselves */
+				s->mem[DXL_ADDR_TORQUE_ENABLE] = 0;
 				s->dyn.hw_error = 0;
 			}
 		}

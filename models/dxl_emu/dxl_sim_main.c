@@ -162,7 +162,8 @@ int main(int argc, char **argv)
 		return 2;
 	}
 	for (size_t i = 0; i < nids; i++)
-		dxl_emu_poke(e, ids[i], 8, 1, dxl_baud_code((uint32_t)baud));
+		dxl_emu_poke(e, ids[i], DXL_ADDR_BAUD_RATE, DXL_SIZE_BAUD_RATE,
+			     dxl_baud_code((uint32_t)baud));
 	dxl_emu_set_faults(e, &faults);
 	if (hw_bits && dxl_emu_raise_hw_error(e, hw_id, (uint8_t)hw_bits) != 0) {
 		fprintf(stderr, "aalr-dxl-sim: --hw-error: no servo %u\n", hw_id);

@@ -155,15 +155,17 @@ static void ping_read_write_sync_read_through_the_adapter(void **state)
 	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), 0);
 	assert_int_equal(model, DXL_XW540_T140_MODEL);
 	assert_int_equal(dxl_bus_ping(b, 2, &model, &fw), 0);
-	assert_int_equal(dxl_bus_read(b, 1, 7, 1, &id8), 0); /* ID */
+	assert_int_equal(dxl_bus_read(b, 1, DXL_ADDR_ID, DXL_SIZE_ID, &id8), 0);
 	assert_int_equal(id8, 1);
 	/* Goal Position of servo 2 with torque off: written, read back */
 	buf[0] = 0x34; buf[1] = 0x02; buf[2] = 0; buf[3] = 0; /* 564 */
-	assert_int_equal(dxl_bus_write(b, 2, 116, buf, 4), 0);
-	assert_int_equal(dxl_bus_read(b, 2, 116, 4, out), 0);
+	assert_int_equal(dxl_bus_write(b, 2, DXL_ADDR_GOAL_POSITION, buf, DXL_SIZE_GOAL_POSITION),
+			 0);
+	assert_int_equal(dxl_bus_read(b, 2, DXL_ADDR_GOAL_POSITION, DXL_SIZE_GOAL_POSITION, out),
+			 0);
 	assert_memory_equal(out, buf, 4);
 	/* both IDs in one Sync Read of the ID item */
-	assert_int_equal(dxl_bus_sync_read(b, 7, 1, ids, 2, out, results), 2);
+	assert_int_equal(dxl_bus_sync_read(b, DXL_ADDR_ID, DXL_SIZE_ID, ids, 2, out, results), 2);
 	assert_int_equal(results[0], 0);
 	assert_int_equal(results[1], 0);
 	assert_int_equal(out[0], 1);

@@ -181,7 +181,7 @@ static int parse_target(const char *s, const struct dxl_item **it, uint16_t *add
 		*addr = (*it)->addr;
 		return 0;
 	}
-	if (*end || v < 0 || v > 661)
+	if (*end || !(v >= 0 && v < (long)DXL_TABLE_END))
 		return -1;
 	*addr = (uint16_t)v;
 	*it = dxl_table_at(*addr);
@@ -268,7 +268,7 @@ static int cmd_write(struct dxl_bus *b, uint8_t id, const char *what, const char
 	}
 	dxl_item_encode(it, raw, data);
 	/* Torque on goes through the driver's no-jump path (goal := present). */
-	ret = it->addr == 64 ? dxl_bus_torque(b, id, raw != 0)
+	ret = it->addr == DXL_ADDR_TORQUE_ENABLE ? dxl_bus_torque(b, id, raw != 0)
 			     : dxl_bus_write(b, id, it->addr, data, it->size);
 	if (ret < 0)
 		return explain(ret, id, b, o);
@@ -276,25 +276,32 @@ static int cmd_write(struct dxl_bus *b, uint8_t id, const char *what, const char
 	return 0;
 }
 
+/* Realtime Tick .. Present Temperature in one read; item X is at d + AT(X). */
+#define MONITOR_FROM DXL_ADDR_REALTIME_TICK
+#define MONITOR_LEN (DXL_ADDR_PRESENT_TEMPERATURE + DXL_SIZE_PRESENT_TEMPERATURE - MONITOR_FROM)
+#define AT(item) (DXL_ADDR_##item - MONITOR_FROM)
+
 static int cmd_monitor(struct dxl_bus *b, uint8_t id, const struct opts *o)
 {
-	uint8_t d[27];
+	uint8_t d[MONITOR_LEN];
 	long n = 0;
 
 	printf("%8s %9s %9s %8s %6s %6s %s\n", "tick_ms", "pos_deg", "vel_rpm", "cur_A", "temp",
 	       "moving", "hw_error");
 	while (!stop && (o->count <= 0 || n++ < o->count)) {
-		int ret = dxl_bus_read(b, id, 120, 27, d);
+		int ret = dxl_bus_read(b, id, MONITOR_FROM, MONITOR_LEN, d);
 		uint8_t hw;
 
 		if (ret < 0)
 			return explain(ret, id, b, o);
-		if (dxl_bus_read(b, id, 70, 1, &hw) < 0)
+		if (dxl_bus_read(b, id, DXL_ADDR_HARDWARE_ERROR_STATUS,
+				 DXL_SIZE_HARDWARE_ERROR_STATUS, &hw) < 0)
 			hw = 0xFF;
-		printf("%8u %9.2f %9.2f %8.3f %6u %6u 0x%02x\n", dxl_get_u16(d),
-		       (int32_t)dxl_get_u32(d + 12) * 360.0 / 4096.0,
-		       (int32_t)dxl_get_u32(d + 8) * 0.229, (int16_t)dxl_get_u16(d + 6) * 0.00269,
-		       d[26], d[2], hw);
+		printf("%8u %9.2f %9.2f %8.3f %6u %6u 0x%02x\n", dxl_get_u16(d + AT(REALTIME_TICK)),
+		       (int32_t)dxl_get_u32(d + AT(PRESENT_POSITION)) * 360.0 / 4096.0,
+		       (int32_t)dxl_get_u32(d + AT(PRESENT_VELOCITY)) * 0.229,
+		       (int16_t)dxl_get_u16(d + AT(PRESENT_CURRENT)) * 0.00269,
+		       d[AT(PRESENT_TEMPERATURE)], d[AT(MOVING)], hw);
 		fflush(stdout);
 		usleep((useconds_t)(1e6 / (o->hz > 0 ? o->hz : 10)));
 	}
@@ -308,19 +315,23 @@ static int cmd_setup(struct dxl_bus *b, uint8_t id, const struct opts *o)
 	uint8_t zero = 0;
 	int ret;
 
-	plan[n++] = (struct dxl_setting){9, 1, o->rdt_us / 2};
+	plan[n++] = (struct dxl_setting){DXL_ADDR_RETURN_DELAY_TIME, DXL_SIZE_RETURN_DELAY_TIME,
+					 o->rdt_us / 2};
 	if (o->min_pos >= 0)
-		plan[n++] = (struct dxl_setting){52, 4, o->min_pos};
+		plan[n++] = (struct dxl_setting){DXL_ADDR_MIN_POSITION_LIMIT,
+						 DXL_SIZE_MIN_POSITION_LIMIT, o->min_pos};
 	if (o->max_pos >= 0)
-		plan[n++] = (struct dxl_setting){48, 4, o->max_pos};
-	if (o->new_baud >= 0)
-		plan[n++] = (struct dxl_setting){8, 1, (int32_t)o->new_baud}; /* last: it moves the bus */
+		plan[n++] = (struct dxl_setting){DXL_ADDR_MAX_POSITION_LIMIT,
+						 DXL_SIZE_MAX_POSITION_LIMIT, o->max_pos};
+	if (o->new_baud >= 0) /* last: it moves the bus */
+		plan[n++] = (struct dxl_setting){DXL_ADDR_BAUD_RATE, DXL_SIZE_BAUD_RATE,
+						 (int32_t)o->new_baud};
 	printf("%s ID %u: torque off, then\n", o->dry_run ? "would set" : "setting", id);
 	for (size_t i = 0; i < n; i++)
 		print_value(dxl_table_at(plan[i].addr), plan[i].value);
 	if (o->dry_run)
 		return 0;
-	ret = dxl_bus_write(b, id, 64, &zero, 1);
+	ret = dxl_bus_write(b, id, DXL_ADDR_TORQUE_ENABLE, &zero, DXL_SIZE_TORQUE_ENABLE);
 	for (size_t i = 0; ret == 0 && i < n; i++) {
 		uint8_t v[4];
 
