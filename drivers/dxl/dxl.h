@@ -102,13 +102,32 @@ int dxl_link_discard_input(struct dxl_link *l);
  * Every transaction discards stale input first, sends, and waits for its
  * status packets until a deadline computed from the bytes on the wire, the
  * Return Delay Time and a margin. The servo-loop calls (read, write,
- * sync read, sync write) are [rt]: no allocation, only the link's syscalls.
+ * sync read, fast sync read, sync write) are [rt]: no allocation, only the
+ * link's syscalls (test_dxl_bus_rt counts the allocator calls).
  * Results: 0 (or a count), -ETIMEDOUT (no status by the deadline), -EIO
  * (bad CRC), -EPROTO (not the reply asked for), -EREMOTEIO (the servo
  * answered with an error number: see dxl_bus_servo()->last_error), -ENODEV
- * (the port is lost: dxl_bus_reopen()). */
+ * (the port is lost: dxl_bus_reopen()).
+ *
+ * Arguments are checked before a byte goes out: a call refused for its
+ * arguments has written nothing, waited for nothing and changed no servo's
+ * state (not even its tx count). The codes, listed per call below:
+ *  -EINVAL  a NULL bus or a NULL pointer the call needs; an ID out of range
+ *           (a servo is 0 .. DXL_MAX_ID; DXL_BROADCAST_ID only where a call
+ *           says so); a length of 0 or an @addr + @len past 0x10000; a list
+ *           of 0 or more than DXL_BUS_MAX_SERVOS servos, or with an ID twice;
+ *  -ENOSPC  the instruction, or the status packet it asks for (counted with
+ *           the worst-case stuffing), would not fit DXL_MAX_FRAME, as the
+ *           codec says for its builders: a read of more than
+ *           DXL_BUS_MAX_READ bytes, a sync/bulk write too big for one frame;
+ *  -EPERM   dxl_bus_factory_reset() without @i_mean_it. */
 
+/* Servos one bus keeps state for, and the longest list of one sync or bulk
+ * instruction. */
 #define DXL_BUS_MAX_SERVOS 16u
+/* The most data bytes one status packet can be asked for: 11 + 760 + 760 / 3
+ * stuffing bytes fill DXL_MAX_FRAME. */
+#define DXL_BUS_MAX_READ 760u
 
 struct dxl_servo_state {
 	uint8_t id;
@@ -148,8 +167,20 @@ void dxl_bus_counts(const struct dxl_bus *b, struct dxl_parser_counts *c);
 /* State of servo @id (NULL when the bus has never addressed it). [any] */
 const struct dxl_servo_state *dxl_bus_servo(const struct dxl_bus *b, uint8_t id);
 
+/* Model number and firmware version of servo @id (@model, @firmware may be
+ * NULL). -EINVAL: @b NULL, @id above DXL_MAX_ID (a broadcast ping has as
+ * many replies as servos). [init] */
 int dxl_bus_ping(struct dxl_bus *b, uint8_t id, uint16_t *model, uint8_t *firmware);
+
+/* Read @len bytes at @addr from servo @id into @out. -EINVAL: @b or @out
+ * NULL, @id above DXL_MAX_ID, @len 0, @addr + @len past 0x10000; -ENOSPC:
+ * @len above DXL_BUS_MAX_READ. [rt] */
 int dxl_bus_read(struct dxl_bus *b, uint8_t id, uint16_t addr, uint16_t len, uint8_t *out);
+
+/* Write @len bytes of @data at @addr to servo @id, or to every servo with
+ * DXL_BROADCAST_ID (no status then). -EINVAL: @b or @data NULL, @id neither
+ * a servo nor the broadcast, @len 0, @addr + @len past 0x10000; -ENOSPC:
+ * the frame does not fit DXL_MAX_FRAME. [rt] */
 int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
 		  uint16_t len);
 
@@ -157,41 +188,68 @@ int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *d
  * Sync read @len bytes at @addr from @n servos into @out (n * len bytes).
  * Each servo's result goes to @results[i] (0 or a -errno as above); one
  * missing servo does not fail the others. Returns how many answered well.
+ * -EINVAL: @b, @ids, @out or @results NULL, @n 0 or above
+ * DXL_BUS_MAX_SERVOS, an ID above DXL_MAX_ID or twice, @len 0, @addr + @len
+ * past 0x10000; -ENOSPC: @len above DXL_BUS_MAX_READ. [rt]
  */
 int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
 		      size_t n, uint8_t *out, int *results);
+
+/* Sync write @len bytes at @addr to @n servos, ID i's from data + i * len
+ * (no status comes back). -EINVAL: @b, @ids or @data NULL, @n 0 or above
+ * DXL_BUS_MAX_SERVOS, an ID above DXL_MAX_ID or twice, @len 0, @addr + @len
+ * past 0x10000; -ENOSPC: the frame does not fit DXL_MAX_FRAME. [rt] */
 int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
 		       const uint8_t *data, size_t n);
 
 /* Fast Sync Read: the same as dxl_bus_sync_read() in one combined reply
- * (a missing servo then fails the whole frame: every result -ETIMEDOUT). */
+ * (a missing servo then fails the whole frame: every result -ETIMEDOUT).
+ * Codes as for dxl_bus_sync_read(), but -ENOSPC when the combined reply,
+ * 8 + n * (4 + len) bytes, does not fit DXL_MAX_FRAME. [rt] */
 int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
 			   size_t n, uint8_t *out, int *results);
 
 /* Bulk read: item i's len bytes into out + the sum of the lens before it;
- * per-item results as for sync read. Returns how many answered well. */
+ * per-item results as for sync read. Returns how many answered well.
+ * -EINVAL: @b, @items, @out or @results NULL, @n 0 or above
+ * DXL_BUS_MAX_SERVOS, an item's ID above DXL_MAX_ID or twice, its len 0 or
+ * its addr + len past 0x10000; -ENOSPC: an item's len above
+ * DXL_BUS_MAX_READ. [init] */
 int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n,
 		      uint8_t *out, int *results);
+
+/* Bulk write (no status comes back). -EINVAL as for dxl_bus_bulk_read(),
+ * and an item's data NULL; -ENOSPC: the frame does not fit DXL_MAX_FRAME.
+ * [init] */
 int dxl_bus_bulk_write(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n);
 
-/* REG WRITE now, ACTION later (broadcast ACTION: no reply to read). */
+/* REG WRITE now, ACTION later (broadcast ACTION: no reply to read).
+ * dxl_bus_reg_write() has dxl_bus_write()'s codes; dxl_bus_action():
+ * -EINVAL for @b NULL or @id neither a servo nor the broadcast. [init] */
 int dxl_bus_reg_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
 		      uint16_t len);
 int dxl_bus_action(struct dxl_bus *b, uint8_t id);
 
-/* CLEAR the multi-turn count (only while stopped, else -EREMOTEIO). */
+/* CLEAR the multi-turn count (only while stopped, else -EREMOTEIO).
+ * -EINVAL: @b NULL, @id neither a servo nor the broadcast. [init] */
 int dxl_bus_clear(struct dxl_bus *b, uint8_t id);
 
-/* Factory reset: refused with -EPERM unless @i_mean_it (see the builder). */
+/* Factory reset (see the builder for @mode). -EINVAL: @b NULL; then -EPERM
+ * unless @i_mean_it; then -EINVAL for @mode not 0xFF, 0x01 or 0x02 or @id
+ * neither a servo nor the broadcast. [init] */
 int dxl_bus_factory_reset(struct dxl_bus *b, uint8_t id, uint8_t mode, bool i_mean_it);
 
 /* Torque on without a jump: Goal Position := Present Position first. Off
- * is a plain write. [init or rt] */
+ * is a plain write, to one servo or to all (DXL_BROADCAST_ID). -EINVAL: @b
+ * NULL, @id above DXL_MAX_ID (on), neither a servo nor the broadcast
+ * (off). [init or rt] */
 int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on);
 
 /* Reboot @id (clears a latched hardware error), wait for it to answer
  * again, re-apply @n RAM settings (addr, size, value) and check that
- * Hardware Error Status reads 0. Torque stays off. [init] */
+ * Hardware Error Status reads 0. Torque stays off. -EINVAL, before the
+ * reboot: @b NULL, @id above DXL_MAX_ID, @settings NULL with @n > 0, a
+ * setting's size not 1, 2 or 4 or its addr + size past 0x10000. [init] */
 struct dxl_setting {
 	uint16_t addr;
 	uint8_t size;

@@ -105,6 +105,101 @@ static int64_t deadline(const struct dxl_bus *b, size_t tx_bytes, size_t rx_byte
 	       (int64_t)replies * b->rdt_ns + b->margin_ns;
 }
 
+/* ---- argument checks: every public call runs its own before it builds a
+ * packet, so that a refused call has sent nothing and touched no servo's
+ * state (dxl.h lists each call's codes) ---- */
+
+/* The largest status packet carrying @len data bytes: header, INST, error,
+ * the data with a stuffed FD after every third byte at worst, CRC. */
+#define STATUS_MAX(len) (11u + (len) + (len) / 3u)
+
+_Static_assert(STATUS_MAX(DXL_BUS_MAX_READ) <= DXL_MAX_FRAME &&
+		       STATUS_MAX(DXL_BUS_MAX_READ + 1u) > DXL_MAX_FRAME,
+	       "DXL_BUS_MAX_READ is the longest read whose status fits DXL_MAX_FRAME");
+
+static size_t status_max(size_t len)
+{
+	return STATUS_MAX(len);
+}
+
+/* A status packet of @len data bytes always fits the parser: 0 or -ENOSPC. */
+static int check_reply(size_t len)
+{
+	return len <= DXL_BUS_MAX_READ ? 0 : -ENOSPC;
+}
+
+/* [@addr, @addr + @len) is a non-empty span of the 16-bit address space. */
+static bool span_ok(uint16_t addr, uint16_t len)
+{
+	return len >= 1u && (uint32_t)addr + len <= 0x10000u;
+}
+
+/* One servo, which answers alone: 0 .. DXL_MAX_ID. */
+static bool servo_id_ok(uint8_t id)
+{
+	return id <= DXL_MAX_ID;
+}
+
+/* One servo, or all of them (no status comes back then). */
+static bool target_id_ok(uint8_t id)
+{
+	return id <= DXL_MAX_ID || id == DXL_BROADCAST_ID;
+}
+
+/* A list of servos: 1 .. DXL_BUS_MAX_SERVOS distinct servo IDs. */
+static bool ids_ok(const uint8_t *ids, size_t n)
+{
+	if (!ids || !(n >= 1 && n <= DXL_BUS_MAX_SERVOS))
+		return false;
+	for (size_t i = 0; i < n; i++) {
+		if (!servo_id_ok(ids[i]))
+			return false;
+		for (size_t j = 0; j < i; j++)
+			if (ids[j] == ids[i])
+				return false;
+	}
+	return true;
+}
+
+/* Bulk items: 1 .. DXL_BUS_MAX_SERVOS of them, distinct servo IDs, each a
+ * span (with its data when @need_data). */
+static bool items_ok(const struct dxl_bulk_item *items, size_t n, bool need_data)
+{
+	if (!items || !(n >= 1 && n <= DXL_BUS_MAX_SERVOS))
+		return false;
+	for (size_t i = 0; i < n; i++) {
+		if (!servo_id_ok(items[i].id) || !span_ok(items[i].addr, items[i].len) ||
+		    (need_data && !items[i].data))
+			return false;
+		for (size_t j = 0; j < i; j++)
+			if (items[j].id == items[i].id)
+				return false;
+	}
+	return true;
+}
+
+/* A write of @len bytes of @data at @addr to @id (WRITE, REG WRITE). The
+ * frame's size is the builder's to check (-ENOSPC). */
+static int check_write(const struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
+		       uint16_t len)
+{
+	return b && data && target_id_ok(id) && span_ok(addr, len) ? 0 : -EINVAL;
+}
+
+/* A sync read of @len bytes at @addr from @n servos, @fast or not. */
+static int check_sync_read(const struct dxl_bus *b, uint16_t addr, uint16_t len,
+			   const uint8_t *ids, size_t n, const uint8_t *out, const int *results,
+			   bool fast)
+{
+	if (!b || !out || !results || !ids_ok(ids, n) || !span_ok(addr, len))
+		return -EINVAL;
+	/* The fast reply is one frame of n blocks (err, id, data, crc),
+	 * not stuffed. */
+	if (fast)
+		return 8u + n * (4u + (size_t)len) <= DXL_MAX_FRAME ? 0 : -ENOSPC;
+	return check_reply(len);
+}
+
 /* Start a transaction: nothing stale may be taken for its reply. */
 static int send(struct dxl_bus *b, int len, int64_t until)
 {
@@ -184,10 +279,15 @@ static int expect(struct dxl_bus *b, uint8_t id, uint16_t len, struct dxl_frame 
 int dxl_bus_ping(struct dxl_bus *b, uint8_t id, uint16_t *model, uint8_t *firmware)
 {
 	struct dxl_frame f;
-	int n = dxl_build_ping(b->tx, sizeof(b->tx), id);
-	int64_t until = deadline(b, (size_t)n, 14, 1);
-	int ret = send(b, n, until);
+	int n, ret;
+	int64_t until;
 
+	/* Every servo answers a broadcast ping: that is no one model. */
+	if (!b || !servo_id_ok(id))
+		return -EINVAL;
+	n = dxl_build_ping(b->tx, sizeof(b->tx), id);
+	until = deadline(b, n > 0 ? (size_t)n : 0, status_max(3), 1);
+	ret = send(b, n, until);
 	if (ret < 0 || (ret = expect(b, id, 3, &f, until)) < 0)
 		return ret;
 	if (model)
@@ -200,10 +300,17 @@ int dxl_bus_ping(struct dxl_bus *b, uint8_t id, uint16_t *model, uint8_t *firmwa
 int dxl_bus_read(struct dxl_bus *b, uint8_t id, uint16_t addr, uint16_t len, uint8_t *out)
 {
 	struct dxl_frame f;
-	int n = dxl_build_read(b->tx, sizeof(b->tx), id, addr, len);
-	int64_t until = deadline(b, (size_t)n, 11u + len + len / 3, 1);
-	int ret = send(b, n, until);
+	int n, ret;
+	int64_t until;
 
+	if (!b || !out || !servo_id_ok(id) || !span_ok(addr, len))
+		return -EINVAL;
+	ret = check_reply(len);
+	if (ret < 0)
+		return ret;
+	n = dxl_build_read(b->tx, sizeof(b->tx), id, addr, len);
+	until = deadline(b, n > 0 ? (size_t)n : 0, status_max(len), 1);
+	ret = send(b, n, until);
 	if (ret < 0 || (ret = expect(b, id, len, &f, until)) < 0)
 		return ret;
 	memcpy(out, f.params, len);
@@ -220,10 +327,14 @@ int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *d
 		  uint16_t len)
 {
 	struct dxl_frame f;
-	int n = dxl_build_write(b->tx, sizeof(b->tx), id, addr, data, len);
-	int64_t until = deadline(b, (size_t)n, 11, id == DXL_BROADCAST_ID ? 0 : 1);
-	int ret = send(b, n, until);
+	int n, ret = check_write(b, id, addr, data, len);
+	int64_t until;
 
+	if (ret < 0)
+		return ret;
+	n = dxl_build_write(b->tx, sizeof(b->tx), id, addr, data, len);
+	until = deadline(b, n > 0 ? (size_t)n : 0, status_max(0), id == DXL_BROADCAST_ID ? 0 : 1);
+	ret = send(b, n, until);
 	if (ret < 0 || id == DXL_BROADCAST_ID)
 		return ret;
 	return expect(b, id, 0, &f, until);
@@ -233,10 +344,14 @@ int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint
 		      size_t n, uint8_t *out, int *results)
 {
 	struct dxl_frame f;
-	int tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, false);
-	int64_t until = deadline(b, tx > 0 ? (size_t)tx : 0, n * (11u + len + len / 3), n);
-	int ret = send(b, tx, until), good = 0;
+	int tx, ret = check_sync_read(b, addr, len, ids, n, out, results, false), good = 0;
+	int64_t until;
 
+	if (ret < 0)
+		return ret;
+	tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, false);
+	until = deadline(b, tx > 0 ? (size_t)tx : 0, n * status_max(len), n);
+	ret = send(b, tx, until);
 	if (ret < 0)
 		return ret;
 	/* Replies come in list order; a missing one costs only its slot. */
@@ -266,16 +381,21 @@ int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint
 int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
 		       const uint8_t *data, size_t n)
 {
-	int tx = dxl_build_sync_write(b->tx, sizeof(b->tx), addr, len, ids, data, n);
+	int tx;
 
+	if (!b || !data || !ids_ok(ids, n) || !span_ok(addr, len))
+		return -EINVAL;
+	tx = dxl_build_sync_write(b->tx, sizeof(b->tx), addr, len, ids, data, n);
 	return send(b, tx, deadline(b, tx > 0 ? (size_t)tx : 0, 0, 0));
 }
 
-/* A no-data instruction to @id, acknowledged unless broadcast. */
+/* A no-data instruction to @id, acknowledged unless broadcast; @len is what
+ * its builder returned (checked by the caller's own checks first). */
 static int simple(struct dxl_bus *b, uint8_t id, int len)
 {
 	struct dxl_frame f;
-	int64_t until = deadline(b, len > 0 ? (size_t)len : 0, 11, id == DXL_BROADCAST_ID ? 0 : 1);
+	int64_t until = deadline(b, len > 0 ? (size_t)len : 0, status_max(0),
+				 id == DXL_BROADCAST_ID ? 0 : 1);
 	int ret = send(b, len, until);
 
 	if (ret < 0 || id == DXL_BROADCAST_ID)
@@ -286,28 +406,45 @@ static int simple(struct dxl_bus *b, uint8_t id, int len)
 int dxl_bus_reg_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
 		      uint16_t len)
 {
+	int ret = check_write(b, id, addr, data, len);
+
+	if (ret < 0)
+		return ret;
 	return simple(b, id, dxl_build_reg_write(b->tx, sizeof(b->tx), id, addr, data, len));
 }
 
 int dxl_bus_action(struct dxl_bus *b, uint8_t id)
 {
+	if (!b || !target_id_ok(id))
+		return -EINVAL;
 	return simple(b, id, dxl_build_action(b->tx, sizeof(b->tx), id));
 }
 
 int dxl_bus_clear(struct dxl_bus *b, uint8_t id)
 {
+	if (!b || !target_id_ok(id))
+		return -EINVAL;
 	return simple(b, id, dxl_build_clear(b->tx, sizeof(b->tx), id));
 }
 
 int dxl_bus_factory_reset(struct dxl_bus *b, uint8_t id, uint8_t mode, bool i_mean_it)
 {
+	if (!b)
+		return -EINVAL;
+	if (!i_mean_it)
+		return -EPERM;
+	if (!target_id_ok(id) || !(mode == 0xFF || mode == 0x01 || mode == 0x02))
+		return -EINVAL;
 	return simple(b, id, dxl_build_factory_reset(b->tx, sizeof(b->tx), id, mode, i_mean_it));
 }
 
 int dxl_bus_bulk_write(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n)
 {
-	int tx = dxl_build_bulk_write(b->tx, sizeof(b->tx), items, n);
+	int tx;
 
+	if (!b || !items_ok(items, n, true))
+		return -EINVAL;
+	tx = dxl_build_bulk_write(b->tx, sizeof(b->tx), items, n);
 	return send(b, tx, deadline(b, tx > 0 ? (size_t)tx : 0, 0, 0));
 }
 
@@ -319,8 +456,14 @@ int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size
 	int tx, ret, good = 0;
 	int64_t until;
 
-	for (size_t i = 0; i < n; i++)
-		rx += 11u + items[i].len + items[i].len / 3;
+	if (!b || !out || !results || !items_ok(items, n, false))
+		return -EINVAL;
+	for (size_t i = 0; i < n; i++) {
+		ret = check_reply(items[i].len);
+		if (ret < 0)
+			return ret;
+		rx += status_max(items[i].len);
+	}
 	tx = dxl_build_bulk_read(b->tx, sizeof(b->tx), items, n, false);
 	until = deadline(b, tx > 0 ? (size_t)tx : 0, rx, n);
 	ret = send(b, tx, until);
@@ -341,14 +484,16 @@ int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const
 {
 	uint16_t lens[DXL_BUS_MAX_SERVOS];
 	struct dxl_frame f;
-	int tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, true);
-	int64_t until = deadline(b, tx > 0 ? (size_t)tx : 0, 8 + n * (4u + len), n);
-	int ret = send(b, tx, until), good = 0;
+	int tx, ret = check_sync_read(b, addr, len, ids, n, out, results, true), good = 0;
+	int64_t until;
 
 	if (ret < 0)
 		return ret;
-	if (n > DXL_BUS_MAX_SERVOS)
-		return -EINVAL;
+	tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, true);
+	until = deadline(b, tx > 0 ? (size_t)tx : 0, 8 + n * (4u + len), n);
+	ret = send(b, tx, until);
+	if (ret < 0)
+		return ret;
 	for (size_t i = 0; i < n; i++)
 		lens[i] = len;
 	/* Blocks: id + data (+ crc) for the first, err + id + data (+ crc)
@@ -386,6 +531,9 @@ int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on)
 	uint8_t pos[DXL_SIZE_PRESENT_POSITION], one = on;
 	int ret;
 
+	/* On reads the servo's position first: one servo, not a broadcast. */
+	if (!b || !(on ? servo_id_ok(id) : target_id_ok(id)))
+		return -EINVAL;
 	if (on) {
 		/* Never a jump: hold where it is before the torque comes on. */
 		ret = dxl_bus_read(b, id, DXL_ADDR_PRESENT_POSITION, DXL_SIZE_PRESENT_POSITION,
@@ -402,11 +550,21 @@ int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on)
 int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *settings, size_t n)
 {
 	struct dxl_frame f;
-	int len = dxl_build_reboot(b->tx, sizeof(b->tx), id);
-	int64_t until = deadline(b, len > 0 ? (size_t)len : 0, 11, 1);
+	int len, ret;
+	int64_t until;
 	uint8_t hw = 0xFF;
-	int ret = send(b, len, until);
 
+	if (!b || !servo_id_ok(id) || (n && !settings))
+		return -EINVAL;
+	for (size_t i = 0; i < n; i++) {
+		uint8_t size = settings[i].size;
+
+		if (!(size == 1 || size == 2 || size == 4) || !span_ok(settings[i].addr, size))
+			return -EINVAL;
+	}
+	len = dxl_build_reboot(b->tx, sizeof(b->tx), id);
+	until = deadline(b, len > 0 ? (size_t)len : 0, status_max(0), 1);
+	ret = send(b, len, until);
 	if (ret < 0)
 		return ret;
 	(void)expect(b, id, 0, &f, until); /* the reboot's own status, if any */
