@@ -1,6 +1,8 @@
 aalr_add_test(test_dxl_packet SOURCES dxl/test_dxl_packet.c LIBS dxl_proto LABELS "unit")
 aalr_add_test(test_dxl_table SOURCES dxl/test_dxl_table.c LIBS dxl_proto m LABELS "unit")
 aalr_add_test(test_dxl_link SOURCES dxl/test_dxl_link.c LIBS dxl LABELS "unit")
+# Bad arguments to every bus call: nothing reaches a pty this test holds the other end of.
+aalr_add_test(test_dxl_bus_args SOURCES dxl/test_dxl_bus_args.c LIBS dxl aalr_common LABELS "unit")
 
 # The bus against aalr-dxl-sim on a real pty.
 aalr_add_test(test_dxl_bus SOURCES dxl/test_dxl_bus.c LIBS dxl LABELS "integration")
