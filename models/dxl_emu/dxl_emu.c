@@ -10,7 +10,7 @@
 
 #include "dxl_proto.h"
 #include "dxl_emu.h"
-#include "dxl_emu_internal.h"
+#include "dxl_emu_servo.h"
 
 #define OUT_BYTES 16384u
 #define MAX_REPLIES 128u
@@ -64,16 +64,6 @@ static void ram_defaults(struct emu_servo *s)
 	factory_defaults(s, false, false);
 	memcpy(s->mem, eeprom, sizeof(eeprom));
 	dxl_emu__motion_reset(s);
-}
-
-int32_t dxl_emu__get(const struct emu_servo *s, uint16_t addr)
-{
-	return dxl_item_decode(dxl_table_at(addr), s->mem + addr);
-}
-
-void dxl_emu__set(struct emu_servo *s, uint16_t addr, int32_t v)
-{
-	dxl_item_encode(dxl_table_at(addr), v, s->mem + addr);
 }
 
 int dxl_emu_new(struct dxl_emu **out, const uint8_t *ids, size_t n)

@@ -15,7 +15,7 @@
 #include <math.h>
 #include <stdlib.h>
 
-#include "dxl_emu_internal.h"
+#include "dxl_emu_servo.h"
 
 /* Raw units: 0.229 rpm = 0.229 / 60 * 4096 pulses/s;
  * 214.577 rev/min^2 = 214.577 / 3600 * 4096 pulses/s^2. */

@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
-/* For models/dxl_emu's own files only. */
-#ifndef DXL_EMU_INTERNAL_H
-#define DXL_EMU_INTERNAL_H
+/* One emulated servo's state and its register access: for models/dxl_emu's own
+ * files only (the firmware, dxl_emu.c, and the motion, dxl_emu_motion.c). */
+#ifndef DXL_EMU_SERVO_H
+#define DXL_EMU_SERVO_H
 
 #include <stdbool.h>
 #include <stdint.h>
@@ -22,8 +23,18 @@ struct emu_servo {
 	double temp_c;        /* winding temperature, first order */
 };
 
-int32_t dxl_emu__get(const struct emu_servo *s, uint16_t addr);
-void dxl_emu__set(struct emu_servo *s, uint16_t addr, int32_t v);
+/* A register of the servo's control table by its address (DXL_ADDR_*), as
+ * the item's raw value, sign-extended; the firmware and the motion share
+ * them, so they live here rather than in either file. */
+static inline int32_t dxl_emu__get(const struct emu_servo *s, uint16_t addr)
+{
+	return dxl_item_decode(dxl_table_at(addr), s->mem + addr);
+}
+
+static inline void dxl_emu__set(struct emu_servo *s, uint16_t addr, int32_t v)
+{
+	dxl_item_encode(dxl_table_at(addr), v, s->mem + addr);
+}
 
 /* dxl_emu_motion.c */
 void dxl_emu__motion_reset(struct emu_servo *s);
@@ -32,4 +43,4 @@ void dxl_emu__motion_step(struct emu_servo *s, double dt_s);
 bool dxl_emu__motion_moving(const struct emu_servo *s);
 void dxl_emu__motion_clear_turns(struct emu_servo *s);
 
-#endif /* DXL_EMU_INTERNAL_H */
+#endif /* DXL_EMU_SERVO_H */
