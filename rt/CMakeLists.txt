@@ -14,7 +14,7 @@ set(AALR_RT_BACKEND "posix" CACHE STRING
 set_property(CACHE AALR_RT_BACKEND PROPERTY STRINGS posix)
 
 add_library(aalr_rt STATIC
-  task/rt_task.c task/rt_time.c task/rt_stats.c task/rt_sysinfo.c
+  task/rt_process.c task/rt_task.c task/rt_time.c task/rt_stats.c task/rt_sysinfo.c
   task/rt_os_${AALR_RT_BACKEND}.c)
 target_include_directories(aalr_rt PUBLIC task)
 target_link_libraries(aalr_rt PUBLIC Threads::Threads PRIVATE aalr_common)

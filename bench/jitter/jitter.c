@@ -219,6 +219,22 @@ static int run_aalr(const struct jitter_opts *o, struct jitter_run *run,
 	return 0;
 }
 
+/* Memory locked and prefaulted for the whole process, once, before the
+ * first task (and before the load and cyclictest are forked). */
+static int setup_process(const struct jitter_opts *o)
+{
+	struct aalr_rt_process_config pc;
+	char err[256];
+	int ret;
+
+	aalr_rt_process_config_default(&pc);
+	pc.allow_degraded = o->allow_degraded;
+	ret = aalr_rt_process_setup(&pc, NULL, err, sizeof(err));
+	if (ret < 0)
+		fprintf(stderr, "aalr-jitter: %s\n", err);
+	return ret;
+}
+
 /* Start and stop the task once: what it obtains, before anything runs. */
 static int probe(const struct jitter_opts *o, struct aalr_rt_report *rep)
 {
@@ -420,7 +436,7 @@ int main(int argc, char **argv)
 		return 1;
 	signal(SIGINT, on_signal);
 	signal(SIGTERM, on_signal);
-	if (probe(&o, &rep) < 0)
+	if (setup_process(&o) < 0 || probe(&o, &rep) < 0)
 		return 1;
 	print_context(&rep, &o);
 	if (o.load != LOAD_NONE) {

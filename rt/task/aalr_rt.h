@@ -4,7 +4,20 @@
  *
  * One thread, created with SCHED_FIFO (or RR) at a fixed priority on a fixed
  * CPU set, in a process whose memory is locked and prefaulted, runs a step
- * function once per period. Releases are absolute (CLOCK_MONOTONIC,
+ * function once per period.
+ *
+ * Two steps, because they have different scopes:
+ *  - aalr_rt_process_setup(), once, in main, before any thread starts: the
+ *    memory lock (mlockall CURRENT|FUTURE), malloc without trim or mmap, the
+ *    heap prefault. These hold for the whole process, so every thread
+ *    started later (readers, the bus, the RT thread) runs in locked memory.
+ *  - aalr_rt_task_start(), per RT thread: policy, priority, CPUs, its stack
+ *    prefaulted, and the /dev/cpu_dma_latency hold. The hold is a
+ *    system-wide PM QoS request that lasts while its fd is open, not a
+ *    thread attribute; it belongs to the task because it has the task's
+ *    lifetime (taken at start, released at stop).
+ * A task start in a process that did not set up (or a forked child of one:
+ * memory locks are not inherited) is refused. Releases are absolute (CLOCK_MONOTONIC,
  * TIMER_ABSTIME): release k is start + k * period exactly, so the loop never
  * drifts. A step that ends after the next release is an overrun: it is
  * counted, the periods it ate are skipped (no catch-up burst), and
@@ -14,9 +27,10 @@
  * into fixed 1 us-bin histograms with overflow, min, max and sum; other
  * threads read them at any time without locks (single writer, atomic words).
  *
- * The task refuses to start as real-time when it did not get what it asked
- * for (policy, priority, CPUs, memory lock), with a one-line reason saying
- * what to change, unless told to run degraded; then the report says so.
+ * The setup and the task refuse to run as real-time when they did not get
+ * what was asked for (memory lock; policy, priority, CPUs), with a one-line
+ * reason saying what to change, unless told to run degraded; then the
+ * report says so.
  * The RT thread never exits the process: faults are codes.
  *
  * Context tags: [init] setup/teardown (allocates, creates threads), [rt] the
@@ -47,19 +61,50 @@ struct aalr_rt_config {
 	int priority;                 /* 1 .. 98 */
 	enum aalr_rt_policy policy;   /* AALR_RT_FIFO or AALR_RT_RR */
 	uint64_t cpu_mask;            /* bit n: CPU n allowed; 0: any */
-	bool lock_memory;             /* mlockall(CURRENT|FUTURE) + prefault */
-	bool dma_latency_hold;        /* hold /dev/cpu_dma_latency at 0 us */
-	bool allow_degraded;          /* run even without RT scheduling/memlock */
+	bool dma_latency_hold;        /* hold /dev/cpu_dma_latency at 0 us while running */
+	bool allow_degraded;          /* run even without RT scheduling or the DMA hold */
 	uint32_t overrun_fault_limit; /* consecutive overruns that latch the fault */
 	uint32_t hist_bins;           /* 1 us bins per histogram (overflow beyond) */
 	size_t stack_bytes;           /* RT thread stack, prefaulted */
-	size_t prefault_heap_bytes;   /* heap touched and kept at setup */
 };
 
-/* Defaults: 1 ms, FIFO 80, any CPU, memory locked, no DMA latency hold, not
- * degraded, fault after 3 overruns in a row, 1000 bins, 256 KiB stack,
- * 8 MiB heap prefault. [any] */
+/* Defaults: 1 ms, FIFO 80, any CPU, no DMA latency hold, not degraded,
+ * fault after 3 overruns in a row, 1000 bins, 256 KiB stack. [any] */
 void aalr_rt_config_default(struct aalr_rt_config *cfg);
+
+/* The process-wide part, for aalr_rt_process_setup(). */
+struct aalr_rt_process_config {
+	bool lock_memory;             /* mlockall(CURRENT|FUTURE), malloc trim and
+				       * mmap off, heap prefault */
+	size_t prefault_heap_bytes;   /* heap touched and kept (with lock_memory) */
+	bool allow_degraded;          /* go on without the memory lock */
+};
+
+/* Defaults: memory locked, 8 MiB heap prefault, not degraded. [any] */
+void aalr_rt_process_config_default(struct aalr_rt_process_config *cfg);
+
+/* What the process setup obtained. */
+struct aalr_rt_process_report {
+	bool memory_locked;
+	bool degraded;                /* lock_memory asked for and refused */
+	char degraded_reason[64];
+};
+
+/*
+ * Set up the process for real time, once, in main, before any thread
+ * starts: lock all memory now and to come (mlockall CURRENT|FUTURE), keep
+ * freed memory in the heap and give no allocation its own mmap (mallopt
+ * M_TRIM_THRESHOLD -1, M_MMAP_MAX 0), and touch prefault_heap_bytes of heap
+ * so that later allocations find it faulted and locked. @rep (may be NULL)
+ * gets what was obtained; every task's report repeats it.
+ * Returns 0; -ENOMEM when the memory lock was refused and degraded mode not
+ * allowed (nothing was changed: a retry may allow it); -EALREADY when this
+ * process already set up (nothing is done again, @rep gets what the first
+ * call obtained); -EINVAL for a NULL @cfg. @err (if not NULL) then holds a
+ * one-line reason and what to do. Not thread-safe, by its contract. [init]
+ */
+int aalr_rt_process_setup(const struct aalr_rt_process_config *cfg,
+			  struct aalr_rt_process_report *rep, char *err, size_t errlen);
 
 /* What one cycle hands to the step function (times on CLOCK_MONOTONIC). */
 struct aalr_rt_cycle {
@@ -77,9 +122,10 @@ struct aalr_rt_report {
 	enum aalr_rt_policy policy;
 	int priority;
 	uint64_t cpu_mask;        /* the RT thread's affinity as read back */
-	bool memory_locked;
+	bool memory_locked;       /* from the process setup */
 	bool dma_latency_held;
-	bool degraded;            /* set when something asked for was not obtained */
+	bool degraded;            /* set when something asked for was not obtained
+				   * (by the process setup too) */
 	char degraded_reason[200];
 	char kernel[96];          /* uname release and version */
 	char preemption[64];      /* "full", "none", "PREEMPT_RT", ... and where from */
@@ -116,14 +162,16 @@ enum aalr_rt_hist_id {
 struct aalr_rt_task;
 
 /*
- * Set up the process (memory lock, malloc trim/mmap off, heap prefault,
- * optional DMA latency hold; once per process), create the RT thread with
- * the configured policy, priority and CPUs, check what it obtained, fill
- * @rep, and start the loop: the first release is one period after start.
- * On success *@out is set; stop and free with aalr_rt_task_stop().
- * Returns 0, -EINVAL (bad configuration), -EPERM (real-time scheduling or
- * CPUs refused), -ENOMEM (memory lock refused) or another -errno; @err (if
- * not NULL) then holds a one-line reason and what to do. [init]
+ * In a process set up by aalr_rt_process_setup(): take the optional DMA
+ * latency hold, create the RT thread with the configured policy, priority
+ * and CPUs, prefault its stack, check what it obtained, fill @rep (with the
+ * process setup's memory lock and degradation), and start the loop: the
+ * first release is one period after start. On success *@out is set; stop
+ * and free with aalr_rt_task_stop().
+ * Returns 0, -EINVAL (bad configuration, or no aalr_rt_process_setup() in
+ * this process), -EPERM (real-time scheduling or CPUs refused), -ENOMEM
+ * or another -errno; @err (if not NULL) then holds a one-line reason and
+ * what to do. [init]
  */
 int aalr_rt_task_start(struct aalr_rt_task **out, const struct aalr_rt_config *cfg,
 		       aalr_rt_step_fn step, void *ctx, struct aalr_rt_report *rep,

@@ -7,6 +7,7 @@
 
 #include <stdatomic.h>
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <time.h>
 
@@ -65,17 +66,25 @@ static inline void aalr_rt__add(_Atomic uint64_t *c, uint64_t n)
 			      memory_order_relaxed);
 }
 
-/* ---- the OS calls of the RT thread (rt_os_posix.c; a Cobalt/EVL port is
- * another file with these functions) ---- */
+/* ---- the OS calls of the process setup and the RT thread (rt_os_posix.c;
+ * a Cobalt/EVL port is another file with these functions) ---- */
 
 int64_t aalr_rt__os_now_ns(void);                      /* [rt] CLOCK_MONOTONIC */
 void aalr_rt__os_sleep_until_ns(int64_t t_ns);         /* [rt] absolute, EINTR-safe */
 int aalr_rt__os_lock_memory(void);                     /* [init] mlockall; -errno */
 void aalr_rt__os_malloc_no_trim(void);                 /* [init] */
+void aalr_rt__os_prefault_heap(size_t bytes);          /* [init] touch, free, keep */
+long aalr_rt__os_pid(void);                            /* [init] this process */
 int aalr_rt__os_dma_latency_hold(void);                /* [init] fd or -errno */
 void aalr_rt__os_timer_slack_min(void);                /* [init] 1 ns for SCHED_OTHER */
 int aalr_rt__os_policy(enum aalr_rt_policy p);         /* to SCHED_* */
 enum aalr_rt_policy aalr_rt__os_policy_from(int sched_policy);
+
+/* ---- the process setup (rt_process.c) ---- */
+
+/* What this process's aalr_rt_process_setup() obtained into @rep: 0, or
+ * -EINVAL when this process did not set up. [init] */
+int aalr_rt__process_report(struct aalr_rt_process_report *rep);
 
 /* ---- the system context (rt_sysinfo.c), read at start, not [rt] ---- */
 

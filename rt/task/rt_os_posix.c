@@ -9,6 +9,7 @@
 #include <malloc.h>
 #include <sched.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
 #include <time.h>
@@ -44,6 +45,25 @@ void aalr_rt__os_malloc_no_trim(void)
 	 * own mmap, so a locked, prefaulted heap stays locked and faulted. */
 	mallopt(M_TRIM_THRESHOLD, -1);
 	mallopt(M_MMAP_MAX, 0);
+}
+
+void aalr_rt__os_prefault_heap(size_t bytes)
+{
+	long page = sysconf(_SC_PAGESIZE);
+	volatile char *p = malloc(bytes);
+
+	if (!p)
+		return;
+	/* With trimming off the touched pages stay in the (locked) heap when
+	 * freed, ready for later allocations. */
+	for (size_t i = 0; i < bytes; i += (size_t)page)
+		p[i] = 0;
+	free((void *)p);
+}
+
+long aalr_rt__os_pid(void)
+{
+	return (long)getpid();
 }
 
 int aalr_rt__os_dma_latency_hold(void)

@@ -19,6 +19,7 @@ struct aalr_rt_task {
 	sem_t started;          /* the thread has read back what it obtained */
 	sem_t go;               /* the starter accepted it (or set stop) */
 	struct aalr_rt_report *rep;
+	bool sched_fallback;    /* RT refused, degraded to SCHED_OTHER as allowed */
 	int dma_fd;
 	_Atomic int stop;
 	_Atomic int fault;
@@ -36,13 +37,11 @@ void aalr_rt_config_default(struct aalr_rt_config *cfg)
 		.priority = 80,
 		.policy = AALR_RT_FIFO,
 		.cpu_mask = 0,
-		.lock_memory = true,
 		.dma_latency_hold = false,
 		.allow_degraded = false,
 		.overrun_fault_limit = 3,
 		.hist_bins = 1000,
 		.stack_bytes = 256 * 1024,
-		.prefault_heap_bytes = 8 * 1024 * 1024,
 	};
 }
 
@@ -87,56 +86,43 @@ static int check_config(const struct aalr_rt_config *c, char *err, size_t len)
 	return 0;
 }
 
-/* Touch every page of @bytes of heap, then free it: with trimming off the
- * pages stay in the (locked) heap for later allocations. */
-static void prefault_heap(size_t bytes)
-{
-	long page = sysconf(_SC_PAGESIZE);
-	volatile char *p = malloc(bytes);
-
-	if (!p)
-		return;
-	for (size_t i = 0; i < bytes; i += (size_t)page)
-		p[i] = 0;
-	free((void *)p);
-}
-
-static int process_setup(struct aalr_rt_task *t, char *err, size_t len)
+/* The /dev/cpu_dma_latency hold: system-wide while the fd stays open, so
+ * the task holds it from start to stop. */
+static int hold_dma_latency(struct aalr_rt_task *t, char *err, size_t len)
 {
 	const struct aalr_rt_config *c = &t->cfg;
+	int ret;
 
-	if (c->lock_memory) {
-		int ret = aalr_rt__os_lock_memory();
-
-		if (ret < 0) {
-			if (!c->allow_degraded)
-				return aalr_fail(err, len, -ENOMEM,
-					    "mlockall refused (%s): raise the memlock limit "
-					    "(ulimit -l unlimited, LimitMEMLOCK=infinity) or run "
-					    "as root, or allow degraded mode",
-					    strerror(-ret));
-			degrade(t->rep, "memory not locked");
-		} else {
-			t->rep->memory_locked = true;
-		}
-		aalr_rt__os_malloc_no_trim();
-		prefault_heap(c->prefault_heap_bytes);
+	if (!c->dma_latency_hold)
+		return 0;
+	ret = aalr_rt__os_dma_latency_hold();
+	if (ret >= 0) {
+		t->dma_fd = ret;
+		t->rep->dma_latency_held = true;
+		return 0;
 	}
-	if (c->dma_latency_hold) {
-		t->dma_fd = aalr_rt__os_dma_latency_hold();
-		if (t->dma_fd < 0) {
-			int ret = t->dma_fd;
+	if (!c->allow_degraded)
+		return aalr_fail(err, len, ret,
+				 "cannot hold /dev/cpu_dma_latency at 0 (%s): run as "
+				 "root, or allow degraded mode",
+				 strerror(-ret));
+	degrade(t->rep, "no /dev/cpu_dma_latency hold");
+	return 0;
+}
 
-			if (!c->allow_degraded)
-				return aalr_fail(err, len, ret,
-					    "cannot hold /dev/cpu_dma_latency at 0 (%s): run as "
-					    "root, or allow degraded mode",
-					    strerror(-ret));
-			degrade(t->rep, "no /dev/cpu_dma_latency hold");
-		} else {
-			t->rep->dma_latency_held = true;
-		}
-	}
+/* The process setup's share of the report; its degradation is listed
+ * first, as it happened first. */
+static int take_process_report(struct aalr_rt_report *rep, char *err, size_t len)
+{
+	struct aalr_rt_process_report proc;
+
+	if (aalr_rt__process_report(&proc) < 0)
+		return aalr_fail(err, len, -EINVAL,
+				 "aalr_rt_process_setup() was not called in this process: "
+				 "call it once, in main, before any thread starts");
+	rep->memory_locked = proc.memory_locked;
+	if (proc.degraded)
+		degrade(rep, proc.degraded_reason);
 	return 0;
 }
 
@@ -289,6 +275,7 @@ static int spawn(struct aalr_rt_task *t, char *err, size_t len)
 		snprintf(why, sizeof(why), "%s priority %d refused, running SCHED_OTHER", pol,
 			 c->priority);
 		degrade(t->rep, why);
+		t->sched_fallback = true;
 		ret = create_thread(t, false);
 	}
 	if (ret == -EPERM)
@@ -313,7 +300,7 @@ static int judge(struct aalr_rt_task *t, char *err, size_t len)
 	const struct aalr_rt_config *c = &t->cfg;
 	struct aalr_rt_report *rep = t->rep;
 
-	if (!rep->degraded && (rep->policy != c->policy || rep->priority != c->priority))
+	if (!t->sched_fallback && (rep->policy != c->policy || rep->priority != c->priority))
 		return aalr_fail(err, len, -EPERM, "asked for %s %d, got %s %d",
 			    aalr_rt_policy_name(c->policy), c->priority,
 			    aalr_rt_policy_name(rep->policy), rep->priority);
@@ -346,6 +333,10 @@ int aalr_rt_task_start(struct aalr_rt_task **out, const struct aalr_rt_config *c
 	ret = check_config(cfg, err, errlen);
 	if (ret < 0)
 		return ret;
+	memset(rep, 0, sizeof(*rep));
+	ret = take_process_report(rep, err, errlen);
+	if (ret < 0)
+		return ret;
 	t = calloc(1, sizeof(*t));
 	if (!t)
 		return aalr_fail(err, errlen, -ENOMEM, "out of memory");
@@ -354,7 +345,6 @@ int aalr_rt_task_start(struct aalr_rt_task **out, const struct aalr_rt_config *c
 	t->ctx = ctx;
 	t->rep = rep;
 	t->dma_fd = -1;
-	memset(rep, 0, sizeof(*rep));
 	aalr_rt__range_init(&t->period);
 	sem_init(&t->started, 0, 0);
 	sem_init(&t->go, 0, 0);
@@ -364,7 +354,7 @@ int aalr_rt_task_start(struct aalr_rt_task **out, const struct aalr_rt_config *c
 		aalr_fail(err, errlen, ret, "cannot allocate histograms: %s", strerror(-ret));
 		goto err_free;
 	}
-	ret = process_setup(t, err, errlen);
+	ret = hold_dma_latency(t, err, errlen);
 	if (ret < 0)
 		goto err_free;
 	ret = spawn(t, err, errlen);

@@ -5,9 +5,9 @@ aalr_add_test(test_rt_stats SOURCES task/test_rt_stats.c LIBS aalr_rt LABELS "un
 target_include_directories(test_rt_stats PRIVATE ${PROJECT_SOURCE_DIR}/rt/task)
 
 # Real SCHED_FIFO runs (skip without the privilege); the stats are read from
-# another thread while the RT thread writes them.
+# another thread while the RT thread writes them; the loop's no-allocation proof.
 aalr_add_test(test_rt_task SOURCES task/test_rt_task.c LIBS aalr_rt
-              LABELS "unit;concurrent")
+              LABELS "unit;concurrent" NOMALLOC)
 # Its SCHED_FIFO busy steps would steal the CPU from tests running beside it.
 set_tests_properties(test_rt_task PROPERTIES RUN_SERIAL TRUE)
 

@@ -1,10 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * In the VM: the RT task's setup on Debian's PREEMPT_RT kernel. As root it
- * must get SCHED_FIFO, its priority and the memory lock, and report the
- * kernel as PREEMPT_RT; as a user without the limits it must refuse with a
- * reason (or run degraded when told to, and say so). Timing under qemu's
- * TCG means nothing: only what was granted is checked.
+ * In the VM: the process setup and the RT task on Debian's PREEMPT_RT
+ * kernel. As root it must get the memory lock, SCHED_FIFO and its priority,
+ * and report the kernel as PREEMPT_RT; as a user without the limits it must
+ * refuse with a reason (or run degraded when told to, and say so). Timing
+ * under qemu's TCG means nothing: only what was granted is checked.
  */
 #include <errno.h>
 #include <setjmp.h>
@@ -54,7 +54,6 @@ static void root_gets_fifo_priority_and_the_memory_lock(void **state)
 	aalr_rt_config_default(&cfg);
 	cfg.name = "vm-rt";
 	cfg.cpu_mask = 1u << 1;
-	cfg.prefault_heap_bytes = 1 << 20;
 	assert_int_equal(aalr_rt_task_start(&t, &cfg, step, (void *)&steps, &rep, err, sizeof(err)), 0);
 	printf("# kernel %s; preemption %s; policy %s %d; cpus %#llx; memlock %d; degraded %d\n", rep.kernel,
 	       rep.preemption, aalr_rt_policy_name(rep.policy), rep.priority, (unsigned long long)rep.cpu_mask,
@@ -85,6 +84,7 @@ static int start_as_user(rlim_t rtprio, rlim_t memlock, bool lock, bool degraded
 	pid = fork();
 	if (pid == 0) {
 		struct rlimit r1 = {rtprio, rtprio}, r2 = {memlock, memlock};
+		struct aalr_rt_process_config pc;
 		struct aalr_rt_config cfg;
 		struct aalr_rt_report rep;
 		struct aalr_rt_task *t;
@@ -96,11 +96,16 @@ static int start_as_user(rlim_t rtprio, rlim_t memlock, bool lock, bool degraded
 		if ((rtprio != KEEP && setrlimit(RLIMIT_RTPRIO, &r1)) ||
 		    (memlock != KEEP && setrlimit(RLIMIT_MEMLOCK, &r2)) || setgid(65534) || setuid(65534))
 			_exit(100);
+		/* a forked child sets up its own process: memory locks are not inherited */
+		aalr_rt_process_config_default(&pc);
+		pc.prefault_heap_bytes = 1 << 20;
+		pc.allow_degraded = degraded;
+		pc.lock_memory = lock;
 		aalr_rt_config_default(&cfg);
-		cfg.prefault_heap_bytes = 1 << 20;
 		cfg.allow_degraded = degraded;
-		cfg.lock_memory = lock;
-		ret = aalr_rt_task_start(&t, &cfg, step, (void *)&steps, &rep, err, sizeof(err));
+		ret = aalr_rt_process_setup(&pc, NULL, err, sizeof(err));
+		if (ret == 0)
+			ret = aalr_rt_task_start(&t, &cfg, step, (void *)&steps, &rep, err, sizeof(err));
 		if (ret == 0) {
 			snprintf(err, sizeof(err), "degraded=%d %s", rep.degraded, rep.degraded_reason);
 			aalr_rt_task_stop(t);
@@ -139,6 +144,22 @@ static void without_the_limits_it_refuses_with_a_reason(void **state)
 	assert_non_null(strstr(msg, "degraded=1"));
 }
 
+/* Once, as a main does, before any thread; the children set up their own. */
+static int setup_process(void **state)
+{
+	struct aalr_rt_process_config pc;
+	char err[256];
+
+	(void)state;
+	aalr_rt_process_config_default(&pc);
+	pc.prefault_heap_bytes = 1 << 20;
+	if (aalr_rt_process_setup(&pc, NULL, err, sizeof(err)) != 0) {
+		printf("# process setup: %s\n", err);
+		return -1;
+	}
+	return 0;
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -148,5 +169,5 @@ int main(void)
 	};
 
 	setvbuf(stdout, NULL, _IOLBF, 0);
-	return cmocka_run_group_tests(tests, NULL, NULL);
+	return cmocka_run_group_tests(tests, setup_process, NULL);
 }
