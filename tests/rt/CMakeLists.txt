@@ -12,11 +12,11 @@ aalr_add_test(test_rt_task SOURCES task/test_rt_task.c LIBS aalr_rt
 set_tests_properties(test_rt_task PROPERTIES RUN_SERIAL TRUE)
 
 # The control laws alone, then on the plant models they will drive.
-aalr_add_test(test_stroke SOURCES ctl/test_stroke.c LIBS aalr_ctl m LABELS "unit")
-aalr_add_test(test_tpid SOURCES ctl/test_tpid.c LIBS aalr_ctl m LABELS "unit")
-aalr_add_test(test_tsafe SOURCES ctl/test_tsafe.c LIBS aalr_ctl LABELS "unit")
+aalr_add_test(test_stroke SOURCES ctl/test_stroke.c LIBS aalr_ctl m LABELS "unit" NOMALLOC)
+aalr_add_test(test_tpid SOURCES ctl/test_tpid.c LIBS aalr_ctl m LABELS "unit" NOMALLOC)
+aalr_add_test(test_tsafe SOURCES ctl/test_tsafe.c LIBS aalr_ctl LABELS "unit" NOMALLOC)
 aalr_add_test(test_envelope SOURCES ctl/test_envelope.c LIBS aalr_ctl m LABELS "unit" NOMALLOC)
 aalr_add_test(test_thermal_loop SOURCES ctl/test_thermal_loop.c
               LIBS aalr_ctl model_thermal m LABELS "integration")
 aalr_add_test(test_tautotune SOURCES ctl/test_tautotune.c LIBS aalr_ctl model_thermal m
-              LABELS "integration")
+              LABELS "integration" NOMALLOC)

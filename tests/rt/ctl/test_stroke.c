@@ -10,6 +10,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "stroke.h"
 
 #define EPS 1e-9
@@ -283,6 +284,57 @@ static void a_zero_length_approach_and_stop_when_stopped(void **state)
 	assert_true(s.pos_deg >= -45 - 1e-9 && s.pos_deg <= 45 + 1e-9);
 }
 
+/*
+ * A rowing session at 1 kHz: the generator approaching, rowing, taking new
+ * parameters at a boundary (and refusing bad ones), refusing a second
+ * start, stopping and homing, started again; a time jump; the pure form
+ * and the move helpers alongside. No allocator call on any of it.
+ */
+static void rowing_and_planning_never_allocates(void **state)
+{
+	struct stroke_params a = params(110, 1.0, stroke_accel_from_reg(100), 0);
+	struct stroke_params b = params(80, 0.6, 0, 20), bad = params(NAN, 1, 0, 0);
+	struct stroke_gen g;
+	struct stroke_plan pl;
+	struct stroke_sample s, ref;
+	struct stroke_move mv;
+	const char *why = NULL;
+	double sum = 0, pos, vel;
+	unsigned phases = 0;
+
+	(void)state;
+	stroke_gen_init(&g, NULL, 0);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	(void)stroke_gen_start(&g, &a, 0, &why);
+	(void)stroke_gen_start(&g, &a, 0, &why); /* -EBUSY */
+	for (int ms = 1; ms <= 30000; ms++) {
+		double t = ms / 1000.0;
+
+		if (ms == 8000) {
+			(void)stroke_gen_set(&g, &bad, &why);
+			(void)stroke_gen_set(&g, &b, &why);
+		}
+		if (ms == 16000)
+			stroke_gen_stop(&g);
+		if (ms == 22000)
+			(void)stroke_gen_start(&g, &b, t, &why);
+		stroke_gen_step(&g, t, &s);
+		phases |= 1u << s.phase;
+		sum += stroke_servo_deg(180, -1, s.pos_deg) + s.vel_dps;
+		(void)stroke_plan(&b, &pl, &why);
+		stroke_eval(&pl, t, &ref);
+		stroke_move_limited(ref.pos_deg, s.pos_deg, 60, 600, &mv);
+		stroke_move_eval(&mv, 0.001, &pos, &vel);
+		sum += ref.pos_deg + pos + vel + stroke_accel_from_reg((uint32_t)ms % 100);
+	}
+	stroke_gen_step(&g, 1e6, &s); /* an overrun's time jump */
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	/* every phase was seen: stopped, approach, power, recovery, homing */
+	assert_int_equal(phases, 0x1f);
+	assert_true(isfinite(sum));
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -295,6 +347,7 @@ int main(void)
 		cmocka_unit_test(the_generator_starts_and_stops_without_a_jump),
 		cmocka_unit_test(new_parameters_wait_for_the_stroke_boundary),
 		cmocka_unit_test(a_zero_length_approach_and_stop_when_stopped),
+		cmocka_unit_test(rowing_and_planning_never_allocates),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -11,6 +11,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "tautotune.h"
 #include "tmodel.h"
 #include "tpid.h"
@@ -117,6 +118,40 @@ static void it_stops_above_its_temperature_bound(void **state)
 	assert_int_equal(tune(&a, &m), TAUTOTUNE_TOO_HOT);
 }
 
+/* A whole tuning run on the VSJ model at 0.1 s steps, the state read each
+ * step and the gains at the end, then a run that gives up: no allocator
+ * call (nor in the model's step). */
+static void tuning_never_allocates(void **state)
+{
+	struct tmodel_config mc;
+	struct tmodel m, m2;
+	struct tautotune a, hot;
+	struct tautotune_config c = air_cfg;
+	struct tpid_config pc = {0};
+	double ku = 0, tu = 0;
+	int steps = 0;
+
+	(void)state;
+	tmodel_config_default(&mc);
+	tmodel_init(&m, &mc);
+	tmodel_init(&m2, &mc);
+	assert_int_equal(tautotune_init(&a, &air_cfg), 0);
+	c.max_c = 40.6;
+	assert_int_equal(tautotune_init(&hot, &c), 0);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (; steps < 400000 && tautotune_state(&a) == TAUTOTUNE_RUNNING; steps++)
+		tmodel_step(&m, tautotune_step(&a, m.sensor_c, 0.1), 0.1);
+	tautotune_gains(&a, &pc, &ku, &tu);
+	while (tautotune_state(&hot) == TAUTOTUNE_RUNNING)
+		tmodel_step(&m2, tautotune_step(&hot, m2.sensor_c, 0.1), 0.1);
+	(void)tautotune_step(&hot, m2.sensor_c, 0.1);
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(tautotune_state(&a), TAUTOTUNE_DONE);
+	assert_int_equal(tautotune_state(&hot), TAUTOTUNE_TOO_HOT);
+	assert_true(steps > 100 && ku > 0 && tu > 0 && pc.kp > 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -124,6 +159,7 @@ int main(void)
 		cmocka_unit_test(tuned_gains_hold_the_target_in_air),
 		cmocka_unit_test(cold_water_cannot_oscillate_and_says_so),
 		cmocka_unit_test(it_stops_above_its_temperature_bound),
+		cmocka_unit_test(tuning_never_allocates),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -14,6 +14,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "tpid.h"
 
 struct plant {
@@ -213,6 +214,42 @@ static void short_pulses_and_gaps_are_dropped(void **state)
 	assert_int_equal(on, 500);
 }
 
+/* Ten minutes of a heat-up and hold: the PID at 100 ms, the heater line
+ * every 1 ms RT cycle, a target change, the terms read for telemetry and a
+ * bumpless restart, with no allocator call. */
+static void stepping_and_switching_never_allocates(void **state)
+{
+	struct plant pl = {10, 30, 10, 0.1, 10};
+	struct tpid_config c = config();
+	struct tpid p;
+	double duty = 0, sum = 0;
+	unsigned on = 0;
+
+	(void)state;
+	c.ramp_c_per_s = 0.5;
+	c.min_on_ns = 20000000;
+	c.min_off_ns = 20000000;
+	assert_int_equal(tpid_init(&p, &c), 0);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	tpid_set_target(&p, 40);
+	for (int64_t ms = 0; ms < 600000; ms++) {
+		if (ms % 100 == 0) {
+			duty = tpid_step(&p, pl.t_c, 0.1);
+			sum += tpid_terms(&p)->p + tpid_terms(&p)->i + tpid_terms(&p)->d;
+		}
+		if (ms == 300000)
+			tpid_set_target(&p, 35);
+		if (ms == 450000)
+			tpid_reset(&p, pl.t_c, duty);
+		on += tpid_output(&p, ms * 1000000);
+		plant_step(&pl, duty, 0.001);
+	}
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_true(on > 0 && on < 600000); /* it heated, and not always */
+	assert_true(isfinite(sum));
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -223,6 +260,7 @@ int main(void)
 		cmocka_unit_test(the_setpoint_ramps),
 		cmocka_unit_test(the_duty_is_realised_within_one_window),
 		cmocka_unit_test(short_pulses_and_gaps_are_dropped),
+		cmocka_unit_test(stepping_and_switching_never_allocates),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -11,6 +11,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "tsafe.h"
 
 #define S 1000000000ll
@@ -232,6 +233,47 @@ static void reset_is_refused_while_the_cause_persists(void **state)
 	assert_string_equal(tsafe_describe(&s, why, sizeof(why)), "ok");
 }
 
+/* Five minutes at the PID rate: a heat-up with a redundant sensor, the
+ * lease renewed each step, an overheat that trips, a reset refused while
+ * it is hot and taken once it has cooled, then holding again; no allocator
+ * call on any of those paths. */
+static void checking_tripping_and_resetting_never_allocates(void **state)
+{
+	struct tsafe s;
+	struct tsafe_input in = at(0, 20);
+	unsigned trips = 0, refused = 0, resets = 0, ok = 0;
+
+	(void)state;
+	assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
+	in.redundant = true;
+	in.age2_ns = 100 * MS;
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int64_t t = 0; t < 300 * S; t += 100 * MS) {
+		double secs = (double)t / S;
+
+		in.now_ns = t;
+		/* 20 -> 40 degC in 40 s, hold, 62 degC for a while from 150 s */
+		in.temp_c = secs < 40 ? 20 + 0.5 * secs : (secs >= 150 && secs < 170) ? 62 : 40;
+		in.temp2_c = in.temp_c + 0.5;
+		in.duty = secs < 40 ? 1 : 0.3;
+		tsafe_renew(&s, t);
+		if (tsafe_check(&s, &in)) {
+			ok++;
+			continue;
+		}
+		trips += tsafe_fault(&s) != TSAFE_OK;
+		if (tsafe_reset(&s, &in) == 0)
+			resets++;
+		else
+			refused++;
+	}
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_true(trips > 0 && refused > 0 && resets == 1);
+	assert_true(ok > 2000);
+	assert_int_equal(tsafe_fault(&s), TSAFE_OK);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -244,6 +286,7 @@ int main(void)
 		cmocka_unit_test(a_plateau_after_progress_is_not_a_dead_heater),
 		cmocka_unit_test(dropping_below_the_target_too_long_is_a_runaway),
 		cmocka_unit_test(reset_is_refused_while_the_cause_persists),
+		cmocka_unit_test(checking_tripping_and_resetting_never_allocates),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
