@@ -66,17 +66,17 @@ static int check_config(const struct aalr_rt_config *c, char *err, size_t len)
 {
 	long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
 
-	if (c->period_ns < 10000 || c->period_ns > NSEC_PER_SEC)
+	if (!(c->period_ns >= 10000 && c->period_ns <= NSEC_PER_SEC))
 		return aalr_fail(err, len, -EINVAL, "period %lld ns is outside 10 us .. 1 s",
 			    (long long)c->period_ns);
 	if (c->policy != AALR_RT_FIFO && c->policy != AALR_RT_RR)
 		return aalr_fail(err, len, -EINVAL, "policy must be SCHED_FIFO or SCHED_RR");
-	if (c->priority < 1 || c->priority > 98)
+	if (!(c->priority >= 1 && c->priority <= 98))
 		return aalr_fail(err, len, -EINVAL, "priority %d is outside 1 .. 98", c->priority);
-	if (c->hist_bins == 0 || c->hist_bins > 1000000)
+	if (!(c->hist_bins >= 1 && c->hist_bins <= 1000000))
 		return aalr_fail(err, len, -EINVAL, "histogram of %u bins is outside 1 .. 1000000",
 			    c->hist_bins);
-	if (c->stack_bytes < 64 * 1024)
+	if (!(c->stack_bytes >= 64 * 1024))
 		return aalr_fail(err, len, -EINVAL, "stack of %zu bytes is below 64 KiB", c->stack_bytes);
 	if (!c->name || strlen(c->name) > 15)
 		return aalr_fail(err, len, -EINVAL, "thread name must be 1 .. 15 characters");
