@@ -1,4 +1,4 @@
-aalr_add_test(test_dxl_packet SOURCES dxl/test_dxl_packet.c LIBS dxl_proto LABELS "unit")
+aalr_add_test(test_dxl_packet SOURCES dxl/test_dxl_packet.c LIBS dxl_proto LABELS "unit" NOMALLOC)
 aalr_add_test(test_dxl_table SOURCES dxl/test_dxl_table.c LIBS dxl_proto m LABELS "unit")
 aalr_add_test(test_dxl_link SOURCES dxl/test_dxl_link.c LIBS dxl LABELS "unit")
 # Bad arguments to every bus call: nothing reaches a pty this test holds the other end of.
@@ -18,5 +18,5 @@ target_compile_definitions(test_dxl_tool PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aal
                            AALR_DXL_TOOL="$<TARGET_FILE:aalr-dxl>")
 add_dependencies(test_dxl_tool aalr-dxl-sim aalr-dxl)
 
-aalr_add_test(test_tsens SOURCES tsens/test_tsens.c LIBS tsens m LABELS "unit;concurrent")
-aalr_add_test(test_heater SOURCES heater/test_heater.c LIBS heater LABELS "unit")
+aalr_add_test(test_tsens SOURCES tsens/test_tsens.c LIBS tsens m LABELS "unit;concurrent" NOMALLOC)
+aalr_add_test(test_heater SOURCES heater/test_heater.c LIBS heater LABELS "unit" NOMALLOC)

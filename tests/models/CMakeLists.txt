@@ -4,7 +4,7 @@ aalr_add_test(test_dxl_emu SOURCES dxl_emu/test_dxl_emu.c LIBS dxl_emu m LABELS 
 aalr_add_test(test_dxl_sim SOURCES dxl_emu/test_dxl_sim.c LIBS dxl LABELS "integration")
 target_compile_definitions(test_dxl_sim PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
 add_dependencies(test_dxl_sim aalr-dxl-sim)
-aalr_add_test(test_tmodel SOURCES thermal/test_tmodel.c LIBS model_thermal m LABELS "unit")
+aalr_add_test(test_tmodel SOURCES thermal/test_tmodel.c LIBS model_thermal m LABELS "unit" NOMALLOC)
 
 # aalr-heat's summary line is what the note quotes: three joints, 10 -> 40 degC at full power in
 # air in about 200 s (paper Fig. 4b); in 20 degC water the cover never gets there.
@@ -15,7 +15,7 @@ add_test(NAME aalr_heat_water COMMAND aalr-heat --water)
 set_tests_properties(aalr_heat_water PROPERTIES LABELS "integration"
   PASS_REGULAR_EXPRESSION "melting starts never, all liquid never, cover at 40 degC never \\(within 600 s\\)\n")
 
-aalr_add_test(test_xw540 SOURCES xw540/test_xw540.c LIBS model_xw540 m LABELS "unit")
+aalr_add_test(test_xw540 SOURCES xw540/test_xw540.c LIBS model_xw540 m LABELS "unit" NOMALLOC)
 
 # aalr-model's contracts: the heating time in its summary and its JSON, the stiffness table,
 # and usage errors with exit 2.
@@ -36,7 +36,7 @@ add_test(NAME aalr_model_unknown COMMAND sh -c "\"$0\" fly; test $? -eq 2" $<TAR
 set_tests_properties(aalr_model_unknown PROPERTIES LABELS "integration")
 aalr_add_test(test_hydro SOURCES hydro/test_hydro.c LIBS model_hydro m LABELS "unit")
 aalr_add_test(test_body SOURCES body/test_body.c LIBS model_body m LABELS "unit")
-aalr_add_test(test_swim SOURCES swim/test_swim.c LIBS model_swim m LABELS "unit")
+aalr_add_test(test_swim SOURCES swim/test_swim.c LIBS model_swim m LABELS "unit" NOMALLOC)
 
 # aalr-model sweep, point and force: the paper's figures as the tool prints them (models.md 9).
 add_test(NAME aalr_model_sweep COMMAND aalr-model sweep)

@@ -6,9 +6,9 @@ aalr_add_test(test_ring_threads SOURCES ring/test_ring_threads.c
               LIBS aalr_ring aalr_seq LABELS "unit;concurrent")
 
 aalr_add_test(test_status SOURCES status/test_status.c LIBS aalr_status
-              LABELS "unit;concurrent")
+              LABELS "unit;concurrent" NOMALLOC)
 
-aalr_add_test(test_seq SOURCES seq/test_seq.c LIBS aalr_seq LABELS "unit")
+aalr_add_test(test_seq SOURCES seq/test_seq.c LIBS aalr_seq LABELS "unit" NOMALLOC)
 
 aalr_add_test(test_shm SOURCES region/test_shm.c LIBS aalr_shm rt
               LABELS "unit")

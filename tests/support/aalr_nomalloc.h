@@ -4,11 +4,16 @@
  * computes). A test executable linked through aalr_add_test(... NOMALLOC)
  * gets -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free: every
  * call of those in the test and in the libraries it links comes here first.
- * Between aalr_nomalloc_begin() and aalr_nomalloc_end() each one is counted;
- * the test asserts the count is 0 over its N steps.
+ * Between aalr_nomalloc_begin() and aalr_nomalloc_end() each one made by
+ * the calling thread is counted (the counters are thread-local, so a
+ * helper thread of the module under test, such as tsens's reader, or the
+ * test's own main thread, do not count); the test asserts the count is 0
+ * over its N steps. Call begin and end on the thread that runs the steps.
  *
  * Include in exactly one .c file of a test executable (it defines the
- * wrappers). Not thread-safe: count on the thread that runs the steps.
+ * wrappers). Calls made inside shared libraries (libc, libgpiod,
+ * libserialport) to their own allocator are not seen: --wrap rewrites the
+ * references of the objects linked into the executable only.
  */
 #ifndef AALR_NOMALLOC_H
 #define AALR_NOMALLOC_H
@@ -35,8 +40,8 @@ void __wrap_free(void *p);
 /* volatile: the compiler takes malloc for a builtin that reads no global of
  * ours, and would otherwise move the stores of these across the calls (the
  * self-test saw the span's start sunk below the malloc it should count). */
-static volatile bool aalr_nomalloc__counting;
-static volatile unsigned aalr_nomalloc__calls;
+static _Thread_local volatile bool aalr_nomalloc__counting;
+static _Thread_local volatile unsigned aalr_nomalloc__calls;
 
 void *__wrap_malloc(size_t size)
 {

@@ -13,6 +13,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "dxl_proto.h"
 
 #define BUF 256
@@ -46,6 +47,37 @@ static void crc_matches_the_catalogue_and_the_sdk_table(void **state)
 		/* A single byte b through a zero register is table[b]. */
 		assert_int_equal(dxl_crc16(0, &i, 1), sdk_first[i]);
 	}
+}
+
+/* The RT loop builds its Sync Read and Sync Write and parses the replies with
+ * the codec every cycle. */
+static void building_and_parsing_never_allocate(void **state)
+{
+	static struct dxl_parser p;
+	const uint8_t ids[4] = {1, 2, 3, 4};
+	uint8_t buf[DXL_MAX_FRAME], goal[16] = {0}, status[32];
+	struct dxl_frame f;
+	int frames = 0;
+
+	(void)state;
+	dxl_parser_reset(&p);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 10000; i++) {
+		int n = dxl_build_sync_read(buf, sizeof(buf), 126, 10, ids, 4, false);
+		int m = dxl_build_sync_write(buf, sizeof(buf), 116, 4, ids, goal, 4);
+		/* A status packet of ID 1 with 4 data bytes, then parsed. */
+		uint8_t data[4] = {(uint8_t)i, 0, 0, 0};
+		int k = dxl_build(status, sizeof(status), 1, DXL_INST_STATUS, data, 4);
+		bool got = false;
+		size_t used = 0;
+
+		while (used < (size_t)k && !got)
+			used += dxl_parser_feed(&p, status + used, (size_t)k - used, &f, &got);
+		frames += n > 0 && m > 0 && got && dxl_status_check(&f, 1, 3) == 0;
+	}
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(frames, 10000);
 }
 
 /* The written-out table against the polynomial, bit by bit, for every byte
@@ -460,6 +492,7 @@ int main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(crc_matches_the_catalogue_and_the_sdk_table),
 		cmocka_unit_test(crc_table_matches_the_polynomial_bit_by_bit),
+		cmocka_unit_test(building_and_parsing_never_allocate),
 		cmocka_unit_test(ping_packets_are_the_emanual_ones),
 		cmocka_unit_test(read_and_sync_packets_are_the_emanual_ones),
 		cmocka_unit_test(bulk_packets_are_the_emanual_ones),

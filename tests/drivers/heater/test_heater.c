@@ -15,6 +15,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "heater.h"
 
 static void file_content(const char *path, char *buf, size_t len)
@@ -56,6 +57,30 @@ static void file_backend_starts_off_switches_and_ends_off(void **state)
 	file_content(path, buf, sizeof(buf));
 	assert_string_equal(buf, "0\n");
 	heater_close(NULL);
+	unlink(path);
+}
+
+/* The RT thread switches the heater every cycle (time-proportioning). */
+static void switching_never_allocates(void **state)
+{
+	char path[] = "/tmp/heater-XXXXXX", buf[8];
+	struct heater_config cfg = {.backend = HEATER_FILE, .path = path};
+	struct heater *h;
+	char err[128];
+	int fd = mkstemp(path), bad = 0;
+
+	(void)state;
+	close(fd);
+	assert_int_equal(heater_open(&h, &cfg, err, sizeof(err)), 0);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 2000; i++)
+		bad += heater_set(h, i % 3 == 0) != 0;
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(bad, 0);
+	file_content(path, buf, sizeof(buf));
+	assert_string_equal(buf, "0\n"); /* 1999 % 3 != 0: the last command was off */
+	heater_close(h);
 	unlink(path);
 }
 
@@ -129,6 +154,7 @@ int main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(file_backend_starts_off_switches_and_ends_off),
 		cmocka_unit_test(file_backend_refuses_what_it_cannot_open),
+		cmocka_unit_test(switching_never_allocates),
 		cmocka_unit_test(gpiod_backend_refuses_a_missing_chip_or_label),
 		cmocka_unit_test(gpiod_backend_refuses_a_busy_line),
 	};

@@ -15,6 +15,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "tsens.h"
 
 static char root[64];
@@ -171,6 +172,31 @@ static void ntc_on_iio_with_beta_and_steinhart_hart(void **state)
 	assert_int_equal(tsens_read(&c, &t), TSENS_MISSING);
 }
 
+/* The RT side only loads the published word, every cycle, while the reader
+ * thread keeps reading the sensor (its own allocations are not the RT side's). */
+static void latest_never_allocates(void **state)
+{
+	struct tsens_config c = w1();
+	struct tsens_reader *r;
+	int32_t t = 0;
+	int64_t age = -1;
+	int ok = 0;
+
+	(void)state;
+	put(W1, LINE1 "72 01 4b 46 7f ff 0e 10 57 t=31000\n");
+	assert_int_equal(tsens_reader_start(&r, &c, 10), 0);
+	for (int i = 0; i < 400 && tsens_latest(r, &t, &age) != TSENS_OK; i++)
+		usleep(5000);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 100000; i++)
+		ok += tsens_latest(r, &t, &age) == TSENS_OK;
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(ok, 100000);
+	assert_int_equal(t, 31000);
+	tsens_reader_stop(r);
+}
+
 static void reader_publishes_and_a_refusal_leaves_the_value_ageing(void **state)
 {
 	struct tsens_config c = w1();
@@ -231,6 +257,7 @@ int main(void)
 		T(ntc_on_iio_with_beta_and_steinhart_hart),
 		T(reader_publishes_and_a_refusal_leaves_the_value_ageing),
 		T(a_reader_without_its_file_never_has_a_value),
+		T(latest_never_allocates),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

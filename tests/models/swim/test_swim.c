@@ -16,7 +16,29 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "swim.h"
+
+/* swim_step (stroke generator, servos, arms, paddles, body) is the
+ * simulator's inner loop. */
+static void stepping_never_allocates(void **state)
+{
+	struct swim_config c;
+	struct swim s;
+	const char *why = NULL;
+
+	(void)state;
+	swim_config_default(&c);
+	c.stroke.amplitude_deg = 120;
+	c.stroke.freq_hz = 1.0;
+	assert_int_equal(swim_init(&s, &c, &why), 0);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 6000; i++) /* 6 s at 1 ms */
+		swim_step(&s);
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_true(swim_x_m(&s) > 0.05);
+}
 
 static double speed_mm_s(double amp, double f, double accel, double offset)
 {
@@ -312,6 +334,7 @@ int main(void)
 		cmocka_unit_test(the_trace_sees_every_nth_step),
 		cmocka_unit_test(planar_straight_swimming_matches_the_rail),
 		cmocka_unit_test(the_arms_damp_a_yaw_rate),
+		cmocka_unit_test(stepping_never_allocates),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -8,6 +8,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "tmodel.h"
 
 #define DT 0.05
@@ -15,6 +16,23 @@
 static bool within(double v, double want, double frac)
 {
 	return fabs(v - want) <= frac * fabs(want);
+}
+
+/* The simulator steps the joints beside the servos. */
+static void stepping_never_allocates(void **state)
+{
+	struct tmodel_config c;
+	struct tmodel m;
+
+	(void)state;
+	tmodel_config_default(&c);
+	tmodel_init(&m, &c);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 20000; i++)
+		tmodel_step(&m, i % 4 ? 1.0 : 0.0, DT);
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_true(m.t_cover > c.start_c);
 }
 
 static void the_string_power_matches_the_electrical_check(void **state)
@@ -169,6 +187,7 @@ int main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(the_string_power_matches_the_electrical_check),
 		cmocka_unit_test(heating_in_air_takes_about_200_s),
+		cmocka_unit_test(stepping_never_allocates),
 		cmocka_unit_test(water_holds_the_gallium_below_its_melting_point),
 		cmocka_unit_test(liquid_gallium_supercools_then_freezes_with_recalescence),
 		cmocka_unit_test(stiffness_falls_as_the_gallium_melts),

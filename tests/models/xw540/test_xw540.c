@@ -9,6 +9,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "xw540.h"
 
 #define DT 0.001
@@ -30,6 +31,25 @@ static void constants_scale_with_the_supply(void **state)
 	p.supply_v = 11.1;
 	assert_true(fabs(xw540_stall_nm(&p) - 6.9 * 11.1 / 12) < 1e-12);
 	assert_true(fabs(xw540_no_load_dps(&p) - 432 * 11.1 / 12) < 1e-9);
+}
+
+/* The simulator steps every servo at 1 kHz. */
+static void stepping_never_allocates(void **state)
+{
+	struct xw540 s;
+
+	(void)state;
+	xw540_init(&s, NULL, 0);
+	assert_int_equal(xw540_torque(&s, true), 0);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 20000; i++) {
+		if (i % 500 == 0)
+			xw540_set_goal(&s, (i / 500) % 2 ? 60 : -60);
+		xw540_step(&s, -0.2, DT);
+	}
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_true(fabs(s.pos_deg) <= 61);
 }
 
 static void torque_on_does_not_move_the_arm(void **state)
@@ -223,6 +243,7 @@ int main(void)
 		cmocka_unit_test(a_new_goal_replans_from_the_present_velocity),
 		cmocka_unit_test(current_based_mode_limits_the_torque),
 		cmocka_unit_test(a_saturated_duty_for_two_seconds_is_an_overload),
+		cmocka_unit_test(stepping_never_allocates),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -7,7 +7,32 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "aalr_seq.h"
+
+/* Every third record missing, every tenth repeated: all accounted, nothing allocated. */
+static void observing_never_allocates(void **state)
+{
+	struct aalr_seq t;
+	struct aalr_seq_gap gap;
+
+	(void)state;
+	aalr_seq_reset(&t, 0);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (uint64_t s = 0; s < 30000; s++) {
+		if (s % 3 == 2)
+			continue;
+		(void)aalr_seq_observe(&t, s, &gap);
+		if (s % 10 == 0)
+			(void)aalr_seq_observe(&t, s, &gap);
+	}
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(t.received, 20000);
+	/* 29999 is missing too, but no later record has shown it yet. */
+	assert_int_equal(t.lost, 9999);
+	assert_int_equal(t.stale, 2000);
+}
 
 static void in_order_stream_reports_nothing_lost(void **state)
 {
@@ -91,6 +116,7 @@ int main(void)
 		cmocka_unit_test(missing_first_records_are_a_gap_from_the_expected_start),
 		cmocka_unit_test(duplicates_and_old_records_are_stale_not_lost),
 		cmocka_unit_test(any_start_accepts_the_first_number_seen),
+		cmocka_unit_test(observing_never_allocates),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -15,6 +15,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_nomalloc.h"
 #include "aalr_status.h"
 
 #define WORDS 32 /* 256-byte payload */
@@ -116,6 +117,32 @@ static void read_returns_the_latest_write_and_its_generation(void **state)
 	assert_int_equal(gen, 3);
 	assert_int_equal(consistent(&out, &g), 0);
 	assert_int_equal(g, 30);
+	free(mem);
+}
+
+/* The RT thread publishes every cycle: write (and read) touch only the block. */
+static void write_and_read_never_allocate(void **state)
+{
+	struct aalr_status w, r;
+	struct payload in, out;
+	uint64_t gen = 0;
+	size_t size;
+	void *mem = alloc_block(&size);
+	int bad = 0;
+
+	(void)state;
+	assert_int_equal(aalr_status_init(mem, size, sizeof(in)), 0);
+	assert_int_equal(aalr_status_attach(&w, mem, size, sizeof(in)), 0);
+	assert_int_equal(aalr_status_attach(&r, mem, size, sizeof(in)), 0);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (uint64_t i = 1; i <= 10000; i++) {
+		fill(&in, i);
+		aalr_status_write(&w, &in);
+		bad += aalr_status_read(&r, &out, 1, &gen) != 0 || gen != i;
+	}
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(bad, 0);
 	free(mem);
 }
 
@@ -276,6 +303,7 @@ int main(void)
 		cmocka_unit_test(writer_dead_mid_write_gives_eagain_not_garbage),
 		cmocka_unit_test(changed_header_is_refused),
 		cmocka_unit_test(concurrent_readers_never_see_a_torn_record),
+		cmocka_unit_test(write_and_read_never_allocate),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
