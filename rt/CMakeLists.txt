@@ -3,7 +3,7 @@
 #          pure and OS-free, [rt], no library beyond libm. The controller runs them; the
 #          plant models and the supervisor may too. Nothing in rt/ links models/.
 #   task/  the periodic SCHED_FIFO task and the process setup before it.
-add_library(aalr_ctl STATIC ctl/stroke.c ctl/tpid.c ctl/tsafe.c ctl/tautotune.c
+add_library(aalr_ctl STATIC ctl/stroke.c ctl/tpid.c ctl/tsafe.c ctl/tobserve.c ctl/tautotune.c
             ctl/envelope.c)
 target_include_directories(aalr_ctl PUBLIC ctl)
 target_link_libraries(aalr_ctl PRIVATE m)

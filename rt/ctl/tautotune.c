@@ -8,8 +8,10 @@
 
 int tautotune_init(struct tautotune *a, const struct tautotune_config *c)
 {
-	if (c->hyst_c <= 0 || c->duty_high <= c->duty_low || c->duty_low < 0 || c->duty_high > 1 ||
-	    c->cycles < 2 || c->max_s <= 0 || c->max_c <= c->setpoint_c)
+	if (!(isfinite(c->setpoint_c) && c->hyst_c > 0 && isfinite(c->hyst_c) &&
+	      c->duty_low >= 0 && c->duty_low < c->duty_high && c->duty_high <= 1 &&
+	      c->cycles >= 2 && c->max_s > 0 && isfinite(c->max_s) && isfinite(c->max_c) &&
+	      c->max_c > c->setpoint_c))
 		return -EINVAL;
 	memset(a, 0, sizeof(*a));
 	a->cfg = *c;
@@ -23,16 +25,21 @@ double tautotune_step(struct tautotune *a, double temp, double dt)
 {
 	const struct tautotune_config *c = &a->cfg;
 
+	/* Stopped, for whatever reason: the heater off, not duty_low. */
 	if (a->state != TAUTOTUNE_RUNNING)
-		return c->duty_low;
-	a->t_s += dt;
-	if (temp > c->max_c) {
-		a->state = TAUTOTUNE_TOO_HOT;
-		return c->duty_low;
+		return 0;
+	if (!(isfinite(temp) && isfinite(dt))) {
+		a->state = TAUTOTUNE_INVALID;
+		return 0;
 	}
-	if (a->t_s > c->max_s) {
+	a->t_s += dt;
+	if (!(temp <= c->max_c)) {
+		a->state = TAUTOTUNE_TOO_HOT;
+		return 0;
+	}
+	if (!(a->t_s <= c->max_s)) {
 		a->state = TAUTOTUNE_NO_OSCILLATION;
-		return c->duty_low;
+		return 0;
 	}
 	a->peak_hi = fmax(a->peak_hi, temp);
 	a->peak_lo = fmin(a->peak_lo, temp);
@@ -62,7 +69,7 @@ double tautotune_step(struct tautotune *a, double temp, double dt)
 		a->tu = a->period_sum / a->periods;
 		a->ku = 4 * d / (M_PI * amp);
 		a->state = TAUTOTUNE_DONE;
-		return c->duty_low;
+		return 0;
 	}
 	return a->high ? c->duty_high : c->duty_low;
 }
@@ -102,6 +109,10 @@ const char *tautotune_describe(const struct tautotune *a, char *buf, unsigned le
 		break;
 	case TAUTOTUNE_TOO_HOT:
 		snprintf(buf, len, "stopped: above max_c %.1f degC; heater off", a->cfg.max_c);
+		break;
+	case TAUTOTUNE_INVALID:
+		snprintf(buf, len, "stopped: the temperature (or the step) not a finite number; "
+			 "heater off");
 		break;
 	}
 	return buf;

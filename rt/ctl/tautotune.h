@@ -7,8 +7,9 @@
  * step, and from Ku and Tu the PID gains (Ziegler-Nichols' "some
  * overshoot" rule, gentler than the classic one).
  *
- * Bounded: it gives up (heater low) past max_s or above max_c, and says
- * why. Runs at the PID rate in the RT loop; no allocation. [rt] except
+ * Bounded: it gives up past max_s, above max_c or on a non-finite
+ * reading, and says why; once stopped (given up or done) every step
+ * returns duty 0, never duty_low. Runs at the PID rate in the RT loop; no allocation. [rt] except
  * tautotune_init() [init].
  */
 #ifndef TAUTOTUNE_H
@@ -32,6 +33,7 @@ enum tautotune_state {
 	TAUTOTUNE_DONE = 1,
 	TAUTOTUNE_NO_OSCILLATION = -1, /* max_s passed: too weak a heater, or too cold */
 	TAUTOTUNE_TOO_HOT = -2,        /* max_c exceeded */
+	TAUTOTUNE_INVALID = -3,        /* a NaN or Inf temperature or step */
 };
 
 struct tautotune {
@@ -48,11 +50,11 @@ struct tautotune {
 	double ku, tu;
 };
 
-/* 0 or -EINVAL. [init] */
+/* 0 or -EINVAL (NaN or Inf, crossed duties, too few cycles). [init] */
 int tautotune_init(struct tautotune *a, const struct tautotune_config *cfg);
 
-/* One step @dt_s later with the measurement @temp_c: the duty to apply.
- * Check tautotune_state() after each step. */
+/* One step @dt_s later with the measurement @temp_c: the duty to apply,
+ * 0 once stopped. Check tautotune_state() after each step. [rt] */
 double tautotune_step(struct tautotune *a, double temp_c, double dt_s);
 
 enum tautotune_state tautotune_state(const struct tautotune *a);

@@ -30,6 +30,8 @@ struct tpid_config {
 	int64_t window_ns;    /* time-proportioning window */
 	int64_t min_on_ns;    /* shorter on pulses are dropped */
 	int64_t min_off_ns;   /* shorter off gaps are filled */
+	double target_min_c, target_max_c; /* accepted targets: tsafe's min_c and
+	                                    * max_c - target_margin_c */
 };
 
 /* The terms of the last step, for telemetry. */
@@ -52,17 +54,24 @@ struct tpid {
 };
 
 /* 0, or -EINVAL for gains < 0, limits outside 0..1 or crossed, a window
- * of 0, or min pulses longer than the window. [init] */
+ * of 0, min pulses longer than the window, a target range not finite or
+ * crossed; NaN anywhere is refused. [init] */
 int tpid_init(struct tpid *p, const struct tpid_config *cfg);
 
-/* New target temperature; the setpoint ramps toward it. */
-void tpid_set_target(struct tpid *p, double target_c);
+/* New target temperature; the setpoint ramps toward it. 0, or -EINVAL
+ * for a target outside [target_min_c, target_max_c] (NaN and Inf are),
+ * with the reason in *@why (static; @why may be NULL): the current target
+ * stays. [rt] */
+int tpid_set_target(struct tpid *p, double target_c, const char **why);
 
-/* Start from @meas_c with the integral at @duty (bumpless restart). */
-void tpid_reset(struct tpid *p, double meas_c, double duty);
+/* Start from @meas_c with the integral at @duty (bumpless restart): 0, or
+ * -EINVAL for a non-finite @meas_c or @duty (nothing changes). [rt] */
+int tpid_reset(struct tpid *p, double meas_c, double duty);
 
 /* One PID step @dt_s after the last with measurement @meas_c; returns the
- * duty (0..1) and keeps the terms. */
+ * duty (0..1) and keeps the terms. A non-finite @meas_c or @dt_s changes
+ * no state and gives duty 0 for this step (the heater off, the safety
+ * checks see the reading). [rt] */
 double tpid_step(struct tpid *p, double meas_c, double dt_s);
 
 /* The heater line at @now_ns: on for duty x window at the start of each

@@ -47,6 +47,57 @@ static void init_refuses_nonsense(void **state)
 	c = air_cfg;
 	c.duty_low = 1;
 	assert_int_equal(tautotune_init(&a, &c), -EINVAL);
+	c = air_cfg;
+	c.max_c = NAN;
+	assert_int_equal(tautotune_init(&a, &c), -EINVAL);
+	c = air_cfg;
+	c.max_c = INFINITY;
+	assert_int_equal(tautotune_init(&a, &c), -EINVAL);
+	c = air_cfg;
+	c.setpoint_c = NAN;
+	assert_int_equal(tautotune_init(&a, &c), -EINVAL);
+	c = air_cfg;
+	c.max_s = INFINITY;
+	assert_int_equal(tautotune_init(&a, &c), -EINVAL);
+	c = air_cfg;
+	c.duty_high = NAN;
+	assert_int_equal(tautotune_init(&a, &c), -EINVAL);
+}
+
+/* Issue 11: on "too hot" it returned duty_low (0.2 here), and a NaN reading
+ * gave full duty until max_s. Every way of stopping gives 0, at once and
+ * on every step after. */
+static void an_abort_always_means_duty_zero(void **state)
+{
+	static const double bad[] = {NAN, INFINITY, -INFINITY};
+	struct tautotune_config c = air_cfg;
+	struct tautotune a;
+
+	(void)state;
+	c.duty_low = 0.2;
+	assert_int_equal(tautotune_init(&a, &c), 0);
+	assert_true(tautotune_step(&a, 30, 0.1) == 1);
+	assert_true(tautotune_step(&a, 60.5, 0.1) == 0);
+	assert_int_equal(tautotune_state(&a), TAUTOTUNE_TOO_HOT);
+	assert_true(tautotune_step(&a, 30, 0.1) == 0);
+	assert_true(tautotune_step(&a, 20, 0.1) == 0);
+	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+		assert_int_equal(tautotune_init(&a, &c), 0);
+		assert_true(tautotune_step(&a, 30, 0.1) == 1);
+		assert_true(tautotune_step(&a, bad[k], 0.1) == 0);
+		assert_int_equal(tautotune_state(&a), TAUTOTUNE_INVALID);
+		assert_true(tautotune_step(&a, 30, 0.1) == 0);
+		assert_int_equal(tautotune_init(&a, &c), 0);
+		assert_true(tautotune_step(&a, 30, bad[k]) == 0);
+		assert_int_equal(tautotune_state(&a), TAUTOTUNE_INVALID);
+	}
+	c.max_s = 1;
+	assert_int_equal(tautotune_init(&a, &c), 0);
+	for (int i = 0; i < 10; i++)
+		assert_true(tautotune_step(&a, 30, 0.1) == 1);
+	assert_true(tautotune_step(&a, 30, 0.1) == 0);
+	assert_int_equal(tautotune_state(&a), TAUTOTUNE_NO_OSCILLATION);
+	assert_true(tautotune_step(&a, 30, 0.1) == 0);
 }
 
 static void tuned_gains_hold_the_target_in_air(void **state)
@@ -55,7 +106,8 @@ static void tuned_gains_hold_the_target_in_air(void **state)
 	struct tmodel m;
 	struct tautotune a;
 	struct tpid_config pc = {.d_filter_s = 2, .out_min = 0, .out_max = 1,
-				 .window_ns = 1000000000};
+				 .window_ns = 1000000000, .target_min_c = 0,
+				 .target_max_c = 50};
 	struct tpid pid;
 	double ku, tu, peak = 0;
 	char why[200];
@@ -71,7 +123,7 @@ static void tuned_gains_hold_the_target_in_air(void **state)
 	assert_true(ku > 0 && tu > 5 && tu < 600);
 	/* Now hold with them, from where the tuner left the joints. */
 	assert_int_equal(tpid_init(&pid, &pc), 0);
-	tpid_set_target(&pid, 40);
+	assert_int_equal(tpid_set_target(&pid, 40, NULL), 0);
 	for (int i = 0; i < 9000; i++) {
 		double duty = tpid_step(&pid, m.sensor_c, 0.1);
 
@@ -146,6 +198,7 @@ static void tuning_never_allocates(void **state)
 	while (tautotune_state(&hot) == TAUTOTUNE_RUNNING)
 		tmodel_step(&m2, tautotune_step(&hot, m2.sensor_c, 0.1), 0.1);
 	(void)tautotune_step(&hot, m2.sensor_c, 0.1);
+	(void)tautotune_step(&a, NAN, 0.1);
 	assert_int_equal(aalr_nomalloc_end(), 0);
 	assert_int_equal(tautotune_state(&a), TAUTOTUNE_DONE);
 	assert_int_equal(tautotune_state(&hot), TAUTOTUNE_TOO_HOT);
@@ -156,6 +209,7 @@ int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(init_refuses_nonsense),
+		cmocka_unit_test(an_abort_always_means_duty_zero),
 		cmocka_unit_test(tuned_gains_hold_the_target_in_air),
 		cmocka_unit_test(cold_water_cannot_oscillate_and_says_so),
 		cmocka_unit_test(it_stops_above_its_temperature_bound),

@@ -4,7 +4,8 @@
  * heater line from time-proportioning every 10 ms, PID and safety every
  * 100 ms on the (lagged) cover sensor. In air it reaches and holds 40 degC;
  * in 20 degC water, where full power tops out near 29 degC, it saturates
- * without windup and the safety checks stay quiet.
+ * without windup, the safety checks stay quiet and report "target
+ * unreachable" (a working heater losing to the water, not a fault).
  */
 #include <math.h>
 #include <setjmp.h>
@@ -24,17 +25,14 @@
 static const struct tpid_config pid_cfg = {
 	.kp = 0.25, .ki = 0.002, .kd = 2.0, .d_filter_s = 2.0, .out_min = 0, .out_max = 1,
 	.window_ns = 1 * S, .min_on_ns = 20 * MS, .min_off_ns = 20 * MS,
+	.target_min_c = -20, .target_max_c = 50,
 };
 
-static const struct tsafe_config safe_cfg = {
-	.min_c = 0, .max_c = 60, .stale_ns = 3 * S, .gain_c = 2, .gain_duty = 0.9,
-	.gain_window_ns = 30 * S, .runaway_hyst_c = 3, .runaway_ns = 60 * S, .disagree_c = 5,
-	.lease_ns = 1 * S,
-};
 
 struct run {
 	double peak_c, final_c, final_duty, final_i;
 	enum tsafe_fault fault;
+	bool unreachable;
 	double phi;
 };
 
@@ -44,6 +42,7 @@ static struct run loop(double ambient_c, double h, double target_c, int seconds)
 	struct tmodel m;
 	struct tpid pid;
 	struct tsafe safe;
+	struct tsafe_config safe_cfg;
 	struct run r = {0};
 	bool heater = false, allowed = true;
 
@@ -51,13 +50,17 @@ static struct run loop(double ambient_c, double h, double target_c, int seconds)
 	mc.ambient_c = ambient_c;
 	mc.h_w_m2k = h;
 	tmodel_init(&m, &mc);
+	tsafe_config_default(&safe_cfg);
 	assert_int_equal(tpid_init(&pid, &pid_cfg), 0);
 	assert_int_equal(tsafe_init(&safe, &safe_cfg, 0), 0);
-	tpid_set_target(&pid, target_c);
+	assert_int_equal(tpid_set_target(&pid, target_c, NULL), 0);
 	for (int64_t t = 0; t < seconds * S; t += 10 * MS) {
 		if (t % (100 * MS) == 0) {
 			struct tsafe_input in = {.now_ns = t, .temp_c = m.sensor_c, .age_ns = 100 * MS,
-						 .target_c = target_c, .duty = tpid_terms(&pid)->duty};
+						 .target_c = target_c, .duty = tpid_terms(&pid)->duty,
+						 .duty_max = 1, .ambient_c = ambient_c,
+						 .medium = h == TMODEL_H_AIR ? TOBSERVE_AIR
+									     : TOBSERVE_WATER};
 
 			tpid_step(&pid, m.sensor_c, 0.1);
 			tsafe_renew(&safe, t);
@@ -71,6 +74,7 @@ static struct run loop(double ambient_c, double h, double target_c, int seconds)
 	r.final_duty = tpid_terms(&pid)->duty;
 	r.final_i = tpid_terms(&pid)->i;
 	r.fault = tsafe_fault(&safe);
+	r.unreachable = tsafe_unreachable(&safe);
 	r.phi = m.phi;
 	return r;
 }
@@ -84,6 +88,7 @@ static void holds_40_degc_in_air_and_melts_the_joints(void **state)
 	assert_true(r.peak_c <= 42.0);           /* overshoot within 2 degC */
 	assert_true(fabs(r.final_c - 40) < 0.5);
 	assert_true(r.phi == 1);                 /* the gallium is liquid: soft */
+	assert_false(r.unreachable);
 }
 
 static void saturates_in_cold_water_without_windup_or_false_trips(void **state)
@@ -94,6 +99,7 @@ static void saturates_in_cold_water_without_windup_or_false_trips(void **state)
 	assert_int_equal(r.fault, TSAFE_OK);
 	assert_true(r.final_duty > 0.99);        /* all it has */
 	assert_true(r.final_i <= 1.0);           /* and no more than that stored */
+	assert_true(r.unreachable);
 	print_message("water: cover sensor %.2f degC, duty %.3f, phi %.2f\n", r.final_c, r.final_duty, r.phi);
 	assert_true(r.final_c < TMODEL_MELT_C && r.final_c > 22); /* warmed, never melted */
 	assert_true(r.phi == 0);

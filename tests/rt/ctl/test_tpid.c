@@ -31,6 +31,7 @@ static struct tpid_config config(void)
 	return (struct tpid_config){
 		.kp = 0.25, .ki = 0.004, .kd = 1.0, .d_filter_s = 1.0, .out_min = 0, .out_max = 1,
 		.window_ns = 1000000000, .min_on_ns = 0, .min_off_ns = 0,
+		.target_min_c = 0, .target_max_c = 50,
 	};
 }
 
@@ -57,6 +58,93 @@ static void init_refuses_nonsense(void **state)
 	c = config();
 	c.window_ns = 0;
 	assert_int_equal(tpid_init(&p, &c), -EINVAL);
+	c = config();
+	c.kp = NAN;
+	assert_int_equal(tpid_init(&p, &c), -EINVAL);
+	c = config();
+	c.ki = INFINITY;
+	assert_int_equal(tpid_init(&p, &c), -EINVAL);
+	c = config();
+	c.out_max = NAN;
+	assert_int_equal(tpid_init(&p, &c), -EINVAL);
+	c = config();
+	c.target_max_c = NAN;
+	assert_int_equal(tpid_init(&p, &c), -EINVAL);
+	c = config();
+	c.target_min_c = -INFINITY;
+	assert_int_equal(tpid_init(&p, &c), -EINVAL);
+	c = config();
+	c.target_min_c = 60;
+	assert_int_equal(tpid_init(&p, &c), -EINVAL);
+}
+
+/* Issue 11: +Inf or 100 degC heated at full power, -5 or -Inf turned the
+ * heater off; now each is refused with its reason and the target stays. */
+static void a_target_outside_the_range_is_refused_and_the_old_one_kept(void **state)
+{
+	static const double bad[] = {NAN, INFINITY, -INFINITY, 100, 50.001, -5, -0.001};
+	struct tpid_config c = config();
+	struct tpid p;
+	const char *why = NULL;
+
+	(void)state;
+	assert_int_equal(tpid_init(&p, &c), 0);
+	assert_int_equal(tpid_set_target(&p, 40, &why), 0);
+	assert_null(why);
+	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+		why = NULL;
+		assert_int_equal(tpid_set_target(&p, bad[k], &why), -EINVAL);
+		assert_non_null(why);
+		assert_true(p.target_c == 40);
+	}
+	assert_int_equal(tpid_set_target(&p, NAN, NULL), -EINVAL);
+	assert_string_equal((tpid_set_target(&p, INFINITY, &why), why), "target not a finite number");
+	assert_string_equal((tpid_set_target(&p, 100, &why), why), "target above target_max_c");
+	assert_string_equal((tpid_set_target(&p, -5, &why), why), "target below target_min_c");
+	assert_int_equal(tpid_set_target(&p, 50, NULL), 0);
+	assert_int_equal(tpid_set_target(&p, 0, NULL), 0);
+	assert_true(tpid_step(&p, 20, 0.1) == 0);
+}
+
+/* Issue 11: a NaN measurement (or step) used to leave the integral and the
+ * duty NaN for good, and the duty's cast to int64_t in tpid_output() was
+ * undefined. Now the step is refused (duty 0, heater off) and nothing is
+ * poisoned: the next good step gives exactly what it would have. */
+static void a_nan_measurement_never_poisons_the_state(void **state)
+{
+	static const double bad[] = {NAN, INFINITY, -INFINITY};
+	struct tpid_config c = config();
+	struct tpid p, ref;
+
+	(void)state;
+	assert_int_equal(tpid_init(&p, &c), 0);
+	assert_int_equal(tpid_set_target(&p, 40, NULL), 0);
+	(void)tpid_step(&p, 20, 0.1);
+	(void)tpid_step(&p, 20.5, 0.1);
+	ref = p;
+	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+		assert_true(tpid_step(&p, bad[k], 0.1) == 0);
+		assert_true(tpid_terms(&p)->duty == 0);
+		assert_false(tpid_output(&p, 0)); /* off, and no undefined cast */
+		assert_true(tpid_step(&p, 21, bad[k]) == 0);
+		assert_true(p.integral == ref.integral && p.last_meas_c == ref.last_meas_c &&
+			    p.d_filtered == ref.d_filtered);
+	}
+	assert_int_equal(tpid_reset(&p, NAN, 0.5), -EINVAL);
+	assert_int_equal(tpid_reset(&p, 20, INFINITY), -EINVAL);
+	assert_true(p.integral == ref.integral);
+	{
+		double a = tpid_step(&p, 21, 0.1), b = tpid_step(&ref, 21, 0.1);
+
+		assert_true(isfinite(a) && a == b && a > 0);
+	}
+	/* A duty forced to NaN or beyond the range still gives a defined line. */
+	p.terms.duty = NAN;
+	p.window_open = false;
+	assert_false(tpid_output(&p, 5000000000));
+	p.terms.duty = 1e300;
+	p.window_open = false;
+	assert_true(tpid_output(&p, 7000000000));
 }
 
 /* 10 -> 40 degC in air: full power would take ~107 s; overshoot <= 1 degC,
@@ -70,7 +158,7 @@ static void reaches_and_holds_the_target(void **state)
 
 	(void)state;
 	assert_int_equal(tpid_init(&p, &c), 0);
-	tpid_set_target(&p, 40);
+	assert_int_equal(tpid_set_target(&p, 40, NULL), 0);
 	for (int i = 0; i < 9000; i++) {
 		double duty = tpid_step(&p, pl.t_c, 0.1);
 
@@ -97,7 +185,7 @@ static void saturates_without_windup(void **state)
 
 	(void)state;
 	assert_int_equal(tpid_init(&p, &c), 0);
-	tpid_set_target(&p, 40);
+	assert_int_equal(tpid_set_target(&p, 40, NULL), 0);
 	for (int i = 0; i < 20000; i++) { /* 2000 s saturated */
 		double err = 40 - b.t_c, naive;
 
@@ -108,7 +196,7 @@ static void saturates_without_windup(void **state)
 	}
 	assert_true(tpid_terms(&p)->saturated);
 	assert_true(tpid_terms(&p)->i <= 1.0);
-	tpid_set_target(&p, 25);
+	assert_int_equal(tpid_set_target(&p, 25, NULL), 0);
 	for (int i = 0; i < 20000 && (t_ours < 0 || t_naive < 0); i++) {
 		double err = 25 - b.t_c, naive;
 
@@ -132,9 +220,9 @@ static void a_setpoint_step_gives_no_derivative_kick(void **state)
 
 	(void)state;
 	assert_int_equal(tpid_init(&p, &c), 0);
-	tpid_set_target(&p, 30);
+	assert_int_equal(tpid_set_target(&p, 30, NULL), 0);
 	tpid_step(&p, 30, 0.1);
-	tpid_set_target(&p, 35);
+	assert_int_equal(tpid_set_target(&p, 35, NULL), 0);
 	tpid_step(&p, 30, 0.1);
 	assert_true(tpid_terms(&p)->d == 0);
 	assert_true(fabs(tpid_terms(&p)->p - 0.25 * 5) < 1e-12);
@@ -148,9 +236,9 @@ static void the_setpoint_ramps(void **state)
 	(void)state;
 	c.ramp_c_per_s = 0.5;
 	assert_int_equal(tpid_init(&p, &c), 0);
-	tpid_set_target(&p, 20);
+	assert_int_equal(tpid_set_target(&p, 20, NULL), 0);
 	tpid_step(&p, 20, 0.1);
-	tpid_set_target(&p, 40);
+	assert_int_equal(tpid_set_target(&p, 40, NULL), 0);
 	for (int i = 0; i < 100; i++)
 		tpid_step(&p, 20, 0.1);
 	assert_true(fabs(tpid_terms(&p)->setpoint_c - 25) < 1e-9);
@@ -232,16 +320,22 @@ static void stepping_and_switching_never_allocates(void **state)
 	assert_int_equal(tpid_init(&p, &c), 0);
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
 	aalr_nomalloc_begin();
-	tpid_set_target(&p, 40);
+	assert_int_equal(tpid_set_target(&p, 40, NULL), 0);
 	for (int64_t ms = 0; ms < 600000; ms++) {
 		if (ms % 100 == 0) {
 			duty = tpid_step(&p, pl.t_c, 0.1);
 			sum += tpid_terms(&p)->p + tpid_terms(&p)->i + tpid_terms(&p)->d;
 		}
 		if (ms == 300000)
-			tpid_set_target(&p, 35);
+			assert_int_equal(tpid_set_target(&p, 35, NULL), 0);
 		if (ms == 450000)
 			tpid_reset(&p, pl.t_c, duty);
+		if (ms == 460000) {
+			const char *why;
+
+			assert_int_equal(tpid_set_target(&p, NAN, &why), -EINVAL);
+			(void)tpid_step(&p, NAN, 0.1);
+		}
 		on += tpid_output(&p, ms * 1000000);
 		plant_step(&pl, duty, 0.001);
 	}
@@ -254,6 +348,8 @@ int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(init_refuses_nonsense),
+		cmocka_unit_test(a_target_outside_the_range_is_refused_and_the_old_one_kept),
+		cmocka_unit_test(a_nan_measurement_never_poisons_the_state),
 		cmocka_unit_test(reaches_and_holds_the_target),
 		cmocka_unit_test(saturates_without_windup),
 		cmocka_unit_test(a_setpoint_step_gives_no_derivative_kick),

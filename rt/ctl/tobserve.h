@@ -1,0 +1,67 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * tobserve: what a working heater must have done to the joint. A lumped
+ * model of one VSJ (base, heater layer, gallium with its latent heat and
+ * supercooling, cover, the sensor's lag) driven by the duty actually
+ * applied, at the heater's *lowest* credible power and the medium's
+ * *highest* credible loss: a lower bound of the sensor's reading while the
+ * heater works. Whenever the reading is above the bound the whole state is
+ * lifted to meet it (the joint holds at least that much heat), never
+ * pulled down: a working heater keeps the reading at or above the bound, a
+ * dead heater or a sensor off the joint falls below it.
+ *
+ * The parameters are config values (tobserve_config_default() derives them
+ * from the VSJ's geometry and materials, ../../shared/docs/models.md 3);
+ * nothing here links the plant model. Plain data, no allocation. [rt]
+ * except tobserve_config_default() and tobserve_init() [init/any].
+ */
+#ifndef TOBSERVE_H
+#define TOBSERVE_H
+
+#include <stdbool.h>
+
+enum tobserve_medium {
+	TOBSERVE_AIR = 0,
+	TOBSERVE_WATER,   /* still */
+	TOBSERVE_ROWING,  /* water flowing past while rowing */
+	TOBSERVE_MEDIA,
+};
+
+struct tobserve_config {
+	double heater_w;            /* per joint at duty 1: the lower bound */
+	double c_base_j_k, c_heater_j_k, c_cover_j_k;
+	double g_hb_w_k, g_hg_w_k, g_gc_w_k;  /* heater-base, heater-gallium, gallium-cover */
+	double g_out_w_k[TOBSERVE_MEDIA];     /* base or cover face to the medium: upper bound */
+	double ga_mass_kg, ga_cp_solid_j_kgk, ga_cp_liquid_j_kgk, ga_latent_j_kg;
+	double melt_c, supercool_k;
+	double sensor_tau_s;
+};
+
+struct tobserve {
+	struct tobserve_config cfg;
+	double t_base, t_heater, t_ga, t_cover, sensor_c;
+	double phi;                 /* liquid fraction */
+	bool primed;
+};
+
+/* The VSJ's values with their derivation (see tobserve.c). [any] */
+void tobserve_config_default(struct tobserve_config *c);
+
+/* 0, or -EINVAL for a non-finite or non-positive parameter (the supercooling
+ * may be 0, the sensor lag 0). [init] */
+int tobserve_init(struct tobserve *o, const struct tobserve_config *c);
+
+/* Start from a reading: every node at @temp_c; liquid above the melting
+ * point, solid below (a supercooled joint taken for solid only lengthens
+ * the expected plateau: the bound stays low). [rt] */
+void tobserve_start(struct tobserve *o, double temp_c);
+
+/* Advance @dt_s (split into steps of at most 0.1 s; capped at 2 s) with
+ * @duty (0..1) applied in @medium at @ambient_c, then lift the state to
+ * @meas_c if the reading is above the bound. Returns the bound before the
+ * lift: the least the sensor should read now. Inputs must be finite (the
+ * caller checks). [rt] */
+double tobserve_step(struct tobserve *o, double duty, enum tobserve_medium medium,
+		     double ambient_c, double meas_c, double dt_s);
+
+#endif /* TOBSERVE_H */
