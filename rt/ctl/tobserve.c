@@ -25,7 +25,8 @@
  *     supercooling 50 K, the high end of models.md's 5-50 K: a joint that
  *     nucleates sooner releases its latent heat sooner, reading higher
  *     than the bound, never lower.
- *   Sensor lag 5 s (DS18B20 on the cover).
+ *   Sensor lag 2 to 8 s: a DS18B20 on the cover lags ~5 s (models.md 3),
+ *     its mounting moves that; an NTC (2 s) takes 1 to 3 s.
  */
 #define AREA (0.080 * 0.020)
 #define AREA_OUT (AREA + 0.5 * 2 * (0.080 + 0.020) * 4.6e-3)
@@ -52,7 +53,8 @@ void tobserve_config_default(struct tobserve_config *c)
 		.g_gc_w_k = K_SIL * AREA / 0.5e-3,
 		.g_out_w_k = {face_w_k(13.5), face_w_k(600), face_w_k(2000)},
 		.ga_mass_kg = 5.67e-3, .ga_cp_solid_j_kgk = 371, .ga_cp_liquid_j_kgk = 397,
-		.ga_latent_j_kg = 80.1e3, .melt_c = 29.76, .supercool_k = 50, .sensor_tau_s = 5,
+		.ga_latent_j_kg = 80.1e3, .melt_c = 29.76, .supercool_k = 50,
+		.sensor_tau_min_s = 2, .sensor_tau_max_s = 8,
 	};
 }
 
@@ -68,7 +70,8 @@ int tobserve_init(struct tobserve *o, const struct tobserve_config *c)
 		  pos(c->ga_mass_kg) && pos(c->ga_cp_solid_j_kgk) && pos(c->ga_cp_liquid_j_kgk) &&
 		  pos(c->ga_latent_j_kg) && isfinite(c->melt_c) &&
 		  (c->supercool_k >= 0 && isfinite(c->supercool_k)) &&
-		  (c->sensor_tau_s >= 0 && isfinite(c->sensor_tau_s));
+		  (c->sensor_tau_min_s >= 0 && c->sensor_tau_min_s <= c->sensor_tau_max_s &&
+		   isfinite(c->sensor_tau_max_s));
 
 	for (int k = 0; k < TOBSERVE_MEDIA; k++)
 		ok = ok && pos(c->g_out_w_k[k]);
@@ -81,7 +84,8 @@ int tobserve_init(struct tobserve *o, const struct tobserve_config *c)
 
 void tobserve_start(struct tobserve *o, double temp_c)
 {
-	o->t_base = o->t_heater = o->t_ga = o->t_cover = o->sensor_c = temp_c;
+	o->t_base = o->t_heater = o->t_ga = o->t_cover = temp_c;
+	o->sensor_fast_c = o->sensor_slow_c = temp_c;
 	o->phi = temp_c > o->cfg.melt_c ? 1 : 0;
 	o->primed = true;
 }
@@ -130,7 +134,8 @@ static void advance(struct tobserve *o, double p_w, double g_out, double amb, do
 	o->t_heater += (p_w - q_hb - q_hg) / c->c_heater_j_k * dt;
 	o->t_cover += (q_gc - g_out * (o->t_cover - amb)) / c->c_cover_j_k * dt;
 	gallium(o, (q_hg - q_gc) * dt);
-	o->sensor_c += (o->t_cover - o->sensor_c) * (dt / (c->sensor_tau_s + dt));
+	o->sensor_fast_c += (o->t_cover - o->sensor_fast_c) * (dt / (c->sensor_tau_min_s + dt));
+	o->sensor_slow_c += (o->t_cover - o->sensor_slow_c) * (dt / (c->sensor_tau_max_s + dt));
 }
 
 /* The reading is above the bound: the joint holds at least that much more
@@ -140,7 +145,8 @@ static void lift(struct tobserve *o, double gap_c)
 	double cp = o->phi >= 1 ? o->cfg.ga_cp_liquid_j_kgk : o->cfg.ga_cp_solid_j_kgk;
 
 	o->t_cover += gap_c;
-	o->sensor_c += gap_c;
+	o->sensor_fast_c += gap_c;
+	o->sensor_slow_c += gap_c;
 	gallium(o, gap_c * o->cfg.ga_mass_kg * cp);
 }
 
@@ -167,7 +173,7 @@ double tobserve_step(struct tobserve *o, double duty, enum tobserve_medium mediu
 	n = (int)ceil(dt_s / 0.1);
 	for (int k = 0; k < n; k++)
 		advance(o, p_w, g_out, ambient_c, dt_s / n);
-	bound = o->sensor_c;
+	bound = fmin(o->sensor_fast_c, o->sensor_slow_c);
 	if (meas_c > bound)
 		lift(o, meas_c - bound);
 	return bound;

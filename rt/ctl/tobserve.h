@@ -8,7 +8,10 @@
  * heater works. Whenever the reading is above the bound the whole state is
  * lifted to meet it (the joint holds at least that much heat), never
  * pulled down: a working heater keeps the reading at or above the bound, a
- * dead heater or a sensor off the joint falls below it.
+ * dead heater or a sensor off the joint falls below it. The sensor's lag is
+ * known only within a range: the bound is the lower of the cover seen
+ * through the shortest and the longest (a slow sensor reads low while the
+ * joint heats, a fast one while it cools).
  *
  * The parameters are config values (tobserve_config_default() derives them
  * from the VSJ's geometry and materials, ../../shared/docs/models.md 3);
@@ -34,12 +37,13 @@ struct tobserve_config {
 	double g_out_w_k[TOBSERVE_MEDIA];     /* base or cover face to the medium: upper bound */
 	double ga_mass_kg, ga_cp_solid_j_kgk, ga_cp_liquid_j_kgk, ga_latent_j_kg;
 	double melt_c, supercool_k;
-	double sensor_tau_s;
+	double sensor_tau_min_s, sensor_tau_max_s; /* the sensor's lag, its spread */
 };
 
 struct tobserve {
 	struct tobserve_config cfg;
-	double t_base, t_heater, t_ga, t_cover, sensor_c;
+	double t_base, t_heater, t_ga, t_cover;
+	double sensor_fast_c, sensor_slow_c; /* the cover seen through either lag */
 	double phi;                 /* liquid fraction */
 	bool primed;
 };
@@ -48,7 +52,7 @@ struct tobserve {
 void tobserve_config_default(struct tobserve_config *c);
 
 /* 0, or -EINVAL for a non-finite or non-positive parameter (the supercooling
- * may be 0, the sensor lag 0). [init] */
+ * and the lags may be 0; the lags must not cross). [init] */
 int tobserve_init(struct tobserve *o, const struct tobserve_config *c);
 
 /* Start from a reading: every node at @temp_c; liquid above the melting

@@ -20,3 +20,6 @@ aalr_add_test(test_thermal_loop SOURCES ctl/test_thermal_loop.c
               LIBS aalr_ctl model_thermal m LABELS "integration")
 aalr_add_test(test_tautotune SOURCES ctl/test_tautotune.c LIBS aalr_ctl model_thermal m
               LABELS "integration" NOMALLOC)
+# Every heater fault at every phase in air and water on the VSJ model: the table.
+aalr_add_test(test_heater_scenarios SOURCES ctl/test_heater_scenarios.c
+              LIBS aalr_ctl model_thermal m LABELS "integration" TIMEOUT 120)
