@@ -17,10 +17,14 @@
  *   Face to medium: 1/(1/(h A_out) + (0.5 mm)/(k A_out)) with h x 1.25
  *     (the correlations' spread, more loss = a lower bound): air 13.5,
  *     still water 600, rowing 2000 W/(m^2 K) -> 0.0334, 0.537, 0.710 W/K.
- *   Heater: the 3S pack at 20 % charge (10.8 V open circuit, the lowest it
- *     flies at), 1 A other load through 0.15 ohm, the L298N's 1.0 V + 1.2
- *     ohm, the 4.8 ohm string: 1.57 A, 11.8 W, 3.94 W per joint (at 90 %
- *     charge it is 5.24 W: the bound is 25 % low).
+ *   Heater, supply not measured: the 3S pack at 20 % charge (10.8 V open
+ *     circuit, the lowest it flies at), 1 A other load through 0.15 ohm,
+ *     the L298N's 1.0 V + 1.2 ohm, the 4.8 ohm string of three joints:
+ *     1.57 A, 11.8 W, 3.94 W per joint (at 90 % charge it is 5.24 W: the
+ *     bound is 25 % low, and a dead heater takes that much longer to see).
+ *   Heater, supply measured (V at the pack while the heater conducts):
+ *     I = (V - 1.0) / (1.2 + 4.8), P = I^2 4.8 / 3, of which the bound
+ *     takes 90 % (resistances within 5 %: I^2 within ~10 %).
  *   Gallium: c_p 371 solid, 397 liquid; L_f 80.1 kJ/kg; T_m 29.76 degC;
  *     supercooling 50 K, the high end of models.md's 5-50 K: a joint that
  *     nucleates sooner releases its latent heat sooner, reading higher
@@ -45,6 +49,8 @@ void tobserve_config_default(struct tobserve_config *c)
 
 	*c = (struct tobserve_config){
 		.heater_w = i_a * i_a * 4.8 / 3,
+		.driver_drop_v = 1.0, .driver_ohm = 1.2, .string_ohm = 4.8, .string_joints = 3,
+		.power_margin = 0.9,
 		.c_base_j_k = RHO_CP_SIL * AREA_OUT * 1.0e-3,
 		.c_heater_j_k = RHO_CP_SIL * AREA * 2.0e-3,
 		.c_cover_j_k = RHO_CP_SIL * AREA_OUT * 1.0e-3,
@@ -65,7 +71,9 @@ static bool pos(double v)
 
 int tobserve_init(struct tobserve *o, const struct tobserve_config *c)
 {
-	bool ok = pos(c->heater_w) && pos(c->c_base_j_k) && pos(c->c_heater_j_k) &&
+	bool ok = pos(c->heater_w) && (c->driver_drop_v >= 0 && isfinite(c->driver_drop_v)) &&
+		  (c->driver_ohm >= 0 && isfinite(c->driver_ohm)) && pos(c->string_ohm) &&
+		  pos(c->string_joints) && pos(c->power_margin) && c->power_margin <= 1 && pos(c->c_base_j_k) && pos(c->c_heater_j_k) &&
 		  pos(c->c_cover_j_k) && pos(c->g_hb_w_k) && pos(c->g_hg_w_k) && pos(c->g_gc_w_k) &&
 		  pos(c->ga_mass_kg) && pos(c->ga_cp_solid_j_kgk) && pos(c->ga_cp_liquid_j_kgk) &&
 		  pos(c->ga_latent_j_kg) && isfinite(c->melt_c) &&
@@ -150,8 +158,20 @@ static void lift(struct tobserve *o, double gap_c)
 	gallium(o, gap_c * o->cfg.ga_mass_kg * cp);
 }
 
-double tobserve_step(struct tobserve *o, double duty, enum tobserve_medium medium,
-		     double ambient_c, double meas_c, double dt_s)
+double tobserve_heater_w(const struct tobserve_config *c, double supply_v)
+{
+	double i_a;
+
+	if (!(supply_v > 0 && isfinite(supply_v)))
+		return c->heater_w;
+	i_a = (supply_v - c->driver_drop_v) / (c->driver_ohm + c->string_ohm);
+	if (!(i_a > 0))
+		return 0;
+	return c->power_margin * i_a * i_a * c->string_ohm / c->string_joints;
+}
+
+double tobserve_step(struct tobserve *o, double duty, double heater_w,
+		     enum tobserve_medium medium, double ambient_c, double meas_c, double dt_s)
 {
 	double g_out, p_w, bound;
 	int n;
@@ -169,7 +189,9 @@ double tobserve_step(struct tobserve *o, double duty, enum tobserve_medium mediu
 	if (dt_s > 2)
 		dt_s = 2;
 	g_out = o->cfg.g_out_w_k[medium];
-	p_w = duty * o->cfg.heater_w;
+	if (!(heater_w >= 0 && isfinite(heater_w)))
+		heater_w = 0; /* no power assumed: the lowest bound */
+	p_w = duty * heater_w;
 	n = (int)ceil(dt_s / 0.1);
 	for (int k = 0; k < n; k++)
 		advance(o, p_w, g_out, ambient_c, dt_s / n);

@@ -31,7 +31,11 @@ enum tobserve_medium {
 };
 
 struct tobserve_config {
-	double heater_w;            /* per joint at duty 1: the lower bound */
+	double heater_w;            /* per joint at duty 1, supply unknown: the lower bound */
+	/* The heater string from a measured supply (models.md 2): the driver's
+	 * drop and resistance, the string's resistance, the joints on it, and
+	 * the fraction of the computed power the bound takes (tolerances). */
+	double driver_drop_v, driver_ohm, string_ohm, string_joints, power_margin;
 	double c_base_j_k, c_heater_j_k, c_cover_j_k;
 	double g_hb_w_k, g_hg_w_k, g_gc_w_k;  /* heater-base, heater-gallium, gallium-cover */
 	double g_out_w_k[TOBSERVE_MEDIA];     /* base or cover face to the medium: upper bound */
@@ -60,12 +64,17 @@ int tobserve_init(struct tobserve *o, const struct tobserve_config *c);
  * the expected plateau: the bound stays low). [rt] */
 void tobserve_start(struct tobserve *o, double temp_c);
 
+/* The least power per joint at duty 1 from the supply's @supply_v
+ * measured while the heater conducts; heater_w when @supply_v is 0 (not
+ * measured). [rt] */
+double tobserve_heater_w(const struct tobserve_config *c, double supply_v);
+
 /* Advance @dt_s (split into steps of at most 0.1 s; capped at 2 s) with
- * @duty (0..1) applied in @medium at @ambient_c, then lift the state to
- * @meas_c if the reading is above the bound. Returns the bound before the
- * lift: the least the sensor should read now. Inputs must be finite (the
- * caller checks). [rt] */
-double tobserve_step(struct tobserve *o, double duty, enum tobserve_medium medium,
-		     double ambient_c, double meas_c, double dt_s);
+ * @duty (0..1) of @heater_w (per joint at duty 1) applied in @medium at
+ * @ambient_c, then lift the state to @meas_c if the reading is above the
+ * bound. Returns the bound before the lift: the least the sensor should
+ * read now. Inputs must be finite (the caller checks). [rt] */
+double tobserve_step(struct tobserve *o, double duty, double heater_w,
+		     enum tobserve_medium medium, double ambient_c, double meas_c, double dt_s);
 
 #endif /* TOBSERVE_H */

@@ -113,7 +113,8 @@ static bool input_valid(const struct tsafe_input *in)
 	return isfinite(in->temp_c) && (!in->redundant || isfinite(in->temp2_c)) &&
 	       isfinite(in->ambient_c) && in->duty >= 0 && in->duty <= 1 &&
 	       in->duty_max >= 0 && in->duty_max <= 1 && isfinite(in->target_c) &&
-	       in->medium >= 0 && in->medium < TOBSERVE_MEDIA;
+	       in->medium >= 0 && in->medium < TOBSERVE_MEDIA &&
+	       in->supply_v >= 0 && isfinite(in->supply_v);
 }
 
 static bool in_range(double t, double lo, double hi)
@@ -205,7 +206,8 @@ static enum tsafe_fault heating(struct tsafe *s, const struct tsafe_input *in, d
 	const struct tsafe_config *c = &s->cfg;
 	double dt = (double)(in->now_ns - s->last_ns) / 1e9;
 
-	s->bound_c = tobserve_step(&s->obs, in->duty, in->medium, in->ambient_c, in->temp_c, dt);
+	s->bound_c = tobserve_step(&s->obs, in->duty, tobserve_heater_w(&c->model, in->supply_v),
+				   in->medium, in->ambient_c, in->temp_c, dt);
 	s->last_ns = in->now_ns;
 	if (in->now_ns - s->hist_ns >= S) {
 		s->hist_c[s->hist_n % TSAFE_HIST] = in->temp_c;

@@ -89,6 +89,9 @@ struct tsafe_input {
 	double duty_max;         /* the PID's out_max; 0 is taken as 1 */
 	enum tobserve_medium medium; /* the supervisor's: air, still water, rowing */
 	double ambient_c;        /* of that medium */
+	double supply_v;         /* at the heater's supply while it conducts; 0:
+				  * not measured (the bound then assumes the
+				  * lowest pack, model.heater_w) */
 };
 
 #define TSAFE_HIST 4

@@ -15,6 +15,8 @@ set_tests_properties(test_rt_task PROPERTIES RUN_SERIAL TRUE)
 aalr_add_test(test_stroke SOURCES ctl/test_stroke.c LIBS aalr_ctl m LABELS "unit" NOMALLOC)
 aalr_add_test(test_tpid SOURCES ctl/test_tpid.c LIBS aalr_ctl m LABELS "unit" NOMALLOC)
 aalr_add_test(test_tsafe SOURCES ctl/test_tsafe.c LIBS aalr_ctl LABELS "unit" NOMALLOC)
+aalr_add_test(test_tobserve SOURCES ctl/test_tobserve.c LIBS aalr_ctl model_thermal m
+              LABELS "unit" NOMALLOC)
 aalr_add_test(test_envelope SOURCES ctl/test_envelope.c LIBS aalr_ctl m LABELS "unit" NOMALLOC)
 aalr_add_test(test_thermal_loop SOURCES ctl/test_thermal_loop.c
               LIBS aalr_ctl model_thermal m LABELS "integration")

@@ -81,9 +81,10 @@ struct result {
 /* The plant's spread the bound must cover (tmodel's defaults otherwise). */
 struct plant {
 	double soc, supercool_k, sensor_tau_s;
+	bool supply_measured;
 };
 
-static const struct plant nominal = {0.9, 20, 5};
+static const struct plant nominal = {0.9, 20, 5, true};
 
 /* One run: the fault @f from @at_ns (NONE: a normal run) until @end_ns. */
 static struct result run_on(const struct scenario *sc, const struct plant *pl, enum fault f,
@@ -96,7 +97,7 @@ static struct result run_on(const struct scenario *sc, const struct plant *pl, e
 	struct tsafe_config scfg;
 	struct result r = {.headroom_c = 1e9, .trip_ns = -1, .mid_melt_ns = -1, .melted_ns = -1, .reach_ns = -1};
 	bool allowed = true;
-	double reading = 0, duty = 0;
+	double reading = 0, duty = 0, supply_v;
 
 	tmodel_config_default(&mc);
 	mc.ambient_c = sc->ambient_c;
@@ -107,6 +108,10 @@ static struct result run_on(const struct scenario *sc, const struct plant *pl, e
 	mc.supercool_k = pl->supercool_k;
 	mc.sensor_tau_s = pl->sensor_tau_s;
 	tmodel_init(&m, &mc);
+	/* What the supervisor measures at the pack while the string conducts:
+	 * the driver's drop plus the current through 1.2 + 4.8 ohm. */
+	supply_v = pl->supply_measured
+			   ? 1.0 + 6.0 * sqrt(tmodel_string_power_w(&mc, 1.0) / 4.8) : 0;
 	tsafe_config_default(&scfg);
 	assert_int_equal(tpid_init(&pid, &pid_cfg), 0);
 	assert_int_equal(tsafe_init(&safe, &scfg, 0), 0);
@@ -124,6 +129,7 @@ static struct result run_on(const struct scenario *sc, const struct plant *pl, e
 				.now_ns = t, .temp_c = reading, .age_ns = 100 * MS,
 				.target_c = TARGET_C, .duty = duty, .duty_max = pid_cfg.out_max,
 				.medium = sc->medium, .ambient_c = sc->ambient_c,
+				.supply_v = supply_v,
 			};
 
 			if (!tsafe_check(&safe, &in) && r.trip_ns < 0)
@@ -157,9 +163,14 @@ static struct result run_on(const struct scenario *sc, const struct plant *pl, e
 	return r;
 }
 
+static bool supply_measured = true;
+
 static struct result run(const struct scenario *sc, enum fault f, int64_t at_ns, int64_t end_ns)
 {
-	return run_on(sc, &nominal, f, at_ns, end_ns);
+	struct plant pl = nominal;
+
+	pl.supply_measured = supply_measured;
+	return run_on(sc, &pl, f, at_ns, end_ns);
 }
 
 static const char *fault_name(enum fault f)
@@ -167,7 +178,14 @@ static const char *fault_name(enum fault f)
 	return f == DETACHED ? "sensor detached" : "heater dead";
 }
 
-static void every_fault_is_caught_in_time_and_no_normal_run_trips(void **state)
+/* The whole table, the supply measured or not. A dead heater in air after
+ * the melt has begun is "limited": while latent heat is left (up to 454 J,
+ * 87 s at 5.2 W) the cover reads the melt plateau whether or not the heater
+ * works, so no check on the cover can tell sooner; without the supply
+ * measured, the bound's power is 25 % low and the heater layer's stored
+ * heat hides a dead heater after the melt and while holding as well. Those
+ * are asserted caught within 180 s, and marked in the table. */
+static void table(bool measured)
 {
 	static const char *phase_names[2][4] = {
 		{"t=0", "mid-melt", "after melt", "holding"},
@@ -175,7 +193,9 @@ static void every_fault_is_caught_in_time_and_no_normal_run_trips(void **state)
 	};
 	int missed = 0, late = 0, false_trips = 0;
 
-	(void)state;
+	supply_measured = measured;
+	printf("\nHeater faults on the VSJ model, supply voltage %s:\n\n",
+	       measured ? "measured" : "not measured (the bound assumes a 20 % pack)");
 	printf("| scenario | fault | injected at | detection time s | false trips | tsafe says |\n");
 	printf("|---|---|---|---|---|---|\n");
 	for (size_t k = 0; k < sizeof(scenarios) / sizeof(scenarios[0]); k++) {
@@ -215,12 +235,7 @@ static void every_fault_is_caught_in_time_and_no_normal_run_trips(void **state)
 				bool early = r.trip_ns >= 0 && r.trip_ns < at[p];
 
 				false_trips += early;
-				/* A dead heater in air after the melt has begun: the
-				 * cover cannot tell it for as long as the latent heat
-				 * left (up to 454 J at the bound's 3.94 W, 115 s) or
-				 * the heater layer's stored heat keeps it up: the
-				 * 30 s goal is not met, the fault is still caught. */
-				bool limited = !water && f == DEAD && p > 0;
+				bool limited = !water && f == DEAD && (measured ? p == 1 : p > 0);
 				double limit_s = limited ? 180 : sc->limit_s;
 
 				if (r.trip_ns < 0 || !ok_fault)
@@ -245,10 +260,22 @@ static void every_fault_is_caught_in_time_and_no_normal_run_trips(void **state)
 	assert_int_equal(late, 0);
 }
 
+static void every_fault_is_caught_in_time_with_the_supply_measured(void **state)
+{
+	(void)state;
+	table(true);
+}
+
+static void every_fault_is_caught_without_the_supply_measured(void **state)
+{
+	(void)state;
+	table(false);
+}
+
 /* The bound is low on power and high on loss: no normal heat trips with the
  * pack anywhere from 20 % to full, the gallium nucleating at 5 to 50 K of
  * undercooling, or the sensor's lag at either end of the 2-8 s the bound
- * assumes. */
+ * assumes, with the supply measured or not. */
 static void no_normal_heat_trips_across_the_pack_the_gallium_and_the_sensor(void **state)
 {
 	static const double socs[] = {0.2, 0.5, 1.0}, sc_k[] = {5, 20, 50}, taus[] = {2, 8};
@@ -259,16 +286,18 @@ static void no_normal_heat_trips_across_the_pack_the_gallium_and_the_sensor(void
 	for (size_t k = 0; k < sizeof(scenarios) / sizeof(scenarios[0]); k++)
 		for (int a = 0; a < 3; a++)
 			for (int b = 0; b < 3; b++)
-				for (int c = 0; c < 2; c++) {
-					struct plant pl = {socs[a], sc_k[b], taus[c]};
+				for (int c = 0; c < 4; c++) {
+					struct plant pl = {socs[a], sc_k[b], taus[c % 2], c >= 2};
 					struct result r = run_on(&scenarios[k], &pl, NONE, 0, 900 * S);
 
 					runs++;
 					trips += r.trip_ns >= 0;
 					if (r.trip_ns >= 0)
 						printf("false trip: %s, soc %.1f, supercool %.0f K, "
-						       "tau %.0f s: %s\n", scenarios[k].name, pl.soc,
-						       pl.supercool_k, pl.sensor_tau_s, r.why);
+						       "tau %.0f s, supply %s: %s\n", scenarios[k].name,
+						       pl.soc, pl.supercool_k, pl.sensor_tau_s,
+						       pl.supply_measured ? "measured" : "not measured",
+						       r.why);
 					least = fmin(least, r.headroom_c);
 				}
 	printf("%d normal runs, %d false trips, least reading - bound %.2f degC\n", runs, trips,
@@ -280,7 +309,8 @@ int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(no_normal_heat_trips_across_the_pack_the_gallium_and_the_sensor),
-		cmocka_unit_test(every_fault_is_caught_in_time_and_no_normal_run_trips),
+		cmocka_unit_test(every_fault_is_caught_in_time_with_the_supply_measured),
+		cmocka_unit_test(every_fault_is_caught_without_the_supply_measured),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

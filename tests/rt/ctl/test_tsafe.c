@@ -146,7 +146,7 @@ static void a_nan_or_inf_input_trips(void **state)
 
 	(void)state;
 	for (size_t k = 0; k < 3; k++) {
-		for (int field = 0; field < 6; field++) {
+		for (int field = 0; field < 7; field++) {
 			struct tsafe_input in = at(0, 30);
 
 			in.redundant = field == 1;
@@ -161,6 +161,8 @@ static void a_nan_or_inf_input_trips(void **state)
 				in.target_c = bad[k];
 			if (field == 5)
 				in.duty_max = bad[k];
+			if (field == 6)
+				in.supply_v = bad[k];
 			assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
 			assert_false(tsafe_check(&s, &in));
 			assert_int_equal(tsafe_fault(&s), TSAFE_INVALID);
@@ -178,6 +180,11 @@ static void a_nan_or_inf_input_trips(void **state)
 		in.duty = 1.5;
 		assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
 		assert_false(tsafe_check(&s, &in));
+		in = at(0, 30);
+		in.supply_v = -1;
+		assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
+		assert_false(tsafe_check(&s, &in));
+		assert_int_equal(tsafe_fault(&s), TSAFE_INVALID);
 	}
 }
 
