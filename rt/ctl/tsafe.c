@@ -50,17 +50,41 @@ static bool pos(double v)
 	return v > 0 && isfinite(v);
 }
 
-int tsafe_init(struct tsafe *s, const struct tsafe_config *c, int64_t now_ns)
+/* The first broken rule's reason, NULL when @c is sound. */
+static const char *config_fault(const struct tsafe_config *c)
 {
 	struct tobserve probe;
 
-	if (!(isfinite(c->min_c) && isfinite(c->max_c) && c->min_c < c->max_c) ||
-	    !(c->target_margin_c >= 0 && c->min_c <= c->max_c - c->target_margin_c) ||
-	    !(c->reset_hyst_c >= 0 && c->min_c + c->reset_hyst_c < c->max_c - c->reset_hyst_c) ||
-	    !pos(c->fail_margin_c) || !(c->melt_band_c >= 0 && isfinite(c->melt_band_c)) ||
-	    !(c->runaway_hyst_c >= 0 && isfinite(c->runaway_hyst_c)) || !pos(c->disagree_c) ||
-	    c->stale_ns <= 0 || c->fail_ns <= 0 || c->runaway_ns <= 0 || c->unreachable_ns <= 0 ||
-	    c->disagree_ns < 0 || c->lease_ns <= 0 || tobserve_init(&probe, &c->model) != 0)
+	if (!(isfinite(c->min_c) && isfinite(c->max_c) && c->min_c < c->max_c))
+		return "min_c and max_c must be finite, min_c below max_c";
+	if (!(c->target_margin_c >= 0 && c->min_c <= c->max_c - c->target_margin_c))
+		return "target_margin_c must be >= 0 and leave targets in [min_c, max_c - margin]";
+	if (!(c->reset_hyst_c >= 0 && c->min_c + c->reset_hyst_c < c->max_c - c->reset_hyst_c))
+		return "reset_hyst_c must be >= 0 and leave a reset band inside [min_c, max_c]";
+	if (!pos(c->fail_margin_c))
+		return "fail_margin_c must be finite and > 0";
+	if (!(c->melt_band_c >= 0 && isfinite(c->melt_band_c)))
+		return "melt_band_c must be finite and >= 0";
+	if (!(c->runaway_hyst_c >= 0 && isfinite(c->runaway_hyst_c)))
+		return "runaway_hyst_c must be finite and >= 0";
+	if (!pos(c->disagree_c))
+		return "disagree_c must be finite and > 0";
+	if (c->stale_ns <= 0 || c->fail_ns <= 0 || c->runaway_ns <= 0 || c->unreachable_ns <= 0 ||
+	    c->lease_ns <= 0 || c->disagree_ns < 0)
+		return "stale, fail, runaway, unreachable and lease times must be > 0, disagree_ns >= 0";
+	if (tobserve_init(&probe, &c->model) != 0)
+		return "model: every power, heat capacity, conductance and gallium value must be "
+		       "finite and > 0, the lags 0 <= min <= max, power_margin in (0, 1]";
+	return NULL;
+}
+
+int tsafe_init(struct tsafe *s, const struct tsafe_config *c, int64_t now_ns, const char **why)
+{
+	const char *w = config_fault(c);
+
+	if (why)
+		*why = w;
+	if (w)
 		return -EINVAL;
 	memset(s, 0, sizeof(*s));
 	s->cfg = *c;

@@ -123,8 +123,10 @@ struct tsafe {
 void tsafe_config_default(struct tsafe_config *cfg);
 
 /* 0 or -EINVAL: non-finite or crossed limits, non-positive times or
- * margins, an invalid model (tobserve_init()). [init] */
-int tsafe_init(struct tsafe *s, const struct tsafe_config *cfg, int64_t now_ns);
+ * margins, an invalid model (tobserve_init()), with the broken rule in
+ * *@why (static; @why may be NULL), for the config file's loader to name.
+ * Nothing changes on -EINVAL. [init] */
+int tsafe_init(struct tsafe *s, const struct tsafe_config *cfg, int64_t now_ns, const char **why);
 
 /* 0, or -EINVAL when @target_c is not within [min_c, max_c -
  * target_margin_c] (NaN and Inf are not), with the reason in *@why (static;

@@ -114,7 +114,7 @@ static struct result run_on(const struct scenario *sc, const struct plant *pl, e
 			   ? 1.0 + 6.0 * sqrt(tmodel_string_power_w(&mc, 1.0) / 4.8) : 0;
 	tsafe_config_default(&scfg);
 	assert_int_equal(tpid_init(&pid, &pid_cfg), 0);
-	assert_int_equal(tsafe_init(&safe, &scfg, 0), 0);
+	assert_int_equal(tsafe_init(&safe, &scfg, 0, NULL), 0);
 	assert_int_equal(tpid_set_target(&pid, TARGET_C, NULL), 0);
 	reading = f == DETACHED && at_ns == 0 ? sc->ambient_c : m.sensor_c;
 	for (int64_t t = 0; t < end_ns; t += DT_NS) {

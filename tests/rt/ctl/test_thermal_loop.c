@@ -52,7 +52,7 @@ static struct run loop(double ambient_c, double h, double target_c, int seconds)
 	tmodel_init(&m, &mc);
 	tsafe_config_default(&safe_cfg);
 	assert_int_equal(tpid_init(&pid, &pid_cfg), 0);
-	assert_int_equal(tsafe_init(&safe, &safe_cfg, 0), 0);
+	assert_int_equal(tsafe_init(&safe, &safe_cfg, 0, NULL), 0);
 	assert_int_equal(tpid_set_target(&pid, target_c, NULL), 0);
 	for (int64_t t = 0; t < seconds * S; t += 10 * MS) {
 		if (t % (100 * MS) == 0) {

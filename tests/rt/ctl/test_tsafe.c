@@ -44,46 +44,63 @@ static void init_refuses_nonsense(void **state)
 	struct tsafe_config c = cfg;
 
 	(void)state;
-	assert_int_equal(tsafe_init(&s, &c, 0), 0);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), 0);
 	c.min_c = 70;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.lease_ns = 0;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	/* Issue 11: max_c = NaN was accepted, and then 500 degC passed. */
 	c = cfg;
 	c.max_c = NAN;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.max_c = INFINITY;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.min_c = -INFINITY;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.min_c = NAN;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.fail_margin_c = NAN;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.disagree_c = INFINITY;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.reset_hyst_c = NAN;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.target_margin_c = 100;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.model.heater_w = NAN;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.model.g_out_w_k[TOBSERVE_ROWING] = INFINITY;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
 	c = cfg;
 	c.model.ga_latent_j_kg = 0;
-	assert_int_equal(tsafe_init(&s, &c, 0), -EINVAL);
+	assert_int_equal(tsafe_init(&s, &c, 0, NULL), -EINVAL);
+	{
+		const char *w = NULL;
+		struct tsafe before;
+
+		c = cfg;
+		c.max_c = NAN;
+		assert_int_equal(tsafe_init(&s, &cfg, 0, &w), 0);
+		assert_null(w);
+		before = s;
+		assert_int_equal(tsafe_init(&s, &c, 0, &w), -EINVAL);
+		assert_string_equal(w, "min_c and max_c must be finite, min_c below max_c");
+		assert_memory_equal(&s, &before, sizeof(s)); /* nothing changed */
+		c = cfg;
+		c.model.heater_w = INFINITY;
+		assert_int_equal(tsafe_init(&s, &c, 0, &w), -EINVAL);
+		assert_non_null(strstr(w, "model:"));
+	}
 }
 
 /* The defaults are the VSJ's (derivation in tsafe.c and tobserve.c). */
@@ -92,7 +109,7 @@ static void the_defaults_are_derived_from_the_joint(void **state)
 	struct tsafe s;
 
 	(void)state;
-	assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
+	assert_int_equal(tsafe_init(&s, &cfg, 0, NULL), 0);
 	assert_true(cfg.min_c == -20 && cfg.max_c == 60 && cfg.target_margin_c == 10);
 	assert_true(cfg.reset_hyst_c == 5 && cfg.disagree_ns == 3 * S && cfg.lease_ns == 1 * S);
 	assert_true(fabs(cfg.model.heater_w - 3.94) < 0.01);
@@ -112,7 +129,7 @@ static void max_and_min_temperature(void **state)
 	struct tsafe_input in = at(0, 60.0);
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	assert_true(tsafe_check(&s, &in));
 	in.temp_c = 60.01;
 	assert_false(tsafe_check(&s, &in));
@@ -121,15 +138,15 @@ static void max_and_min_temperature(void **state)
 	in.temp_c = 30; /* latched: fine inputs do not clear it */
 	assert_false(tsafe_check(&s, &in));
 	assert_int_equal(tsafe_fault(&s), TSAFE_MAX_TEMP);
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, -20.01);
 	assert_false(tsafe_check(&s, &in));
 	assert_int_equal(tsafe_fault(&s), TSAFE_MIN_TEMP);
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, INFINITY);
 	assert_false(tsafe_check(&s, &in));
 	assert_int_equal(tsafe_fault(&s), TSAFE_INVALID);
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, 30);
 	in.redundant = true;
 	in.temp2_c = 61;
@@ -163,7 +180,7 @@ static void a_nan_or_inf_input_trips(void **state)
 				in.duty_max = bad[k];
 			if (field == 6)
 				in.supply_v = bad[k];
-			assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
+			assert_int_equal(tsafe_init(&s, &cfg, 0, NULL), 0);
 			assert_false(tsafe_check(&s, &in));
 			assert_int_equal(tsafe_fault(&s), TSAFE_INVALID);
 			assert_non_null(strstr(tsafe_describe(&s, why, sizeof(why)), "invalid_input"));
@@ -173,16 +190,16 @@ static void a_nan_or_inf_input_trips(void **state)
 		struct tsafe_input in = at(0, 30);
 
 		in.medium = (enum tobserve_medium)7;
-		assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
+		assert_int_equal(tsafe_init(&s, &cfg, 0, NULL), 0);
 		assert_false(tsafe_check(&s, &in));
 		assert_int_equal(tsafe_fault(&s), TSAFE_INVALID);
 		in = at(0, 30);
 		in.duty = 1.5;
-		assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
+		assert_int_equal(tsafe_init(&s, &cfg, 0, NULL), 0);
 		assert_false(tsafe_check(&s, &in));
 		in = at(0, 30);
 		in.supply_v = -1;
-		assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
+		assert_int_equal(tsafe_init(&s, &cfg, 0, NULL), 0);
 		assert_false(tsafe_check(&s, &in));
 		assert_int_equal(tsafe_fault(&s), TSAFE_INVALID);
 	}
@@ -194,7 +211,7 @@ static void stale_sensor(void **state)
 	struct tsafe_input in = at(0, 30);
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.age_ns = 3 * S;
 	assert_true(tsafe_check(&s, &in));
 	in.age_ns = 3 * S + 1;
@@ -212,7 +229,7 @@ static void redundant_sensors_must_disagree_for_a_while(void **state)
 	int64_t t;
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.redundant = true;
 	in.age2_ns = 100 * MS;
 	in.temp2_c = 35; /* 5.0 apart: not more than disagree_c */
@@ -246,7 +263,7 @@ static void lease_runs_out_without_fresh_pid_output(void **state)
 	struct tsafe_input in = at(0, 30);
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.now_ns = 1 * S;
 	assert_true(tsafe_check(&s, &in));
 	in.now_ns = 1 * S + 1;
@@ -262,7 +279,7 @@ static void the_lease_is_checked_every_cycle_without_the_pid(void **state)
 	int64_t t;
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	tsafe_renew(&s, 5 * S);
 	for (t = 5 * S; t <= 6 * S; t += MS)
 		assert_true(tsafe_check_cycle(&s, t));
@@ -331,7 +348,7 @@ static void a_plateau_away_from_the_melting_point_trips_heating_failed(void **st
 	int64_t t;
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.duty = 1;
 	t = feed(&s, &in, rise_then_stuck_at_25, 0, 300 * S);
 	assert_true(t > 50 * S && t < 80 * S);
@@ -340,7 +357,7 @@ static void a_plateau_away_from_the_melting_point_trips_heating_failed(void **st
 			       "plateau away from the melting point"));
 	/* The PID's maximum below 0.9 (issue 11: the old check never ran): the
 	 * bound is at the applied duty, so 0.85 trips the same way. */
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, 10);
 	in.duty = 0.85;
 	in.duty_max = 0.85;
@@ -365,7 +382,7 @@ static void a_melt_plateau_is_legitimate_only_as_long_as_the_latent_heat_explain
 	int64_t t;
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.duty = 1;
 	t = feed(&s, &in, rise_then_melt_plateau, 0, 600 * S);
 	print_message("melt plateau from 64 s tripped at %.1f s\n", (double)t / 1e9);
@@ -388,7 +405,7 @@ static void a_fall_while_heating_hard_trips(void **state)
 	int64_t t;
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.duty = 0.25;
 	assert_int_equal(feed(&s, &in, held_then_falling, 0, 20 * S), -1);
 	in.duty = 1;
@@ -397,7 +414,7 @@ static void a_fall_while_heating_hard_trips(void **state)
 	assert_int_equal(tsafe_fault(&s), TSAFE_HEATING_FAILED);
 	assert_non_null(strstr(tsafe_describe(&s, why, sizeof(why)), "fell while heating"));
 	/* The same fall with the heater off (target 0) is no heater fault. */
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, 40);
 	in.target_c = 0;
 	in.duty = 0;
@@ -418,7 +435,7 @@ static void a_working_heater_losing_to_the_water_is_unreachable_not_a_fault(void
 	struct tsafe_input in = at(0, 26);
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.duty = 1;
 	in.medium = TOBSERVE_WATER;
 	assert_int_equal(feed(&s, &in, flat_26, 0, 15 * S), -1);
@@ -429,7 +446,7 @@ static void a_working_heater_losing_to_the_water_is_unreachable_not_a_fault(void
 	assert_non_null(strstr(tsafe_describe(&s, why, sizeof(why)), "target unreachable"));
 	assert_true(tsafe_bound_c(&s) < 26);
 	/* The same in air is a heater that does not work. */
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.medium = TOBSERVE_AIR;
 	assert_true(feed(&s, &in, flat_26, 0, 600 * S) > 0);
 	assert_int_equal(tsafe_fault(&s), TSAFE_HEATING_FAILED);
@@ -452,7 +469,7 @@ static void dropping_below_the_target_too_long_is_a_runaway(void **state)
 	int64_t t;
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.duty = 0.2;
 	t = feed(&s, &in, drifting_to_36_9, 0, 300 * S);
 	/* below 37 from 130.1 s; more than 60 s later */
@@ -461,7 +478,7 @@ static void dropping_below_the_target_too_long_is_a_runaway(void **state)
 	assert_int_equal(tsafe_fault(&s), TSAFE_RUNAWAY);
 	assert_non_null(strstr(tsafe_describe(&s, why, sizeof(why)), "runaway: 3.1 degC"));
 	/* A new target is first reached, not a runaway. */
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, 39);
 	in.duty = 0.2;
 	assert_int_equal(feed(&s, &in, drifting_to_36_9, 0, 100 * MS), -1);
@@ -469,7 +486,7 @@ static void dropping_below_the_target_too_long_is_a_runaway(void **state)
 	assert_int_equal(feed(&s, &in, drifting_to_36_9, 100 * MS, 300 * S), -1);
 	/* Heating hard below the target is not a runaway (it is the observer's:
 	 * in water a heater at its maximum losing). */
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, 39);
 	in.duty = 1;
 	in.medium = TOBSERVE_ROWING;
@@ -496,14 +513,14 @@ static void any_target_change_rearms_the_climb(void **state)
 	struct tsafe_input in = at(0, 40);
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in.duty = 0.15;
 	assert_int_equal(feed(&s, &in, held_40_then_drifting_to_38_5, 0, 10 * S), -1);
 	in.target_c = 42; /* +2: within runaway_hyst_c */
 	assert_int_equal(feed(&s, &in, held_40_then_drifting_to_38_5, 10 * S, 300 * S), -1);
 	assert_int_equal(tsafe_fault(&s), TSAFE_OK);
 	/* Had 42 been reached, the same fall is a runaway. */
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, 42);
 	in.duty = 0.15;
 	in.target_c = 42;
@@ -519,7 +536,7 @@ static void reset_is_refused_while_the_cause_persists(void **state)
 	struct tsafe_input in = at(0, 61);
 
 	(void)state;
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	assert_false(tsafe_check(&s, &in));
 	assert_int_equal(tsafe_reset(&s, &in), -EBUSY);
 	assert_int_equal(tsafe_fault(&s), TSAFE_MAX_TEMP);
@@ -540,7 +557,7 @@ static void reset_is_refused_while_the_cause_persists(void **state)
 	assert_true(tsafe_check(&s, &in));
 	assert_string_equal(tsafe_describe(&s, why, sizeof(why)), "ok");
 	/* The same after a min_temp trip, from below. */
-	tsafe_init(&s, &cfg, 0);
+	tsafe_init(&s, &cfg, 0, NULL);
 	in = at(0, -21);
 	assert_false(tsafe_check(&s, &in));
 	in.temp_c = -15.01;
@@ -562,7 +579,7 @@ static void checking_tripping_and_resetting_never_allocates(void **state)
 	const char *w;
 
 	(void)state;
-	assert_int_equal(tsafe_init(&s, &cfg, 0), 0);
+	assert_int_equal(tsafe_init(&s, &cfg, 0, NULL), 0);
 	in.redundant = true;
 	in.age2_ns = 100 * MS;
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
