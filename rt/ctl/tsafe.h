@@ -27,6 +27,10 @@
  *   lease                 no tsafe_renew() (fresh PID output) for lease_ns;
  *                         checked every RT cycle by tsafe_check_cycle()
  *
+ * The medium is the supervisor's and may change a little before the joint
+ * does (reported in air while still wet): for medium_grace_ns after a change
+ * the bound takes the lossier of the two.
+ *
  * Not a fault: "target unreachable", a working heater at its maximum below
  * the target, no longer rising (in 20 degC still water full power holds the
  * gallium near 29.4 degC). The heater stays on (it keeps supercooled
@@ -74,6 +78,7 @@ struct tsafe_config {
 	double disagree_c;
 	int64_t disagree_ns;
 	int64_t lease_ns;
+	int64_t medium_grace_ns; /* after a medium change the lossier one counts */
 	struct tobserve_config model;
 };
 
@@ -117,6 +122,8 @@ struct tsafe {
 	int64_t flat_since;      /* unreachable: at the maximum, not rising */
 	bool unreachable;
 	int64_t disagree_since;
+	enum tobserve_medium medium, medium_before; /* reported now, and before the change */
+	int64_t medium_ns;       /* when it changed */
 };
 
 /* The VSJ's defaults, each derived in tsafe.c; the config file's start. [any] */

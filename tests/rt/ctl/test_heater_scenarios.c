@@ -82,9 +82,12 @@ struct result {
 struct plant {
 	double soc, supercool_k, sensor_tau_s;
 	bool supply_measured;
+	int64_t surface_ns;       /* the joint leaves the water for the air (0: never) */
+	int64_t report_lead_ns;   /* the supervisor says "air" this much sooner */
+	int64_t grace_ns;         /* tsafe's medium_grace_ns; -1: the default */
 };
 
-static const struct plant nominal = {0.9, 20, 5, true};
+static const struct plant nominal = {0.9, 20, 5, true, 0, 0, -1};
 
 /* One run: the fault @f from @at_ns (NONE: a normal run) until @end_ns. */
 static struct result run_on(const struct scenario *sc, const struct plant *pl, enum fault f,
@@ -113,12 +116,20 @@ static struct result run_on(const struct scenario *sc, const struct plant *pl, e
 	supply_v = pl->supply_measured
 			   ? 1.0 + 6.0 * sqrt(tmodel_string_power_w(&mc, 1.0) / 4.8) : 0;
 	tsafe_config_default(&scfg);
+	if (pl->grace_ns >= 0)
+		scfg.medium_grace_ns = pl->grace_ns;
 	assert_int_equal(tpid_init(&pid, &pid_cfg), 0);
 	assert_int_equal(tsafe_init(&safe, &scfg, 0, NULL), 0);
 	assert_int_equal(tpid_set_target(&pid, TARGET_C, NULL), 0);
 	reading = f == DETACHED && at_ns == 0 ? sc->ambient_c : m.sensor_c;
 	for (int64_t t = 0; t < end_ns; t += DT_NS) {
 		bool faulty = f != NONE && t >= at_ns, line;
+		enum tobserve_medium medium = sc->medium;
+
+		if (pl->surface_ns && t >= pl->surface_ns)
+			m.cfg.h_w_m2k = TMODEL_H_AIR;
+		if (pl->surface_ns && t >= pl->surface_ns - pl->report_lead_ns)
+			medium = TOBSERVE_AIR;
 
 		if (faulty && f == DETACHED)
 			reading += (sc->ambient_c - reading) * (0.05 / (5.0 + 0.05));
@@ -128,7 +139,7 @@ static struct result run_on(const struct scenario *sc, const struct plant *pl, e
 			struct tsafe_input in = {
 				.now_ns = t, .temp_c = reading, .age_ns = 100 * MS,
 				.target_c = TARGET_C, .duty = duty, .duty_max = pid_cfg.out_max,
-				.medium = sc->medium, .ambient_c = sc->ambient_c,
+				.medium = medium, .ambient_c = sc->ambient_c,
 				.supply_v = supply_v,
 			};
 
@@ -287,7 +298,8 @@ static void no_normal_heat_trips_across_the_pack_the_gallium_and_the_sensor(void
 		for (int a = 0; a < 3; a++)
 			for (int b = 0; b < 3; b++)
 				for (int c = 0; c < 4; c++) {
-					struct plant pl = {socs[a], sc_k[b], taus[c % 2], c >= 2};
+					struct plant pl = {socs[a], sc_k[b], taus[c % 2], c >= 2,
+							   0, 0, -1};
 					struct result r = run_on(&scenarios[k], &pl, NONE, 0, 900 * S);
 
 					runs++;
@@ -305,10 +317,36 @@ static void no_normal_heat_trips_across_the_pack_the_gallium_and_the_sensor(void
 	assert_int_equal(trips, 0);
 }
 
+/* Out of the water after 300 s of losing to it, into 20 degC air, with the
+ * supervisor reporting "air" 5 s before the joint is out: the bound keeps
+ * the water's loss for medium_grace_ns, so no false trip; the target is
+ * then reached in air. Without the grace the early report trips it. */
+static void surfacing_with_the_medium_reported_early_does_not_trip(void **state)
+{
+	struct plant pl = nominal;
+	struct result r;
+
+	(void)state;
+	pl.surface_ns = 300 * S;
+	pl.report_lead_ns = 5 * S;
+	for (int k = 3; k <= 4; k++) {
+		r = run_on(&scenarios[k], &pl, NONE, 0, 900 * S);
+		printf("%s, then air at 300 s (reported 5 s early): %s, cover %.1f degC at 900 s\n",
+		       scenarios[k].name, r.why, r.final_c);
+		assert_int_equal(r.trip_ns, -1);
+		assert_true(fabs(r.final_c - 40) < 1);
+	}
+	pl.grace_ns = 0;
+	r = run_on(&scenarios[4], &pl, NONE, 0, 900 * S);
+	printf("without the grace: %s at %.1f s\n", r.why, (double)r.trip_ns / 1e9);
+	assert_true(r.trip_ns >= 295 * S);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(no_normal_heat_trips_across_the_pack_the_gallium_and_the_sensor),
+		cmocka_unit_test(surfacing_with_the_medium_reported_early_does_not_trip),
 		cmocka_unit_test(every_fault_is_caught_in_time_with_the_supply_measured),
 		cmocka_unit_test(every_fault_is_caught_without_the_supply_measured),
 	};
