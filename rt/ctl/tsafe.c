@@ -32,6 +32,8 @@
  *   unreachable_ns 20 s: two flat 10 s windows at the maximum.
  *   disagree 5 degC for 3 s: a 100 ms glitch does not latch.
  *   lease_ns 1 s: ten PID steps missed.
+ *   ambient_margin_c 1.0: the supervisor's air or water temperature may be
+ *     off by that much; the bound takes it colder.
  *   medium_grace_ns 10 s: the supervisor's water/air edge against the
  *     joint's (a splash, the arm still dripping).
  *   model: tobserve_config_default().
@@ -43,7 +45,7 @@ void tsafe_config_default(struct tsafe_config *c)
 		.stale_ns = 3 * S, .fail_margin_c = 0.5, .fail_ns = 2 * S, .melt_band_c = 1.0,
 		.runaway_hyst_c = 3, .runaway_ns = 60 * S, .unreachable_ns = 20 * S,
 		.disagree_c = 5, .disagree_ns = 3 * S, .lease_ns = 1 * S,
-		.medium_grace_ns = 10 * S,
+		.medium_grace_ns = 10 * S, .ambient_margin_c = 1.0,
 	};
 	tobserve_config_default(&c->model);
 }
@@ -72,6 +74,8 @@ static const char *config_fault(const struct tsafe_config *c)
 		return "runaway_hyst_c must be finite and >= 0";
 	if (!pos(c->disagree_c))
 		return "disagree_c must be finite and > 0";
+	if (!(c->ambient_margin_c >= 0 && isfinite(c->ambient_margin_c)))
+		return "ambient_margin_c must be finite and >= 0";
 	if (c->stale_ns <= 0 || c->fail_ns <= 0 || c->runaway_ns <= 0 || c->unreachable_ns <= 0 ||
 	    c->lease_ns <= 0 || c->disagree_ns < 0 || c->medium_grace_ns < 0)
 		return "stale, fail, runaway, unreachable and lease times must be > 0, disagree_ns "
@@ -254,7 +258,8 @@ static enum tsafe_fault heating(struct tsafe *s, const struct tsafe_input *in, d
 	double dt = (double)(in->now_ns - s->last_ns) / 1e9;
 
 	s->bound_c = tobserve_step(&s->obs, in->duty, tobserve_heater_w(&c->model, in->supply_v),
-				   loss_medium(s, in), in->ambient_c, in->temp_c, dt);
+				   loss_medium(s, in), in->ambient_c - c->ambient_margin_c, in->temp_c,
+				   dt);
 	s->last_ns = in->now_ns;
 	if (in->now_ns - s->hist_ns >= S) {
 		s->hist_c[s->hist_n % TSAFE_HIST] = in->temp_c;

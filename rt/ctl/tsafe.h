@@ -79,6 +79,7 @@ struct tsafe_config {
 	int64_t disagree_ns;
 	int64_t lease_ns;
 	int64_t medium_grace_ns; /* after a medium change the lossier one counts */
+	double ambient_margin_c; /* the bound takes the ambient this much colder */
 	struct tobserve_config model;
 };
 

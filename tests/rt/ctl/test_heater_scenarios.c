@@ -85,9 +85,10 @@ struct plant {
 	int64_t surface_ns;       /* the joint leaves the water for the air (0: never) */
 	int64_t report_lead_ns;   /* the supervisor says "air" this much sooner */
 	int64_t grace_ns;         /* tsafe's medium_grace_ns; -1: the default */
+	double ambient_error_c;   /* the supervisor's ambient minus the true one */
 };
 
-static const struct plant nominal = {0.9, 20, 5, true, 0, 0, -1};
+static const struct plant nominal = {0.9, 20, 5, true, 0, 0, -1, 0};
 
 /* One run: the fault @f from @at_ns (NONE: a normal run) until @end_ns. */
 static struct result run_on(const struct scenario *sc, const struct plant *pl, enum fault f,
@@ -139,7 +140,7 @@ static struct result run_on(const struct scenario *sc, const struct plant *pl, e
 			struct tsafe_input in = {
 				.now_ns = t, .temp_c = reading, .age_ns = 100 * MS,
 				.target_c = TARGET_C, .duty = duty, .duty_max = pid_cfg.out_max,
-				.medium = medium, .ambient_c = sc->ambient_c,
+				.medium = medium, .ambient_c = sc->ambient_c + pl->ambient_error_c,
 				.supply_v = supply_v,
 			};
 
@@ -189,13 +190,14 @@ static const char *fault_name(enum fault f)
 	return f == DETACHED ? "sensor detached" : "heater dead";
 }
 
-/* The whole table, the supply measured or not. A dead heater in air after
+/* The whole table, the supply measured or not. A dead heater in air once
  * the melt has begun is "limited": while latent heat is left (up to 454 J,
  * 87 s at 5.2 W) the cover reads the melt plateau whether or not the heater
- * works, so no check on the cover can tell sooner; without the supply
- * measured, the bound's power is 25 % low and the heater layer's stored
- * heat hides a dead heater after the melt and while holding as well. Those
- * are asserted caught within 180 s, and marked in the table. */
+ * works, so no check on the cover can tell sooner; after the melt and while
+ * holding, the heater layer's stored heat and the PID's slow climb to full
+ * duty hide it for 30-45 s against a bound that must stay below every
+ * working heater (the pack, the ambient 1 degC off, the sensor's lag).
+ * Those cells are asserted caught within 180 s and marked with the goal. */
 static void table(bool measured)
 {
 	static const char *phase_names[2][4] = {
@@ -246,7 +248,7 @@ static void table(bool measured)
 				bool early = r.trip_ns >= 0 && r.trip_ns < at[p];
 
 				false_trips += early;
-				bool limited = !water && f == DEAD && (measured ? p == 1 : p > 0);
+				bool limited = !water && f == DEAD && p > 0;
 				double limit_s = limited ? 180 : sc->limit_s;
 
 				if (r.trip_ns < 0 || !ok_fault)
@@ -286,10 +288,12 @@ static void every_fault_is_caught_without_the_supply_measured(void **state)
 /* The bound is low on power and high on loss: no normal heat trips with the
  * pack anywhere from 20 % to full, the gallium nucleating at 5 to 50 K of
  * undercooling, or the sensor's lag at either end of the 2-8 s the bound
- * assumes, with the supply measured or not. */
+ * assumes, with the supply measured or not, and the supervisor's ambient
+ * 1 degC off either way. */
 static void no_normal_heat_trips_across_the_pack_the_gallium_and_the_sensor(void **state)
 {
 	static const double socs[] = {0.2, 0.5, 1.0}, sc_k[] = {5, 20, 50}, taus[] = {2, 8};
+	static const double amb_err[] = {-1, 0, 1};
 	double least = 1e9;
 	int trips = 0, runs = 0;
 
@@ -297,19 +301,20 @@ static void no_normal_heat_trips_across_the_pack_the_gallium_and_the_sensor(void
 	for (size_t k = 0; k < sizeof(scenarios) / sizeof(scenarios[0]); k++)
 		for (int a = 0; a < 3; a++)
 			for (int b = 0; b < 3; b++)
-				for (int c = 0; c < 4; c++) {
-					struct plant pl = {socs[a], sc_k[b], taus[c % 2], c >= 2,
-							   0, 0, -1};
+				for (int c = 0; c < 12; c++) {
+					struct plant pl = {socs[a], sc_k[b], taus[c % 2], c / 2 % 2,
+							   0, 0, -1, amb_err[c / 4]};
 					struct result r = run_on(&scenarios[k], &pl, NONE, 0, 900 * S);
 
 					runs++;
 					trips += r.trip_ns >= 0;
 					if (r.trip_ns >= 0)
 						printf("false trip: %s, soc %.1f, supercool %.0f K, "
-						       "tau %.0f s, supply %s: %s\n", scenarios[k].name,
-						       pl.soc, pl.supercool_k, pl.sensor_tau_s,
+						       "tau %.0f s, supply %s, ambient %+.0f: %s\n",
+						       scenarios[k].name, pl.soc, pl.supercool_k,
+						       pl.sensor_tau_s,
 						       pl.supply_measured ? "measured" : "not measured",
-						       r.why);
+						       pl.ambient_error_c, r.why);
 					least = fmin(least, r.headroom_c);
 				}
 	printf("%d normal runs, %d false trips, least reading - bound %.2f degC\n", runs, trips,
