@@ -186,6 +186,9 @@ int main(int argc, char **argv)
 	}
 	signal(SIGINT, on_signal);
 	signal(SIGTERM, on_signal);
+	/* Whoever read the "servo(s) on" line may have gone (a test closes the
+	 * pipe once it knows we serve): later lines are not worth dying for. */
+	signal(SIGPIPE, SIG_IGN);
 	printf("aalr-dxl-sim: %zu servo(s) on %s%s%s\n", nids, slave, link ? " = " : "",
 	       link ? link : "");
 	fflush(stdout);

@@ -5,15 +5,15 @@ aalr_add_test(test_dxl_link SOURCES dxl/test_dxl_link.c LIBS dxl LABELS "unit")
 aalr_add_test(test_dxl_bus_args SOURCES dxl/test_dxl_bus_args.c LIBS dxl aalr_common LABELS "unit")
 
 # The bus against aalr-dxl-sim on a real pty.
-aalr_add_test(test_dxl_bus SOURCES dxl/test_dxl_bus.c LIBS dxl LABELS "integration")
+aalr_add_test(test_dxl_bus SOURCES dxl/test_dxl_bus.c LIBS dxl LABELS "integration" TIMEOUT 120)
 target_compile_definitions(test_dxl_bus PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
 add_dependencies(test_dxl_bus aalr-dxl-sim)
 # The no-allocation proof of the bus's [rt] calls, against aalr-dxl-sim.
-aalr_add_test(test_dxl_bus_rt SOURCES dxl/test_dxl_bus_rt.c LIBS dxl LABELS "integration"
+aalr_add_test(test_dxl_bus_rt SOURCES dxl/test_dxl_bus_rt.c LIBS dxl LABELS "integration" TIMEOUT 120
               NOMALLOC)
 target_compile_definitions(test_dxl_bus_rt PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
 add_dependencies(test_dxl_bus_rt aalr-dxl-sim)
-aalr_add_test(test_dxl_tool SOURCES dxl/test_dxl_tool.c LABELS "integration")
+aalr_add_test(test_dxl_tool SOURCES dxl/test_dxl_tool.c LABELS "integration" TIMEOUT 120)
 target_compile_definitions(test_dxl_tool PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>"
                            AALR_DXL_TOOL="$<TARGET_FILE:aalr-dxl>")
 add_dependencies(test_dxl_tool aalr-dxl-sim aalr-dxl)

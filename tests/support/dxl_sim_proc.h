@@ -1,30 +1,136 @@
 /* SPDX-License-Identifier: MIT */
-/* Tests' helper: run aalr-dxl-sim as a process on a pty link. */
+/*
+ * Tests' helper: run aalr-dxl-sim as a process on a pty link.
+ *
+ * Readiness is the simulator's own line "aalr-dxl-sim: N servo(s) on PATH",
+ * read from a pipe on its stdout: it is printed after the pty and the link
+ * exist and just before the simulator starts serving, so a request sent after
+ * it is answered (a link that merely exists may belong to a simulator that
+ * is not reading yet). Every wait is bounded, and the child gets SIGTERM when
+ * the test process dies (PR_SET_PDEATHSIG), so a failed assertion that skips
+ * the stop cannot leave a simulator holding ctest's pipes open.
+ */
 #ifndef TESTS_DXL_SIM_PROC_H
 #define TESTS_DXL_SIM_PROC_H
 
+#include <errno.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
+
+/* Generous: a loaded 2-core CI machine with sanitizers. A hang still shows as
+ * a failure in seconds, not at ctest's timeout. */
+#define SIM_PROC_READY_MS 20000
+#define SIM_PROC_STOP_MS 5000
 
 struct sim_proc {
 	pid_t pid;
 	char link[64];
 };
 
+static inline long sim_proc__ms_since(const struct timespec *t0)
+{
+	struct timespec t;
+
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (long)(t.tv_sec - t0->tv_sec) * 1000 + (t.tv_nsec - t0->tv_nsec) / 1000000;
+}
+
+/* Reap @pid within @ms; its wait status, or -1 if it is still running. */
+static inline int sim_proc__reap(pid_t pid, long ms)
+{
+	struct timespec t0;
+	int status;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	for (;;) {
+		pid_t r = waitpid(pid, &status, WNOHANG);
+
+		if (r == pid)
+			return status;
+		if (r < 0 && errno != EINTR)
+			return -1;
+		if (sim_proc__ms_since(&t0) >= ms)
+			return -1;
+		usleep(2000);
+	}
+}
+
+/* SIGTERM, a bounded wait, then SIGKILL: never blocks for long. The wait
+ * status, or -1 if the child could not be reaped. */
+static inline int sim_proc__end(struct sim_proc *s)
+{
+	int status;
+
+	if (s->pid <= 0)
+		return -1;
+	kill(s->pid, SIGTERM);
+	status = sim_proc__reap(s->pid, SIM_PROC_STOP_MS);
+	if (status == -1) {
+		kill(s->pid, SIGKILL);
+		status = sim_proc__reap(s->pid, SIM_PROC_STOP_MS);
+		unlink(s->link); /* a killed simulator leaves its link behind */
+		if (status != -1)
+			status = -1; /* it did not stop when asked: a failure */
+	}
+	s->pid = 0;
+	return status;
+}
+
+/* Read the readiness line from @fd within the bound; 0 or -1. */
+static inline int sim_proc__await_ready(int fd)
+{
+	static const char want[] = "aalr-dxl-sim: ";
+	char line[256];
+	size_t n = 0;
+	struct timespec t0;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	while (n < sizeof(line) - 1) {
+		long left = SIM_PROC_READY_MS - sim_proc__ms_since(&t0);
+		struct pollfd p = {.fd = fd, .events = POLLIN};
+		ssize_t r;
+
+		if (left <= 0)
+			return -1;
+		if (poll(&p, 1, (int)left) < 0 && errno != EINTR)
+			return -1;
+		if (!(p.revents & (POLLIN | POLLHUP)))
+			continue;
+		r = read(fd, line + n, 1);
+		if (r == 0)
+			return -1; /* it exited before serving */
+		if (r < 0) {
+			if (errno == EINTR || errno == EAGAIN)
+				continue;
+			return -1;
+		}
+		if (line[n] == '\n') {
+			line[n] = '\0';
+			return strncmp(line, want, sizeof(want) - 1) == 0 &&
+			       strstr(line, " servo(s) on ") ? 0 : -1;
+		}
+		n++;
+	}
+	return -1;
+}
+
 /* Start the simulator with IDs @ids and @extra arguments (NULL-terminated);
- * returns once its link exists. A @s whose link is already named (a
- * restart) keeps it. 0 or -1. */
+ * returns once it says it serves. A @s whose link is already named (a
+ * restart) keeps it. 0, or -1 with nothing left running. */
 static inline int sim_proc_start(struct sim_proc *s, const char *ids, char *const extra[])
 {
 	char *argv[24] = {AALR_DXL_SIM, "--ids", (char *)ids, "--link", s->link};
 	static int serial;
-	struct stat st;
-	int k = 5;
+	pid_t parent = getpid();
+	int k = 5, out[2];
 
 	if (!s->link[0])
 		snprintf(s->link, sizeof(s->link), "/tmp/aalr-dxl-sim-%d-%d", (int)getpid(), serial++);
@@ -32,29 +138,50 @@ static inline int sim_proc_start(struct sim_proc *s, const char *ids, char *cons
 	for (int i = 0; extra && extra[i] && k < 23; i++)
 		argv[k++] = extra[i];
 	argv[k] = NULL;
+	if (pipe(out) != 0)
+		return -1;
 	s->pid = fork();
 	if (s->pid == 0) {
-		if (!freopen("/dev/null", "w", stdout))
+		close(out[0]);
+		if (prctl(PR_SET_PDEATHSIG, SIGTERM) != 0 || getppid() != parent)
+			_exit(125);
+		if (dup2(out[1], STDOUT_FILENO) < 0)
 			_exit(126);
+		close(out[1]);
 		execv(AALR_DXL_SIM, argv);
 		_exit(127);
 	}
-	if (s->pid < 0)
+	close(out[1]);
+	if (s->pid < 0) {
+		s->pid = 0;
+		close(out[0]);
 		return -1;
-	for (int i = 0; i < 500 && lstat(s->link, &st) != 0; i++)
-		usleep(10000);
-	return lstat(s->link, &st) == 0 ? 0 : -1;
+	}
+	if (sim_proc__await_ready(out[0]) != 0) {
+		close(out[0]);
+		sim_proc__end(s);
+		return -1;
+	}
+	/* Its later lines (the line rate) go nowhere: it ignores SIGPIPE. */
+	close(out[0]);
+	return 0;
 }
 
-/* Stop it; its exit status (0 when it shut down cleanly) or -1. */
+/* Stop it (bounded); its exit status (0 when it shut down cleanly) or -1. */
 static inline int sim_proc_stop(struct sim_proc *s)
 {
-	int status;
+	int status = sim_proc__end(s);
 
-	kill(s->pid, SIGTERM);
-	if (waitpid(s->pid, &status, 0) != s->pid || !WIFEXITED(status))
+	if (status == -1 || !WIFEXITED(status))
 		return -1;
 	return WEXITSTATUS(status);
+}
+
+/* For teardowns: stop it if it still runs (after a failed assertion). */
+static inline void sim_proc_cleanup(struct sim_proc *s)
+{
+	if (s->pid > 0)
+		(void)sim_proc__end(s);
 }
 
 #endif /* TESTS_DXL_SIM_PROC_H */

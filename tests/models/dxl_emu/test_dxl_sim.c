@@ -25,10 +25,35 @@
 struct sim {
 	struct sim_proc proc;
 	struct dxl_link *l;
+	struct dxl_bus *bus;
 	struct dxl_parser parser;
 	uint8_t pend[1024];
 	size_t npend;
 };
+
+/* One simulator per test; the teardown ends whatever a failed assertion
+ * left running, within the helper's bounds. */
+static struct sim rig;
+
+static int fresh(void **state)
+{
+	(void)state;
+	memset(&rig, 0, sizeof(rig));
+	return 0;
+}
+
+static int cleanup(void **state)
+{
+	(void)state;
+	if (rig.l)
+		dxl_link_close(rig.l);
+	if (rig.bus)
+		dxl_bus_close(rig.bus);
+	rig.l = NULL;
+	rig.bus = NULL;
+	sim_proc_cleanup(&rig.proc);
+	return 0;
+}
 
 static int64_t now_ns(void)
 {
@@ -54,6 +79,7 @@ static void finish(struct sim *s)
 	struct stat st;
 
 	dxl_link_close(s->l);
+	s->l = NULL;
 	assert_int_equal(sim_proc_stop(&s->proc), 0);
 	assert_int_equal(lstat(s->proc.link, &st), -1); /* the link is cleaned up */
 }
@@ -88,55 +114,52 @@ static int txrx(struct sim *s, const uint8_t *tx, int n, struct dxl_frame *f, in
 
 static void ping_and_read_over_the_pty(void **state)
 {
-	struct sim s = {0};
 	struct dxl_frame f;
 	uint8_t tx[64];
 
 	(void)state;
-	start(&s, NULL);
-	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 2), &f, 1000000000), 0);
+	start(&rig, NULL);
+	assert_int_equal(txrx(&rig, tx, dxl_build_ping(tx, sizeof(tx), 2), &f, 1000000000), 0);
 	assert_int_equal(dxl_status_check(&f, 2, 3), 0);
 	assert_int_equal(dxl_get_u16(f.params), DXL_XW540_T140_MODEL);
-	assert_int_equal(txrx(&s, tx, dxl_build_read(tx, sizeof(tx), 1, 8, 1), &f, 1000000000), 0);
+	assert_int_equal(txrx(&rig, tx, dxl_build_read(tx, sizeof(tx), 1, 8, 1), &f, 1000000000), 0);
 	assert_int_equal(dxl_status_check(&f, 1, 1), 0);
 	assert_int_equal(f.params[0], 3); /* --baud 1000000 is code 3 */
-	finish(&s);
+	finish(&rig);
 }
 
 static void return_delay_time_is_paid_on_the_wire(void **state)
 {
-	struct sim s = {0};
 	struct dxl_frame f;
 	uint8_t tx[64], zero = 0;
 	int64_t t0, slow, fast;
 
 	(void)state;
-	start(&s, NULL);
+	start(&rig, NULL);
 	t0 = now_ns();
-	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	assert_int_equal(txrx(&rig, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
 	slow = now_ns() - t0;
-	assert_int_equal(txrx(&s, tx, dxl_build_write(tx, sizeof(tx), 1, 9, &zero, 1), &f,
+	assert_int_equal(txrx(&rig, tx, dxl_build_write(tx, sizeof(tx), 1, 9, &zero, 1), &f,
 			      1000000000), 0);
 	t0 = now_ns();
-	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	assert_int_equal(txrx(&rig, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
 	fast = now_ns() - t0;
 	assert_true(slow >= 500000); /* factory 250 x 2 us */
 	(void)fast;                  /* a loaded machine can make it slow too */
-	finish(&s);
+	finish(&rig);
 }
 
 static void a_silent_servo_times_out_at_the_deadline(void **state)
 {
 	char *extra[] = {"--silent-after", "1", NULL};
-	struct sim s = {0};
 	struct dxl_frame f;
 	uint8_t tx[64];
 
 	(void)state;
-	start(&s, extra);
-	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
-	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 50000000), -ETIMEDOUT);
-	finish(&s);
+	start(&rig, extra);
+	assert_int_equal(txrx(&rig, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	assert_int_equal(txrx(&rig, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 50000000), -ETIMEDOUT);
+	finish(&rig);
 }
 
 /* The sim listens at --baud; the driver's rate on the pty must match. */
@@ -144,22 +167,22 @@ static void the_driver_must_use_the_servos_rate(void **state)
 {
 	char *extra[] = {"--baud", "57600", NULL};
 	struct dxl_link_config cfg = {.baud = 1000000};
-	struct sim s = {0};
 	struct dxl_frame f;
 	uint8_t tx[64];
 	char err[256];
 
 	(void)state;
-	assert_int_equal(sim_proc_start(&s.proc, "1", extra), 0);
-	cfg.path = s.proc.link;
-	assert_int_equal(dxl_link_open(&s.l, &cfg, NULL, err, sizeof(err)), 0);
-	dxl_parser_reset(&s.parser);
-	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 50000000), -ETIMEDOUT);
-	dxl_link_close(s.l);
+	assert_int_equal(sim_proc_start(&rig.proc, "1", extra), 0);
+	cfg.path = rig.proc.link;
+	assert_int_equal(dxl_link_open(&rig.l, &cfg, NULL, err, sizeof(err)), 0);
+	dxl_parser_reset(&rig.parser);
+	assert_int_equal(txrx(&rig, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 50000000), -ETIMEDOUT);
+	dxl_link_close(rig.l);
+	rig.l = NULL;
 	cfg.baud = 57600;
-	assert_int_equal(dxl_link_open(&s.l, &cfg, NULL, err, sizeof(err)), 0);
-	assert_int_equal(txrx(&s, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
-	finish(&s);
+	assert_int_equal(dxl_link_open(&rig.l, &cfg, NULL, err, sizeof(err)), 0);
+	assert_int_equal(txrx(&rig, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	finish(&rig);
 }
 
 /* The emulator's pty closing is what an unplugged adapter looks like to
@@ -168,44 +191,46 @@ static void the_driver_must_use_the_servos_rate(void **state)
 static void a_vanished_port_is_lost_until_reopened(void **state)
 {
 	struct dxl_link_config cfg = {.baud = 1000000};
-	struct sim_proc proc = {0};
 	struct dxl_link_info info;
-	struct dxl_bus *b;
 	uint16_t model;
 	uint8_t fw;
 	char err[256];
 
 	(void)state;
-	assert_int_equal(sim_proc_start(&proc, "1", NULL), 0);
-	cfg.path = proc.link;
-	assert_int_equal(dxl_bus_open(&b, &cfg, &info, err, sizeof(err)), 0);
-	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), 0);
-	assert_false(dxl_bus_lost(b));
-	assert_int_equal(sim_proc_stop(&proc), 0);
-	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), -ENODEV);
-	assert_true(dxl_bus_lost(b));
-	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), -ENODEV);
-	assert_int_equal(dxl_bus_reopen(b, &info, err, sizeof(err)), -ENOENT);
-	assert_non_null(strstr(err, proc.link));
-	assert_true(dxl_bus_lost(b));
-	assert_int_equal(sim_proc_start(&proc, "1", NULL), 0); /* plugged back in */
-	assert_int_equal(dxl_bus_reopen(b, &info, err, sizeof(err)), 0);
-	assert_false(dxl_bus_lost(b));
+	assert_int_equal(sim_proc_start(&rig.proc, "1", NULL), 0);
+	cfg.path = rig.proc.link;
+	assert_int_equal(dxl_bus_open(&rig.bus, &cfg, &info, err, sizeof(err)), 0);
+	/* Correctness, not timing: the default 2 ms margin is shorter than a
+	 * loaded machine may take to schedule the restarted simulator. */
+	dxl_bus_set_timing(rig.bus, 500, 100000);
+	assert_int_equal(dxl_bus_ping(rig.bus, 1, &model, &fw), 0);
+	assert_false(dxl_bus_lost(rig.bus));
+	assert_int_equal(sim_proc_stop(&rig.proc), 0);
+	assert_int_equal(dxl_bus_ping(rig.bus, 1, &model, &fw), -ENODEV);
+	assert_true(dxl_bus_lost(rig.bus));
+	assert_int_equal(dxl_bus_ping(rig.bus, 1, &model, &fw), -ENODEV);
+	assert_int_equal(dxl_bus_reopen(rig.bus, &info, err, sizeof(err)), -ENOENT);
+	assert_non_null(strstr(err, rig.proc.link));
+	assert_true(dxl_bus_lost(rig.bus));
+	assert_int_equal(sim_proc_start(&rig.proc, "1", NULL), 0); /* plugged back in */
+	assert_int_equal(dxl_bus_reopen(rig.bus, &info, err, sizeof(err)), 0);
+	assert_false(dxl_bus_lost(rig.bus));
 	assert_true(info.pty);
-	assert_int_equal(dxl_bus_ping(b, 1, &model, &fw), 0);
+	assert_int_equal(dxl_bus_ping(rig.bus, 1, &model, &fw), 0);
 	assert_int_equal(model, DXL_XW540_T140_MODEL);
-	dxl_bus_close(b);
-	assert_int_equal(sim_proc_stop(&proc), 0);
+	dxl_bus_close(rig.bus);
+	rig.bus = NULL;
+	assert_int_equal(sim_proc_stop(&rig.proc), 0);
 }
 
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
-		cmocka_unit_test(ping_and_read_over_the_pty),
-		cmocka_unit_test(return_delay_time_is_paid_on_the_wire),
-		cmocka_unit_test(a_silent_servo_times_out_at_the_deadline),
-		cmocka_unit_test(the_driver_must_use_the_servos_rate),
-		cmocka_unit_test(a_vanished_port_is_lost_until_reopened),
+		cmocka_unit_test_setup_teardown(ping_and_read_over_the_pty, fresh, cleanup),
+		cmocka_unit_test_setup_teardown(return_delay_time_is_paid_on_the_wire, fresh, cleanup),
+		cmocka_unit_test_setup_teardown(a_silent_servo_times_out_at_the_deadline, fresh, cleanup),
+		cmocka_unit_test_setup_teardown(the_driver_must_use_the_servos_rate, fresh, cleanup),
+		cmocka_unit_test_setup_teardown(a_vanished_port_is_lost_until_reopened, fresh, cleanup),
 	};
 
 	signal(SIGPIPE, SIG_IGN);
