@@ -285,6 +285,8 @@ uint32_t dxl_baud_rate(uint8_t code);
 #define DXL_SIZE_HARDWARE_ERROR_STATUS    1u
 #define DXL_ADDR_POSITION_P_GAIN         84u
 #define DXL_SIZE_POSITION_P_GAIN          2u
+#define DXL_ADDR_BUS_WATCHDOG            98u
+#define DXL_SIZE_BUS_WATCHDOG             1u
 #define DXL_ADDR_GOAL_PWM               100u
 #define DXL_SIZE_GOAL_PWM                 2u
 #define DXL_ADDR_GOAL_CURRENT           102u

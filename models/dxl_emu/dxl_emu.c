@@ -215,6 +215,37 @@ static bool within_limits(const struct emu_servo *s, const struct dxl_item *it, 
 	}
 }
 
+static bool shut_down(const struct emu_servo *s)
+{
+	return (s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] & s->mem[DXL_ADDR_SHUTDOWN]) != 0;
+}
+
+static bool watchdog_tripped(const struct emu_servo *s)
+{
+	return dxl_emu__get(s, DXL_ADDR_BUS_WATCHDOG) < 0;
+}
+
+static bool is_goal(uint16_t addr)
+{
+	return addr == DXL_ADDR_GOAL_PWM || addr == DXL_ADDR_GOAL_CURRENT ||
+	       addr == DXL_ADDR_GOAL_VELOCITY || addr == DXL_ADDR_GOAL_POSITION;
+}
+
+/* What the servo's state forbids, whatever the value's range: torque on
+ * during a shutdown (only REBOOT clears one), goals while the Bus Watchdog
+ * has tripped, and a watchdog value other than 0 (the clear) while it has,
+ * or -1 (the trip is the servo's to report, not the host's to write). */
+static uint8_t refused_by_state(const struct emu_servo *s, uint16_t addr, int32_t v)
+{
+	if (addr == DXL_ADDR_TORQUE_ENABLE && v && shut_down(s))
+		return DXL_ERR_RESULT_FAIL;
+	if (is_goal(addr) && watchdog_tripped(s))
+		return DXL_ERR_DATA_RANGE;
+	if (addr == DXL_ADDR_BUS_WATCHDOG && (v < 0 || (v && watchdog_tripped(s))))
+		return DXL_ERR_DATA_RANGE;
+	return 0;
+}
+
 /* A write of @data to [addr, addr+len) as the servo would judge it:
  * whole items only, writable, EEPROM unlocked, in range, within limits. */
 static uint8_t check_write(const struct emu_servo *s, uint16_t addr, const uint8_t *data,
@@ -243,6 +274,8 @@ static uint8_t check_write(const struct emu_servo *s, uint16_t addr, const uint8
 		v = dxl_item_decode(it, data + (a - addr));
 		if (it->has_range && (v < it->min || v > it->max))
 			return DXL_ERR_DATA_RANGE;
+		if (refused_by_state(s, it->addr, v))
+			return refused_by_state(s, it->addr, v);
 		if (!within_limits(s, it, v))
 			return DXL_ERR_DATA_LIMIT;
 		a += it->size;
@@ -489,6 +522,9 @@ static void execute(struct dxl_emu *e, const struct dxl_frame *f)
 	if (e->faults.silent_after && e->packets_in > e->faults.silent_after)
 		return;
 	e->delay_ns = 0;
+	for (size_t i = 0; i < e->n; i++)
+		if (hears(e, &e->servo[i]))
+			e->servo[i].quiet_ms = 0;
 	if (group) {
 		if (f->id == DXL_BROADCAST_ID)
 			do_group(e, f->inst, f->params, f->nparams);
@@ -616,10 +652,29 @@ void dxl_emu_set_line_baud(struct dxl_emu *e, uint32_t baud)
 	e->line_baud = baud;
 }
 
+/* The Bus Watchdog: armed (1..127, 20 ms units) with torque on, a servo
+ * that has heard no packet for that long trips it to -1 and stops where it
+ * is; goal writes are refused until the host writes 0. */
+static void watchdog_step(struct emu_servo *s, double dt_s)
+{
+	int32_t wd = dxl_emu__get(s, DXL_ADDR_BUS_WATCHDOG);
+
+	s->quiet_ms += dt_s * 1000.0;
+	if (!(wd > 0 && s->mem[DXL_ADDR_TORQUE_ENABLE] && s->quiet_ms >= wd * 20.0))
+		return;
+	dxl_emu__set(s, DXL_ADDR_BUS_WATCHDOG, -1);
+	dxl_emu__set(s, DXL_ADDR_GOAL_VELOCITY, 0);
+	dxl_emu__set(s, DXL_ADDR_GOAL_POSITION,
+		     dxl_emu__get(s, DXL_ADDR_PRESENT_POSITION));
+	dxl_emu__motion_stop(s);
+}
+
 void dxl_emu_step(struct dxl_emu *e, double dt_s)
 {
-	for (size_t i = 0; i < e->n; i++)
+	for (size_t i = 0; i < e->n; i++) {
+		watchdog_step(&e->servo[i], dt_s);
 		dxl_emu__motion_step(&e->servo[i], dt_s);
+	}
 }
 
 int dxl_emu_motion(const struct dxl_emu *e, uint8_t id, double *pos_rad, double *vel_rad_s)

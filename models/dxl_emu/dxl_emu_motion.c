@@ -165,6 +165,17 @@ void dxl_emu__motion_step(struct emu_servo *s, double dt_s)
 	publish(s, dt_s);
 }
 
+void dxl_emu__motion_stop(struct emu_servo *s)
+{
+	/* Hold here: the profile ends at the present position (the position
+	 * modes), the commanded speed is gone (velocity mode). */
+	s->dyn.goal_deg = s->dyn.pos_deg;
+	s->dyn.prof_deg = s->dyn.pos_deg;
+	s->dyn.prof_dps = 0;
+	if (s->mem[DXL_ADDR_OPERATING_MODE] == 1)
+		s->dyn.vel_dps = 0;
+}
+
 bool dxl_emu__motion_moving(const struct emu_servo *s)
 {
 	return profiling(s) || fabs(s->dyn.vel_dps * PULSE_PER_DEG) > 0.5;

@@ -21,6 +21,7 @@ struct emu_servo {
 	double tick_ms;
 	double load_nm;
 	double temp_c;        /* winding temperature, first order */
+	double quiet_ms;      /* since the last packet it heard (the Bus Watchdog) */
 };
 
 /* A register of the servo's control table by its address (DXL_ADDR_*), as
@@ -40,6 +41,8 @@ static inline void dxl_emu__set(struct emu_servo *s, uint16_t addr, int32_t v)
 void dxl_emu__motion_reset(struct emu_servo *s);
 void dxl_emu__motion_apply(struct emu_servo *s, bool goal);
 void dxl_emu__motion_step(struct emu_servo *s, double dt_s);
+/* Stop where it is (the Bus Watchdog tripped). */
+void dxl_emu__motion_stop(struct emu_servo *s);
 bool dxl_emu__motion_moving(const struct emu_servo *s);
 void dxl_emu__motion_clear_turns(struct emu_servo *s);
 

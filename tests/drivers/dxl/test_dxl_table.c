@@ -102,6 +102,7 @@ static void every_named_address_and_size_is_the_tables_entry(void **state)
 		NAMED(position_trajectory, POSITION_TRAJECTORY),
 		NAMED(present_input_voltage, PRESENT_INPUT_VOLTAGE),
 		NAMED(present_temperature, PRESENT_TEMPERATURE),
+		NAMED(bus_watchdog, BUS_WATCHDOG),
 	};
 	size_t n;
 	const struct dxl_item *t = dxl_table(&n);

@@ -548,6 +548,107 @@ static void current_heats_the_servo_until_it_shuts_down(void **state)
 	bus_free(b);
 }
 
+/* An overload shutdown locks torque: Torque Enable = 1 is refused (Result
+ * Fail, with the Alert bit) and reads back 0 until a REBOOT. */
+static void torque_stays_off_during_a_shutdown_until_reboot(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	int32_t v;
+
+	(void)state;
+	assert_int_equal(write1(b, 1, DXL_ADDR_TORQUE_ENABLE, 1), 0);
+	dxl_emu_raise_hw_error(b->emu, 1, 0x20); /* overload */
+	assert_int_equal(write1(b, 1, DXL_ADDR_TORQUE_ENABLE, 1),
+			 DXL_ERR_ALERT | DXL_ERR_RESULT_FAIL);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_TORQUE_ENABLE, 1, &v);
+	assert_int_equal(v, 0);
+	/* torque off is always allowed */
+	assert_int_equal(write1(b, 1, DXL_ADDR_TORQUE_ENABLE, 0), DXL_ERR_ALERT);
+	xfer(b, txb, dxl_build_reboot(txb, sizeof(txb), 1));
+	assert_int_equal(write1(b, 1, DXL_ADDR_TORQUE_ENABLE, 1), 0);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_TORQUE_ENABLE, 1, &v);
+	assert_int_equal(v, 1);
+	bus_free(b);
+}
+
+static void step_ms(struct bus *b, int ms)
+{
+	for (int i = 0; i < ms; i++)
+		dxl_emu_step(b->emu, 0.001);
+}
+
+/* Bus Watchdog 5 (100 ms): packets every 50 ms keep it quiet; 100 ms of
+ * silence trips it to -1 and the servo stops; goal writes get Data Range
+ * Error, and so does re-arming, until the host writes 0. */
+static void the_bus_watchdog_trips_stops_and_holds_until_cleared(void **state)
+{
+	static const uint8_t ids[1] = {1};
+	struct bus *b = bus_new(ids, 1);
+	double pos, vel, pos2;
+	int32_t v;
+
+	(void)state;
+	assert_int_equal(write1(b, 1, DXL_ADDR_OPERATING_MODE, 1), 0); /* velocity */
+	assert_int_equal(write1(b, 1, DXL_ADDR_TORQUE_ENABLE, 1), 0);
+	assert_int_equal(write1(b, 1, DXL_ADDR_BUS_WATCHDOG, 5), 0);
+	assert_int_equal(write4(b, 1, DXL_ADDR_GOAL_VELOCITY, 100), 0);
+	for (int i = 0; i < 6; i++) {
+		step_ms(b, 50);
+		assert_int_equal(xfer(b, txb, dxl_build_ping(txb, sizeof(txb), 1)), 1);
+	}
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_BUS_WATCHDOG, 1, &v);
+	assert_int_equal(v, 5);
+	step_ms(b, 99);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_BUS_WATCHDOG, 1, &v);
+	assert_int_equal(v, 5);
+	step_ms(b, 2);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_BUS_WATCHDOG, 1, &v);
+	assert_int_equal(v, 0xFF); /* -1 */
+	dxl_emu_motion(b->emu, 1, &pos, &vel);
+	assert_true(vel == 0.0);
+	step_ms(b, 200);
+	dxl_emu_motion(b->emu, 1, &pos2, &vel);
+	assert_true(pos2 == pos);
+	assert_int_equal(write4(b, 1, DXL_ADDR_GOAL_VELOCITY, 100), DXL_ERR_DATA_RANGE);
+	assert_int_equal(write1(b, 1, DXL_ADDR_BUS_WATCHDOG, 5), DXL_ERR_DATA_RANGE);
+	assert_int_equal(write1(b, 1, DXL_ADDR_BUS_WATCHDOG, 0xFF), DXL_ERR_DATA_RANGE);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_GOAL_VELOCITY, 4, &v);
+	assert_int_equal(v, 0);
+	assert_int_equal(write1(b, 1, DXL_ADDR_BUS_WATCHDOG, 0), 0);
+	assert_int_equal(write4(b, 1, DXL_ADDR_GOAL_VELOCITY, 100), 0);
+	step_ms(b, 500); /* 0: off */
+	dxl_emu_motion(b->emu, 1, &pos, &vel);
+	assert_true(vel > 0.0);
+	bus_free(b);
+}
+
+/* In position mode the trip ends the move where the shaft is; a servo with
+ * torque off is not watched at all. */
+static void the_bus_watchdog_stops_a_move_and_ignores_torque_off(void **state)
+{
+	static const uint8_t ids[2] = {1, 2};
+	struct bus *b = bus_new(ids, 2);
+	int32_t v, at;
+
+	(void)state;
+	assert_int_equal(write4(b, 1, DXL_ADDR_PROFILE_VELOCITY, 20), 0);
+	assert_int_equal(write1(b, 1, DXL_ADDR_TORQUE_ENABLE, 1), 0);
+	assert_int_equal(write1(b, 1, DXL_ADDR_BUS_WATCHDOG, 1), 0);
+	assert_int_equal(write1(b, 2, DXL_ADDR_BUS_WATCHDOG, 1), 0);
+	assert_int_equal(write4(b, 1, DXL_ADDR_GOAL_POSITION, 4000), 0);
+	step_ms(b, 1000);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_BUS_WATCHDOG, 1, &v);
+	assert_int_equal(v, 0xFF);
+	dxl_emu_peek(b->emu, 2, DXL_ADDR_BUS_WATCHDOG, 1, &v);
+	assert_int_equal(v, 1);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_PRESENT_POSITION, 4, &at);
+	assert_true(at < 1000); /* 20 ms of a slow profile, far from 4000 */
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_GOAL_POSITION, 4, &v);
+	assert_true(v < 1000);
+	bus_free(b);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -568,6 +669,9 @@ int main(void)
 		cmocka_unit_test(injected_faults_do_what_they_say),
 		cmocka_unit_test(a_servo_at_another_rate_hears_nothing),
 		cmocka_unit_test(current_heats_the_servo_until_it_shuts_down),
+		cmocka_unit_test(torque_stays_off_during_a_shutdown_until_reboot),
+		cmocka_unit_test(the_bus_watchdog_trips_stops_and_holds_until_cleared),
+		cmocka_unit_test(the_bus_watchdog_stops_a_move_and_ignores_torque_off),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
