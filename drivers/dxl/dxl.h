@@ -257,4 +257,29 @@ struct dxl_setting {
 };
 int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *settings, size_t n);
 
+/* ---- the Bus Watchdog (@98): a servo that hears no packet for units x
+ * 20 ms while its torque is on trips it (reads -1), stops where it is and
+ * refuses goal writes (-EREMOTEIO, Data Range Error in last_error) until
+ * the watchdog is cleared; re-arming a tripped watchdog is refused the
+ * same way, so clear, then set. The servo loop arms it so that a servo
+ * whose controller dies stops by itself. ---- */
+#define DXL_BUS_WATCHDOG_MS_PER_UNIT 20u
+#define DXL_BUS_WATCHDOG_MAX_UNITS 127u
+
+/* Arm servo @id's watchdog at @units_20ms x 20 ms (1 .. 127), or switch it
+ * off with 0; DXL_BROADCAST_ID arms every servo (no status then). -EINVAL:
+ * @b NULL, @units_20ms above DXL_BUS_WATCHDOG_MAX_UNITS, @id neither a
+ * servo nor the broadcast. Else dxl_bus_write()'s codes. [init or rt] */
+int dxl_bus_watchdog_set(struct dxl_bus *b, uint8_t id, uint8_t units_20ms);
+
+/* Read servo @id's watchdog into @units_20ms: 0 off, 1 .. 127 armed, -1
+ * tripped. -EINVAL: @b or @units_20ms NULL, @id above DXL_MAX_ID; -EPROTO:
+ * a value no servo reports (below -1); else dxl_bus_read()'s codes; on any
+ * error @units_20ms is left alone. [init or rt] */
+int dxl_bus_watchdog_get(struct dxl_bus *b, uint8_t id, int8_t *units_20ms);
+
+/* Clear a trip (and disarm): write 0. Codes as dxl_bus_watchdog_set().
+ * [init or rt] */
+int dxl_bus_watchdog_clear(struct dxl_bus *b, uint8_t id);
+
 #endif /* DXL_H */

@@ -591,3 +591,34 @@ int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *set
 		return ret;
 	return hw == 0 ? 0 : -EREMOTEIO;
 }
+
+/* ---- the Bus Watchdog ---- */
+
+int dxl_bus_watchdog_set(struct dxl_bus *b, uint8_t id, uint8_t units_20ms)
+{
+	if (!(units_20ms <= DXL_BUS_WATCHDOG_MAX_UNITS))
+		return -EINVAL;
+	return dxl_bus_write(b, id, DXL_ADDR_BUS_WATCHDOG, &units_20ms, DXL_SIZE_BUS_WATCHDOG);
+}
+
+int dxl_bus_watchdog_get(struct dxl_bus *b, uint8_t id, int8_t *units_20ms)
+{
+	uint8_t raw;
+	int ret;
+
+	if (!units_20ms)
+		return -EINVAL;
+	ret = dxl_bus_read(b, id, DXL_ADDR_BUS_WATCHDOG, DXL_SIZE_BUS_WATCHDOG, &raw);
+	if (ret < 0)
+		return ret;
+	/* The item is signed: -1 (0xFF) is the trip, 0x80 .. 0xFE no servo says. */
+	if (!((int8_t)raw >= -1))
+		return -EPROTO;
+	*units_20ms = (int8_t)raw;
+	return 0;
+}
+
+int dxl_bus_watchdog_clear(struct dxl_bus *b, uint8_t id)
+{
+	return dxl_bus_watchdog_set(b, id, 0);
+}

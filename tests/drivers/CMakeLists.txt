@@ -13,6 +13,11 @@ aalr_add_test(test_dxl_bus_rt SOURCES dxl/test_dxl_bus_rt.c LIBS dxl LABELS "int
               NOMALLOC)
 target_compile_definitions(test_dxl_bus_rt PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
 add_dependencies(test_dxl_bus_rt aalr-dxl-sim)
+# The Bus Watchdog calls against aalr-dxl-sim (and their no-allocation proof).
+aalr_add_test(test_dxl_watchdog SOURCES dxl/test_dxl_watchdog.c LIBS dxl LABELS "integration"
+              TIMEOUT 120 NOMALLOC)
+target_compile_definitions(test_dxl_watchdog PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
+add_dependencies(test_dxl_watchdog aalr-dxl-sim)
 aalr_add_test(test_dxl_tool SOURCES dxl/test_dxl_tool.c LABELS "integration" TIMEOUT 120)
 target_compile_definitions(test_dxl_tool PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>"
                            AALR_DXL_TOOL="$<TARGET_FILE:aalr-dxl>")
