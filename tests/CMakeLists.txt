@@ -23,6 +23,7 @@ function(aalr_add_test name)
                        LABELS "${T_LABELS}")
 endfunction()
 
+add_subdirectory(common)
 add_subdirectory(shm)
 add_subdirectory(drivers)
 add_subdirectory(models)
