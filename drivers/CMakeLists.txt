@@ -12,7 +12,7 @@ target_include_directories(dxl PUBLIC dxl)
 target_link_libraries(dxl PUBLIC dxl_proto PRIVATE aalr_common PkgConfig::SERIALPORT m)
 
 add_executable(aalr-dxl dxl/tool/dxl_tool.c)
-target_link_libraries(aalr-dxl PRIVATE dxl m)
+target_link_libraries(aalr-dxl PRIVATE dxl aalr_common m)
 
 # tsens: sysfs temperature sensors, read in a non-RT thread.
 add_library(tsens STATIC tsens/tsens.c tsens/tsens_reader.c)

@@ -1,7 +1,9 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * aalr-dxl: DYNAMIXEL bus tool. list, scan, ping, read, write, monitor,
- * reboot, setup. Exit status: 0 done, 1 the bus or a servo said no, 2 usage.
+ * reboot, setup. Exit status: 0 done, 1 the bus or a servo said no (or would:
+ * torque during a shutdown, a goal outside the position limits), 2 usage
+ * (checked before the port opens; every number strictly, aalr_cli.h).
  */
 #include <errno.h>
 #include <getopt.h>
@@ -12,6 +14,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "aalr_cli.h"
 #include "dxl.h"
 
 struct opts {
@@ -21,10 +24,58 @@ struct opts {
 	bool si;
 	bool dry_run;
 	double hz;
-	long count;
-	int rdt_us, min_pos, max_pos;
-	long new_baud;
+	uint64_t count;           /* 0: until Ctrl-C */
+	uint64_t rdt_us;
+	int64_t min_pos, max_pos;
+	bool rdt_set, min_set, max_set;
+	long new_baud;            /* a Baud Rate code, or -1 */
 };
+
+/* Strict numbers (aalr_cli): on error the one-line reason, and -1 (exit 2). */
+static int num_u64(const char *flag, const char *text, uint64_t lo, uint64_t hi, uint64_t *out)
+{
+	char err[160];
+
+	if (aalr_cli_parse_u64(flag, text, lo, hi, out, err, sizeof(err)) == 0)
+		return 0;
+	fprintf(stderr, "aalr-dxl: %s\n", err);
+	return -1;
+}
+
+static int num_i64(const char *flag, const char *text, int64_t lo, int64_t hi, int64_t *out)
+{
+	char err[160];
+
+	if (aalr_cli_parse_i64(flag, text, lo, hi, out, err, sizeof(err)) == 0)
+		return 0;
+	fprintf(stderr, "aalr-dxl: %s\n", err);
+	return -1;
+}
+
+static int num_double(const char *flag, const char *text, double lo, double hi, double *out)
+{
+	char err[160];
+
+	if (aalr_cli_parse_double(flag, text, lo, hi, out, err, sizeof(err)) == 0)
+		return 0;
+	fprintf(stderr, "aalr-dxl: %s\n", err);
+	return -1;
+}
+
+/* A rate the servo has a Baud Rate code for: its code, or -1 (said why). */
+static long baud_arg(const char *flag, const char *text)
+{
+	uint64_t v;
+
+	if (num_u64(flag, text, 9600, 4500000, &v) != 0)
+		return -1;
+	if (dxl_baud_code((uint32_t)v) < 0) {
+		fprintf(stderr, "aalr-dxl: %s %s: want 9600 57600 115200 1000000 2000000 3000000 "
+			"4000000 4500000\n", flag, text);
+		return -1;
+	}
+	return dxl_baud_code((uint32_t)v);
+}
 
 static volatile sig_atomic_t stop;
 
@@ -46,12 +97,14 @@ static void usage(FILE *out)
 		"  monitor PORT ID [--hz N] [--count N]\n"
 		"  reboot PORT ID\n"
 		"  setup PORT ID [--rdt US] [--min-pos P] [--max-pos P] [--new-baud N] [--dry-run]\n"
+		"                                torque off, then only the settings given\n"
 		"  --baud N defaults to 57600 (the factory rate); --set-latency writes the FTDI\n"
 		"  latency timer to 1 ms when it is higher; put -- before a negative VALUE\n");
 }
 
 /* A person can act on these. */
-static int explain(int ret, uint8_t id, const struct dxl_bus *b, const struct opts *o)
+static int explain_op(int ret, uint8_t id, const struct dxl_bus *b, const struct opts *o,
+		      bool writing)
 {
 	const struct dxl_servo_state *s = dxl_bus_servo(b, id);
 
@@ -70,14 +123,19 @@ static int explain(int ret, uint8_t id, const struct dxl_bus *b, const struct op
 	case -EREMOTEIO:
 		fprintf(stderr, "aalr-dxl: ID %u refused: %s%s\n", id,
 			dxl_err_name(DXL_ERR_NUMBER(s ? s->last_error : 0)),
-			DXL_ERR_NUMBER(s ? s->last_error : 0) == DXL_ERR_ACCESS
-				? " (EEPROM items need torque off; read-only items cannot be written)"
-				: "");
+			DXL_ERR_NUMBER(s ? s->last_error : 0) != DXL_ERR_ACCESS ? ""
+			: writing ? " (EEPROM items need torque off; read-only items cannot be written)"
+				  : " (no control-table item there)");
 		break;
 	default:
 		fprintf(stderr, "aalr-dxl: ID %u: %s\n", id, strerror(-ret));
 	}
 	return 1;
+}
+
+static int explain(int ret, uint8_t id, const struct dxl_bus *b, const struct opts *o)
+{
+	return explain_op(ret, id, b, o, true);
 }
 
 static void warn_alert(const struct dxl_bus *b, uint8_t id)
@@ -173,15 +231,16 @@ static int cmd_scan(const char *port, const struct opts *o)
 /* "goal_position" or "116". */
 static int parse_target(const char *s, const struct dxl_item **it, uint16_t *addr)
 {
-	char *end;
-	long v = strtol(s, &end, 0);
+	uint64_t v;
+	char err[160];
 
 	*it = dxl_table_find(s);
 	if (*it) {
 		*addr = (*it)->addr;
 		return 0;
 	}
-	if (*end || !(v >= 0 && v < (long)DXL_TABLE_END))
+	/* Whole string: "" is no address 0. */
+	if (aalr_cli_parse_u64("ADDR", s, 0, DXL_TABLE_END - 1, &v, err, sizeof(err)) != 0)
 		return -1;
 	*addr = (uint16_t)v;
 	*it = dxl_table_at(*addr);
@@ -211,14 +270,20 @@ static int cmd_read(struct dxl_bus *b, uint8_t id, const char *what, const char 
 			"e.g. present_position)\n", what);
 		return 2;
 	}
-	len = lenarg ? (uint16_t)atoi(lenarg) : it ? it->size : 1;
-	if (len == 0 || len > sizeof(data)) {
-		fprintf(stderr, "aalr-dxl: LEN must be 1..%zu\n", sizeof(data));
-		return 2;
+	if (lenarg) {
+		uint64_t v;
+
+		if (num_u64("LEN", lenarg, 1, sizeof(data), &v) != 0)
+			return 2;
+		len = (uint16_t)v;
+	} else {
+		len = it ? it->size : 1;
 	}
+	if (!b)
+		return 0; /* arguments checked, before the port opens */
 	ret = dxl_bus_read(b, id, addr, len, data);
 	if (ret < 0)
-		return explain(ret, id, b, o);
+		return explain_op(ret, id, b, o, false);
 	if (it && !lenarg) {
 		print_value(it, dxl_item_decode(it, data));
 	} else {
@@ -229,6 +294,49 @@ static int cmd_read(struct dxl_bus *b, uint8_t id, const char *what, const char 
 	}
 	warn_alert(b, id);
 	return 0;
+}
+
+/* The servo refuses torque during a shutdown (only a reboot clears one):
+ * say so before trying. 0, or the exit status. */
+static int check_not_shut_down(struct dxl_bus *b, uint8_t id, const struct opts *o)
+{
+	uint8_t hw, mask;
+	char what[96];
+	int ret = dxl_bus_read(b, id, DXL_ADDR_HARDWARE_ERROR_STATUS,
+			       DXL_SIZE_HARDWARE_ERROR_STATUS, &hw);
+
+	if (ret == 0)
+		ret = dxl_bus_read(b, id, DXL_ADDR_SHUTDOWN, DXL_SIZE_SHUTDOWN, &mask);
+	if (ret < 0)
+		return explain_op(ret, id, b, o, false);
+	if (!(hw & mask))
+		return 0;
+	fprintf(stderr, "aalr-dxl: ID %u is shut down (%s): torque stays off until a reboot "
+		"(aalr-dxl reboot PORT %u) once the cause is gone\n", id,
+		dxl_hw_error_describe(hw, what, sizeof(what)), id);
+	return 1;
+}
+
+/* In position mode the servo refuses a goal outside its position limits
+ * (Data Limit Error): check them here first, and name them. */
+static int check_position_limits(struct dxl_bus *b, uint8_t id, int32_t goal,
+				 const struct opts *o)
+{
+	uint8_t mode, lo[4], hi[4];
+	int ret = dxl_bus_read(b, id, DXL_ADDR_OPERATING_MODE, DXL_SIZE_OPERATING_MODE, &mode);
+
+	if (ret == 0 && mode == 3)
+		ret = dxl_bus_read(b, id, DXL_ADDR_MIN_POSITION_LIMIT, 4, lo);
+	if (ret == 0 && mode == 3)
+		ret = dxl_bus_read(b, id, DXL_ADDR_MAX_POSITION_LIMIT, 4, hi);
+	if (ret < 0)
+		return explain_op(ret, id, b, o, false);
+	if (mode != 3 || (goal >= (int32_t)dxl_get_u32(lo) && goal <= (int32_t)dxl_get_u32(hi)))
+		return 0;
+	fprintf(stderr, "aalr-dxl: goal_position %d is outside ID %u's position limits [%d, %d] "
+		"(aalr-dxl setup --min-pos/--max-pos)\n", goal, id, (int32_t)dxl_get_u32(lo),
+		(int32_t)dxl_get_u32(hi));
+	return 1;
 }
 
 static int cmd_write(struct dxl_bus *b, uint8_t id, const char *what, const char *value,
@@ -247,25 +355,34 @@ static int cmd_write(struct dxl_bus *b, uint8_t id, const char *what, const char
 	if (o->si) {
 		double v = strtod(value, &end);
 
-		if (*end || dxl_item_from_si(it, v, &raw) != 0) {
+		if (!value[0] || *end || dxl_item_from_si(it, v, &raw) != 0) {
 			fprintf(stderr, "aalr-dxl: %s %s is not a valid %s value%s\n", value,
 				it->si_unit, it->key, it->si_per_lsb == 0 ? " (it has no unit)" : "");
 			return 2;
 		}
 	} else {
-		long v = strtol(value, &end, 0);
+		int64_t v;
+		int64_t lo = it->has_range ? it->min : it->size == 1 ? 0 : it->size == 2 ? INT16_MIN
+											 : INT32_MIN;
+		int64_t hi = it->has_range ? it->max : it->size == 1 ? 255 : it->size == 2 ? UINT16_MAX
+											   : INT32_MAX;
 
-		if (*end || (it->has_range && (v < it->min || v > it->max))) {
-			fprintf(stderr, "aalr-dxl: %s must be an integer in %d..%d\n", it->key,
-				it->min, it->max);
+		(void)end;
+		if (num_i64(it->key, value, lo, hi, &v) != 0)
 			return 2;
-		}
 		raw = (int32_t)v;
 	}
 	if (it->access != DXL_ACCESS_RW) {
 		fprintf(stderr, "aalr-dxl: %s is read-only\n", it->key);
 		return 2;
 	}
+	if (!b)
+		return 0; /* arguments checked, before the port opens */
+	ret = it->addr == DXL_ADDR_TORQUE_ENABLE && raw ? check_not_shut_down(b, id, o)
+		: it->addr == DXL_ADDR_GOAL_POSITION   ? check_position_limits(b, id, raw, o)
+							: 0;
+	if (ret != 0)
+		return ret;
 	dxl_item_encode(it, raw, data);
 	/* Torque on goes through the driver's no-jump path (goal := present). */
 	ret = it->addr == DXL_ADDR_TORQUE_ENABLE ? dxl_bus_torque(b, id, raw != 0)
@@ -284,11 +401,11 @@ static int cmd_write(struct dxl_bus *b, uint8_t id, const char *what, const char
 static int cmd_monitor(struct dxl_bus *b, uint8_t id, const struct opts *o)
 {
 	uint8_t d[MONITOR_LEN];
-	long n = 0;
+	uint64_t n = 0;
 
 	printf("%8s %9s %9s %8s %6s %6s %s\n", "tick_ms", "pos_deg", "vel_rpm", "cur_A", "temp",
 	       "moving", "hw_error");
-	while (!stop && (o->count <= 0 || n++ < o->count)) {
+	while (!stop && (o->count == 0 || n++ < o->count)) {
 		int ret = dxl_bus_read(b, id, MONITOR_FROM, MONITOR_LEN, d);
 		uint8_t hw;
 
@@ -303,7 +420,34 @@ static int cmd_monitor(struct dxl_bus *b, uint8_t id, const struct opts *o)
 		       (int16_t)dxl_get_u16(d + AT(PRESENT_CURRENT)) * 0.00269,
 		       d[AT(PRESENT_TEMPERATURE)], d[AT(MOVING)], hw);
 		fflush(stdout);
-		usleep((useconds_t)(1e6 / (o->hz > 0 ? o->hz : 10)));
+		usleep((useconds_t)(1e6 / o->hz));
+	}
+	return 0;
+}
+
+/* One limit given: it must agree with the other one the servo has. */
+static int check_limits_pair(struct dxl_bus *b, uint8_t id, const struct opts *o)
+{
+	uint8_t v[4];
+	int32_t other;
+	int ret;
+
+	if (o->min_set == o->max_set)
+		return 0; /* both checked against each other, or neither given */
+	ret = dxl_bus_read(b, id, o->min_set ? DXL_ADDR_MAX_POSITION_LIMIT
+					     : DXL_ADDR_MIN_POSITION_LIMIT, 4, v);
+	if (ret < 0)
+		return explain_op(ret, id, b, o, false);
+	other = (int32_t)dxl_get_u32(v);
+	if (o->min_set && o->min_pos > other) {
+		fprintf(stderr, "aalr-dxl: --min-pos %lld is above ID %u's max_position_limit %d\n",
+			(long long)o->min_pos, id, other);
+		return 1;
+	}
+	if (o->max_set && o->max_pos < other) {
+		fprintf(stderr, "aalr-dxl: --max-pos %lld is below ID %u's min_position_limit %d\n",
+			(long long)o->max_pos, id, other);
+		return 1;
 	}
 	return 0;
 }
@@ -315,14 +459,19 @@ static int cmd_setup(struct dxl_bus *b, uint8_t id, const struct opts *o)
 	uint8_t zero = 0;
 	int ret;
 
-	plan[n++] = (struct dxl_setting){DXL_ADDR_RETURN_DELAY_TIME, DXL_SIZE_RETURN_DELAY_TIME,
-					 o->rdt_us / 2};
-	if (o->min_pos >= 0)
+	/* Only what was asked: a setting left out keeps the servo's value. */
+	if (o->rdt_set)
+		plan[n++] = (struct dxl_setting){DXL_ADDR_RETURN_DELAY_TIME,
+						 DXL_SIZE_RETURN_DELAY_TIME, (int32_t)(o->rdt_us / 2)};
+	if (o->min_set)
 		plan[n++] = (struct dxl_setting){DXL_ADDR_MIN_POSITION_LIMIT,
-						 DXL_SIZE_MIN_POSITION_LIMIT, o->min_pos};
-	if (o->max_pos >= 0)
+						 DXL_SIZE_MIN_POSITION_LIMIT, (int32_t)o->min_pos};
+	if (o->max_set)
 		plan[n++] = (struct dxl_setting){DXL_ADDR_MAX_POSITION_LIMIT,
-						 DXL_SIZE_MAX_POSITION_LIMIT, o->max_pos};
+						 DXL_SIZE_MAX_POSITION_LIMIT, (int32_t)o->max_pos};
+	ret = check_limits_pair(b, id, o);
+	if (ret != 0)
+		return ret;
 	if (o->new_baud >= 0) /* last: it moves the bus */
 		plan[n++] = (struct dxl_setting){DXL_ADDR_BAUD_RATE, DXL_SIZE_BAUD_RATE,
 						 (int32_t)o->new_baud};
@@ -343,15 +492,113 @@ static int cmd_setup(struct dxl_bus *b, uint8_t id, const struct opts *o)
 
 static int parse_id(const char *s, uint8_t *id)
 {
-	char *end;
-	long v = strtol(s, &end, 0);
+	uint64_t v;
 
-	if (*end || v < 0 || v > DXL_MAX_ID) {
-		fprintf(stderr, "aalr-dxl: ID must be 0..%u\n", DXL_MAX_ID);
+	if (num_u64("ID", s, 0, DXL_MAX_ID, &v) != 0)
 		return -1;
-	}
 	*id = (uint8_t)v;
 	return 0;
+}
+
+static bool known_command(const char *cmd)
+{
+	static const char *const cmds[] = {"list", "scan", "ping", "read", "write",
+					   "monitor", "reboot", "setup"};
+
+	for (size_t i = 0; i < sizeof(cmds) / sizeof(cmds[0]); i++)
+		if (!strcmp(cmd, cmds[i]))
+			return true;
+	return false;
+}
+
+/* The options, strictly; 0, or -1 after one line on stderr (exit 2). */
+static int parse_option(int ch, const char *arg, struct opts *o)
+{
+	uint64_t u;
+	long code;
+
+	switch (ch) {
+	case 'b':
+		if ((code = baud_arg("--baud", arg)) < 0)
+			return -1;
+		o->baud = dxl_baud_rate((uint8_t)code);
+		return 0;
+	case 'A': o->baud_all = true; return 0;
+	case 'L': o->set_latency = true; return 0;
+	case 's': o->si = true; return 0;
+	case 'z': return num_double("--hz", arg, 0.01, 1000, &o->hz);
+	case 'n': return num_u64("--count", arg, 1, 1000000000, &o->count);
+	case 'r':
+		if (num_u64("--rdt", arg, 0, 508, &u) != 0)
+			return -1;
+		if (u % 2) {
+			fprintf(stderr, "aalr-dxl: --rdt %s: the servo counts in 2 us: want an even "
+				"number in [0, 508]\n", arg);
+			return -1;
+		}
+		o->rdt_us = u;
+		o->rdt_set = true;
+		return 0;
+	case 'm':
+		o->min_set = true;
+		return num_i64("--min-pos", arg, 0, 4095, &o->min_pos);
+	case 'M':
+		o->max_set = true;
+		return num_i64("--max-pos", arg, 0, 4095, &o->max_pos);
+	case 'B':
+		o->new_baud = baud_arg("--new-baud", arg);
+		return o->new_baud < 0 ? -1 : 0;
+	case 'd': o->dry_run = true; return 0;
+	default: return -1;
+	}
+}
+
+/* Everything a command needs checked before the port opens: usage errors
+ * touch nothing. 0 or 2. */
+static int check_args(const char *cmd, int argc, char **argv, const struct opts *o)
+{
+	uint8_t id = 0;
+
+	if (!strcmp(cmd, "list"))
+		return 0;
+	if (argc < 1 || (strcmp(cmd, "scan") && argc < 2) || (!strcmp(cmd, "read") && argc < 3) ||
+	    (!strcmp(cmd, "write") && argc < 4)) {
+		usage(stderr);
+		return 2;
+	}
+	if (strcmp(cmd, "scan") && parse_id(argv[1], &id) != 0)
+		return 2;
+	if (!strcmp(cmd, "setup")) {
+		if (!o->rdt_set && !o->min_set && !o->max_set && o->new_baud < 0) {
+			fprintf(stderr, "aalr-dxl: setup: nothing to set (--rdt, --min-pos, "
+				"--max-pos or --new-baud)\n");
+			return 2;
+		}
+		if (o->min_set && o->max_set && o->min_pos > o->max_pos) {
+			fprintf(stderr, "aalr-dxl: --min-pos %lld is above --max-pos %lld\n",
+				(long long)o->min_pos, (long long)o->max_pos);
+			return 2;
+		}
+	}
+	if (!strcmp(cmd, "read"))
+		return cmd_read(NULL, id, argv[2], argc >= 4 ? argv[3] : NULL, o);
+	if (!strcmp(cmd, "write"))
+		return cmd_write(NULL, id, argv[2], argv[3], o);
+	return 0;
+}
+
+/* Reboot, but find out first whether anyone answers: waiting out the
+ * reboot's own retries for an absent ID took seconds. */
+static int cmd_reboot(struct dxl_bus *b, uint8_t id, const struct opts *o)
+{
+	int ret = dxl_bus_ping(b, id, NULL, NULL);
+
+	if (ret == 0)
+		ret = dxl_bus_recover(b, id, NULL, 0);
+	ret = explain(ret, id, b, o);
+	if (ret == 0)
+		printf("ID %u rebooted; torque is off\n", id);
+	return ret;
 }
 
 int main(int argc, char **argv)
@@ -366,37 +613,25 @@ int main(int argc, char **argv)
 		{"dry-run", no_argument, NULL, 'd'}, {"help", no_argument, NULL, 'h'},
 		{NULL, 0, NULL, 0},
 	};
-	struct opts o = {.baud = 57600, .hz = 10, .min_pos = -1, .max_pos = -1, .new_baud = -1};
+	struct opts o = {.baud = 57600, .hz = 10, .new_baud = -1};
 	const char *cmd;
 	struct dxl_bus *b;
-	uint8_t id;
+	uint8_t id = 0;
 	int ch, ret;
 
 	/* Options may come anywhere (GNU permutation); put "--" before a
 	 * negative VALUE. */
 	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
-		switch (ch) {
-		case 'b': o.baud = (uint32_t)atol(optarg); break;
-		case 'A': o.baud_all = true; break;
-		case 'L': o.set_latency = true; break;
-		case 's': o.si = true; break;
-		case 'z': o.hz = atof(optarg); break;
-		case 'n': o.count = atol(optarg); break;
-		case 'r': o.rdt_us = atoi(optarg); break;
-		case 'm': o.min_pos = atoi(optarg); break;
-		case 'M': o.max_pos = atoi(optarg); break;
-		case 'B':
-			o.new_baud = dxl_baud_code((uint32_t)atol(optarg));
-			if (o.new_baud < 0) {
-				fprintf(stderr, "aalr-dxl: --new-baud wants 9600 57600 115200 1000000 "
-					"2000000 3000000 4000000 4500000\n");
-				return 2;
-			}
-			break;
-		case 'd': o.dry_run = true; break;
-		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
+		if (ch == 'h') {
+			usage(stdout);
+			return 0;
 		}
+		if (ch == '?') {
+			usage(stderr);
+			return 2;
+		}
+		if (parse_option(ch, optarg, &o) != 0)
+			return 2;
 	}
 	if (optind >= argc) {
 		usage(stderr);
@@ -405,23 +640,20 @@ int main(int argc, char **argv)
 	cmd = argv[optind];
 	argv += optind + 1;
 	argc -= optind + 1;
+	if (!known_command(cmd)) {
+		fprintf(stderr, "aalr-dxl: unknown command %s\n", cmd);
+		usage(stderr);
+		return 2;
+	}
+	ret = check_args(cmd, argc, argv, &o);
+	if (ret != 0)
+		return ret;
 	signal(SIGINT, on_signal);
 	if (!strcmp(cmd, "list"))
 		return cmd_list();
-	if (argc < 1) {
-		usage(stderr);
-		return 2;
-	}
 	if (!strcmp(cmd, "scan"))
 		return cmd_scan(argv[0], &o);
-	if (argc < 2 || parse_id(argv[1], &id) != 0) {
-		usage(stderr);
-		return 2;
-	}
-	if (o.rdt_us < 0 || o.rdt_us > 508) {
-		fprintf(stderr, "aalr-dxl: --rdt must be 0..508 us\n");
-		return 2;
-	}
+	parse_id(argv[1], &id); /* checked above */
 	b = open_bus(argv[0], o.baud, &o);
 	if (!b)
 		return 1;
@@ -435,21 +667,16 @@ int main(int argc, char **argv)
 			       model == DXL_XW540_T140_MODEL ? " (XW540-T140)" : "", fw);
 		ret = explain(ret, id, b, &o);
 		warn_alert(b, id);
-	} else if (!strcmp(cmd, "read") && argc >= 3) {
+	} else if (!strcmp(cmd, "read")) {
 		ret = cmd_read(b, id, argv[2], argc >= 4 ? argv[3] : NULL, &o);
-	} else if (!strcmp(cmd, "write") && argc >= 4) {
+	} else if (!strcmp(cmd, "write")) {
 		ret = cmd_write(b, id, argv[2], argv[3], &o);
 	} else if (!strcmp(cmd, "monitor")) {
 		ret = cmd_monitor(b, id, &o);
 	} else if (!strcmp(cmd, "reboot")) {
-		ret = explain(dxl_bus_recover(b, id, NULL, 0), id, b, &o);
-		if (ret == 0)
-			printf("ID %u rebooted; torque is off\n", id);
-	} else if (!strcmp(cmd, "setup")) {
-		ret = cmd_setup(b, id, &o);
+		ret = cmd_reboot(b, id, &o);
 	} else {
-		usage(stderr);
-		ret = 2;
+		ret = cmd_setup(b, id, &o);
 	}
 	dxl_bus_close(b);
 	return ret;
