@@ -48,14 +48,17 @@ test-tsan: deps
 	cd $(BUILD_TSAN) && TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
 	  setarch $$(uname -m) -R $(CTEST) -L concurrent
 
-# libFuzzer (clang, ASan + UBSan): each target for FUZZ_SECONDS; a crash fails.
+# libFuzzer (clang, ASan + UBSan): each target for FUZZ_SECONDS (three targets: CI's
+# FUZZ_SECONDS=60 is three minutes); a crash fails.
 fuzz: deps
 	CC=clang cmake -S . -B $(BUILD_FUZZ) -DCMAKE_BUILD_TYPE=Debug -DAALR_FUZZ=ON \
 	  -DBUILD_TESTING=OFF -DAALR_SANITIZE=address,undefined
-	cmake --build $(BUILD_FUZZ) -j $(JOBS) --target fuzz_dxl_parser fuzz_dxl_emu
-	mkdir -p $(BUILD_FUZZ)/corpus/parser $(BUILD_FUZZ)/corpus/emu
+	cmake --build $(BUILD_FUZZ) -j $(JOBS) --target fuzz_dxl_parser fuzz_dxl_frames fuzz_dxl_emu
+	mkdir -p $(BUILD_FUZZ)/corpus/parser $(BUILD_FUZZ)/corpus/frames $(BUILD_FUZZ)/corpus/emu
 	$(BUILD_FUZZ)/bin/fuzz_dxl_parser -max_total_time=$(FUZZ_SECONDS) \
 	  -print_final_stats=1 $(BUILD_FUZZ)/corpus/parser
+	$(BUILD_FUZZ)/bin/fuzz_dxl_frames -max_total_time=$(FUZZ_SECONDS) \
+	  -print_final_stats=1 $(BUILD_FUZZ)/corpus/frames
 	$(BUILD_FUZZ)/bin/fuzz_dxl_emu -max_total_time=$(FUZZ_SECONDS) \
 	  -print_final_stats=1 $(BUILD_FUZZ)/corpus/emu
 
