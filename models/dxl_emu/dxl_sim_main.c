@@ -19,6 +19,7 @@
 
 #include "dxl_proto.h"
 #include "dxl_emu.h"
+#include "aalr_cli.h"
 #include "aalr_time.h"
 #include "aalr_tty.h"
 
@@ -72,6 +73,41 @@ static int parse_ids(const char *s, uint8_t *ids, size_t *n)
 			return -1;
 	}
 	return *n ? 0 : -1;
+}
+
+/* A fault switch's count, strictly: 0 (off) .. 10^9. 0, or -1 said why. */
+static int count_arg(const char *flag, const char *text, uint32_t *out)
+{
+	char err[160];
+	uint64_t v;
+
+	if (aalr_cli_parse_u64(flag, text, 0, 1000000000, &v, err, sizeof(err)) != 0) {
+		fprintf(stderr, "aalr-dxl-sim: %s\n", err);
+		return -1;
+	}
+	*out = (uint32_t)v;
+	return 0;
+}
+
+/* "ID:BITS" of --hw-error (@text is modified); 0, or -1 said why. */
+static int parse_hw_error(char *text, uint8_t *id, long *bits)
+{
+	char *colon = strchr(text, ':'), err[160];
+	uint64_t v, b;
+
+	if (!colon) {
+		fprintf(stderr, "aalr-dxl-sim: --hw-error wants ID:BITS\n");
+		return -1;
+	}
+	*colon = '\0';
+	if (aalr_cli_parse_u64("--hw-error ID", text, 0, DXL_MAX_ID, &v, err, sizeof(err)) != 0 ||
+	    aalr_cli_parse_u64("--hw-error BITS", colon + 1, 1, 0xFF, &b, err, sizeof(err)) != 0) {
+		fprintf(stderr, "aalr-dxl-sim: %s\n", err);
+		return -1;
+	}
+	*id = (uint8_t)v;
+	*bits = (long)b;
+	return 0;
 }
 
 /* Send the replies queued by the last instruction, each when it is due. */
@@ -131,23 +167,38 @@ int main(int argc, char **argv)
 			}
 			break;
 		case 'l': link = optarg; break;
-		case 'b': baud = atol(optarg); break;
-		case 'd': faults.drop_every = (uint32_t)atol(optarg); break;
-		case 'c': faults.corrupt_crc_every = (uint32_t)atol(optarg); break;
-		case 'D': faults.extra_delay_us = (uint32_t)atol(optarg); break;
-		case 's': faults.silent_after = (uint32_t)atol(optarg); break;
-		case 'S': faults.split_reply_bytes = (uint32_t)atol(optarg); break;
-		case 'E': {
-			char *colon = strchr(optarg, ':');
+		case 'b': {
+			uint32_t v;
 
-			if (!colon) {
-				fprintf(stderr, "aalr-dxl-sim: --hw-error wants ID:BITS\n");
+			if (count_arg("--baud", optarg, &v) != 0)
 				return 2;
-			}
-			hw_id = (uint8_t)atoi(optarg);
-			hw_bits = strtol(colon + 1, NULL, 0);
+			baud = v;
 			break;
 		}
+		case 'd':
+			if (count_arg("--drop-every", optarg, &faults.drop_every) != 0)
+				return 2;
+			break;
+		case 'c':
+			if (count_arg("--corrupt-every", optarg, &faults.corrupt_crc_every) != 0)
+				return 2;
+			break;
+		case 'D':
+			if (count_arg("--delay-us", optarg, &faults.extra_delay_us) != 0)
+				return 2;
+			break;
+		case 's':
+			if (count_arg("--silent-after", optarg, &faults.silent_after) != 0)
+				return 2;
+			break;
+		case 'S':
+			if (count_arg("--split", optarg, &faults.split_reply_bytes) != 0)
+				return 2;
+			break;
+		case 'E':
+			if (parse_hw_error(optarg, &hw_id, &hw_bits) != 0)
+				return 2;
+			break;
 		case 'A': any_rate = true; break;
 		case 'h': usage(stdout); return 0;
 		default: usage(stderr); return 2;

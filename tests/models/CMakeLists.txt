@@ -65,3 +65,7 @@ set_tests_properties(aalr_model_param PROPERTIES LABELS "integration"
 add_test(NAME aalr_model_param_bad
   COMMAND sh -c "out=$(\"$0\" sweep --param supply_v=30 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--param supply_v 30: want a number in [6, 16.8]'*) ;; *) exit 1;; esac; \"$0\" sweep --param nope=1 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-model>)
 set_tests_properties(aalr_model_param_bad PROPERTIES LABELS "integration")
+# aalr-dxl-sim's fault switches are parsed strictly: junk is a usage error (exit 2), not 0.
+add_test(NAME aalr_dxl_sim_bad_number
+  COMMAND sh -c "out=$(\"$0\" --drop-every abc 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--drop-every abc: want an integer in [0, 1000000000]'*) ;; *) exit 1;; esac; \"$0\" --hw-error 1:0x20x 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-dxl-sim>)
+set_tests_properties(aalr_dxl_sim_bad_number PROPERTIES LABELS "integration" TIMEOUT 60)
