@@ -27,6 +27,10 @@ if(BUILD_TESTING)
   set_tests_properties(jitter_smoke PROPERTIES TIMEOUT 60 LABELS "bench" RUN_SERIAL TRUE)
   add_test(NAME dxlbench_smoke COMMAND aalr-dxlbench --cycles 200 --json)
   set_tests_properties(dxlbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench")
+  # Usage errors still exit 2 (failed cycles no longer do without --strict).
+  add_test(NAME dxlbench_bad_cycles COMMAND sh -c "\"$0\" --cycles 20x 2>/dev/null; test $? -eq 2"
+           $<TARGET_FILE:aalr-dxlbench>)
+  set_tests_properties(dxlbench_bad_cycles PROPERTIES TIMEOUT 60 LABELS "bench")
   add_test(NAME swimbench_smoke COMMAND aalr-swimbench --quick --json)
   set_tests_properties(swimbench_smoke PROPERTIES TIMEOUT 300 LABELS "bench"
     PASS_REGULAR_EXPRESSION "\"runs\":336,.*\"offset_deg\":0,\"accel_reg\":0,\"amplitude_deg\":120,\"freq_hz\":1.0,")

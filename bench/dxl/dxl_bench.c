@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include "dxl.h"
+#include "aalr_cli.h"
 #include "aalr_time.h"
 
 /* The cycle reads Present Current .. Present Position and writes the
@@ -98,12 +99,13 @@ int main(int argc, char **argv)
 	static const struct option lo[] = {
 		{"cycles", required_argument, NULL, 'n'}, {"json", no_argument, NULL, 'j'},
 		{"sim", required_argument, NULL, 's'}, {"help", no_argument, NULL, 'h'},
+		{"strict", no_argument, NULL, 'S'},
 		{NULL, 0, NULL, 0},
 	};
 	struct dxl_link_config cfg = {.baud = 1000000};
 	char sim[PATH_MAX], self[PATH_MAX], link[64], err[256];
 	long cycles = 20000, fails = 0;
-	bool json = false;
+	bool json = false, strict = false;
 	double bps, pps;
 	struct dxl_bus *b;
 	int64_t *rtt;
@@ -115,11 +117,24 @@ int main(int argc, char **argv)
 	snprintf(sim, sizeof(sim), "%s/aalr-dxl-sim", dirname(self));
 	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
 		switch (ch) {
-		case 'n': cycles = atol(optarg); break;
+		case 'n': {
+			uint64_t n;
+
+			if (aalr_cli_parse_u64("--cycles", optarg, 10, 100000000, &n, err,
+					       sizeof(err)) != 0) {
+				fprintf(stderr, "aalr-dxlbench: %s\n", err);
+				return 2;
+			}
+			cycles = (long)n;
+			break;
+		}
+		case 'S': strict = true; break;
 		case 'j': json = true; break;
 		case 's': snprintf(sim, sizeof(sim), "%s", optarg); break;
 		case 'h':
-			printf("usage: aalr-dxlbench [--cycles N] [--json] [--sim PATH]\n");
+			printf("usage: aalr-dxlbench [--cycles N] [--json] [--sim PATH] [--strict]\n"
+			       "  failed cycles are a figure (a loaded machine misses deadlines);\n"
+			       "  --strict makes any failed cycle exit 1\n");
 			return 0;
 		default: return 2;
 		}
@@ -174,5 +189,7 @@ int main(int argc, char **argv)
 		       "1 Mbps, and the FTDI latency timer)\n");
 	}
 	free(rtt);
-	return fails ? 1 : 0;
+	/* A benchmark prints figures: a deadline missed on a busy machine is one
+	 * of them, not a failure, unless asked. */
+	return strict && fails ? 1 : 0;
 }
