@@ -169,8 +169,10 @@ static struct dxl_bus *open_bus(const char *port, uint32_t baud, const struct op
 	if (info.warning[0])
 		fprintf(stderr, "aalr-dxl: warning: %s\n", info.warning);
 	latency_ms = info.latency_timer_ms;
-	/* A person is waiting, not a loop: allow the USB latency and some. */
-	dxl_bus_set_timing(b, 500, latency_ms > 0 ? (uint32_t)(latency_ms + 20) * 1000 : 50000);
+	/* A person is waiting, not a loop: allow the USB latency and some. A
+	 * pty's other end is a process (aalr-dxl-sim) that a busy machine may
+	 * not run for a while: 50 ms lost replies under load. */
+	dxl_bus_set_timing(b, 500, latency_ms > 0 ? (uint32_t)(latency_ms + 20) * 1000 : 500000);
 	return b;
 }
 

@@ -41,7 +41,7 @@ static int rig_start(void **state)
 		return -1;
 	}
 	/* Correctness, not timing: room for a loaded (or sanitized) machine. */
-	dxl_bus_set_timing(rig.bus, 500, 100000);
+	dxl_bus_set_timing(rig.bus, 500, 500000);
 	*state = &rig;
 	return 0;
 }
