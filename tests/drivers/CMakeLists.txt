@@ -18,5 +18,5 @@ target_compile_definitions(test_dxl_tool PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aal
                            AALR_DXL_TOOL="$<TARGET_FILE:aalr-dxl>")
 add_dependencies(test_dxl_tool aalr-dxl-sim aalr-dxl)
 
-aalr_add_test(test_tsens SOURCES tsens/test_tsens.c LIBS tsens m LABELS "unit;concurrent" NOMALLOC)
+aalr_add_test(test_tsens SOURCES tsens/test_tsens.c LIBS tsens m LABELS "unit;concurrent" NOMALLOC TIMEOUT 120)
 aalr_add_test(test_heater SOURCES heater/test_heater.c LIBS heater LABELS "unit" NOMALLOC)
