@@ -8,6 +8,12 @@
  * process dies the kernel releases it, so the board's pull-down must hold
  * the L298N input low: a crashed controller then leaves the heater off.
  *
+ * The file backend has no such release: a writer killed by SIGKILL (or any
+ * death that skips heater_close()) leaves "1\n" in the file for ever. So
+ * whoever reads the file (aalr-sim's thermal plant) must treat a writer
+ * that died as heater off, as the pull-down does on the robot, e.g. by
+ * watching the writer's pid or a lease, never the file's last value alone.
+ *
  * heater_open()/heater_close() are [init]; heater_set() is [rt]: one
  * syscall (the GPIO value ioctl, or one pwrite).
  */

@@ -2,6 +2,10 @@
 /* The heater: the file backend fully, libgpiod's error paths (this kernel
  * has no GPIO chip: line-busy runs only where one exists). */
 #include <dirent.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <setjmp.h>
@@ -149,11 +153,64 @@ static void gpiod_backend_refuses_a_busy_line(void **state)
 	heater_close(a);
 }
 
+/*
+ * What heater.h warns about: the file keeps "1" after its writer is
+ * SIGKILLed (no release, unlike a GPIO line), so the simulator reading it
+ * must treat a dead writer as heater off itself.
+ */
+static void file_backend_keeps_on_after_its_writer_is_killed(void **state)
+{
+	char path[] = "/tmp/heater-XXXXXX", buf[8] = "";
+	struct heater_config cfg = {.backend = HEATER_FILE, .path = path};
+	int fd = mkstemp(path), ready[2], status = 0;
+	struct pollfd pfd;
+	char c = 0;
+	pid_t pid;
+	int polled;
+
+	(void)state;
+	close(fd);
+	assert_int_equal(pipe(ready), 0);
+	pid = fork();
+	assert_true(pid >= 0);
+	if (pid == 0) {
+		struct heater *h;
+		char err[128];
+
+		close(ready[0]);
+		/* Bounded even if the test dies before it kills us. */
+		prctl(PR_SET_PDEATHSIG, SIGKILL);
+		alarm(60);
+		if (heater_open(&h, &cfg, err, sizeof(err)) != 0 || heater_set(h, true) != 0)
+			_exit(1);
+		if (write(ready[1], "R", 1) != 1)
+			_exit(1);
+		for (;;)
+			pause();
+	}
+	close(ready[1]);
+	pfd = (struct pollfd){.fd = ready[0], .events = POLLIN};
+	polled = poll(&pfd, 1, 30000);
+	if (polled == 1 && read(ready[0], &c, 1) != 1)
+		c = 0;
+	/* Kill and reap before any assertion can return early. */
+	kill(pid, SIGKILL);
+	waitpid(pid, &status, 0);
+	close(ready[0]);
+	assert_int_equal(polled, 1);
+	assert_int_equal(c, 'R'); /* the child switched it on */
+	assert_true(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+	file_content(path, buf, sizeof(buf));
+	assert_string_equal(buf, "1\n"); /* still "on": nobody released it */
+	unlink(path);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(file_backend_starts_off_switches_and_ends_off),
 		cmocka_unit_test(file_backend_refuses_what_it_cannot_open),
+		cmocka_unit_test(file_backend_keeps_on_after_its_writer_is_killed),
 		cmocka_unit_test(switching_never_allocates),
 		cmocka_unit_test(gpiod_backend_refuses_a_missing_chip_or_label),
 		cmocka_unit_test(gpiod_backend_refuses_a_busy_line),
