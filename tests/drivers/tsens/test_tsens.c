@@ -304,6 +304,7 @@ static void latest_before_any_good_sample_says_so_with_an_infinite_age(void **st
 	struct tsens_reader *r;
 	int32_t t = 0;
 	int64_t age = 0; /* an age initialised to 0 must not look fresh */
+	int nosample = 0;
 
 	(void)state;
 	c.fault_after = 10000;
@@ -321,7 +322,12 @@ static void latest_before_any_good_sample_says_so_with_an_infinite_age(void **st
 	}
 	t = 0;
 	age = 0;
-	assert_int_equal(tsens_latest(r, &t, &age), TSENS_NO_SAMPLE);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 10000; i++)
+		nosample += tsens_latest(r, &t, &age) == TSENS_NO_SAMPLE;
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(nosample, 10000);
 	assert_int_equal(t, TSENS_NO_TEMP_MC);
 	assert_true(age == INT64_MAX);
 	assert_string_equal(tsens_status_name(TSENS_NO_SAMPLE), "no sample yet");
@@ -534,12 +540,22 @@ static void stop_returns_while_a_read_hangs_and_the_thread_frees_its_own_share(v
 {
 	struct tsens_config c = w1();
 	struct tsens_reader *r;
+	int32_t t;
+	int64_t age;
+	int timeouts = 0;
 
 	(void)state;
 	make_fifo();
 	c.read_timeout_ms = 200;
 	assert_int_equal(tsens_reader_start(&r, &c, 10, NULL, 0), 0);
 	wait_timeout_seen(r);
+	/* The timeout is seen by the RT side itself, allocation-free too. */
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 10000; i++)
+		timeouts += tsens_latest(r, &t, &age) == TSENS_SENSOR_TIMEOUT;
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(timeouts, 10000);
 	/* Before the fix this joined the thread, which never returns. */
 	tsens_reader_stop(r);
 	assert_int_equal(tsens_reader_orphans(), 1);
