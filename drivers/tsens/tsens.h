@@ -29,9 +29,9 @@ enum tsens_kind {
 };
 
 /*
- * What a reading was (TSENS_OK: accepted). Up to TSENS_NO_SAMPLE a status is
- * one refused reading; the TSENS_SENSOR_* ones are faults the reader latched
- * (see tsens_reader_start()), which only a new reader clears.
+ * What a reading was (TSENS_OK: accepted). The ones before TSENS_NO_SAMPLE
+ * are why one reading was refused; the TSENS_SENSOR_* ones are faults the
+ * reader latched (see tsens_reader_start()), which only a new reader clears.
  */
 enum tsens_status {
 	TSENS_OK = 0,

@@ -482,7 +482,7 @@ static void each_refusal_class_latches_its_own_fault(void **state)
 
 /* Wait until the RT side sees the read outstanding for too long: the
  * positive sign that the reader is stuck in open() on the FIFO. */
-static void wait_timeout_seen(const struct tsens_reader *r)
+static void wait_timeout_seen_with(const struct tsens_reader *r, int32_t want_mC)
 {
 	enum tsens_status st = TSENS_OK;
 	int32_t t = 0;
@@ -494,8 +494,16 @@ static void wait_timeout_seen(const struct tsens_reader *r)
 			usleep(1000);
 	}
 	assert_int_equal(st, TSENS_SENSOR_TIMEOUT);
-	assert_int_equal(t, TSENS_NO_TEMP_MC);
-	assert_true(age == INT64_MAX);
+	assert_int_equal(t, want_mC);
+	if (want_mC == TSENS_NO_TEMP_MC)
+		assert_true(age == INT64_MAX);
+	else
+		assert_true(age >= 200000000); /* at least the timeout old */
+}
+
+static void wait_timeout_seen(const struct tsens_reader *r)
+{
+	wait_timeout_seen_with(r, TSENS_NO_TEMP_MC);
 }
 
 /* Unblock every reader still stuck on the FIFO until none is left. */
@@ -564,6 +572,31 @@ static void stop_returns_while_a_read_hangs_and_the_thread_frees_its_own_share(v
 	release_orphans();
 }
 
+static void a_sensor_that_hangs_after_good_readings_keeps_its_last_value_ageing(void **state)
+{
+	struct tsens_config c = w1();
+	struct tsens_reader *r;
+	char tmp[300];
+	int32_t t = 0;
+	int64_t age = 0;
+
+	(void)state;
+	c.read_timeout_ms = 200;
+	put(W1, GOOD(31000));
+	assert_int_equal(tsens_reader_start(&r, &c, 10, NULL, 0), 0);
+	for (int i = 0; i < 10000 && tsens_latest(r, &t, &age) != TSENS_OK; i++)
+		usleep(1000);
+	assert_int_equal(tsens_latest(r, &t, &age), TSENS_OK);
+	/* Now the bus hangs: the next read blocks on a FIFO. */
+	snprintf(fifo, sizeof(fifo), "%s/%s", root, W1);
+	snprintf(tmp, sizeof(tmp), "%s.fifo", fifo);
+	assert_int_equal(mkfifo(tmp, 0600), 0);
+	assert_int_equal(rename(tmp, fifo), 0);
+	wait_timeout_seen_with(r, 31000);
+	tsens_reader_stop(r);
+	release_orphans();
+}
+
 static void reader_start_refuses_a_bad_configuration_with_a_reason(void **state)
 {
 	struct tsens_config c = w1(), bad;
@@ -620,6 +653,7 @@ int main(void)
 		T(each_refusal_class_latches_its_own_fault),
 		T(a_hung_read_is_a_timeout_fault_and_its_late_value_is_dropped),
 		T(stop_returns_while_a_read_hangs_and_the_thread_frees_its_own_share),
+		T(a_sensor_that_hangs_after_good_readings_keeps_its_last_value_ageing),
 		T(reader_start_refuses_a_bad_configuration_with_a_reason),
 	};
 
