@@ -13,10 +13,18 @@
  * never pointers, so it works at any mapping address.
  *
  * A full ring never waits: push returns -EAGAIN and the drop is counted in the
- * shared header. The consumer never trusts the shared memory: an index that
- * claims more than `capacity` records, or a header whose geometry changed
- * after attach, is counted as corruption and refused; slot addresses are
- * always masked, so nothing is ever read or written out of bounds.
+ * shared header. Neither side trusts the shared memory, its own index
+ * included (anyone who maps the ring can write any word of it): each handle
+ * keeps its own index privately and only publishes it to the shared word,
+ * never reads it back; the other side's index is accepted only if it moved
+ * forward from its last value and stays within `capacity` of ours. Anything
+ * else, or a header whose geometry changed after attach, is counted as
+ * corruption and refused; slot addresses are always masked and copy lengths
+ * bounded by the capacity, so nothing is read or written out of the slots.
+ * A tail moved forward by a third party within `capacity` is, to the
+ * consumer, the same as a push: it gets what those slots hold (in bounds),
+ * and the producer's next publication moves the tail back, which the
+ * consumer then refuses and counts.
  *
  * Context tags: [init] setup only, [rt] safe in the RT thread (no allocation,
  * no syscalls, bounded time), [any] either.
@@ -64,6 +72,7 @@ struct aalr_ring__geometry {
  * private: use the functions.
  */
 struct aalr_ring {
+	uint32_t own;           /* producer: tail; consumer: head (the true one) */
 	uint32_t cached;        /* producer: last head seen; consumer: last tail */
 	uint32_t capacity;      /* validated copies of the geometry */
 	uint32_t mask;
@@ -71,9 +80,7 @@ struct aalr_ring {
 	enum aalr_ring_role role;
 	bool prefetch_write;    /* producer: the CPU has a write prefetch */
 	unsigned char *slots;
-	/* Each side's own index lives only in the shared memory, which only
-	 * that side writes: keeping a private copy as well would cost a store
-	 * per record, and the store buffer is what bounds a streaming side. */
+	/* Written, never read: a peer may overwrite it, so @own is the truth. */
 	_Atomic uint32_t *own_shared;         /* producer: tail; consumer: head */
 	const _Atomic uint32_t *other_shared; /* producer: head; consumer: tail */
 	const struct aalr_ring__geometry *geometry; /* the shared copy */
@@ -166,8 +173,10 @@ static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size);
 int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max, uint32_t size);
 
 /*
- * Records waiting, as seen now from any role (0 .. capacity), or -EBADMSG
- * when the shared indices are inconsistent (not counted). [any]
+ * Records waiting, as seen now (0 .. capacity), or -EBADMSG when the
+ * indices are inconsistent (not counted). The producer and the consumer
+ * use their private index and the other side's shared one; an observer
+ * has only the shared pair. [any]
  */
 int aalr_ring_count(const struct aalr_ring *r);
 
@@ -182,10 +191,17 @@ int aalr_ring__pop_slow(struct aalr_ring *r, void *out, uint32_t size);
 /* How far ahead the producer claims slot lines for writing. */
 #define AALR_RING__PREFETCH_BYTES 1024u
 
-/* This side's own index (a relaxed load: only this side writes it). */
+/* This side's own index: the private copy, never the shared word. */
 static inline uint32_t aalr_ring__own(const struct aalr_ring *r)
 {
-	return atomic_load_explicit(r->own_shared, memory_order_relaxed);
+	return r->own;
+}
+
+/* Make @own + @n this side's index. Release: see the callers. */
+static inline void aalr_ring__advance(struct aalr_ring *r, uint32_t own, uint32_t n)
+{
+	r->own = own + n;
+	atomic_store_explicit(r->own_shared, own + n, memory_order_release);
 }
 
 static inline unsigned char *aalr_ring__slot(const struct aalr_ring *r, uint32_t index)
@@ -215,7 +231,10 @@ static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t 
 		 */
 		uint32_t head = atomic_load_explicit(r->other_shared, memory_order_acquire);
 
-		/* Still full, or a hostile head: the slow path counts it. */
+		/* Still full, or a hostile head: the slow path counts it. The
+		 * cached head is exactly @capacity behind @own here, so any head
+		 * that is not full also lies in (cached, own]: moved forward,
+		 * within range. */
 		if (own - head >= r->capacity || !aalr_ring__geometry_ok(r))
 			return aalr_ring__push_slow(r, rec, size);
 		r->cached = head;
@@ -236,7 +255,7 @@ static inline int aalr_ring_push(struct aalr_ring *r, const void *rec, uint32_t 
 	}
 	/* Release pairs with the consumer's acquire load of the tail in
 	 * aalr_ring_pop(): the record is in its slot before the tail covers it. */
-	atomic_store_explicit(r->own_shared, own + 1, memory_order_release);
+	aalr_ring__advance(r, own, 1);
 	return 0;
 }
 
@@ -257,7 +276,9 @@ static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size)
 
 		if (tail == own)
 			return -EAGAIN;
-		/* A hostile tail: the slow path counts it and refuses. */
+		/* A hostile tail: the slow path counts it and refuses. With the
+		 * cached tail equal to @own, a tail behind it wraps above
+		 * @capacity too. */
 		if (tail - own > r->capacity || !aalr_ring__geometry_ok(r))
 			return aalr_ring__pop_slow(r, out, size);
 		r->cached = tail;
@@ -265,7 +286,7 @@ static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size)
 	memcpy(out, r->slots + (size_t)(own & r->mask) * size, size);
 	/* Release pairs with the producer's acquire load of the head in
 	 * aalr_ring_push(): the copy out is complete before the slot is reused. */
-	atomic_store_explicit(r->own_shared, own + 1, memory_order_release);
+	aalr_ring__advance(r, own, 1);
 	return 0;
 }
 

@@ -4,10 +4,14 @@
  * power-of-two capacity `tail - head` (mod 2^32) is the fill level even
  * across the wrap, so no slot is wasted and no index is ever reset.
  *
- * Each side keeps its own index locally (the shared copy is only ever
- * written by its owner) and a cached copy of the opposite index, so the
- * other side's cache line is touched only when the cached view says the
- * ring is full (producer) or empty (consumer).
+ * Each side keeps its own index in its handle (the shared copy is output
+ * only: a peer may overwrite it) and a cached copy of the opposite index, so
+ * the other side's cache line is touched only when the cached view says the
+ * ring is full (producer) or empty (consumer). The cached copy is also the
+ * reference that the next reading of the opposite index must not go behind.
+ *
+ * Invariant of a handle: 0 <= tail - head <= capacity for (own, cached), so
+ * every slot range copied is at most @capacity records from a masked index.
  */
 #include "aalr_ring.h"
 #include "ring_layout.h"
@@ -110,6 +114,7 @@ int aalr_ring_attach(struct aalr_ring *r, void *mem, size_t mem_size,
 	r->record_size = record_size;
 	r->role = role;
 	r->prefetch_write = role == AALR_RING_PRODUCER && aalr_cpu_has_prefetch_write();
+	r->own = role == AALR_RING_CONSUMER ? head : tail;
 	r->cached = role == AALR_RING_CONSUMER ? tail : head;
 	return 0;
 }
@@ -128,7 +133,9 @@ static int prod_refresh(struct aalr_ring *r)
 	 * every slot below head out before we overwrite any of them.
 	 */
 	head = atomic_load_explicit(&s->head, memory_order_acquire);
-	if (unlikely((uint32_t)(tail - head) > r->capacity))
+	/* The head moves forward only, and never past our tail: it lies in
+	 * [cached, tail], which also bounds tail - head by the capacity. */
+	if (unlikely((uint32_t)(head - r->cached) > (uint32_t)(tail - r->cached)))
 		goto corrupt;
 	r->cached = head;
 	return (int)(r->capacity - (tail - head));
@@ -139,14 +146,12 @@ corrupt:
 
 static void prod_publish(struct aalr_ring *r, uint32_t tail)
 {
-	struct ring_shared *s = r->shared;
-
 	/*
 	 * Release pairs with the consumer's acquire load of tail in
 	 * cons_refresh() and aalr_ring_pop(): the records are in their slots
 	 * before the index that covers them becomes visible.
 	 */
-	atomic_store_explicit(&s->tail, tail, memory_order_release);
+	aalr_ring__advance(r, tail, 0);
 }
 
 int aalr_ring__push_slow(struct aalr_ring *r, const void *rec, uint32_t size)
@@ -257,7 +262,9 @@ static int cons_refresh(struct aalr_ring *r)
 	 * completely written.
 	 */
 	tail = atomic_load_explicit(&s->tail, memory_order_acquire);
-	if (unlikely((uint32_t)(tail - head) > r->capacity))
+	/* The tail moves forward only, and never more than @capacity ahead of
+	 * our head: it lies in [cached, head + capacity]. */
+	if (unlikely((uint32_t)(tail - r->cached) > (uint32_t)(head + r->capacity - r->cached)))
 		goto corrupt;
 	r->cached = tail;
 	return (int)(tail - head);
@@ -268,14 +275,12 @@ corrupt:
 
 static void cons_publish(struct aalr_ring *r, uint32_t head)
 {
-	struct ring_shared *s = r->shared;
-
 	/*
 	 * Release pairs with the producer's acquire load of head in
 	 * prod_refresh() and aalr_ring_push(): our copies out of the slots are
 	 * complete before the producer may reuse them.
 	 */
-	atomic_store_explicit(&s->head, head, memory_order_release);
+	aalr_ring__advance(r, head, 0);
 }
 
 int aalr_ring__pop_slow(struct aalr_ring *r, void *out, uint32_t size)
@@ -329,6 +334,16 @@ int aalr_ring_count(const struct aalr_ring *r)
 	uint32_t head = atomic_load_explicit(&s->head, memory_order_acquire);
 	uint32_t tail = atomic_load_explicit(&s->tail, memory_order_acquire);
 
+	/* The windows of prod_refresh() and cons_refresh(), without counting. */
+	if (r->role == AALR_RING_PRODUCER) {
+		tail = r->own;
+		if ((uint32_t)(head - r->cached) > (uint32_t)(tail - r->cached))
+			return -EBADMSG;
+	} else if (r->role == AALR_RING_CONSUMER) {
+		head = r->own;
+		if ((uint32_t)(tail - r->cached) > (uint32_t)(head + r->capacity - r->cached))
+			return -EBADMSG;
+	}
 	if ((uint32_t)(tail - head) > r->capacity)
 		return -EBADMSG;
 	return (int)(tail - head);

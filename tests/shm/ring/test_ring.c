@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <setjmp.h>
 #include <stdarg.h>
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -425,6 +426,371 @@ static void consumer_gaps_equal_producer_drops_exactly(void **state)
 	drop(f);
 }
 
+/* ---- hostile indices: every shared index, every call, guarded memory ---- */
+
+#define GUARD_BYTES 256u
+#define GUARD_BYTE 0xC7
+#define NEVER_PUSHED 0xEE
+
+/* A 4-slot ring of struct rec between two guard zones, the padding in front
+ * of the slot array poisoned too, and every slot pre-filled with a pattern no
+ * push writes: whatever the ring hands out is either a pushed record or
+ * visibly that pattern. */
+struct guarded {
+	unsigned char *block;
+	unsigned char *mem;
+	size_t size;
+	size_t block_size;
+	struct aalr_ring prod;
+	struct aalr_ring cons;
+	uint32_t base;    /* initial index */
+	uint64_t pushed;  /* records pushed so far; record i has seq i */
+	uint64_t popped;  /* next seq the consumer must see */
+};
+
+static struct rec tagged(uint64_t seq)
+{
+	return (struct rec){seq, seq ^ 0x5eed5eed5eed5eedull};
+}
+
+static struct guarded *guarded_make(uint32_t base)
+{
+	struct guarded *g = calloc(1, sizeof(*g));
+	struct aalr_ring_config cfg = {4, sizeof(struct rec), base};
+	struct ring_shared *s;
+	size_t pad0;
+
+	assert_non_null(g);
+	g->size = aalr_ring_footprint(4, sizeof(struct rec));
+	g->block_size = (GUARD_BYTES + g->size + GUARD_BYTES + 127) / 128 * 128;
+	g->block = aligned_alloc(128, g->block_size);
+	assert_non_null(g->block);
+	memset(g->block, GUARD_BYTE, g->block_size);
+	g->mem = g->block + GUARD_BYTES;
+	assert_int_equal(aalr_ring_init(g->mem, g->size, &cfg), 0);
+	s = (struct ring_shared *)g->mem;
+	pad0 = offsetof(struct ring_shared, corrupt_cons) + sizeof(s->corrupt_cons);
+	memset(g->mem + pad0, GUARD_BYTE, offsetof(struct ring_shared, slots) - pad0);
+	memset(s->slots, NEVER_PUSHED, 4 * sizeof(struct rec));
+	assert_int_equal(aalr_ring_attach(&g->prod, g->mem, g->size, AALR_RING_PRODUCER,
+					  sizeof(struct rec), 4), 0);
+	assert_int_equal(aalr_ring_attach(&g->cons, g->mem, g->size, AALR_RING_CONSUMER,
+					  sizeof(struct rec), 4), 0);
+	g->base = base;
+	return g;
+}
+
+static void guarded_check(const struct guarded *g)
+{
+	const struct ring_shared *s = (const struct ring_shared *)g->mem;
+	size_t pad0 = offsetof(struct ring_shared, corrupt_cons) + sizeof(s->corrupt_cons);
+
+	for (size_t i = 0; i < GUARD_BYTES; i++)
+		assert_int_equal(g->block[i], GUARD_BYTE);
+	for (size_t i = GUARD_BYTES + g->size; i < g->block_size; i++)
+		assert_int_equal(g->block[i], GUARD_BYTE);
+	for (size_t i = pad0; i < offsetof(struct ring_shared, slots); i++)
+		assert_int_equal(g->mem[i], GUARD_BYTE);
+	assert_true(s->magic == RING_MAGIC);
+	assert_int_equal(s->geom.capacity, 4);
+	assert_int_equal(s->geom.record_size, sizeof(struct rec));
+}
+
+static void guarded_drop(struct guarded *g)
+{
+	free(g->block);
+	free(g);
+}
+
+static void push_tagged(struct guarded *g, uint32_t n)
+{
+	for (uint32_t i = 0; i < n; i++) {
+		struct rec r = tagged(g->pushed++);
+
+		assert_int_equal(aalr_ring_push(&g->prod, &r, sizeof(r)), 0);
+	}
+}
+
+static bool is_never_pushed(const struct rec *r)
+{
+	unsigned char pattern[sizeof(*r)];
+
+	memset(pattern, NEVER_PUSHED, sizeof(pattern));
+	return memcmp(r, pattern, sizeof(pattern)) == 0;
+}
+
+/* A record pushed and already delivered before @before. */
+static bool is_stale(const struct rec *r, uint64_t before)
+{
+	struct rec want = tagged(r->seq);
+
+	return r->seq < before && memcmp(r, &want, sizeof(want)) == 0;
+}
+
+/* @n records came out: each must be the next one pushed, in order. */
+static void expect_delivered(struct guarded *g, const struct rec *out, int n)
+{
+	for (int i = 0; i < n; i++) {
+		struct rec want = tagged(g->popped++);
+
+		assert_true(g->popped <= g->pushed);
+		assert_memory_equal(&out[i], &want, sizeof(want));
+	}
+}
+
+enum hostile_call {
+	CALL_PUSH, CALL_PUSH_N, CALL_SPACE, CALL_POP, CALL_POP_N,
+	CALL_COUNT_PROD, CALL_COUNT_CONS, CALL_COUNT_OBS, N_CALLS
+};
+
+static const char *const call_name[N_CALLS] = {
+	"push", "push_n(16)", "space", "pop", "pop_n(16)",
+	"count(producer)", "count(consumer)", "count(observer)",
+};
+
+/*
+ * The state every case starts from: 3 pushed, 1 popped, so head = base + 1,
+ * tail = base + 3. The producer's cached head is still base (its pushes never
+ * had to look), the consumer's cached tail is base + 3 (its pop looked).
+ * Accepted windows (the contract in aalr_ring.h): the producer takes a head
+ * in [base, base + 3], the consumer a tail in [base + 3, base + 5].
+ */
+static struct guarded *hostile_start(uint32_t base)
+{
+	struct guarded *g = guarded_make(base);
+	struct rec out;
+
+	push_tagged(g, 3);
+	assert_int_equal(aalr_ring_pop(&g->cons, &out, sizeof(out)), 0);
+	expect_delivered(g, &out, 1);
+	return g;
+}
+
+static bool in_window(uint32_t v, uint32_t lo, uint32_t hi)
+{
+	return (uint32_t)(v - lo) <= (uint32_t)(hi - lo);
+}
+
+/* One hostile word, one call: the exact result, the counters, the guards and
+ * what was delivered. */
+static void run_hostile_case(uint32_t base, bool hit_head, uint32_t v, enum hostile_call c)
+{
+	struct guarded *g = hostile_start(base);
+	struct ring_shared *s = (struct ring_shared *)g->mem;
+	uint32_t h = base + 1, t = base + 3;
+	bool head_ok = !hit_head || in_window(v, base, t);
+	bool tail_ok = hit_head || in_window(v, t, h + 4);
+	uint32_t seen_head = hit_head ? v : h, seen_tail = hit_head ? t : v;
+	struct rec batch[16], out;
+	struct aalr_ring observer;
+	struct aalr_ring_stats st;
+	uint64_t corrupt_prod = 0, corrupt_cons = 0;
+	int ret;
+
+	print_message("%s: %s = base%+lld (v=%u)\n", call_name[c], hit_head ? "head" : "tail",
+		      (long long)(int32_t)(v - base), v);
+	assert_int_equal(aalr_ring_attach(&observer, g->mem, g->size, AALR_RING_OBSERVER, 0, 0),
+			 0);
+	atomic_store(hit_head ? &s->head : &s->tail, v);
+	memset(batch, 0, sizeof(batch));
+	switch (c) {
+	case CALL_PUSH: {
+		struct rec r = tagged(g->pushed);
+
+		/* One free slot by the producer's own view: it need not look. */
+		assert_int_equal(aalr_ring_push(&g->prod, &r, sizeof(r)), 0);
+		g->pushed++;
+		assert_int_equal(atomic_load(&s->tail), t + 1);
+		break;
+	}
+	case CALL_PUSH_N:
+		for (int i = 0; i < 16; i++)
+			batch[i] = tagged(g->pushed + (uint64_t)i);
+		ret = aalr_ring_push_n(&g->prod, batch, 16, sizeof(batch[0]));
+		if (head_ok) {
+			int space = 4 - (int)(t - seen_head);
+
+			assert_int_equal(ret, space > 0 ? space : -EAGAIN);
+			if (space > 0)
+				g->pushed += (uint64_t)space;
+			assert_int_equal(atomic_load(&s->tail), t + (space > 0 ? space : 0));
+		} else {
+			assert_int_equal(ret, -EBADMSG);
+			corrupt_prod = 1;
+		}
+		break;
+	case CALL_SPACE:
+		ret = aalr_ring_space(&g->prod);
+		if (head_ok) {
+			assert_int_equal(ret, 4 - (int)(t - seen_head));
+		} else {
+			assert_int_equal(ret, -EBADMSG);
+			corrupt_prod = 1;
+		}
+		break;
+	case CALL_POP:
+		/* The consumer knows of two records: it does not look at the tail. */
+		memset(&out, 0, sizeof(out));
+		assert_int_equal(aalr_ring_pop(&g->cons, &out, sizeof(out)), 0);
+		expect_delivered(g, &out, 1);
+		break;
+	case CALL_POP_N:
+		ret = aalr_ring_pop_n(&g->cons, batch, 16, sizeof(batch[0]));
+		if (tail_ok) {
+			int ready = (int)(seen_tail - h), real = (int)(t - h);
+
+			assert_int_equal(ret, ready);
+			expect_delivered(g, batch, real);
+			/* A tail moved ahead within range is a push to the consumer:
+			 * it gets what those slots hold, from inside the slot array:
+			 * visibly never pushed, or a record it already had. */
+			for (int i = real; i < ready; i++)
+				assert_true(is_never_pushed(&batch[i]) ||
+					    is_stale(&batch[i], g->popped - (uint64_t)real));
+		} else {
+			assert_int_equal(ret, -EBADMSG);
+			corrupt_cons = 1;
+			for (int i = 0; i < 16; i++)
+				assert_true(batch[i].seq == 0 && batch[i].value == 0);
+		}
+		break;
+	case CALL_COUNT_PROD:
+		ret = aalr_ring_count(&g->prod);
+		assert_int_equal(ret, head_ok ? (int)(t - seen_head) : -EBADMSG);
+		break;
+	case CALL_COUNT_CONS:
+		ret = aalr_ring_count(&g->cons);
+		assert_int_equal(ret, tail_ok ? (int)(seen_tail - h) : -EBADMSG);
+		break;
+	case CALL_COUNT_OBS: {
+		uint32_t d = seen_tail - seen_head;
+
+		assert_int_equal(aalr_ring_count(&observer), d <= 4 ? (int)d : -EBADMSG);
+		break;
+	}
+	default:
+		fail();
+	}
+	aalr_ring_stats(&observer, &st);
+	assert_int_equal(st.corrupt_prod, corrupt_prod);
+	assert_int_equal(st.corrupt_cons, corrupt_cons);
+	guarded_check(g);
+	guarded_drop(g);
+}
+
+static void hostile_values(uint32_t base, bool hit_head, uint32_t *v, size_t *n)
+{
+	uint32_t own = hit_head ? base + 1 : base + 3, other = hit_head ? base + 3 : base + 1;
+	const uint32_t k[] = {1, 2, 3, 4, 5, 12, 16, 1u << 31};
+	size_t i = 0;
+
+	for (size_t j = 0; j < sizeof(k) / sizeof(k[0]); j++) {
+		v[i++] = own + k[j];
+		v[i++] = own - k[j];
+		v[i++] = other + k[j];
+		v[i++] = other - k[j];
+	}
+	v[i++] = own;
+	v[i++] = 0;
+	v[i++] = UINT32_MAX;
+	v[i++] = 4;
+	v[i++] = 8;
+	v[i++] = 4u << 20;
+	v[i++] = UINT32_MAX - 3; /* -4: a capacity multiple modulo 2^32 */
+	*n = i;
+}
+
+static void every_hostile_index_value_is_bounded_for_every_call(void **state)
+{
+	const uint32_t bases[] = {0, UINT32_MAX - 1, 1000};
+	uint32_t v[64];
+	size_t n;
+
+	(void)state;
+	for (size_t b = 0; b < sizeof(bases) / sizeof(bases[0]); b++)
+		for (int which = 0; which < 2; which++) {
+			hostile_values(bases[b], which == 0, v, &n);
+			for (size_t i = 0; i < n; i++)
+				for (int c = 0; c < N_CALLS; c++)
+					run_hostile_case(bases[b], which == 0, v[i], c);
+		}
+}
+
+/* The issue's first case: tail = head - 12 on a 4-slot ring, then push_n(16)
+ * wrote 768 bytes past the slot array. The producer's tail is its own. */
+static void a_hostile_own_tail_cannot_make_push_n_write_past_the_slots(void **state)
+{
+	struct guarded *g = guarded_make(0);
+	struct ring_shared *s = (struct ring_shared *)g->mem;
+	struct rec batch[16];
+	struct aalr_ring_stats st;
+
+	(void)state;
+	atomic_store(&s->tail, atomic_load(&s->head) - 12);
+	for (int i = 0; i < 16; i++)
+		batch[i] = tagged((uint64_t)i);
+	assert_int_equal(aalr_ring_push_n(&g->prod, batch, 16, sizeof(batch[0])), 4);
+	g->pushed = 4;
+	/* Publishing repaired the word. */
+	assert_int_equal(atomic_load(&s->tail), 4);
+	assert_int_equal(aalr_ring_pop_n(&g->cons, batch, 16, sizeof(batch[0])), 4);
+	expect_delivered(g, batch, 4);
+	aalr_ring_stats(&g->prod, &st);
+	assert_int_equal(st.drops, 12);
+	guarded_check(g);
+	guarded_drop(g);
+}
+
+/* The issue's second case: head = tail + 5 on an empty ring; pop_n(16) read
+ * 832 bytes past the slots and pop delivered stale records forever. */
+static void a_hostile_own_head_delivers_nothing_and_the_producer_counts_it(void **state)
+{
+	struct guarded *g = guarded_make(0);
+	struct ring_shared *s = (struct ring_shared *)g->mem;
+	struct rec batch[16], out;
+	struct aalr_ring_stats st;
+
+	(void)state;
+	atomic_store(&s->head, atomic_load(&s->tail) + 5);
+	memset(batch, 0, sizeof(batch));
+	assert_int_equal(aalr_ring_pop_n(&g->cons, batch, 16, sizeof(batch[0])), 0);
+	for (int i = 0; i < 3; i++)
+		assert_int_equal(aalr_ring_pop(&g->cons, &out, sizeof(out)), -EAGAIN);
+	/* The producer sees a head ahead of its tail: refused and counted. */
+	assert_int_equal(aalr_ring_space(&g->prod), -EBADMSG);
+	aalr_ring_stats(&g->prod, &st);
+	assert_int_equal(st.corrupt_prod, 1);
+	assert_int_equal(st.corrupt_cons, 0);
+	for (int i = 0; i < 16; i++)
+		assert_true(batch[i].seq == 0 && batch[i].value == 0);
+	guarded_check(g);
+	guarded_drop(g);
+}
+
+/* After the producer repairs a tail pushed ahead of it, the consumer, which
+ * may have seen the hostile value, sees the tail go back: refused. */
+static void a_tail_that_goes_back_is_refused_and_counted(void **state)
+{
+	struct guarded *g = guarded_make(0);
+	struct ring_shared *s = (struct ring_shared *)g->mem;
+	struct rec batch[4];
+
+	(void)state;
+	push_tagged(g, 1);
+	assert_int_equal(aalr_ring_count(&g->cons), 1);
+	assert_int_equal(aalr_ring_pop_n(&g->cons, batch, 4, sizeof(batch[0])), 1);
+	expect_delivered(g, batch, 1);
+	atomic_store(&s->tail, 3);
+	assert_int_equal(aalr_ring_count(&g->cons), 2);
+	assert_int_equal(aalr_ring_pop_n(&g->cons, batch, 1, sizeof(batch[0])), 1);
+	assert_true(is_never_pushed(&batch[0]));
+	push_tagged(g, 1); /* publishes the true tail, 2 */
+	assert_int_equal(aalr_ring_pop_n(&g->cons, batch, 4, sizeof(batch[0])), -EBADMSG);
+	assert_int_equal(aalr_ring_count(&g->cons), -EBADMSG);
+	guarded_check(g);
+	guarded_drop(g);
+}
+
 static void push_and_pop_never_allocate(void **state)
 {
 	struct fixture *f = make(64, 64, 0);
@@ -463,6 +829,10 @@ int main(void)
 		cmocka_unit_test(each_role_may_only_do_its_own_operations),
 		cmocka_unit_test(a_record_of_the_wrong_size_is_refused),
 		cmocka_unit_test(consumer_gaps_equal_producer_drops_exactly),
+		cmocka_unit_test(every_hostile_index_value_is_bounded_for_every_call),
+		cmocka_unit_test(a_hostile_own_tail_cannot_make_push_n_write_past_the_slots),
+		cmocka_unit_test(a_hostile_own_head_delivers_nothing_and_the_producer_counts_it),
+		cmocka_unit_test(a_tail_that_goes_back_is_refused_and_counted),
 		cmocka_unit_test(push_and_pop_never_allocate),
 	};
 
