@@ -12,6 +12,6 @@ target_link_libraries(aalr_status PRIVATE aalr_common)
 add_library(aalr_seq STATIC seq/seq.c)
 target_include_directories(aalr_seq PUBLIC seq)
 
-add_library(aalr_shm STATIC region/shm.c)
+add_library(aalr_shm STATIC region/shm.c region/shm_sock.c)
 target_include_directories(aalr_shm PUBLIC region)
 target_link_libraries(aalr_shm PRIVATE aalr_common rt)

@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * aalr_shm: the POSIX shared-memory segment that the RT process, the
- * supervisor and viewers share (default name "/aalr").
+ * aalr_shm: the shared-memory segment that the RT process, the supervisor
+ * and viewers share: a POSIX one (default name "/aalr") or a sealed memfd
+ * handed over a UNIX socket (enum aalr_shm_transport).
  *
  * The owner (aalr-rt) creates it with O_CREAT|O_EXCL and mode 0600, or 0660
  * with a configured group, formats its regions (rings, status block) and
@@ -21,7 +22,8 @@
  * Handles are not shared between threads without external locking; the
  * memory they map is what the rings and status block synchronise.
  * All functions are [init] (they allocate, open and map) except
- * aalr_shm_region(), aalr_shm_info() and aalr_shm_creator_alive(), [any]
+ * aalr_shm_region(), aalr_shm_info(), aalr_shm_serve_fd() and
+ * aalr_shm_creator_alive(), [any]
  * (the last reads /proc: not [rt]).
  */
 #ifndef AALR_SHM_H
@@ -51,8 +53,32 @@ struct aalr_shm_region_spec {
 	uint64_t size; /* bytes, e.g. aalr_ring_footprint() */
 };
 
+/*
+ * How attachers reach the segment.
+ * POSIX: a name in /dev/shm. Anyone who can open it read-write can also
+ * ftruncate it, and the creator then dies of SIGBUS on its next access.
+ * SEALED: a memfd, sized and then sealed against shrinking and growing
+ * (F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_SEAL), that has no name: the creator
+ * hands its fd over a UNIX socket at @socket_path (SCM_RIGHTS), after
+ * checking the peer's credentials (SO_PEERCRED) against the same owner and
+ * group rules as attach. Nobody can take the mapping away from the creator.
+ * The creator must run aalr_shm_serve_one() for each attacher, from a non-RT
+ * thread or its main loop (poll aalr_shm_serve_fd()).
+ */
+enum aalr_shm_transport {
+	AALR_SHM_POSIX = 0,
+	AALR_SHM_SEALED = 1,
+};
+
+#define AALR_SHM_DEFAULT_SOCKET "/run/aalr/shm.sock"
+
 struct aalr_shm_config {
-	const char *name; /* "/name"; AALR_SHM_DEFAULT_NAME when NULL */
+	const char *name; /* "/name"; AALR_SHM_DEFAULT_NAME when NULL. SEALED:
+			     the memfd's name, for /proc/<pid>/fd and reports */
+	enum aalr_shm_transport transport; /* POSIX when zero-initialised */
+	/* SEALED: where the creator listens; AALR_SHM_DEFAULT_SOCKET when NULL.
+	 * Created with the segment's mode (0600, 0660 with a group). */
+	const char *socket_path;
 	/* The layout: created as given, and required exactly on attach. */
 	const struct aalr_shm_region_spec *regions;
 	uint32_t n_regions;
@@ -104,6 +130,28 @@ struct aalr_shm;
 int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg, char *err,
 		    size_t errlen);
 
+/*
+ * SEALED creator: the listening socket's fd, to poll for POLLIN in a
+ * non-RT thread or the main loop. Owned by the handle. Returns the fd or
+ * -EPERM (not a sealed creator's handle). [any]
+ */
+int aalr_shm_serve_fd(const struct aalr_shm *s);
+
+/*
+ * SEALED creator: accept one waiting attacher and hand it the segment's fd
+ * (read-only attachers get a read-only one) if its uid is the creator's, or
+ * it is in the configured group. Never blocks on accept (the socket is
+ * non-blocking); a peer that connects and then says nothing holds the call
+ * for at most 500 ms. Not for the RT thread. Returns 0 (fd handed over) or:
+ *   -EAGAIN  nobody waiting
+ *   -EACCES  the peer's credentials do not pass: it got no fd
+ *   -EPROTO  the peer sent a bad request or none in time
+ *   -EPERM   not a sealed creator's handle
+ *   -errno   from accept4 or sendmsg
+ * [init]
+ */
+int aalr_shm_serve_one(struct aalr_shm *s);
+
 /* Mark a created segment ready for attach (after formatting its regions).
  * Returns 0 or -EPERM (not the creator's handle). */
 int aalr_shm_publish(struct aalr_shm *s);
@@ -121,6 +169,13 @@ int aalr_shm_publish(struct aalr_shm *s);
  *   -ESTALE           its creator is gone or it is from another boot
  *   -EAGAIN           not published yet
  *   -EINVAL           bad arguments
+ * SEALED: the fd comes from the socket (see enum aalr_shm_transport), then
+ * every check above runs on it; also:
+ *   -ENOENT           nobody serves the socket
+ *   -EPERM            the server is not the expected owner, or refused us
+ *   -EACCES           the fd is not sealed against shrinking and growing
+ *   -ETIMEDOUT        the creator did not answer within 500 ms
+ *   -EPROTO           the creator's answer made no sense
  */
 int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 		    enum aalr_shm_access access, char *err, size_t errlen);
@@ -139,8 +194,8 @@ void aalr_shm_info(const struct aalr_shm *s, struct aalr_shm_info *info);
  * start time, same boot). [any, not rt: reads /proc] */
 bool aalr_shm_creator_alive(const struct aalr_shm *s);
 
-/* Unmap; the creator also unlinks the name if it still refers to its
- * segment. Accepts NULL. [init] */
+/* Unmap; the creator also unlinks the name (SEALED: the socket) if it
+ * still refers to its segment. Accepts NULL. [init] */
 void aalr_shm_close(struct aalr_shm *s);
 
 #endif /* AALR_SHM_H */

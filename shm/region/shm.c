@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "aalr_shm.h"
 #include "shm_layout.h"
+#include "shm_sock.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -24,7 +25,17 @@ struct aalr_shm {
 	bool read_only;
 	bool creator;
 	int32_t replaced_pid;
+	/* SEALED creator only; -1 otherwise. */
+	int listen_fd;
+	int rw_fd, ro_fd;
+	ino_t sock_ino;
+	char sock_path[108];
+	struct aalr_shm__peer_rule rule;
 };
+
+/* Seals an attacher insists on: with them nobody can shrink the file under
+ * a mapping (SIGBUS) or change them back. */
+#define SHM_SEALS (F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_SEAL)
 
 /* Where the [init] calls' one-line reason goes (the caller's err/errlen),
  * and what create replaced, carried through the helpers below. */
@@ -278,6 +289,81 @@ static int open_exclusive(const char *name, mode_t mode, struct shm_why *w)
 		    name);
 }
 
+static const char *sock_path(const struct aalr_shm_config *cfg)
+{
+	return cfg->socket_path ? cfg->socket_path : AALR_SHM_DEFAULT_SOCKET;
+}
+
+/* A read-only fd on the same memfd, for read-only attachers: with it they
+ * can map it only for reading, and cannot resize it at all. */
+static int reopen_read_only(int fd)
+{
+	char path[64];
+	int ro;
+
+	snprintf(path, sizeof(path), "/proc/self/fd/%d", fd);
+	ro = open(path, O_RDONLY | O_CLOEXEC);
+	return ro < 0 ? -errno : ro;
+}
+
+/* The SEALED half of aalr_shm_create(): a sized, sealed, formatted memfd
+ * and the socket that hands it out. */
+static int create_sealed(struct aalr_shm *s, const struct aalr_shm_config *cfg, mode_t mode,
+			 size_t total, struct shm_why *w)
+{
+	const char *name = shm_name(cfg);
+	void *base;
+	int fd, ret;
+
+	fd = memfd_create(name + 1, MFD_CLOEXEC | MFD_ALLOW_SEALING);
+	if (fd < 0)
+		return fail(w, -errno, "memfd_create %s: %s", name, strerror(errno));
+	if (fchmod(fd, mode) < 0 || (cfg->use_group && fchown(fd, (uid_t)-1, cfg->group) < 0)) {
+		ret = fail(w, -errno, "set mode %04o of %s: %s", mode, name, strerror(errno));
+		goto err_close;
+	}
+	if (ftruncate(fd, (off_t)total) < 0 || fcntl(fd, F_ADD_SEALS, SHM_SEALS) < 0) {
+		ret = fail(w, -errno, "size and seal %s at %zu bytes: %s", name, total,
+			   strerror(errno));
+		goto err_close;
+	}
+	base = mmap(NULL, total, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, fd, 0);
+	if (base == MAP_FAILED) {
+		ret = fail(w, -errno, "mmap %s: %s", name, strerror(errno));
+		goto err_close;
+	}
+	ret = fill_header(base, cfg, total);
+	if (ret < 0) {
+		fail(w, ret, "read own identity from /proc: %s", strerror(-ret));
+		goto err_unmap;
+	}
+	ret = reopen_read_only(fd);
+	if (ret < 0) {
+		fail(w, ret, "reopen %s read-only: %s", name, strerror(-ret));
+		goto err_unmap;
+	}
+	s->ro_fd = ret;
+	s->rule = (struct aalr_shm__peer_rule){geteuid(), cfg->use_group, cfg->group};
+	ret = aalr_shm__listen(sock_path(cfg), mode, &s->rule, &s->sock_ino, w->err, w->len);
+	if (ret < 0)
+		goto err_close_ro;
+	s->listen_fd = ret;
+	s->rw_fd = fd;
+	snprintf(s->sock_path, sizeof(s->sock_path), "%s", sock_path(cfg));
+	s->hdr = base;
+	s->size = total;
+	return 0;
+
+err_close_ro:
+	close(s->ro_fd);
+	s->ro_fd = -1;
+err_unmap:
+	munmap(base, total);
+err_close:
+	close(fd);
+	return ret;
+}
+
 int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg, char *err,
 		    size_t errlen)
 {
@@ -298,9 +384,22 @@ int aalr_shm_create(struct aalr_shm **out, const struct aalr_shm_config *cfg, ch
 	name = shm_name(cfg);
 	total = layout_total(cfg);
 
+	if (cfg->transport != AALR_SHM_POSIX && cfg->transport != AALR_SHM_SEALED)
+		return fail(w, -EINVAL, "unknown transport %d", (int)cfg->transport);
+
 	s = calloc(1, sizeof(*s));
 	if (!s)
 		return fail(w, -ENOMEM, "out of memory");
+	s->listen_fd = s->rw_fd = s->ro_fd = -1;
+	snprintf(s->name, sizeof(s->name), "%s", name);
+	s->creator = true;
+	if (cfg->transport == AALR_SHM_SEALED) {
+		ret = create_sealed(s, cfg, mode, total, w);
+		if (ret < 0)
+			goto err_free;
+		*out = s;
+		return 0;
+	}
 	fd = open_exclusive(name, mode, w);
 	if (fd < 0) {
 		ret = fd;
@@ -454,6 +553,37 @@ static int validate_header(const char *name, const struct shm_header *h, size_t 
 	return check_regions(name, h, cfg, w);
 }
 
+/* The segment's fd: by name (POSIX) or from its creator's socket (SEALED),
+ * whose server must be the expected owner. */
+static int open_for_attach(const struct aalr_shm_config *cfg, bool ro, struct shm_why *w)
+{
+	const char *name = shm_name(cfg);
+	uid_t owner = cfg->owner_set ? cfg->owner : geteuid(), server;
+	int fd;
+
+	if (cfg->transport == AALR_SHM_SEALED) {
+		fd = aalr_shm__fetch_fd(sock_path(cfg), !ro, &server, w->err, w->len);
+		if (fd < 0)
+			return fd;
+		if (server != owner) {
+			close(fd);
+			return fail(w, -EPERM, "%s is served by uid %u, expected uid %u",
+				    sock_path(cfg), (unsigned)server, (unsigned)owner);
+		}
+		return fd;
+	}
+	if (cfg->transport != AALR_SHM_POSIX)
+		return fail(w, -EINVAL, "unknown transport %d", (int)cfg->transport);
+	fd = shm_open(name, (ro ? O_RDONLY : O_RDWR) | O_CLOEXEC, 0);
+	if (fd < 0) {
+		if (errno == ENOENT)
+			return fail(w, -ENOENT,
+				    "no shared memory segment %s (is aalr-rt running?)", name);
+		return fail(w, -errno, "shm_open %s: %s", name, strerror(errno));
+	}
+	return fd;
+}
+
 int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 		    enum aalr_shm_access access, char *err, size_t errlen)
 {
@@ -472,13 +602,9 @@ int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 		return ret;
 	name = shm_name(cfg);
 
-	fd = shm_open(name, (ro ? O_RDONLY : O_RDWR) | O_CLOEXEC, 0);
-	if (fd < 0) {
-		if (errno == ENOENT)
-			return fail(w, -ENOENT,
-				    "no shared memory segment %s (is aalr-rt running?)", name);
-		return fail(w, -errno, "shm_open %s: %s", name, strerror(errno));
-	}
+	fd = open_for_attach(cfg, ro, w);
+	if (fd < 0)
+		return fd;
 	if (fstat(fd, &st) < 0) {
 		ret = fail(w, -errno, "fstat %s: %s", name, strerror(errno));
 		goto err_close;
@@ -486,6 +612,13 @@ int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 	ret = check_owner_mode(name, &st, cfg, w);
 	if (ret < 0)
 		goto err_close;
+	if (cfg->transport == AALR_SHM_SEALED &&
+	    (fcntl(fd, F_GET_SEALS) & SHM_SEALS) != SHM_SEALS) {
+		ret = fail(w, -EACCES,
+			   "%s from %s is not sealed against resizing: it could be taken away",
+			   name, sock_path(cfg));
+		goto err_close;
+	}
 	if ((size_t)st.st_size < sizeof(struct shm_header)) {
 		ret = fail(w, -EMSGSIZE, "%s is %jd bytes, smaller than its header", name,
 			   (intmax_t)st.st_size);
@@ -511,6 +644,7 @@ int aalr_shm_attach(struct aalr_shm **out, const struct aalr_shm_config *cfg,
 	s->size = (size_t)st.st_size;
 	s->ino = st.st_ino;
 	s->read_only = ro;
+	s->listen_fd = s->rw_fd = s->ro_fd = -1;
 	*out = s;
 	return 0;
 
@@ -558,6 +692,18 @@ bool aalr_shm_creator_alive(const struct aalr_shm *s)
 	return creator_alive(s->hdr);
 }
 
+int aalr_shm_serve_fd(const struct aalr_shm *s)
+{
+	return s && s->creator && s->listen_fd >= 0 ? s->listen_fd : -EPERM;
+}
+
+int aalr_shm_serve_one(struct aalr_shm *s)
+{
+	if (!s || !s->creator || s->listen_fd < 0)
+		return -EPERM;
+	return aalr_shm__serve_one(s->listen_fd, s->rw_fd, s->ro_fd, &s->rule);
+}
+
 void aalr_shm_close(struct aalr_shm *s)
 {
 	struct stat st;
@@ -565,7 +711,11 @@ void aalr_shm_close(struct aalr_shm *s)
 
 	if (!s)
 		return;
-	if (s->creator) {
+	if (s->listen_fd >= 0) {
+		aalr_shm__unlisten(s->listen_fd, s->sock_path, s->sock_ino);
+		close(s->rw_fd);
+		close(s->ro_fd);
+	} else if (s->creator) {
 		/* Unlink only our own segment, never a successor's. */
 		fd = shm_open(s->name, O_RDONLY | O_CLOEXEC, 0);
 		if (fd >= 0) {

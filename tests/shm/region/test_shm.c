@@ -2,6 +2,8 @@
 /* The shared-memory segment: create, publish, attach, and every refusal. */
 #include <errno.h>
 #include <fcntl.h>
+#include <grp.h>
+#include <poll.h>
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -11,6 +13,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -32,6 +36,8 @@ struct fx {
 	struct aalr_shm_config cfg;
 	struct aalr_shm *owner;
 	char err[256];
+	char sock[108];
+	pid_t server;
 };
 
 static int setup(void **state)
@@ -534,7 +540,302 @@ static void read_only_mapping_faults_on_write(void **state)
 	assert_int_equal(((unsigned char *)aalr_shm_region(f->owner, 7, NULL))[0], 0);
 }
 
+/* ---- SEALED: a memfd handed over a UNIX socket ---- */
+
+static int setup_sealed(void **state)
+{
+	static int counter;
+	struct fx *f;
+
+	setup(state);
+	f = *state;
+	snprintf(f->sock, sizeof(f->sock), "/tmp/aalr-test-%d-%d.sock", (int)getpid(),
+		 counter++);
+	unlink(f->sock);
+	f->cfg.transport = AALR_SHM_SEALED;
+	f->cfg.socket_path = f->sock;
+	return 0;
+}
+
+/* Wait for @pid within 20 s; on timeout kill it. Returns the wait status. */
+static int reap_bounded(pid_t pid)
+{
+	struct timespec tick = {0, 10 * 1000 * 1000};
+	int status = 0;
+
+	for (int i = 0; i < 2000; i++) {
+		pid_t r = waitpid(pid, &status, WNOHANG);
+
+		if (r == pid)
+			return status;
+		if (r < 0)
+			return -1;
+		nanosleep(&tick, NULL);
+	}
+	kill(pid, SIGKILL);
+	waitpid(pid, &status, 0);
+	return -1;
+}
+
+static int teardown_sealed(void **state)
+{
+	struct fx *f = *state;
+
+	if (f->server > 0)
+		(void)reap_bounded(f->server);
+	unlink(f->sock);
+	return teardown(state);
+}
+
+/*
+ * A forked copy of the creator answers @n attachers and exits with the
+ * last aalr_shm_serve_one() result negated (200: nobody came within 10 s),
+ * so the test process itself can attach through the socket.
+ */
+static void serve_in_child(struct fx *f, int n)
+{
+	pid_t pid = fork();
+
+	assert_true(pid >= 0);
+	if (pid == 0) {
+		int ret = 0;
+
+		for (int i = 0; i < n; i++) {
+			struct pollfd p = {aalr_shm_serve_fd(f->owner), POLLIN, 0};
+
+			if (poll(&p, 1, 10000) != 1)
+				_exit(200);
+			ret = aalr_shm_serve_one(f->owner);
+		}
+		_exit(-ret);
+	}
+	f->server = pid;
+}
+
+/* The server's exit: what its last aalr_shm_serve_one() returned. */
+static int server_result(struct fx *f)
+{
+	int status = reap_bounded(f->server);
+
+	f->server = 0;
+	assert_true(status != -1 && WIFEXITED(status));
+	return -WEXITSTATUS(status);
+}
+
+static void sealed_segment_is_handed_over_the_socket_and_shares_the_regions(void **state)
+{
+	struct fx *f = *state;
+	struct aalr_shm *peer;
+	struct aalr_shm_info info;
+	struct stat st;
+	unsigned char *mine, *theirs;
+
+	create_published(f);
+	/* It has no name anyone could open. */
+	assert_int_equal(shm_open(f->name, O_RDWR, 0), -1);
+	assert_int_equal(errno, ENOENT);
+	assert_int_equal(lstat(f->sock, &st), 0);
+	assert_true(S_ISSOCK(st.st_mode));
+	assert_int_equal(st.st_mode & 0777, 0600);
+	serve_in_child(f, 1);
+	assert_int_equal(aalr_shm_attach(&peer, &f->cfg, AALR_SHM_READ_WRITE, f->err,
+					 sizeof(f->err)), 0);
+	assert_string_equal(f->err, "");
+	assert_int_equal(server_result(f), 0);
+	mine = aalr_shm_region(f->owner, 7, NULL);
+	theirs = aalr_shm_region(peer, 7, NULL);
+	theirs[9999] = 0x5a;
+	assert_int_equal(mine[9999], 0x5a);
+	aalr_shm_info(peer, &info);
+	assert_int_equal(info.creator_pid, getpid());
+	assert_false(info.creator);
+	aalr_shm_close(peer);
+}
+
+static void sealed_read_only_attacher_faults_on_write(void **state)
+{
+	struct fx *f = *state;
+	int status;
+	pid_t pid;
+
+	create_published(f);
+	serve_in_child(f, 1);
+	pid = fork();
+	if (pid == 0) {
+		struct aalr_shm *ro;
+		volatile unsigned char *p;
+
+		signal(SIGSEGV, on_segv);
+		if (aalr_shm_attach(&ro, &f->cfg, AALR_SHM_READ_ONLY, NULL, 0) != 0)
+			_exit(2);
+		p = aalr_shm_region(ro, 7, NULL);
+		if (p[0] != 0)
+			_exit(3);
+		p[0] = 1; /* must fault */
+		_exit(4);
+	}
+	status = reap_bounded(pid);
+	assert_true(status != -1 && WIFEXITED(status));
+	assert_int_equal(WEXITSTATUS(status), EXIT_ON_SEGV);
+	assert_int_equal(server_result(f), 0);
+	assert_int_equal(((unsigned char *)aalr_shm_region(f->owner, 7, NULL))[0], 0);
+}
+
+static void sealed_attach_runs_every_header_check(void **state)
+{
+	struct fx *f = *state;
+	struct aalr_shm *peer = NULL;
+	struct shm_header *h;
+
+	assert_int_equal(aalr_shm_create(&f->owner, &f->cfg, f->err, sizeof(f->err)), 0);
+	serve_in_child(f, 1);
+	assert_int_equal(aalr_shm_attach(&peer, &f->cfg, AALR_SHM_READ_WRITE, f->err,
+					 sizeof(f->err)), -EAGAIN);
+	assert_non_null(strstr(f->err, "still being set up"));
+	assert_int_equal(server_result(f), 0);
+	assert_int_equal(aalr_shm_publish(f->owner), 0);
+	h = (struct shm_header *)((unsigned char *)aalr_shm_region(f->owner, 1, NULL) -
+				  (sizeof(struct shm_header) + 127) / 128 * 128);
+	h->magic ^= 1;
+	serve_in_child(f, 1);
+	assert_int_equal(aalr_shm_attach(&peer, &f->cfg, AALR_SHM_READ_WRITE, f->err,
+					 sizeof(f->err)), -EBADMSG);
+	assert_int_equal(server_result(f), 0);
+	h->magic ^= 1;
+	f->cfg.n_regions = 2;
+	serve_in_child(f, 1);
+	assert_int_equal(aalr_shm_attach(&peer, &f->cfg, AALR_SHM_READ_WRITE, f->err,
+					 sizeof(f->err)), -EMSGSIZE);
+	assert_int_equal(server_result(f), 0);
+	assert_null(peer);
+}
+
+static void sealed_attach_refuses_when_nobody_serves(void **state)
+{
+	struct fx *f = *state;
+	struct aalr_shm *peer = NULL;
+
+	assert_int_equal(aalr_shm_attach(&peer, &f->cfg, AALR_SHM_READ_WRITE, f->err,
+					 sizeof(f->err)), -ENOENT);
+	assert_non_null(strstr(f->err, "is aalr-rt running?"));
+	assert_null(peer);
+}
+
+static void sealed_create_refuses_a_live_socket_and_a_non_socket(void **state)
+{
+	struct fx *f = *state;
+	struct aalr_shm *second = NULL;
+	struct stat st;
+	int fd;
+
+	create_published(f);
+	assert_int_equal(aalr_shm_create(&second, &f->cfg, f->err, sizeof(f->err)), -EEXIST);
+	assert_non_null(strstr(f->err, "in use"));
+	assert_null(second);
+	aalr_shm_close(f->owner);
+	f->owner = NULL;
+	/* close removed the socket; a plain file there is not ours to remove. */
+	assert_int_equal(lstat(f->sock, &st), -1);
+	fd = open(f->sock, O_CREAT | O_EXCL | O_WRONLY, 0600);
+	assert_true(fd >= 0);
+	close(fd);
+	assert_int_equal(aalr_shm_create(&second, &f->cfg, f->err, sizeof(f->err)), -EEXIST);
+	assert_non_null(strstr(f->err, "not a socket"));
+	assert_int_equal(lstat(f->sock, &st), 0);
+	assert_true(S_ISREG(st.st_mode));
+}
+
+static void sealed_create_replaces_a_stale_socket(void **state)
+{
+	struct fx *f = *state;
+	struct sockaddr_un a = {.sun_family = AF_UNIX};
+	int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+
+	/* A creator that died leaves its bound socket behind, nobody listening. */
+	memcpy(a.sun_path, f->sock, strlen(f->sock));
+	assert_true(fd >= 0);
+	assert_int_equal(bind(fd, (struct sockaddr *)&a, sizeof(a)), 0);
+	close(fd);
+	create_published(f);
+	assert_true(aalr_shm_serve_fd(f->owner) >= 0);
+}
+
+static void serving_needs_a_sealed_creator_and_never_blocks(void **state)
+{
+	struct fx *f = *state;
+	struct aalr_shm *posix;
+	struct aalr_shm_config cfg = f->cfg;
+
+	cfg.transport = AALR_SHM_POSIX;
+	assert_int_equal(aalr_shm_create(&posix, &cfg, NULL, 0), 0);
+	assert_int_equal(aalr_shm_serve_fd(posix), -EPERM);
+	assert_int_equal(aalr_shm_serve_one(posix), -EPERM);
+	aalr_shm_close(posix);
+	create_published(f);
+	assert_int_equal(aalr_shm_serve_one(f->owner), -EAGAIN);
+	cfg.transport = 7;
+	assert_int_equal(aalr_shm_create(&posix, &cfg, NULL, 0), -EINVAL);
+}
+
+static void a_peer_that_says_nothing_is_dropped_within_the_bound(void **state)
+{
+	struct fx *f = *state;
+	struct sockaddr_un a = {.sun_family = AF_UNIX};
+	int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+	char c;
+
+	create_published(f);
+	memcpy(a.sun_path, f->sock, strlen(f->sock));
+	assert_true(fd >= 0);
+	assert_int_equal(connect(fd, (struct sockaddr *)&a, sizeof(a)), 0);
+	assert_int_equal(aalr_shm_serve_one(f->owner), -EPROTO);
+	/* Closed without an fd. */
+	assert_int_equal(read(fd, &c, 1), 0);
+	close(fd);
+}
+
+/* Root only: a child becomes uid/gid 65534 and tries to attach. */
+static int attach_as_nobody(struct fx *f)
+{
+	pid_t pid = fork();
+	int status;
+
+	assert_true(pid >= 0);
+	if (pid == 0) {
+		struct aalr_shm *peer;
+		struct aalr_shm_config cfg = f->cfg;
+
+		cfg.owner_set = true;
+		cfg.owner = 0;
+		if (setgroups(0, NULL) < 0 || setresgid(65534, 65534, 65534) < 0 ||
+		    setresuid(65534, 65534, 65534) < 0)
+			_exit(100);
+		_exit(-aalr_shm_attach(&peer, &cfg, AALR_SHM_READ_WRITE, NULL, 0));
+	}
+	status = reap_bounded(pid);
+	assert_true(status != -1 && WIFEXITED(status));
+	assert_int_not_equal(WEXITSTATUS(status), 100);
+	return -WEXITSTATUS(status);
+}
+
+static void a_peer_of_another_user_gets_no_fd(void **state)
+{
+	struct fx *f = *state;
+
+	if (geteuid() != 0)
+		skip();
+	create_published(f);
+	/* The socket's mode keeps it out... */
+	assert_int_equal(attach_as_nobody(f), -EACCES);
+	/* ...and where the mode lets it in, SO_PEERCRED does. */
+	assert_int_equal(chmod(f->sock, 0666), 0);
+	serve_in_child(f, 1);
+	assert_int_equal(attach_as_nobody(f), -EPERM);
+	assert_int_equal(server_result(f), -EACCES);
+}
+
 #define T(fn) cmocka_unit_test_setup_teardown(fn, setup, teardown)
+#define S(fn) cmocka_unit_test_setup_teardown(fn, setup_sealed, teardown_sealed)
 
 int main(void)
 {
@@ -559,6 +860,15 @@ int main(void)
 		T(create_rejects_bad_names_and_layouts),
 		T(creator_close_unlinks_and_attacher_close_does_not),
 		T(read_only_mapping_faults_on_write),
+		S(sealed_segment_is_handed_over_the_socket_and_shares_the_regions),
+		S(sealed_read_only_attacher_faults_on_write),
+		S(sealed_attach_runs_every_header_check),
+		S(sealed_attach_refuses_when_nobody_serves),
+		S(sealed_create_refuses_a_live_socket_and_a_non_socket),
+		S(sealed_create_replaces_a_stale_socket),
+		S(serving_needs_a_sealed_creator_and_never_blocks),
+		S(a_peer_that_says_nothing_is_dropped_within_the_bound),
+		S(a_peer_of_another_user_gets_no_fd),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
