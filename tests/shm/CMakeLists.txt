@@ -16,4 +16,4 @@ aalr_add_test(test_shm SOURCES region/test_shm.c LIBS aalr_shm rt
 # Two processes (fork/exec of this same binary) over a real segment.
 aalr_add_test(test_shm_ipc SOURCES ipc/test_shm_ipc.c
               LIBS aalr_shm aalr_ring aalr_status aalr_seq rt
-              LABELS "integration;concurrent")
+              LABELS "integration;concurrent" TIMEOUT 120)

@@ -5,6 +5,8 @@
  * segment at its own address, as aalr-rt and the supervisor do.
  */
 #include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -13,7 +15,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <sys/mman.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -68,6 +74,16 @@ static void on_segv(int sig)
 {
 	(void)sig;
 	_exit(EXIT_ON_SEGV);
+}
+
+/* Installed over cmocka's and the sanitizers' handlers, so every build
+ * reports the fault the same way. */
+#define EXIT_ON_SIGBUS 43
+
+static void on_sigbus(int sig)
+{
+	(void)sig;
+	_exit(EXIT_ON_SIGBUS);
 }
 
 static int child_producer(const char *name, uint64_t count)
@@ -139,12 +155,85 @@ static int child_readonly(const char *name)
 	return 26;
 }
 
+/* A hostile peer of a sealed segment: attach as the API does, then fetch
+ * the fd itself and try to resize and unseal it. 0: every attempt failed
+ * with EPERM. */
+static int fetch_fd_raw(const char *sock)
+{
+	struct sockaddr_un a = {.sun_family = AF_UNIX};
+	union {
+		struct cmsghdr h;
+		char buf[CMSG_SPACE(sizeof(int))];
+	} ctl;
+	char c = 'w';
+	struct iovec iov = {&c, 1};
+	struct msghdr msg = {.msg_iov = &iov, .msg_iovlen = 1,
+			     .msg_control = ctl.buf, .msg_controllen = sizeof(ctl.buf)};
+	struct cmsghdr *cm;
+	int s = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0), fd = -1;
+
+	snprintf(a.sun_path, sizeof(a.sun_path), "%s", sock);
+	if (s < 0 || connect(s, (struct sockaddr *)&a, sizeof(a)) < 0 || write(s, &c, 1) != 1 ||
+	    recvmsg(s, &msg, 0) != 1 || c != 'k')
+		goto out;
+	cm = CMSG_FIRSTHDR(&msg);
+	if (cm && cm->cmsg_type == SCM_RIGHTS)
+		memcpy(&fd, CMSG_DATA(cm), sizeof(fd));
+out:
+	if (s >= 0)
+		close(s);
+	return fd;
+}
+
+static int child_sealed_truncate(const char *name, const char *sock)
+{
+	struct aalr_shm_config cfg = config(name);
+	struct aalr_shm *shm;
+	struct stat st;
+	int fd;
+
+	cfg.transport = AALR_SHM_SEALED;
+	cfg.socket_path = sock;
+	if (aalr_shm_attach(&shm, &cfg, AALR_SHM_READ_WRITE, NULL, 0) != 0)
+		return 30;
+	fd = fetch_fd_raw(sock);
+	if (fd < 0 || fstat(fd, &st) < 0)
+		return 31;
+	if (ftruncate(fd, 0) == 0 || errno != EPERM)
+		return 32;
+	if (ftruncate(fd, st.st_size / 2) == 0 || errno != EPERM)
+		return 33;
+	if (ftruncate(fd, st.st_size * 2) == 0 || errno != EPERM)
+		return 34;
+	if (fcntl(fd, F_ADD_SEALS, F_SEAL_WRITE) == 0 || errno != EPERM)
+		return 35;
+	aalr_shm_close(shm);
+	return 0;
+}
+
+/* The same peer on a POSIX segment: the truncation succeeds. */
+static int child_posix_truncate(const char *name)
+{
+	int fd = shm_open(name, O_RDWR, 0);
+
+	if (fd < 0)
+		return 40;
+	if (ftruncate(fd, 0) != 0)
+		return 41;
+	close(fd);
+	return 0;
+}
+
 static int child_main(int argc, char **argv)
 {
 	if (argc == 5 && strcmp(argv[2], "producer") == 0)
 		return child_producer(argv[3], strtoull(argv[4], NULL, 10));
 	if (argc == 4 && strcmp(argv[2], "readonly") == 0)
 		return child_readonly(argv[3]);
+	if (argc == 5 && strcmp(argv[2], "sealed-truncate") == 0)
+		return child_sealed_truncate(argv[3], argv[4]);
+	if (argc == 4 && strcmp(argv[2], "posix-truncate") == 0)
+		return child_posix_truncate(argv[3]);
 	return 99;
 }
 
@@ -286,12 +375,154 @@ static void read_only_attacher_cannot_write(void **state)
 	assert_int_equal(aalr_ring_pop(&f->ring, &r, sizeof(r)), 0);
 }
 
+/* Wait for @pid within 60 s, then kill it; the wait status, -1 on timeout. */
+static int reap_bounded(pid_t pid)
+{
+	struct timespec tick = {0, 10 * 1000 * 1000};
+	int status = 0;
+
+	for (int i = 0; i < 6000; i++) {
+		pid_t r = waitpid(pid, &status, WNOHANG);
+
+		if (r == pid)
+			return status;
+		if (r < 0)
+			return -1;
+		nanosleep(&tick, NULL);
+	}
+	kill(pid, SIGKILL);
+	waitpid(pid, &status, 0);
+	return -1;
+}
+
+/* Read and write every page of the ring region, and push and pop through
+ * it: a truncated segment would SIGBUS here. */
+static void use_the_whole_mapping(struct aalr_shm *shm)
+{
+	struct aalr_ring prod, cons;
+	struct rec r = {0}, out;
+	size_t size;
+	volatile unsigned char *p = aalr_shm_region(shm, REGION_RING, &size);
+	unsigned sum = 0;
+
+	for (size_t i = 0; i < size; i += 4096)
+		sum += p[i];
+	(void)sum;
+	assert_int_equal(aalr_ring_attach(&prod, (void *)p, size, AALR_RING_PRODUCER, 0, 0), 0);
+	assert_int_equal(aalr_ring_attach(&cons, (void *)p, size, AALR_RING_CONSUMER, 0, 0), 0);
+	for (uint64_t i = 0; i < 2 * CAPACITY; i++) {
+		r.seq = i;
+		assert_int_equal(aalr_ring_push(&prod, &r, sizeof(r)), 0);
+		assert_int_equal(aalr_ring_pop(&cons, &out, sizeof(out)), 0);
+		assert_int_equal(out.seq, i);
+	}
+}
+
+struct sealed_fx {
+	char name[64];
+	char sock[108];
+	struct aalr_shm *shm;
+	pid_t child;
+};
+
+static int setup_sealed(void **state)
+{
+	static int counter;
+	struct sealed_fx *f = calloc(1, sizeof(*f));
+	struct aalr_shm_config cfg;
+	struct aalr_ring_config rc = {CAPACITY, sizeof(struct rec), 0};
+	size_t size;
+	void *mem;
+
+	if (!f)
+		return -1;
+	snprintf(f->name, sizeof(f->name), "/aalr-ipcs-%d-%d", (int)getpid(), counter);
+	snprintf(f->sock, sizeof(f->sock), "/tmp/aalr-ipc-%d-%d.sock", (int)getpid(), counter++);
+	cfg = config(f->name);
+	cfg.transport = AALR_SHM_SEALED;
+	cfg.socket_path = f->sock;
+	*state = f;
+	if (aalr_shm_create(&f->shm, &cfg, NULL, 0) != 0)
+		return -1;
+	mem = aalr_shm_region(f->shm, REGION_RING, &size);
+	if (aalr_ring_init(mem, size, &rc) != 0)
+		return -1;
+	mem = aalr_shm_region(f->shm, REGION_STATUS, &size);
+	if (aalr_status_init(mem, size, sizeof(struct progress)) != 0)
+		return -1;
+	return aalr_shm_publish(f->shm) == 0 ? 0 : -1;
+}
+
+static int teardown_sealed(void **state)
+{
+	struct sealed_fx *f = *state;
+
+	if (f->child > 0)
+		(void)reap_bounded(f->child);
+	aalr_shm_close(f->shm);
+	free(f);
+	return 0;
+}
+
+static void a_peer_cannot_truncate_a_sealed_segment_and_the_creator_lives(void **state)
+{
+	struct sealed_fx *f = *state;
+	char *argv[] = {"test_shm_ipc", "--child", "sealed-truncate", f->name, f->sock, NULL};
+	int status;
+
+	f->child = spawn(argv);
+	/* Two connections: the peer's attach, then its own fetch of the fd. */
+	for (int i = 0; i < 2; i++) {
+		struct pollfd p = {aalr_shm_serve_fd(f->shm), POLLIN, 0};
+
+		assert_int_equal(poll(&p, 1, 30000), 1);
+		assert_int_equal(aalr_shm_serve_one(f->shm), 0);
+	}
+	status = reap_bounded(f->child);
+	f->child = 0;
+	assert_true(status != -1 && WIFEXITED(status));
+	assert_int_equal(WEXITSTATUS(status), 0);
+	use_the_whole_mapping(f->shm);
+}
+
+/* The hazard the sealed segment removes: on a POSIX segment the same peer
+ * truncates it, and the next access to the mapping is a SIGBUS (shown in a
+ * forked copy of the creator, which dies of it in its place). */
+static void a_peer_truncates_a_posix_segment_and_its_mapping_faults(void **state)
+{
+	struct fx *f = *state;
+	char *argv[] = {"test_shm_ipc", "--child", "posix-truncate", f->name, NULL};
+	/* Taken now: after the truncation even the header faults. */
+	volatile unsigned char *p = aalr_shm_region(f->shm, REGION_RING, NULL);
+	int status;
+	pid_t pid;
+
+	status = reap_bounded(spawn(argv));
+	assert_true(status != -1 && WIFEXITED(status));
+	assert_int_equal(WEXITSTATUS(status), 0);
+	pid = fork();
+	assert_true(pid >= 0);
+	if (pid == 0) {
+		signal(SIGBUS, on_sigbus);
+		(void)p[0];
+		_exit(0);
+	}
+	status = reap_bounded(pid);
+	assert_true(status != -1 && WIFEXITED(status));
+	assert_int_equal(WEXITSTATUS(status), EXIT_ON_SIGBUS);
+}
+
 int main(int argc, char **argv)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test_setup_teardown(ten_million_records_cross_processes_in_order,
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(read_only_attacher_cannot_write, setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			a_peer_cannot_truncate_a_sealed_segment_and_the_creator_lives,
+			setup_sealed, teardown_sealed),
+		cmocka_unit_test_setup_teardown(
+			a_peer_truncates_a_posix_segment_and_its_mapping_faults, setup, teardown),
 	};
 
 	make_layout();
