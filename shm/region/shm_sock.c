@@ -185,14 +185,16 @@ int aalr_shm__serve_one(int lfd, int rw_fd, int ro_fd, const struct aalr_shm__pe
 	if (fd < 0)
 		return errno == EWOULDBLOCK ? -EAGAIN : -errno;
 	set_timeouts(fd);
-	if (!peer_allowed(fd, rule)) {
-		(void)send_answer(fd, 'x', -1);
-		ret = -EACCES;
-		goto out;
-	}
+	/* Read the request before any answer, refusals included: the peer's
+	 * send must not race our close (it would see EPIPE, not 'x'). */
 	ret = (int)recv(fd, &want, 1, 0);
 	if (ret != 1) {
 		ret = ret < 0 && errno != EAGAIN ? -errno : -EPROTO;
+		goto out;
+	}
+	if (!peer_allowed(fd, rule)) {
+		(void)send_answer(fd, 'x', -1);
+		ret = -EACCES;
 		goto out;
 	}
 	if (want != 'w' && want != 'r') {
