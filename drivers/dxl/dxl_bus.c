@@ -22,6 +22,14 @@ struct dxl_bus {
 	struct dxl_servo_state servo[DXL_BUS_MAX_SERVOS];
 	size_t nservo;
 	int64_t rdt_ns, margin_ns;
+	/* The transaction under way: when its instruction went out and when
+	 * its last status is due. */
+	int64_t t0_ns, until_ns;
+	/* A reply may still be on its way from a failed transaction (Protocol
+	 * 2.0 has no sequence number): the next one waits for the line to be
+	 * quiet for quiet_ns, counted from fail_ns or the last stray byte. */
+	bool suspect;
+	int64_t fail_ns, quiet_ns;
 };
 
 int dxl_bus_open(struct dxl_bus **out, const struct dxl_link_config *cfg,
@@ -96,12 +104,12 @@ const struct dxl_servo_state *dxl_bus_servo(const struct dxl_bus *b, uint8_t id)
 	return NULL;
 }
 
-/* Deadline for sending @tx_bytes and getting @rx_bytes back in @replies
- * status packets. */
-static int64_t deadline(const struct dxl_bus *b, size_t tx_bytes, size_t rx_bytes,
-			size_t replies)
+/* When, from @t0_ns, @tx_bytes sent and @rx_bytes back in @replies status
+ * packets are due. */
+static int64_t due(const struct dxl_bus *b, int64_t t0_ns, size_t tx_bytes, size_t rx_bytes,
+		   size_t replies)
 {
-	return aalr_mono_ns() + (int64_t)(tx_bytes + rx_bytes) * dxl_link_byte_ns(b->link) +
+	return t0_ns + (int64_t)(tx_bytes + rx_bytes) * dxl_link_byte_ns(b->link) +
 	       (int64_t)replies * b->rdt_ns + b->margin_ns;
 }
 
@@ -200,18 +208,80 @@ static int check_sync_read(const struct dxl_bus *b, uint16_t addr, uint16_t len,
 	return check_reply(len);
 }
 
-/* Start a transaction: nothing stale may be taken for its reply. */
-static int send(struct dxl_bus *b, int len, int64_t until)
+/* The transaction under way failed, or met a frame it did not ask for:
+ * its own reply, or another one, may still come. Until the line has been
+ * quiet for as long as this transaction's whole reply window, nothing on
+ * it is trusted. */
+static void distrust(struct dxl_bus *b)
 {
+	int64_t window_ns = b->until_ns - b->t0_ns;
+
+	if (!b->suspect || window_ns > b->quiet_ns)
+		b->quiet_ns = window_ns;
+	b->suspect = true;
+	b->fail_ns = aalr_mono_ns();
+}
+
+/* Stray bytes may keep the line busy for at most this many quiet windows
+ * before the next transaction gives up (a flood, a babbling device). */
+#define QUIET_MAX_WINDOWS 4
+
+/*
+ * Wait until nothing has arrived for quiet_ns (since the failure, or the
+ * last stray byte), dropping what comes. A stale reply is due within one
+ * reply window of its deadline: it lands here, not in the next
+ * transaction. Free when the caller's next call comes later than that
+ * (the window has passed: a flush is enough); at most QUIET_MAX_WINDOWS
+ * windows, then -ETIMEDOUT.
+ */
+static int quiet(struct dxl_bus *b)
+{
+	int64_t now = aalr_mono_ns(), give_up = now + QUIET_MAX_WINDOWS * b->quiet_ns;
+	int64_t calm = b->fail_ns + b->quiet_ns;
+	int r = dxl_link_discard_input(b->link);
+
+	while (r == 0 && now < calm) {
+		r = dxl_link_read(b->link, b->pend, sizeof(b->pend), calm < give_up ? calm : give_up);
+		now = aalr_mono_ns();
+		if (r > 0) {
+			r = now < give_up ? 0 : -ETIMEDOUT;
+			calm = now + b->quiet_ns;
+		} else if (r == -ETIMEDOUT && now >= calm) {
+			r = 0;
+		}
+	}
+	if (r == 0)
+		b->suspect = false;
+	else
+		b->fail_ns = calm - b->quiet_ns; /* still busy: the window starts again */
+	return r;
+}
+
+/*
+ * Start a transaction of @len instruction bytes (what its builder
+ * returned) and @rx_bytes back in @replies status packets: nothing stale
+ * may be taken for its reply. Sets t0_ns and until_ns.
+ */
+static int send(struct dxl_bus *b, int len, size_t rx_bytes, size_t replies)
+{
+	int ret;
+
 	if (len < 0)
 		return len;
 	b->npend = 0;
 	b->parser.have = 0;
-	dxl_link_discard_input(b->link);
-	return dxl_link_write(b->link, b->tx, (size_t)len, until);
+	ret = b->suspect ? quiet(b) : dxl_link_discard_input(b->link);
+	if (ret < 0)
+		return ret;
+	b->npend = 0;
+	b->t0_ns = aalr_mono_ns();
+	b->until_ns = due(b, b->t0_ns, (size_t)len, rx_bytes, replies);
+	return dxl_link_write(b->link, b->tx, (size_t)len, b->until_ns);
 }
 
-/* The next frame by @until. */
+/* The next frame by @until; -EIO when a frame with a bad CRC went by and
+ * nothing is left to parse. The deadline is checked before every read, so
+ * that bytes which keep coming (a flood) cannot hold the call past it. */
 static int receive(struct dxl_bus *b, struct dxl_frame *f, int64_t until)
 {
 	for (;;) {
@@ -226,11 +296,45 @@ static int receive(struct dxl_bus *b, struct dxl_frame *f, int64_t until)
 			return 0;
 		if (b->parser.counts.crc_errors != crc_before && b->npend == 0)
 			return -EIO;
+		if (aalr_mono_ns() >= until)
+			return -ETIMEDOUT;
 		r = dxl_link_read(b->link, b->pend + b->npend, sizeof(b->pend) - b->npend, until);
 		if (r < 0)
 			return r;
 		b->npend += (size_t)r;
 	}
+}
+
+/* Take status @f as @s's (NULL: a fast reply's, accounted by the caller)
+ * answer with @len data bytes: 0, -EREMOTEIO or -EPROTO. */
+static int take(struct dxl_bus *b, struct dxl_servo_state *s, const struct dxl_frame *f,
+		uint16_t len)
+{
+	if (s) {
+		s->rx++;
+		s->known = true;
+		s->last_error = f->error;
+		s->alert = (f->error & DXL_ERR_ALERT) != 0;
+	}
+	if (DXL_ERR_NUMBER(f->error))
+		return -EREMOTEIO;
+	if (f->nparams != len) {
+		distrust(b); /* the shape of another request's reply */
+		return -EPROTO;
+	}
+	if (s)
+		s->last_good_ns = aalr_mono_ns();
+	return 0;
+}
+
+/* Count failure @ret against @s (may be NULL). */
+static void count_failure(struct dxl_servo_state *s, int ret)
+{
+	if (!s)
+		return;
+	s->timeouts += ret == -ETIMEDOUT;
+	s->crc_errors += ret == -EIO;
+	s->errors++;
 }
 
 /* Wait for @id's status with @len data bytes; account for it. */
@@ -247,32 +351,22 @@ static int expect(struct dxl_bus *b, uint8_t id, uint16_t len, struct dxl_frame 
 		ret = receive(b, f, until);
 		if (ret < 0)
 			break;
-		/* Echoes (RS-485 adapters) and other devices' packets: skip. */
-		if (f->inst != DXL_INST_STATUS || f->id != id)
+		/* Echoes (RS-485 adapters): skip. */
+		if (f->inst != DXL_INST_STATUS)
 			continue;
-		if (s) {
-			s->rx++;
-			s->known = true;
-			s->last_error = f->error;
-			s->alert = (f->error & DXL_ERR_ALERT) != 0;
+		/* Another servo's status: a late one, or another device. */
+		if (f->id != id) {
+			distrust(b);
+			continue;
 		}
-		if (DXL_ERR_NUMBER(f->error)) {
-			ret = -EREMOTEIO;
-			break;
-		}
-		if (f->nparams != len) {
-			ret = -EPROTO;
-			break;
-		}
-		if (s)
-			s->last_good_ns = aalr_mono_ns();
-		return 0;
+		ret = take(b, s, f, len);
+		if (ret == 0)
+			return 0;
+		break;
 	}
-	if (s) {
-		s->timeouts += ret == -ETIMEDOUT;
-		s->crc_errors += ret == -EIO;
-		s->errors++;
-	}
+	if (ret == -ETIMEDOUT || ret == -EIO)
+		distrust(b);
+	count_failure(s, ret);
 	return ret;
 }
 
@@ -280,15 +374,13 @@ int dxl_bus_ping(struct dxl_bus *b, uint8_t id, uint16_t *model, uint8_t *firmwa
 {
 	struct dxl_frame f;
 	int n, ret;
-	int64_t until;
 
 	/* Every servo answers a broadcast ping: that is no one model. */
 	if (!b || !servo_id_ok(id))
 		return -EINVAL;
 	n = dxl_build_ping(b->tx, sizeof(b->tx), id);
-	until = deadline(b, n > 0 ? (size_t)n : 0, status_max(3), 1);
-	ret = send(b, n, until);
-	if (ret < 0 || (ret = expect(b, id, 3, &f, until)) < 0)
+	ret = send(b, n, status_max(3), 1);
+	if (ret < 0 || (ret = expect(b, id, 3, &f, b->until_ns)) < 0)
 		return ret;
 	if (model)
 		*model = dxl_get_u16(f.params);
@@ -301,7 +393,6 @@ int dxl_bus_read(struct dxl_bus *b, uint8_t id, uint16_t addr, uint16_t len, uin
 {
 	struct dxl_frame f;
 	int n, ret;
-	int64_t until;
 
 	if (!b || !out || !servo_id_ok(id) || !span_ok(addr, len))
 		return -EINVAL;
@@ -309,9 +400,8 @@ int dxl_bus_read(struct dxl_bus *b, uint8_t id, uint16_t addr, uint16_t len, uin
 	if (ret < 0)
 		return ret;
 	n = dxl_build_read(b->tx, sizeof(b->tx), id, addr, len);
-	until = deadline(b, n > 0 ? (size_t)n : 0, status_max(len), 1);
-	ret = send(b, n, until);
-	if (ret < 0 || (ret = expect(b, id, len, &f, until)) < 0)
+	ret = send(b, n, status_max(len), 1);
+	if (ret < 0 || (ret = expect(b, id, len, &f, b->until_ns)) < 0)
 		return ret;
 	memcpy(out, f.params, len);
 	if (addr <= DXL_ADDR_HARDWARE_ERROR_STATUS && addr + len > DXL_ADDR_HARDWARE_ERROR_STATUS) {
@@ -328,54 +418,98 @@ int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *d
 {
 	struct dxl_frame f;
 	int n, ret = check_write(b, id, addr, data, len);
-	int64_t until;
 
 	if (ret < 0)
 		return ret;
 	n = dxl_build_write(b->tx, sizeof(b->tx), id, addr, data, len);
-	until = deadline(b, n > 0 ? (size_t)n : 0, status_max(0), id == DXL_BROADCAST_ID ? 0 : 1);
-	ret = send(b, n, until);
+	ret = send(b, n, status_max(0), id == DXL_BROADCAST_ID ? 0 : 1);
 	if (ret < 0 || id == DXL_BROADCAST_ID)
 		return ret;
-	return expect(b, id, 0, &f, until);
+	return expect(b, id, 0, &f, b->until_ns);
+}
+
+/* Slot @i of a sync read is still waited for. */
+#define SLOT_OPEN 1
+
+/*
+ * Sync read replies, matched to their slots by ID in whatever order and
+ * with whatever gaps they come. Slot i's reply is due after the
+ * instruction, i + 1 statuses and i + 1 return delays (and the margin): the
+ * wait ends when every open slot is past due, so a missing servo costs its
+ * own share of the deadline and no more. A frame with a bad CRC cannot say
+ * whose it was: it is charged to the first open slot (replies come in list
+ * order).
+ */
+static int sync_replies(struct dxl_bus *b, uint16_t len, const uint8_t *ids, size_t n,
+			int tx, uint8_t *out, int *results)
+{
+	struct dxl_servo_state *s[DXL_BUS_MAX_SERVOS];
+	uint64_t crc_seen = b->parser.counts.crc_errors;
+	size_t first = 0, last = n; /* open slots lie in [first, last) */
+	int good = 0;
+
+	for (size_t i = 0; i < n; i++) {
+		s[i] = state(b, ids[i]);
+		if (s[i])
+			s[i]->tx++;
+		results[i] = SLOT_OPEN;
+	}
+	while (first < last) {
+		struct dxl_frame f;
+		int64_t until = due(b, b->t0_ns, (size_t)tx, last * status_max(len), last);
+		int r = receive(b, &f, until);
+		size_t k;
+
+		for (; b->parser.counts.crc_errors > crc_seen && first < last; crc_seen++) {
+			results[first] = -EIO;
+			distrust(b);
+			count_failure(s[first], -EIO);
+		}
+		if (r == 0 && f.inst == DXL_INST_STATUS) {
+			for (k = first; k < last && !(results[k] == SLOT_OPEN && ids[k] == f.id); k++)
+				;
+			if (k == last) {
+				distrust(b); /* a late one, or another device's */
+			} else {
+				results[k] = take(b, s[k], &f, len);
+				if (results[k] == 0) {
+					memcpy(out + k * len, f.params, len);
+					good++;
+				} else {
+					count_failure(s[k], results[k]);
+				}
+			}
+		} else if (r < 0 && r != -EIO) {
+			for (k = first; k < last; k++) {
+				if (results[k] != SLOT_OPEN)
+					continue;
+				results[k] = r;
+				count_failure(s[k], r);
+			}
+			if (r == -ETIMEDOUT)
+				distrust(b);
+			break;
+		}
+		while (first < last && results[first] != SLOT_OPEN)
+			first++;
+		while (last > first && results[last - 1] != SLOT_OPEN)
+			last--;
+	}
+	return good;
 }
 
 int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
 		      size_t n, uint8_t *out, int *results)
 {
-	struct dxl_frame f;
-	int tx, ret = check_sync_read(b, addr, len, ids, n, out, results, false), good = 0;
-	int64_t until;
+	int tx, ret = check_sync_read(b, addr, len, ids, n, out, results, false);
 
 	if (ret < 0)
 		return ret;
 	tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, false);
-	until = deadline(b, tx > 0 ? (size_t)tx : 0, n * status_max(len), n);
-	ret = send(b, tx, until);
+	ret = send(b, tx, n * status_max(len), n);
 	if (ret < 0)
 		return ret;
-	/* Replies come in list order; a missing one costs only its slot. */
-	for (size_t i = 0; i < n; i++) {
-		results[i] = expect(b, ids[i], len, &f, until);
-		if (results[i] == 0) {
-			memcpy(out + i * len, f.params, len);
-			good++;
-		} else if (results[i] == -ETIMEDOUT) {
-			/* Nothing more will come: the rest time out too. */
-			for (size_t j = i + 1; j < n; j++) {
-				struct dxl_servo_state *s = state(b, ids[j]);
-
-				results[j] = -ETIMEDOUT;
-				if (s) {
-					s->tx++;
-					s->timeouts++;
-					s->errors++;
-				}
-			}
-			break;
-		}
-	}
-	return good;
+	return sync_replies(b, len, ids, n, tx, out, results);
 }
 
 int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
@@ -386,7 +520,7 @@ int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uin
 	if (!b || !data || !ids_ok(ids, n) || !span_ok(addr, len))
 		return -EINVAL;
 	tx = dxl_build_sync_write(b->tx, sizeof(b->tx), addr, len, ids, data, n);
-	return send(b, tx, deadline(b, tx > 0 ? (size_t)tx : 0, 0, 0));
+	return send(b, tx, 0, 0);
 }
 
 /* A no-data instruction to @id, acknowledged unless broadcast; @len is what
@@ -394,13 +528,11 @@ int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uin
 static int simple(struct dxl_bus *b, uint8_t id, int len)
 {
 	struct dxl_frame f;
-	int64_t until = deadline(b, len > 0 ? (size_t)len : 0, status_max(0),
-				 id == DXL_BROADCAST_ID ? 0 : 1);
-	int ret = send(b, len, until);
+	int ret = send(b, len, status_max(0), id == DXL_BROADCAST_ID ? 0 : 1);
 
 	if (ret < 0 || id == DXL_BROADCAST_ID)
 		return ret;
-	return expect(b, id, 0, &f, until);
+	return expect(b, id, 0, &f, b->until_ns);
 }
 
 int dxl_bus_reg_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *data,
@@ -445,7 +577,7 @@ int dxl_bus_bulk_write(struct dxl_bus *b, const struct dxl_bulk_item *items, siz
 	if (!b || !items_ok(items, n, true))
 		return -EINVAL;
 	tx = dxl_build_bulk_write(b->tx, sizeof(b->tx), items, n);
-	return send(b, tx, deadline(b, tx > 0 ? (size_t)tx : 0, 0, 0));
+	return send(b, tx, 0, 0);
 }
 
 int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n,
@@ -454,7 +586,6 @@ int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size
 	struct dxl_frame f;
 	size_t rx = 0, off = 0;
 	int tx, ret, good = 0;
-	int64_t until;
 
 	if (!b || !out || !results || !items_ok(items, n, false))
 		return -EINVAL;
@@ -465,12 +596,11 @@ int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size
 		rx += status_max(items[i].len);
 	}
 	tx = dxl_build_bulk_read(b->tx, sizeof(b->tx), items, n, false);
-	until = deadline(b, tx > 0 ? (size_t)tx : 0, rx, n);
-	ret = send(b, tx, until);
+	ret = send(b, tx, rx, n);
 	if (ret < 0)
 		return ret;
 	for (size_t i = 0; i < n; off += items[i].len, i++) {
-		results[i] = expect(b, items[i].id, items[i].len, &f, until);
+		results[i] = expect(b, items[i].id, items[i].len, &f, b->until_ns);
 		if (results[i] == 0) {
 			memcpy(out + off, f.params, items[i].len);
 			good++;
@@ -485,20 +615,19 @@ int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const
 	uint16_t lens[DXL_BUS_MAX_SERVOS];
 	struct dxl_frame f;
 	int tx, ret = check_sync_read(b, addr, len, ids, n, out, results, true), good = 0;
-	int64_t until;
 
 	if (ret < 0)
 		return ret;
 	tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, true);
-	until = deadline(b, tx > 0 ? (size_t)tx : 0, 8 + n * (4u + len), n);
-	ret = send(b, tx, until);
+	ret = send(b, tx, 8 + n * (4u + len), n);
 	if (ret < 0)
 		return ret;
 	for (size_t i = 0; i < n; i++)
 		lens[i] = len;
 	/* Blocks: id + data (+ crc) for the first, err + id + data (+ crc)
 	 * after; the last one's CRC is the frame's. */
-	ret = expect(b, DXL_BROADCAST_ID, (uint16_t)(n * (1u + len) + 3u * (n - 1)), &f, until);
+	ret = expect(b, DXL_BROADCAST_ID, (uint16_t)(n * (1u + len) + 3u * (n - 1)), &f,
+		     b->until_ns);
 	for (size_t i = 0; i < n; i++) {
 		struct dxl_servo_state *s = state(b, ids[i]);
 		const uint8_t *d;
@@ -528,13 +657,21 @@ int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const
 
 int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on)
 {
-	uint8_t pos[DXL_SIZE_PRESENT_POSITION], one = on;
+	uint8_t pos[DXL_SIZE_PRESENT_POSITION], one = on, hw = 0;
 	int ret;
 
 	/* On reads the servo's position first: one servo, not a broadcast. */
 	if (!b || !(on ? servo_id_ok(id) : target_id_ok(id)))
 		return -EINVAL;
 	if (on) {
+		/* A latched shutdown locks torque off until a reboot: asking
+		 * would fail or, on a servo that took it, drive a faulty one. */
+		ret = dxl_bus_read(b, id, DXL_ADDR_HARDWARE_ERROR_STATUS,
+				   DXL_SIZE_HARDWARE_ERROR_STATUS, &hw);
+		if (ret < 0)
+			return ret;
+		if (hw != 0)
+			return -EIO;
 		/* Never a jump: hold where it is before the torque comes on. */
 		ret = dxl_bus_read(b, id, DXL_ADDR_PRESENT_POSITION, DXL_SIZE_PRESENT_POSITION,
 				   pos);
@@ -551,7 +688,7 @@ int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *set
 {
 	struct dxl_frame f;
 	int len, ret;
-	int64_t until;
+	int64_t give_up;
 	uint8_t hw = 0xFF;
 
 	if (!b || !servo_id_ok(id) || (n && !settings))
@@ -563,18 +700,21 @@ int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *set
 			return -EINVAL;
 	}
 	len = dxl_build_reboot(b->tx, sizeof(b->tx), id);
-	until = deadline(b, len > 0 ? (size_t)len : 0, status_max(0), 1);
-	ret = send(b, len, until);
+	ret = send(b, len, status_max(0), 1);
 	if (ret < 0)
 		return ret;
-	(void)expect(b, id, 0, &f, until); /* the reboot's own status, if any */
-	/* Answering again means booted; give it up to a second. */
-	for (int i = 0; i < 100; i++) {
+	(void)expect(b, id, 0, &f, b->until_ns); /* the reboot's own status, if any */
+	/* Answering again means booted; give it up to a second by the clock
+	 * (a count of tries would stretch with each ping's own timeout). A
+	 * ping answered late is drained before the next transaction, so it
+	 * cannot shift the reads below by one. */
+	give_up = aalr_mono_ns() + 1000000000;
+	do {
 		ret = dxl_bus_ping(b, id, NULL, NULL);
 		if (ret == 0)
 			break;
 		usleep(10000);
-	}
+	} while (aalr_mono_ns() < give_up);
 	if (ret < 0)
 		return ret;
 	for (size_t i = 0; i < n; i++) {
