@@ -3,6 +3,9 @@ aalr_add_test(test_dxl_table SOURCES dxl/test_dxl_table.c LIBS dxl_proto m LABEL
 aalr_add_test(test_dxl_link SOURCES dxl/test_dxl_link.c LIBS dxl LABELS "unit")
 # Bad arguments to every bus call: nothing reaches a pty this test holds the other end of.
 aalr_add_test(test_dxl_bus_args SOURCES dxl/test_dxl_bus_args.c LIBS dxl aalr_common LABELS "unit")
+# The bus against a scripted hostile servo on a pty (a thread answers from the master side).
+aalr_add_test(test_dxl_bus_hostile SOURCES dxl/test_dxl_bus_hostile.c LIBS dxl aalr_common
+              LABELS "integration;concurrent" TIMEOUT 120)
 
 # The bus against aalr-dxl-sim on a real pty.
 aalr_add_test(test_dxl_bus SOURCES dxl/test_dxl_bus.c LIBS dxl LABELS "integration")

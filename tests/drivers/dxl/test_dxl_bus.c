@@ -235,6 +235,27 @@ static void torque_on_holds_where_the_servo_is(void **state)
 	rig_stop(r);
 }
 
+static void torque_on_is_refused_while_a_hardware_error_is_latched(void **state)
+{
+	char *extra[] = {"--hw-error", "1:0x20", NULL}; /* overload: shut down */
+	struct rig *r = rig_start("1", extra);
+	uint8_t v[1] = {0xEE};
+
+	(void)state;
+	assert_int_equal(dxl_bus_torque(r->bus, 1, true), -EIO);
+	assert_int_equal(dxl_bus_servo(r->bus, 1)->hw_error, 0x20);
+	assert_int_equal(dxl_bus_read(r->bus, 1, DXL_ADDR_TORQUE_ENABLE, 1, v), 0);
+	assert_int_equal(v[0], 0);
+	/* Off is always allowed; a reboot clears the shutdown, then on works. */
+	assert_int_equal(dxl_bus_torque(r->bus, 1, false), 0);
+	assert_int_equal(dxl_bus_recover(r->bus, 1, NULL, 0), 0);
+	assert_int_equal(dxl_bus_torque(r->bus, 1, true), 0);
+	assert_int_equal(dxl_bus_read(r->bus, 1, DXL_ADDR_TORQUE_ENABLE, 1, v), 0);
+	assert_int_equal(v[0], 1);
+	assert_int_equal(dxl_bus_torque(r->bus, 1, false), 0);
+	rig_stop(r);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -248,6 +269,7 @@ int main(void)
 		cmocka_unit_test(the_alert_bit_reaches_the_caller_from_a_sync_read),
 		cmocka_unit_test(recovery_reboots_reapplies_and_leaves_torque_off),
 		cmocka_unit_test(torque_on_holds_where_the_servo_is),
+		cmocka_unit_test(torque_on_is_refused_while_a_hardware_error_is_latched),
 	};
 
 	signal(SIGPIPE, SIG_IGN);
