@@ -3,6 +3,8 @@
  * aalr-dxlbench: the DYNAMIXEL codec's packets per second, and one
  * servo-loop transaction (read 10 bytes of current/velocity/position, write
  * 4 bytes of goal position) over a pty to aalr-dxl-sim, p50/p99/max.
+ * Failed cycles are figures too (a loaded machine times some out): they
+ * are counted and printed, and fail the run only with --strict.
  */
 #include <errno.h>
 #include <getopt.h>
@@ -97,13 +99,15 @@ int main(int argc, char **argv)
 {
 	static const struct option lo[] = {
 		{"cycles", required_argument, NULL, 'n'}, {"json", no_argument, NULL, 'j'},
-		{"sim", required_argument, NULL, 's'}, {"help", no_argument, NULL, 'h'},
+		{"sim", required_argument, NULL, 's'}, {"strict", no_argument, NULL, 'S'},
+		{"help", no_argument, NULL, 'h'},
 		{NULL, 0, NULL, 0},
 	};
 	struct dxl_link_config cfg = {.baud = 1000000};
 	char sim[PATH_MAX], self[PATH_MAX], link[64], err[256];
 	long cycles = 20000, fails = 0;
-	bool json = false;
+	bool json = false, strict = false;
+	char *end;
 	double bps, pps;
 	struct dxl_bus *b;
 	int64_t *rtt;
@@ -115,17 +119,25 @@ int main(int argc, char **argv)
 	snprintf(sim, sizeof(sim), "%s/aalr-dxl-sim", dirname(self));
 	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
 		switch (ch) {
-		case 'n': cycles = atol(optarg); break;
+		case 'n':
+			errno = 0;
+			cycles = strtol(optarg, &end, 10);
+			if (errno || end == optarg || *end || !(cycles >= 10 && cycles <= 100000000)) {
+				fprintf(stderr, "aalr-dxlbench: --cycles wants a whole number "
+						"10 .. 100000000, not \"%s\"\n", optarg);
+				return 2;
+			}
+			break;
 		case 'j': json = true; break;
+		case 'S': strict = true; break;
 		case 's': snprintf(sim, sizeof(sim), "%s", optarg); break;
 		case 'h':
-			printf("usage: aalr-dxlbench [--cycles N] [--json] [--sim PATH]\n");
+			printf("usage: aalr-dxlbench [--cycles N] [--json] [--strict] [--sim PATH]\n"
+			       "  --strict  exit 1 when any cycle failed (else failures are a count)\n");
 			return 0;
 		default: return 2;
 		}
 	}
-	if (cycles < 10)
-		return 2;
 	codec(2000000, &bps, &pps);
 	snprintf(link, sizeof(link), "/tmp/aalr-dxlbench-%d", (int)getpid());
 	pid = start_sim(sim, link);
@@ -143,6 +155,13 @@ int main(int argc, char **argv)
 	dxl_bus_write(b, 1, DXL_ADDR_RETURN_DELAY_TIME, &zero, DXL_SIZE_RETURN_DELAY_TIME);
 	dxl_bus_set_timing(b, 0, 5000);
 	rtt = calloc((size_t)cycles, sizeof(*rtt));
+	if (!rtt) {
+		fprintf(stderr, "aalr-dxlbench: out of memory for %ld cycles\n", cycles);
+		dxl_bus_close(b);
+		kill(pid, SIGTERM);
+		waitpid(pid, NULL, 0);
+		return 1;
+	}
 	for (long i = 0; i < cycles; i++) {
 		int64_t t0 = aalr_mono_ns();
 
@@ -174,5 +193,5 @@ int main(int argc, char **argv)
 		       "1 Mbps, and the FTDI latency timer)\n");
 	}
 	free(rtt);
-	return fails ? 1 : 0;
+	return strict && fails ? 1 : 0;
 }

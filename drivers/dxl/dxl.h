@@ -101,13 +101,30 @@ int dxl_link_discard_input(struct dxl_link *l);
 /* ---- the bus (dxl_bus.c): transactions on a link, per-servo state ----
  * Every transaction discards stale input first, sends, and waits for its
  * status packets until a deadline computed from the bytes on the wire, the
- * Return Delay Time and a margin. The servo-loop calls (read, write,
- * sync read, fast sync read, sync write) are [rt]: no allocation, only the
- * link's syscalls (test_dxl_bus_rt counts the allocator calls).
- * Results: 0 (or a count), -ETIMEDOUT (no status by the deadline), -EIO
- * (bad CRC), -EPROTO (not the reply asked for), -EREMOTEIO (the servo
- * answered with an error number: see dxl_bus_servo()->last_error), -ENODEV
- * (the port is lost: dxl_bus_reopen()).
+ * Return Delay Time and a margin. The deadline is checked before every
+ * read, so bytes that keep coming (a flood) cannot hold a call past it.
+ * The servo-loop calls (read, write, sync read, fast sync read, sync
+ * write) are [rt]: no allocation, only the link's syscalls (test_dxl_bus_rt
+ * counts the allocator calls).
+ *
+ * Stale replies: Protocol 2.0 has no sequence number, so a reply that
+ * comes after its deadline looks like the answer to the next request of
+ * the same ID and length. After a transaction timed out, met a bad CRC or
+ * a reply of the wrong shape, or saw a status from an ID it did not ask
+ * (its "reply window" W: its deadline minus its start), the next
+ * transaction first waits until the line has been quiet for W since then
+ * (or since the last stray byte), dropping what comes. So a reply up to one
+ * window late is never taken for another; a later one can still be. The
+ * cost: nothing when the next call comes W or more after the failure (a
+ * flush), at most W otherwise (2.8 ms for a 1-byte read at 1 Mbps, RDT
+ * 500 us and the default margin), and if stray bytes keep coming it gives up after 4 W
+ * with -ETIMEDOUT, having sent nothing and counted nothing.
+ *
+ * Results: 0 (or a count), -ETIMEDOUT (no status by the deadline, or the
+ * line did not go quiet as above), -EIO (bad CRC), -EPROTO (not the reply
+ * asked for), -EREMOTEIO (the servo answered with an error number: see
+ * dxl_bus_servo()->last_error), -ENODEV (the port is lost:
+ * dxl_bus_reopen()).
  *
  * Arguments are checked before a byte goes out: a call refused for its
  * arguments has written nothing, waited for nothing and changed no servo's
@@ -186,8 +203,15 @@ int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *d
 
 /*
  * Sync read @len bytes at @addr from @n servos into @out (n * len bytes).
- * Each servo's result goes to @results[i] (0 or a -errno as above); one
- * missing servo does not fail the others. Returns how many answered well.
+ * Each servo's result goes to @results[i] (0 or a -errno as above), its
+ * data to out + i * len (left as it was when it failed). Replies are
+ * matched to their slot by ID in whatever order and with whatever gaps they
+ * come, so a missing or corrupt reply costs only its own servo: slot i's
+ * reply is due after the instruction, i + 1 statuses, i + 1 return delays
+ * and the margin, and the call returns once every slot still waited for is
+ * past due. A bad CRC cannot say whose frame it was: it is charged to the
+ * first slot still waited for (replies come in list order), as -EIO and
+ * in that servo's crc_errors. Returns how many answered well.
  * -EINVAL: @b, @ids, @out or @results NULL, @n 0 or above
  * DXL_BUS_MAX_SERVOS, an ID above DXL_MAX_ID or twice, @len 0, @addr + @len
  * past 0x10000; -ENOSPC: @len above DXL_BUS_MAX_READ. [rt]
@@ -239,17 +263,24 @@ int dxl_bus_clear(struct dxl_bus *b, uint8_t id);
  * neither a servo nor the broadcast. [init] */
 int dxl_bus_factory_reset(struct dxl_bus *b, uint8_t id, uint8_t mode, bool i_mean_it);
 
-/* Torque on without a jump: Goal Position := Present Position first. Off
- * is a plain write, to one servo or to all (DXL_BROADCAST_ID). -EINVAL: @b
- * NULL, @id above DXL_MAX_ID (on), neither a servo nor the broadcast
+/* Torque on without a jump: Hardware Error Status must read 0, then Goal
+ * Position := Present Position, then Torque Enable. While the servo reports
+ * a hardware error it refuses with -EIO and leaves torque off: the bits
+ * are in dxl_bus_servo()->hw_error (dxl_hw_error_describe() names them).
+ * Only a reboot clears a shutdown (dxl_bus_recover()). Off is a plain
+ * write, to one servo or to all (DXL_BROADCAST_ID), always sent. -EINVAL:
+ * @b NULL, @id above DXL_MAX_ID (on), neither a servo nor the broadcast
  * (off). [init or rt] */
 int dxl_bus_torque(struct dxl_bus *b, uint8_t id, bool on);
 
-/* Reboot @id (clears a latched hardware error), wait for it to answer
- * again, re-apply @n RAM settings (addr, size, value) and check that
- * Hardware Error Status reads 0. Torque stays off. -EINVAL, before the
- * reboot: @b NULL, @id above DXL_MAX_ID, @settings NULL with @n > 0, a
- * setting's size not 1, 2 or 4 or its addr + size past 0x10000. [init] */
+/* Reboot @id (clears a latched hardware error), wait up to about a second
+ * by the clock for it to answer again, re-apply @n RAM settings (addr,
+ * size, value) and check that Hardware Error Status reads 0 (else
+ * -EREMOTEIO). Torque stays off. A ping answered late while it boots is
+ * drained (see stale replies above), not taken for a later read.
+ * -EINVAL, before the reboot: @b NULL, @id above DXL_MAX_ID, @settings
+ * NULL with @n > 0, a setting's size not 1, 2 or 4 or its addr + size past
+ * 0x10000. [init] */
 struct dxl_setting {
 	uint16_t addr;
 	uint8_t size;
