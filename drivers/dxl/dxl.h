@@ -111,12 +111,14 @@ int dxl_link_discard_input(struct dxl_link *l);
  * comes after its deadline looks like the answer to the next request of
  * the same ID and length. After a transaction timed out, met a bad CRC or
  * a reply of the wrong shape, or saw a status from an ID it did not ask
- * (its "reply window" W: its deadline minus its start), the next
- * transaction first waits until the line has been quiet for W since then
- * (or since the last stray byte), dropping what comes. So a reply up to one
- * window late is never taken for another; a later one can still be. The
- * cost: nothing when the next call comes W or more after the failure (a
- * flush), at most W otherwise (2.8 ms for a 1-byte read at 1 Mbps, RDT
+ * (its "reply window" W: its deadline minus its start), the IDs whose
+ * reply may still come are suspect, and the next transaction that waits
+ * for a reply from a suspect ID first waits until the line has been quiet
+ * for W since then (or since the last stray byte), dropping what comes
+ * (a stale reply from any other ID is told apart by its ID). So a reply up
+ * to one window late is never taken for another; a later one can still
+ * be. The cost: nothing for other IDs (a scan) or when the next call comes
+ * W or more after the failure (a flush), at most W otherwise (2.8 ms for a 1-byte read at 1 Mbps, RDT
  * 500 us and the default margin), and if stray bytes keep coming it gives up after 4 W
  * with -ETIMEDOUT, having sent nothing and counted nothing.
  *

@@ -26,9 +26,12 @@ struct dxl_bus {
 	 * its last status is due. */
 	int64_t t0_ns, until_ns;
 	/* A reply may still be on its way from a failed transaction (Protocol
-	 * 2.0 has no sequence number): the next one waits for the line to be
-	 * quiet for quiet_ns, counted from fail_ns or the last stray byte. */
-	bool suspect;
+	 * 2.0 has no sequence number): the next one that waits for a reply
+	 * from a suspect ID (a bit per ID) first waits for the line to be
+	 * quiet for quiet_ns, counted from fail_ns or the last stray byte. A
+	 * stale reply from any other ID is skipped by its ID. */
+	uint8_t suspect[256 / 8];
+	bool any_suspect;
 	int64_t fail_ns, quiet_ns;
 };
 
@@ -209,17 +212,35 @@ static int check_sync_read(const struct dxl_bus *b, uint16_t addr, uint16_t len,
 }
 
 /* The transaction under way failed, or met a frame it did not ask for:
- * its own reply, or another one, may still come. Until the line has been
- * quiet for as long as this transaction's whole reply window, nothing on
- * it is trusted. */
-static void distrust(struct dxl_bus *b)
+ * a reply from @id may still come. Until the line has been quiet for as
+ * long as this transaction's whole reply window, no reply from @id is
+ * trusted. */
+static void distrust(struct dxl_bus *b, uint8_t id)
 {
 	int64_t window_ns = b->until_ns - b->t0_ns;
 
-	if (!b->suspect || window_ns > b->quiet_ns)
+	if (!b->any_suspect || window_ns > b->quiet_ns)
 		b->quiet_ns = window_ns;
-	b->suspect = true;
+	b->suspect[id / 8] |= (uint8_t)(1u << (id % 8));
+	b->any_suspect = true;
 	b->fail_ns = aalr_mono_ns();
+}
+
+static void distrust_all(struct dxl_bus *b, const uint8_t *ids, size_t n)
+{
+	for (size_t i = 0; i < n; i++)
+		distrust(b, ids[i]);
+}
+
+/* A reply from one of @ids (@n of them) could be a stale one. */
+static bool suspect(const struct dxl_bus *b, const uint8_t *ids, size_t n)
+{
+	if (!b->any_suspect)
+		return false;
+	for (size_t i = 0; i < n; i++)
+		if (b->suspect[ids[i] / 8] & (1u << (ids[i] % 8)))
+			return true;
+	return false;
 }
 
 /* Stray bytes may keep the line busy for at most this many quiet windows
@@ -250,19 +271,22 @@ static int quiet(struct dxl_bus *b)
 			r = 0;
 		}
 	}
-	if (r == 0)
-		b->suspect = false;
-	else
+	if (r == 0) {
+		memset(b->suspect, 0, sizeof(b->suspect));
+		b->any_suspect = false;
+	} else
 		b->fail_ns = calm - b->quiet_ns; /* still busy: the window starts again */
 	return r;
 }
 
 /*
  * Start a transaction of @len instruction bytes (what its builder
- * returned) and @rx_bytes back in @replies status packets: nothing stale
- * may be taken for its reply. Sets t0_ns and until_ns.
+ * returned) and @rx_bytes back in @replies status packets from @ids (@n of
+ * them): nothing stale may be taken for its reply. Sets t0_ns and
+ * until_ns.
  */
-static int send(struct dxl_bus *b, int len, size_t rx_bytes, size_t replies)
+static int send(struct dxl_bus *b, int len, size_t rx_bytes, size_t replies,
+		const uint8_t *ids, size_t n)
 {
 	int ret;
 
@@ -270,7 +294,7 @@ static int send(struct dxl_bus *b, int len, size_t rx_bytes, size_t replies)
 		return len;
 	b->npend = 0;
 	b->parser.have = 0;
-	ret = b->suspect ? quiet(b) : dxl_link_discard_input(b->link);
+	ret = suspect(b, ids, n) ? quiet(b) : dxl_link_discard_input(b->link);
 	if (ret < 0)
 		return ret;
 	b->npend = 0;
@@ -319,7 +343,7 @@ static int take(struct dxl_bus *b, struct dxl_servo_state *s, const struct dxl_f
 	if (DXL_ERR_NUMBER(f->error))
 		return -EREMOTEIO;
 	if (f->nparams != len) {
-		distrust(b); /* the shape of another request's reply */
+		distrust(b, f->id); /* the shape of another request's reply */
 		return -EPROTO;
 	}
 	if (s)
@@ -356,7 +380,7 @@ static int expect(struct dxl_bus *b, uint8_t id, uint16_t len, struct dxl_frame 
 			continue;
 		/* Another servo's status: a late one, or another device. */
 		if (f->id != id) {
-			distrust(b);
+			distrust(b, f->id);
 			continue;
 		}
 		ret = take(b, s, f, len);
@@ -365,7 +389,7 @@ static int expect(struct dxl_bus *b, uint8_t id, uint16_t len, struct dxl_frame 
 		break;
 	}
 	if (ret == -ETIMEDOUT || ret == -EIO)
-		distrust(b);
+		distrust(b, id);
 	count_failure(s, ret);
 	return ret;
 }
@@ -379,7 +403,7 @@ int dxl_bus_ping(struct dxl_bus *b, uint8_t id, uint16_t *model, uint8_t *firmwa
 	if (!b || !servo_id_ok(id))
 		return -EINVAL;
 	n = dxl_build_ping(b->tx, sizeof(b->tx), id);
-	ret = send(b, n, status_max(3), 1);
+	ret = send(b, n, status_max(3), 1, &id, 1);
 	if (ret < 0 || (ret = expect(b, id, 3, &f, b->until_ns)) < 0)
 		return ret;
 	if (model)
@@ -400,7 +424,7 @@ int dxl_bus_read(struct dxl_bus *b, uint8_t id, uint16_t addr, uint16_t len, uin
 	if (ret < 0)
 		return ret;
 	n = dxl_build_read(b->tx, sizeof(b->tx), id, addr, len);
-	ret = send(b, n, status_max(len), 1);
+	ret = send(b, n, status_max(len), 1, &id, 1);
 	if (ret < 0 || (ret = expect(b, id, len, &f, b->until_ns)) < 0)
 		return ret;
 	memcpy(out, f.params, len);
@@ -422,7 +446,7 @@ int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *d
 	if (ret < 0)
 		return ret;
 	n = dxl_build_write(b->tx, sizeof(b->tx), id, addr, data, len);
-	ret = send(b, n, status_max(0), id == DXL_BROADCAST_ID ? 0 : 1);
+	ret = send(b, n, status_max(0), id == DXL_BROADCAST_ID ? 0 : 1, &id, 1);
 	if (ret < 0 || id == DXL_BROADCAST_ID)
 		return ret;
 	return expect(b, id, 0, &f, b->until_ns);
@@ -462,14 +486,14 @@ static int sync_replies(struct dxl_bus *b, uint16_t len, const uint8_t *ids, siz
 
 		for (; b->parser.counts.crc_errors > crc_seen && first < last; crc_seen++) {
 			results[first] = -EIO;
-			distrust(b);
+			distrust_all(b, ids, n); /* whose it was is not known */
 			count_failure(s[first], -EIO);
 		}
 		if (r == 0 && f.inst == DXL_INST_STATUS) {
 			for (k = first; k < last && !(results[k] == SLOT_OPEN && ids[k] == f.id); k++)
 				;
 			if (k == last) {
-				distrust(b); /* a late one, or another device's */
+				distrust(b, f.id); /* a late one, or another device's */
 			} else {
 				results[k] = take(b, s[k], &f, len);
 				if (results[k] == 0) {
@@ -485,9 +509,9 @@ static int sync_replies(struct dxl_bus *b, uint16_t len, const uint8_t *ids, siz
 					continue;
 				results[k] = r;
 				count_failure(s[k], r);
+				if (r == -ETIMEDOUT)
+					distrust(b, ids[k]);
 			}
-			if (r == -ETIMEDOUT)
-				distrust(b);
 			break;
 		}
 		while (first < last && results[first] != SLOT_OPEN)
@@ -506,7 +530,7 @@ int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint
 	if (ret < 0)
 		return ret;
 	tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, false);
-	ret = send(b, tx, n * status_max(len), n);
+	ret = send(b, tx, n * status_max(len), n, ids, n);
 	if (ret < 0)
 		return ret;
 	return sync_replies(b, len, ids, n, tx, out, results);
@@ -520,7 +544,7 @@ int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uin
 	if (!b || !data || !ids_ok(ids, n) || !span_ok(addr, len))
 		return -EINVAL;
 	tx = dxl_build_sync_write(b->tx, sizeof(b->tx), addr, len, ids, data, n);
-	return send(b, tx, 0, 0);
+	return send(b, tx, 0, 0, NULL, 0);
 }
 
 /* A no-data instruction to @id, acknowledged unless broadcast; @len is what
@@ -528,7 +552,7 @@ int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uin
 static int simple(struct dxl_bus *b, uint8_t id, int len)
 {
 	struct dxl_frame f;
-	int ret = send(b, len, status_max(0), id == DXL_BROADCAST_ID ? 0 : 1);
+	int ret = send(b, len, status_max(0), id == DXL_BROADCAST_ID ? 0 : 1, &id, 1);
 
 	if (ret < 0 || id == DXL_BROADCAST_ID)
 		return ret;
@@ -577,12 +601,13 @@ int dxl_bus_bulk_write(struct dxl_bus *b, const struct dxl_bulk_item *items, siz
 	if (!b || !items_ok(items, n, true))
 		return -EINVAL;
 	tx = dxl_build_bulk_write(b->tx, sizeof(b->tx), items, n);
-	return send(b, tx, 0, 0);
+	return send(b, tx, 0, 0, NULL, 0);
 }
 
 int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size_t n,
 		      uint8_t *out, int *results)
 {
+	uint8_t ids[DXL_BUS_MAX_SERVOS] = {0};
 	struct dxl_frame f;
 	size_t rx = 0, off = 0;
 	int tx, ret, good = 0;
@@ -596,7 +621,9 @@ int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size
 		rx += status_max(items[i].len);
 	}
 	tx = dxl_build_bulk_read(b->tx, sizeof(b->tx), items, n, false);
-	ret = send(b, tx, rx, n);
+	for (size_t i = 0; i < n; i++)
+		ids[i] = items[i].id;
+	ret = send(b, tx, rx, n, ids, n);
 	if (ret < 0)
 		return ret;
 	for (size_t i = 0; i < n; off += items[i].len, i++) {
@@ -612,6 +639,7 @@ int dxl_bus_bulk_read(struct dxl_bus *b, const struct dxl_bulk_item *items, size
 int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
 			   size_t n, uint8_t *out, int *results)
 {
+	static const uint8_t fast_id = DXL_BROADCAST_ID; /* the combined reply's */
 	uint16_t lens[DXL_BUS_MAX_SERVOS];
 	struct dxl_frame f;
 	int tx, ret = check_sync_read(b, addr, len, ids, n, out, results, true), good = 0;
@@ -619,7 +647,7 @@ int dxl_bus_fast_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const
 	if (ret < 0)
 		return ret;
 	tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, ids, n, true);
-	ret = send(b, tx, 8 + n * (4u + len), n);
+	ret = send(b, tx, 8 + n * (4u + len), n, &fast_id, 1);
 	if (ret < 0)
 		return ret;
 	for (size_t i = 0; i < n; i++)
@@ -700,7 +728,7 @@ int dxl_bus_recover(struct dxl_bus *b, uint8_t id, const struct dxl_setting *set
 			return -EINVAL;
 	}
 	len = dxl_build_reboot(b->tx, sizeof(b->tx), id);
-	ret = send(b, len, status_max(0), 1);
+	ret = send(b, len, status_max(0), 1, &id, 1);
 	if (ret < 0)
 		return ret;
 	(void)expect(b, id, 0, &f, b->until_ns); /* the reboot's own status, if any */
