@@ -443,10 +443,12 @@ static void a_flood_of_garbage_cannot_hold_a_read_past_its_deadline(void **state
 		worst = took > worst ? took : worst;
 	}
 	print_message("flood: the slowest of 20 reads took %.1f ms\n", worst / 1e6);
-	/* A bound on correctness, generous for a loaded machine: the
-	 * deadline (about the margin), or the quiet windows the line never
-	 * gave, plus 100 ms. */
-	assert_true(worst < (QUIET_WINDOWS + 1) * (int64_t)FLOOD_MARGIN_US * 1000 + 100000000);
+	/* A bound on correctness, not timing: each read is due after its
+	 * deadline (about the margin) or the quiet windows the line never
+	 * gave, about 10 ms; a loaded 2-core machine (ASan, parallel suites)
+	 * has been seen to add 230 ms, so the bound is 2 s: it catches a read
+	 * held by the flood, not a slow one. The figure above is the measure. */
+	assert_true(worst < (QUIET_WINDOWS + 1) * (int64_t)FLOOD_MARGIN_US * 1000 + 2000000000);
 }
 
 int main(void)
