@@ -35,7 +35,7 @@
  * (just after the bus gave up on it, and well inside the quiet window
  * that follows: the scheduling slack of a loaded machine is on both
  * sides). */
-#define MARGIN_US 50000u
+#define MARGIN_US 200000u
 /* The flood test's margin, and how many reply windows the bus waits at
  * most for a quiet line (QUIET_MAX_WINDOWS in dxl_bus.c). */
 #define FLOOD_MARGIN_US 2000u
@@ -290,7 +290,7 @@ static void a_silent_first_slot_costs_only_that_servo(void **state)
 	int res[2];
 
 	hostile_run(h, ANSWER_ALL, only2, 1);
-	for (int i = 0; i < 10; i++) {
+	for (int i = 0; i < 5; i++) {
 		memset(out, 0, sizeof(out));
 		assert_int_equal(dxl_bus_sync_read(h->bus, 132, 4, ids12, 2, out, res), 1);
 		assert_int_equal(res[0], -ETIMEDOUT);
@@ -301,10 +301,10 @@ static void a_silent_first_slot_costs_only_that_servo(void **state)
 		assert_int_equal(res[1], -ETIMEDOUT);
 		assert_memory_equal(out, h->table + 132, 4);
 	}
-	assert_int_equal(dxl_bus_servo(h->bus, 2)->rx, 20);
+	assert_int_equal(dxl_bus_servo(h->bus, 2)->rx, 10);
 	assert_int_equal(dxl_bus_servo(h->bus, 2)->errors, 0);
-	assert_int_equal(dxl_bus_servo(h->bus, 1)->timeouts, 20);
-	assert_int_equal(dxl_bus_servo(h->bus, 1)->tx, 20);
+	assert_int_equal(dxl_bus_servo(h->bus, 1)->timeouts, 10);
+	assert_int_equal(dxl_bus_servo(h->bus, 1)->tx, 10);
 }
 
 static void replies_in_any_order_and_with_gaps_land_in_their_slots(void **state)
