@@ -3,6 +3,8 @@
  * aalr-dxlbench: the DYNAMIXEL codec's packets per second, and one
  * servo-loop transaction (read 10 bytes of current/velocity/position, write
  * 4 bytes of goal position) over a pty to aalr-dxl-sim, p50/p99/max.
+ * Failed cycles are figures too (a loaded machine times some out): they
+ * are counted and printed, and fail the run only with --strict.
  */
 #include <errno.h>
 #include <getopt.h>
@@ -139,8 +141,6 @@ int main(int argc, char **argv)
 		default: return 2;
 		}
 	}
-	if (cycles < 10)
-		return 2;
 	codec(2000000, &bps, &pps);
 	snprintf(link, sizeof(link), "/tmp/aalr-dxlbench-%d", (int)getpid());
 	pid = start_sim(sim, link);
@@ -158,6 +158,13 @@ int main(int argc, char **argv)
 	dxl_bus_write(b, 1, DXL_ADDR_RETURN_DELAY_TIME, &zero, DXL_SIZE_RETURN_DELAY_TIME);
 	dxl_bus_set_timing(b, 0, 5000);
 	rtt = calloc((size_t)cycles, sizeof(*rtt));
+	if (!rtt) {
+		fprintf(stderr, "aalr-dxlbench: out of memory for %ld cycles\n", cycles);
+		dxl_bus_close(b);
+		kill(pid, SIGTERM);
+		waitpid(pid, NULL, 0);
+		return 1;
+	}
 	for (long i = 0; i < cycles; i++) {
 		int64_t t0 = aalr_mono_ns();
 
