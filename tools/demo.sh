@@ -9,20 +9,27 @@ set -eu
 BUILD=${1:-build}
 bin="$BUILD/bin"
 link="${TMPDIR:-/tmp}/aalr-demo-dxl-$$"
+simlog="${TMPDIR:-/tmp}/aalr-demo-sim-$$.log"
 dxl="$bin/aalr-dxl --baud 1000000"
 sim_pid=""
-trap '[ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null; rm -f "$link"' EXIT INT TERM
+trap '[ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null; rm -f "$link" "$simlog"' EXIT INT TERM
 
 echo "== 1. aquatic mode: heat the joints until the gallium has melted (3 VSJs, 12 V string, in air)"
 "$bin/aalr-heat" | tail -1
 
 echo
 echo "== 2. the servo on the bus (Protocol 2.0 at 1 Mbaud on a pty; the emulated XW540-T140)"
-"$bin/aalr-dxl-sim" --ids 1 --baud 1000000 --link "$link" >/dev/null &
+"$bin/aalr-dxl-sim" --ids 1 --baud 1000000 --link "$link" >"$simlog" &
 sim_pid=$!
+# Ready when it says it serves (a positive signal, not the link's existence); 20 s at most.
 i=0
-while [ ! -L "$link" ] && [ $i -lt 100 ]; do sleep 0.05; i=$((i + 1)); done
-$dxl scan "$link"
+until grep -q 'servo(s) on' "$simlog" 2>/dev/null; do
+	kill -0 "$sim_pid" 2>/dev/null || { echo "demo: aalr-dxl-sim exited" >&2; exit 1; }
+	[ $i -lt 400 ] || { echo "demo: aalr-dxl-sim did not come up in 20 s" >&2; exit 1; }
+	sleep 0.05
+	i=$((i + 1))
+done
+$dxl ping "$link" 1
 $dxl write "$link" 1 profile_velocity 100 >/dev/null
 $dxl write "$link" 1 profile_acceleration 20 >/dev/null
 $dxl write "$link" 1 torque_enable 1

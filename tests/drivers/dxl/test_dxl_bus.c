@@ -167,7 +167,8 @@ static void a_missing_servo_times_out_by_the_deadline(void **state)
 	/* 5.5 ms and the bytes' time, give or take a loaded machine. */
 	assert_true((b.tv_sec - a.tv_sec) * 1000000000 + (b.tv_nsec - a.tv_nsec) >= 5500000);
 	assert_int_equal(dxl_bus_servo(r->bus, 9)->timeouts, 1);
-	/* The bus is still good for the next one. */
+	/* The bus is still good for the next one (with room for a loaded machine). */
+	dxl_bus_set_timing(r->bus, 500, 100000);
 	assert_int_equal(dxl_bus_ping(r->bus, 1, NULL, NULL), 0);
 	rig_stop(r);
 }

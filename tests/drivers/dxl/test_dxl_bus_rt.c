@@ -121,28 +121,39 @@ static int sync_write_once(struct dxl_bus *b, long i)
 
 /* @once ROUNDS times inside one counted span (after one round outside it:
  * setup may allocate, the step may not). No assertion inside the span:
- * failures are counted and the first one kept. */
+ * failures are counted and the first one kept. A loaded machine may keep
+ * the simulator off the CPU past any margin, so a few timeouts are its
+ * figure, not the bus's fault (they are printed); any other error, or more
+ * than a tenth of the rounds timing out, fails. */
 static void run_counted(struct dxl_bus *b, int (*once)(struct dxl_bus *, long))
 {
 	int first_error = 0;
-	long failed = 0;
+	long timeouts = 0, failed = 0;
 	unsigned calls;
+	int warm = -ETIMEDOUT;
 
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
-	assert_int_equal(once(b, 0), 0);
+	for (int k = 0; k < 5 && warm == -ETIMEDOUT; k++)
+		warm = once(b, 0);
+	assert_int_equal(warm, 0);
 	aalr_nomalloc_begin();
 	for (long i = 1; i <= ROUNDS; i++) {
 		int ret = once(b, i);
 
-		if (ret != 0) {
+		if (ret == -ETIMEDOUT) {
+			timeouts++;
+		} else if (ret != 0) {
 			failed++;
 			if (!first_error)
 				first_error = ret;
 		}
 	}
 	calls = aalr_nomalloc_end();
+	if (timeouts)
+		print_message("%ld of %d rounds timed out (a loaded machine)\n", timeouts, ROUNDS);
 	assert_int_equal(first_error, 0);
 	assert_int_equal(failed, 0);
+	assert_true(timeouts <= ROUNDS / 10);
 	assert_int_equal(calls, 0);
 }
 

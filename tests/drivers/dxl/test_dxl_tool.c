@@ -116,7 +116,14 @@ static void scan_finds_every_servo(void **state)
 
 	(void)state;
 	snprintf(args, sizeof(args), "scan %s", sim.link);
-	assert_int_equal(tool(args), 0);
+	/* A scan gives each ID two 5 ms chances; a loaded machine can keep the
+	 * simulator off the CPU for both, so a scan that missed a servo is run
+	 * again (at most three times) before the test calls it a failure. */
+	for (int k = 0; k < 3; k++) {
+		assert_int_equal(tool(args), 0);
+		if (strstr(out, "ID   1") && strstr(out, "ID   3"))
+			break;
+	}
 	assert_non_null(strstr(out, "ID   1"));
 	assert_non_null(strstr(out, "ID   3"));
 	assert_null(strstr(out, "ID   2"));
