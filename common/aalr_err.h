@@ -17,10 +17,15 @@
 #ifndef AALR_ERR_H
 #define AALR_ERR_H
 
+#include <stdarg.h>
 #include <stddef.h>
 
 /* Format into @err (when @err and @len are non-zero) and return @code. */
 int aalr_fail(char *err, size_t len, int code, const char *fmt, ...)
 	__attribute__((format(printf, 4, 5)));
+
+/* The same with a va_list, for a module's own wrapper around it. */
+int aalr_vfail(char *err, size_t len, int code, const char *fmt, va_list ap)
+	__attribute__((format(printf, 4, 0)));
 
 #endif /* AALR_ERR_H */

@@ -1,23 +1,20 @@
 /* SPDX-License-Identifier: MIT */
-/* aalr-model's argument parsing, shared by its command files (model_tool.h). */
-#include <errno.h>
+/* aalr-model's argument parsing, shared by its command files (model_tool.h),
+ * on the project's one strict number parser (common/aalr_cli.h). */
 #include <stdbool.h>
 #include <stdio.h>
-#include <stdlib.h>
 
+#include "aalr_cli.h"
 #include "model_tool.h"
 
 bool model_number(const char *opt, const char *s, double lo, double hi, double *out)
 {
-	char *end;
-	double v;
+	char flag[48], err[160];
 
-	errno = 0;
-	v = strtod(s, &end);
-	if (errno || end == s || *end || !(v >= lo && v <= hi)) {
-		fprintf(stderr, "aalr-model: --%s %s: want a number in [%g, %g]\n", opt, s, lo, hi);
+	snprintf(flag, sizeof(flag), "--%s", opt);
+	if (aalr_cli_parse_double(flag, s, lo, hi, out, err, sizeof(err)) != 0) {
+		fprintf(stderr, "aalr-model: %s\n", err);
 		return false;
 	}
-	*out = v;
 	return true;
 }

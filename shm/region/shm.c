@@ -1,4 +1,5 @@
 /* SPDX-License-Identifier: MIT */
+#include "aalr_err.h"
 #include "aalr_shm.h"
 #include "shm_layout.h"
 #include "shm_sock.h"
@@ -52,11 +53,9 @@ static int fail(struct shm_why *w, int err, const char *fmt, ...)
 {
 	va_list ap;
 
-	if (w->err && w->len) {
-		va_start(ap, fmt);
-		vsnprintf(w->err, w->len, fmt, ap);
-		va_end(ap);
-	}
+	va_start(ap, fmt);
+	err = aalr_vfail(w->err, w->len, err, fmt, ap);
+	va_end(ap);
 	return err;
 }
 

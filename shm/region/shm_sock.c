@@ -5,7 +5,6 @@
 #include <fcntl.h>
 #include <grp.h>
 #include <poll.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -13,20 +12,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
-static int say(char *err, size_t len, int ret, const char *fmt, ...)
-	__attribute__((format(printf, 4, 5)));
-
-static int say(char *err, size_t len, int ret, const char *fmt, ...)
-{
-	va_list ap;
-
-	if (err && len) {
-		va_start(ap, fmt);
-		vsnprintf(err, len, fmt, ap);
-		va_end(ap);
-	}
-	return ret;
-}
+#include "aalr_err.h"
 
 static int make_addr(const char *path, struct sockaddr_un *a)
 {
@@ -53,22 +39,22 @@ static int clear_stale(const char *path, const struct sockaddr_un *a, char *err,
 	int fd, ret;
 
 	if (lstat(path, &st) < 0)
-		return errno == ENOENT ? 0 : say(err, len, -errno, "%s: %s", path, strerror(errno));
+		return errno == ENOENT ? 0 : aalr_fail(err, len, -errno, "%s: %s", path, strerror(errno));
 	if (!S_ISSOCK(st.st_mode))
-		return say(err, len, -EEXIST, "%s exists and is not a socket: not replacing it",
+		return aalr_fail(err, len, -EEXIST, "%s exists and is not a socket: not replacing it",
 			   path);
 	if (st.st_uid != geteuid())
-		return say(err, len, -EPERM, "%s belongs to uid %u, not to us: not replacing it",
+		return aalr_fail(err, len, -EPERM, "%s belongs to uid %u, not to us: not replacing it",
 			   path, (unsigned)st.st_uid);
 	fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
 	if (fd < 0)
-		return say(err, len, -errno, "socket: %s", strerror(errno));
+		return aalr_fail(err, len, -errno, "socket: %s", strerror(errno));
 	ret = connect(fd, (const struct sockaddr *)a, sizeof(*a));
 	close(fd);
 	if (ret == 0)
-		return say(err, len, -EEXIST, "%s is in use: another creator serves it", path);
+		return aalr_fail(err, len, -EEXIST, "%s is in use: another creator serves it", path);
 	if (unlink(path) < 0 && errno != ENOENT)
-		return say(err, len, -errno, "unlink stale %s: %s", path, strerror(errno));
+		return aalr_fail(err, len, -errno, "unlink stale %s: %s", path, strerror(errno));
 	return 0;
 }
 
@@ -80,16 +66,16 @@ int aalr_shm__listen(const char *path, mode_t mode, const struct aalr_shm__peer_
 	int fd, ret;
 
 	if (make_addr(path, &a) < 0)
-		return say(err, errlen, -ENAMETOOLONG, "socket path '%s' must be 1..%zu bytes",
+		return aalr_fail(err, errlen, -ENAMETOOLONG, "socket path '%s' must be 1..%zu bytes",
 			   path, sizeof(a.sun_path) - 1);
 	ret = clear_stale(path, &a, err, errlen);
 	if (ret < 0)
 		return ret;
 	fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
 	if (fd < 0)
-		return say(err, errlen, -errno, "socket: %s", strerror(errno));
+		return aalr_fail(err, errlen, -errno, "socket: %s", strerror(errno));
 	if (bind(fd, (const struct sockaddr *)&a, sizeof(a)) < 0) {
-		ret = say(err, errlen, -errno, "bind %s: %s", path, strerror(errno));
+		ret = aalr_fail(err, errlen, -errno, "bind %s: %s", path, strerror(errno));
 		goto err_close;
 	}
 	/* bind applied the umask; until this chmod the peer check alone
@@ -97,12 +83,12 @@ int aalr_shm__listen(const char *path, mode_t mode, const struct aalr_shm__peer_
 	if (chmod(path, mode) < 0 ||
 	    (rule->use_group && chown(path, (uid_t)-1, rule->group) < 0) ||
 	    lstat(path, &st) < 0) {
-		ret = say(err, errlen, -errno, "set mode %04o of %s: %s", mode, path,
+		ret = aalr_fail(err, errlen, -errno, "set mode %04o of %s: %s", mode, path,
 			  strerror(errno));
 		goto err_unlink;
 	}
 	if (listen(fd, 16) < 0) {
-		ret = say(err, errlen, -errno, "listen %s: %s", path, strerror(errno));
+		ret = aalr_fail(err, errlen, -errno, "listen %s: %s", path, strerror(errno));
 		goto err_unlink;
 	}
 	*ino = st.st_ino;
@@ -243,18 +229,18 @@ static int recv_answer(int fd, const char *path, char *err, size_t len)
 	int got;
 
 	if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
-		return say(err, len, -ETIMEDOUT, "%s: no answer within %d ms", path,
+		return aalr_fail(err, len, -ETIMEDOUT, "%s: no answer within %d ms", path,
 			   AALR_SHM__SOCK_TIMEOUT_MS);
 	if (n < 0)
-		return say(err, len, -errno, "recvmsg %s: %s", path, strerror(errno));
+		return aalr_fail(err, len, -errno, "recvmsg %s: %s", path, strerror(errno));
 	got = take_fd(&msg);
 	if (n == 1 && answer == 'k' && got >= 0 && !(msg.msg_flags & MSG_CTRUNC))
 		return got;
 	if (got >= 0)
 		close(got);
 	if (n == 1 && answer == 'x')
-		return say(err, len, -EPERM, "%s: the creator refused us (uid/group)", path);
-	return say(err, len, -EPROTO, "%s: unexpected answer from the creator", path);
+		return aalr_fail(err, len, -EPERM, "%s: the creator refused us (uid/group)", path);
+	return aalr_fail(err, len, -EPROTO, "%s: unexpected answer from the creator", path);
 }
 
 int aalr_shm__fetch_fd(const char *path, bool rw, uid_t *server_uid, char *err,
@@ -267,26 +253,26 @@ int aalr_shm__fetch_fd(const char *path, bool rw, uid_t *server_uid, char *err,
 	int fd, ret;
 
 	if (make_addr(path, &a) < 0)
-		return say(err, errlen, -ENAMETOOLONG, "socket path '%s' is too long", path);
+		return aalr_fail(err, errlen, -ENAMETOOLONG, "socket path '%s' is too long", path);
 	fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
 	if (fd < 0)
-		return say(err, errlen, -errno, "socket: %s", strerror(errno));
+		return aalr_fail(err, errlen, -errno, "socket: %s", strerror(errno));
 	set_timeouts(fd);
 	if (connect(fd, (const struct sockaddr *)&a, sizeof(a)) < 0) {
 		if (errno == ENOENT || errno == ECONNREFUSED)
-			ret = say(err, errlen, -ENOENT,
+			ret = aalr_fail(err, errlen, -ENOENT,
 				  "nobody serves %s (is aalr-rt running?)", path);
 		else
-			ret = say(err, errlen, -errno, "connect %s: %s", path, strerror(errno));
+			ret = aalr_fail(err, errlen, -errno, "connect %s: %s", path, strerror(errno));
 		goto out;
 	}
 	if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &clen) < 0) {
-		ret = say(err, errlen, -errno, "SO_PEERCRED %s: %s", path, strerror(errno));
+		ret = aalr_fail(err, errlen, -errno, "SO_PEERCRED %s: %s", path, strerror(errno));
 		goto out;
 	}
 	*server_uid = cred.uid;
 	if (send(fd, &want, 1, MSG_NOSIGNAL) != 1) {
-		ret = say(err, errlen, errno == EAGAIN ? -ETIMEDOUT : -errno, "send %s: %s",
+		ret = aalr_fail(err, errlen, errno == EAGAIN ? -ETIMEDOUT : -errno, "send %s: %s",
 			  path, strerror(errno));
 		goto out;
 	}

@@ -183,7 +183,7 @@ int aalr_ring_count(const struct aalr_ring *r);
 /* Snapshot of the counters and geometry. [any] */
 void aalr_ring_stats(const struct aalr_ring *r, struct aalr_ring_stats *st);
 
-/* ---- inline fast paths; internal, don't call the _aalr_ functions ---- */
+/* ---- inline fast paths; internal, don't call the aalr_ring__ functions ---- */
 
 int aalr_ring__push_slow(struct aalr_ring *r, const void *rec, uint32_t size);
 int aalr_ring__pop_slow(struct aalr_ring *r, void *out, uint32_t size);

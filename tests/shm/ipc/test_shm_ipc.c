@@ -25,6 +25,8 @@
 
 #include <cmocka.h>
 
+#include "aalr_reap.h"
+
 #include "aalr_ring.h"
 #include "aalr_seq.h"
 #include "aalr_shm.h"
@@ -375,26 +377,6 @@ static void read_only_attacher_cannot_write(void **state)
 	assert_int_equal(aalr_ring_pop(&f->ring, &r, sizeof(r)), 0);
 }
 
-/* Wait for @pid within 60 s, then kill it; the wait status, -1 on timeout. */
-static int reap_bounded(pid_t pid)
-{
-	struct timespec tick = {0, 10 * 1000 * 1000};
-	int status = 0;
-
-	for (int i = 0; i < 6000; i++) {
-		pid_t r = waitpid(pid, &status, WNOHANG);
-
-		if (r == pid)
-			return status;
-		if (r < 0)
-			return -1;
-		nanosleep(&tick, NULL);
-	}
-	kill(pid, SIGKILL);
-	waitpid(pid, &status, 0);
-	return -1;
-}
-
 /* Read and write every page of the ring region, and push and pop through
  * it: a truncated segment would SIGBUS here. */
 static void use_the_whole_mapping(struct aalr_shm *shm)
@@ -458,7 +440,7 @@ static int teardown_sealed(void **state)
 	struct sealed_fx *f = *state;
 
 	if (f->child > 0)
-		(void)reap_bounded(f->child);
+		(void)aalr_reap_bounded(f->child, 60000);
 	aalr_shm_close(f->shm);
 	free(f);
 	return 0;
@@ -478,7 +460,7 @@ static void a_peer_cannot_truncate_a_sealed_segment_and_the_creator_lives(void *
 		assert_int_equal(poll(&p, 1, 30000), 1);
 		assert_int_equal(aalr_shm_serve_one(f->shm), 0);
 	}
-	status = reap_bounded(f->child);
+	status = aalr_reap_bounded(f->child, 60000);
 	f->child = 0;
 	assert_true(status != -1 && WIFEXITED(status));
 	assert_int_equal(WEXITSTATUS(status), 0);
@@ -497,7 +479,7 @@ static void a_peer_truncates_a_posix_segment_and_its_mapping_faults(void **state
 	int status;
 	pid_t pid;
 
-	status = reap_bounded(spawn(argv));
+	status = aalr_reap_bounded(spawn(argv), 60000);
 	assert_true(status != -1 && WIFEXITED(status));
 	assert_int_equal(WEXITSTATUS(status), 0);
 	pid = fork();
@@ -507,7 +489,7 @@ static void a_peer_truncates_a_posix_segment_and_its_mapping_faults(void **state
 		(void)p[0];
 		_exit(0);
 	}
-	status = reap_bounded(pid);
+	status = aalr_reap_bounded(pid, 60000);
 	assert_true(status != -1 && WIFEXITED(status));
 	assert_int_equal(WEXITSTATUS(status), EXIT_ON_SIGBUS);
 }

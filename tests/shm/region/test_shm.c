@@ -22,6 +22,8 @@
 
 #include <cmocka.h>
 
+#include "aalr_reap.h"
+
 #include "aalr_shm.h"
 #include "shm_layout.h"
 
@@ -557,32 +559,12 @@ static int setup_sealed(void **state)
 	return 0;
 }
 
-/* Wait for @pid within 20 s; on timeout kill it. Returns the wait status. */
-static int reap_bounded(pid_t pid)
-{
-	struct timespec tick = {0, 10 * 1000 * 1000};
-	int status = 0;
-
-	for (int i = 0; i < 2000; i++) {
-		pid_t r = waitpid(pid, &status, WNOHANG);
-
-		if (r == pid)
-			return status;
-		if (r < 0)
-			return -1;
-		nanosleep(&tick, NULL);
-	}
-	kill(pid, SIGKILL);
-	waitpid(pid, &status, 0);
-	return -1;
-}
-
 static int teardown_sealed(void **state)
 {
 	struct fx *f = *state;
 
 	if (f->server > 0)
-		(void)reap_bounded(f->server);
+		(void)aalr_reap_bounded(f->server, 20000);
 	unlink(f->sock);
 	return teardown(state);
 }
@@ -615,7 +597,7 @@ static void serve_in_child(struct fx *f, int n)
 /* The server's exit: what its last aalr_shm_serve_one() returned. */
 static int server_result(struct fx *f)
 {
-	int status = reap_bounded(f->server);
+	int status = aalr_reap_bounded(f->server, 20000);
 
 	f->server = 0;
 	assert_true(status != -1 && WIFEXITED(status));
@@ -674,7 +656,7 @@ static void sealed_read_only_attacher_faults_on_write(void **state)
 		p[0] = 1; /* must fault */
 		_exit(4);
 	}
-	status = reap_bounded(pid);
+	status = aalr_reap_bounded(pid, 20000);
 	assert_true(status != -1 && WIFEXITED(status));
 	assert_int_equal(WEXITSTATUS(status), EXIT_ON_SEGV);
 	assert_int_equal(server_result(f), 0);
@@ -812,7 +794,7 @@ static int attach_as_nobody(struct fx *f)
 			_exit(100);
 		_exit(-aalr_shm_attach(&peer, &cfg, AALR_SHM_READ_WRITE, NULL, 0));
 	}
-	status = reap_bounded(pid);
+	status = aalr_reap_bounded(pid, 20000);
 	assert_true(status != -1 && WIFEXITED(status));
 	assert_int_not_equal(WEXITSTATUS(status), 100);
 	return -WEXITSTATUS(status);
