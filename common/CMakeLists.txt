@@ -1,6 +1,15 @@
 # common: the few helpers every layer may use: the one-line error convention
 # (aalr_err.h), CLOCK_MONOTONIC in ns (aalr_time.h), the CPU's spin and
-# prefetch hints (aalr_cpu.h), terminal lines and ptys (aalr_tty.h), strict
-# command-line numbers (aalr_cli.h). Depends on nothing of ours.
-add_library(aalr_common STATIC aalr_err.c aalr_tty.c aalr_tty_baud.c aalr_cli.c)
+# prefetch hints (aalr_cpu.h), terminal lines and ptys (aalr_tty.h), the
+# command-line convention (aalr_cli.h: strict numbers, help, version, usage
+# errors, output files, progress). Depends on nothing of ours.
+set(AALR_VERSION_C ${CMAKE_BINARY_DIR}/generated/aalr_version.c)
+add_custom_target(aalr_version_gen
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${AALR_VERSION_C}
+          -DFALLBACK=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/tools/version.cmake
+  BYPRODUCTS ${AALR_VERSION_C}
+  COMMENT "version: git describe")
+add_library(aalr_common STATIC aalr_err.c aalr_tty.c aalr_tty_baud.c aalr_cli.c aalr_cli_prog.c
+            ${AALR_VERSION_C})
+add_dependencies(aalr_common aalr_version_gen)
 target_include_directories(aalr_common PUBLIC .)

@@ -1,6 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 /* aalr_cli: whole strings, ranges, the flag in the reason, *out untouched on error. */
 #include <errno.h>
+#include <sched.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <unistd.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -147,6 +151,82 @@ static void null_arguments_and_inverted_ranges_are_bad_calls(void **state)
 	assert_true(d == 7);
 }
 
+static void the_name_is_the_basename_and_the_version_is_the_builds(void **state)
+{
+	(void)state;
+	aalr_cli_begin("/some/where/build/bin/aalr-example");
+	assert_string_equal(aalr_cli_name(), "aalr-example");
+	aalr_cli_begin("aalr-plain");
+	assert_string_equal(aalr_cli_name(), "aalr-plain");
+	/* "MAJOR.MINOR.PATCH" first, "(git ...)" after it in a checkout. */
+	assert_true(aalr_cli_version_text()[0] >= '0' && aalr_cli_version_text()[0] <= '9');
+	assert_non_null(strchr(aalr_cli_version_text(), '.'));
+}
+
+static void usage_errors_exit_2_and_failures_1(void **state)
+{
+	(void)state;
+	assert_int_equal(aalr_cli_usage("--x 3: want an integer in [%d, %d]", 4, 5), 2);
+	assert_int_equal(aalr_cli_bad_option("--nope=3"), 2);
+	assert_int_equal(aalr_cli_bad_operand("stray"), 2);
+	assert_int_equal(aalr_cli_fail("it broke"), 1);
+}
+
+static void output_paths_are_checked_and_dash_is_stdout(void **state)
+{
+	char path[] = "/tmp/aalr-cli-out-XXXXXX";
+	FILE *f = (FILE *)1;
+	int fd;
+
+	(void)state;
+	assert_int_equal(aalr_cli_open_out("--json", "-", &f, err, sizeof(err)), 0);
+	assert_ptr_equal(f, stdout);
+	assert_int_equal(aalr_cli_close_out(f), 0); /* flushed, not closed */
+	assert_int_equal(fputs("", stdout) >= 0, 1);
+
+	f = (FILE *)1;
+	assert_int_equal(aalr_cli_open_out("--json", "/nonexistent-aalr/x.json", &f, err,
+					   sizeof(err)), -ENOENT);
+	assert_null(f);
+	assert_string_equal(err, "--json /nonexistent-aalr/x.json: No such file or directory");
+	assert_int_equal(aalr_cli_open_out("--csv", "", &f, err, sizeof(err)), -EINVAL);
+	assert_string_equal(err, "--csv: want a file name or - (stdout)");
+
+	fd = mkstemp(path);
+	assert_true(fd >= 0);
+	close(fd);
+	assert_int_equal(aalr_cli_open_out("--csv", path, &f, err, sizeof(err)), 0);
+	assert_true(f && f != stdout);
+	assert_true(fputs("a,b\n", f) >= 0);
+	assert_int_equal(aalr_cli_close_out(f), 0);
+	assert_int_equal(aalr_cli_close_out(NULL), 0);
+	unlink(path);
+
+	/* A full disk is an error at close, not a silent short file. */
+	f = fopen("/dev/full", "w");
+	if (f) {
+		fputs("x", f);
+		assert_int_equal(aalr_cli_close_out(f), -ENOSPC);
+	}
+}
+
+static void cpus_are_checked_against_the_affinity(void **state)
+{
+	cpu_set_t set;
+	int first = -1;
+
+	(void)state;
+	assert_int_equal(sched_getaffinity(0, sizeof(set), &set), 0);
+	for (int c = 0; c < CPU_SETSIZE && first < 0; c++)
+		if (CPU_ISSET(c, &set))
+			first = c;
+	assert_int_equal(aalr_cli_check_cpu("--cpu", first, err, sizeof(err)), 0);
+	assert_int_equal(aalr_cli_check_cpu("--cpu", -1, err, sizeof(err)), -EINVAL);
+	assert_int_equal(aalr_cli_check_cpu("--cpu", CPU_SETSIZE + 5, err, sizeof(err)), -EINVAL);
+	assert_non_null(strstr(err, "no such CPU (this process may use "));
+	assert_int_equal(strncmp(err, "--cpu 1029: ", 12), 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -156,6 +236,10 @@ int main(void)
 		cmocka_unit_test(doubles_are_whole_finite_and_in_range),
 		cmocka_unit_test(nan_and_inf_fail_the_range_test),
 		cmocka_unit_test(null_arguments_and_inverted_ranges_are_bad_calls),
+		cmocka_unit_test(the_name_is_the_basename_and_the_version_is_the_builds),
+		cmocka_unit_test(usage_errors_exit_2_and_failures_1),
+		cmocka_unit_test(output_paths_are_checked_and_dash_is_stdout),
+		cmocka_unit_test(cpus_are_checked_against_the_affinity),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
