@@ -31,6 +31,7 @@ add_subdirectory(rt)
 add_subdirectory(bench)
 add_subdirectory(vm)
 add_subdirectory(cli)
+add_subdirectory(docs)
 
 # The clang pass: every file of this build with clang's reserved-identifier checks (gcc has
 # none), so a leading underscore cannot come back.
