@@ -15,3 +15,9 @@ target_include_directories(aalr_seq PUBLIC seq)
 add_library(aalr_shm STATIC region/shm.c region/shm_sock.c)
 target_include_directories(aalr_shm PUBLIC region)
 target_link_libraries(aalr_shm PRIVATE aalr_common rt)
+
+# abi: the records and regions of the /aalr segment (aalr_abi.h), the one
+# header the supervisor, the HMI and aalr-rt share.
+add_library(aalr_abi STATIC abi/abi.c)
+target_include_directories(aalr_abi PUBLIC abi)
+target_link_libraries(aalr_abi PUBLIC aalr_shm PRIVATE aalr_ring aalr_status)

@@ -17,3 +17,6 @@ aalr_add_test(test_shm SOURCES region/test_shm.c LIBS aalr_shm rt
 aalr_add_test(test_shm_ipc SOURCES ipc/test_shm_ipc.c
               LIBS aalr_shm aalr_ring aalr_status aalr_seq rt
               LABELS "integration;concurrent" TIMEOUT 120)
+
+aalr_add_test(test_aalr_abi SOURCES abi/test_aalr_abi.c
+              LIBS aalr_abi aalr_shm aalr_ring aalr_status rt LABELS "unit")
