@@ -221,6 +221,32 @@ int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *d
 int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
 		      size_t n, uint8_t *out, int *results);
 
+/*
+ * The split-phase form of dxl_bus_sync_read(), for a loop that must not
+ * sleep on the adapter's latency: begin sends the request at the end of
+ * one cycle, finish collects the replies at the start of the next.
+ * begin: the same checks and codes as dxl_bus_sync_read(), plus -EBUSY (one
+ * is already pending). It never waits on the line: a servo still suspect
+ * after a failure (see "Stale replies" above) is left out of the request
+ * instead of waited for (its slot answers -EAGAIN at finish; the bus trusts
+ * it again once the line has been quiet for the window). Returns how many
+ * servos were asked (0: all left out; finish still completes the call).
+ * finish: the replies that have come, matched by slot as in
+ * dxl_bus_sync_read(); it waits for missing ones until @wait_until_ns at
+ * most (a time already past: not at all; 0: the line's own deadline, as
+ * dxl_bus_sync_read() waits: the blocking form), and returns how many answered
+ * well; @out and @results as for dxl_bus_sync_read(), sized for begin's
+ * @n. -EINVAL: NULL arguments; -ENOMSG: nothing pending.
+ * Between begin and finish the bus is the pending call's: only
+ * dxl_bus_sync_read_pending() may be called (other transactions would
+ * discard its replies). [rt]
+ */
+int dxl_bus_sync_read_begin(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
+			    size_t n);
+int dxl_bus_sync_read_finish(struct dxl_bus *b, int64_t wait_until_ns, uint8_t *out,
+			     int *results);
+bool dxl_bus_sync_read_pending(const struct dxl_bus *b);
+
 /* Sync write @len bytes at @addr to @n servos, ID i's from data + i * len
  * (no status comes back). -EINVAL: @b, @ids or @data NULL, @n 0 or above
  * DXL_BUS_MAX_SERVOS, an ID above DXL_MAX_ID or twice, @len 0, @addr + @len

@@ -33,6 +33,18 @@ struct dxl_bus {
 	uint8_t suspect[256 / 8];
 	bool any_suspect;
 	int64_t fail_ns, quiet_ns;
+	/* A split sync read under way (dxl_bus_sync_read_begin()): what was
+	 * asked, of whom, and which of the caller's slots were left out as
+	 * suspect. Its data lands in scratch when slots were left out. */
+	bool pending;
+	uint16_t p_len;
+	int p_tx;
+	size_t p_n, p_sent;
+	uint8_t p_ids[DXL_BUS_MAX_SERVOS];    /* the caller's list */
+	uint8_t p_sent_ids[DXL_BUS_MAX_SERVOS];
+	uint8_t p_slot[DXL_BUS_MAX_SERVOS];   /* sent k -> caller's slot */
+	int p_results[DXL_BUS_MAX_SERVOS];
+	uint8_t scratch[DXL_BUS_MAX_SERVOS * DXL_BUS_MAX_READ];
 };
 
 int dxl_bus_open(struct dxl_bus **out, const struct dxl_link_config *cfg,
@@ -292,6 +304,8 @@ static int send(struct dxl_bus *b, int len, size_t rx_bytes, size_t replies,
 
 	if (len < 0)
 		return len;
+	if (b->pending)
+		return -EBUSY; /* it would discard the split sync read's replies */
 	b->npend = 0;
 	b->parser.have = 0;
 	ret = suspect(b, ids, n) ? quiet(b) : dxl_link_discard_input(b->link);
@@ -465,7 +479,7 @@ int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *d
  * order).
  */
 static int sync_replies(struct dxl_bus *b, uint16_t len, const uint8_t *ids, size_t n,
-			int tx, uint8_t *out, int *results)
+			int tx, int64_t until_ns, uint8_t *out, int *results)
 {
 	struct dxl_servo_state *s[DXL_BUS_MAX_SERVOS];
 	uint64_t crc_seen = b->parser.counts.crc_errors;
@@ -481,7 +495,11 @@ static int sync_replies(struct dxl_bus *b, uint16_t len, const uint8_t *ids, siz
 	while (first < last) {
 		struct dxl_frame f;
 		int64_t until = due(b, b->t0_ns, (size_t)tx, last * status_max(len), last);
-		int r = receive(b, &f, until);
+		int r;
+
+		if (until_ns != 0)
+			until = until_ns; /* the caller's deadline instead of the line's */
+		r = receive(b, &f, until);
 		size_t k;
 
 		for (; b->parser.counts.crc_errors > crc_seen && first < last; crc_seen++) {
@@ -533,7 +551,129 @@ int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint
 	ret = send(b, tx, n * status_max(len), n, ids, n);
 	if (ret < 0)
 		return ret;
-	return sync_replies(b, len, ids, n, tx, out, results);
+	return sync_replies(b, len, ids, n, tx, 0, out, results);
+}
+
+/*
+ * The non-waiting form of the suspect rule: a suspect ID is trusted again
+ * once the line has been quiet for its window; a stray byte starts the
+ * window again. Nothing here waits: what is still suspect is left out of
+ * the request instead (its slot answers -EAGAIN).
+ */
+static int calm_nowait(struct dxl_bus *b)
+{
+	int64_t now = aalr_mono_ns();
+	int r;
+
+	while ((r = dxl_link_read(b->link, b->pend, sizeof(b->pend), 0)) > 0)
+		b->fail_ns = now;
+	if (r != -ETIMEDOUT)
+		return r;
+	if (now >= b->fail_ns + b->quiet_ns) {
+		memset(b->suspect, 0, sizeof(b->suspect));
+		b->any_suspect = false;
+	}
+	return 0;
+}
+
+int dxl_bus_sync_read_begin(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,
+			    size_t n)
+{
+	int tx, ret;
+
+	if (!b || !ids_ok(ids, n) || !span_ok(addr, len))
+		return -EINVAL;
+	if (b->pending)
+		return -EBUSY;
+	ret = check_reply(len);
+	if (ret < 0)
+		return ret;
+	if (b->any_suspect) {
+		ret = calm_nowait(b);
+		if (ret < 0)
+			return ret;
+	}
+	b->p_sent = 0;
+	for (size_t i = 0; i < n; i++) {
+		b->p_ids[i] = ids[i];
+		b->p_results[i] = -EAGAIN;
+		if (suspect(b, &ids[i], 1))
+			continue;
+		b->p_slot[b->p_sent] = (uint8_t)i;
+		b->p_sent_ids[b->p_sent++] = ids[i];
+	}
+	b->p_n = n;
+	b->p_len = len;
+	b->p_tx = 0;
+	if (b->p_sent > 0) {
+		b->npend = 0;
+		b->parser.have = 0;
+		ret = dxl_link_discard_input(b->link);
+		if (ret < 0)
+			return ret;
+		tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, b->p_sent_ids, b->p_sent,
+					 false);
+		if (tx < 0)
+			return tx;
+		b->t0_ns = aalr_mono_ns();
+		b->until_ns = due(b, b->t0_ns, (size_t)tx, b->p_sent * status_max(len), b->p_sent);
+		ret = dxl_link_write(b->link, b->tx, (size_t)tx, b->until_ns);
+		if (ret < 0)
+			return ret;
+		b->p_tx = tx;
+	}
+	b->pending = true;
+	return (int)b->p_sent;
+}
+
+bool dxl_bus_sync_read_pending(const struct dxl_bus *b)
+{
+	return b && b->pending;
+}
+
+int dxl_bus_sync_read_finish(struct dxl_bus *b, int64_t wait_until_ns, uint8_t *out,
+			     int *results)
+{
+	int64_t now;
+	bool all_sent;
+	int good = 0, r;
+
+	if (!b || !out || !results)
+		return -EINVAL;
+	if (!b->pending)
+		return -ENOMSG;
+	b->pending = false;
+	all_sent = b->p_sent == b->p_n;
+	if (b->p_sent > 0) {
+		/* What has come so far: the wait below ends at once when its
+		 * deadline has passed, so it must find the replies parsed. */
+		now = aalr_mono_ns();
+		while (b->npend < sizeof(b->pend) &&
+		       (r = dxl_link_read(b->link, b->pend + b->npend, sizeof(b->pend) - b->npend,
+					  0)) > 0)
+			b->npend += (size_t)r;
+		good = sync_replies(b, b->p_len, b->p_sent_ids, b->p_sent, b->p_tx,
+				    wait_until_ns == 0 ? 0 : wait_until_ns > now ? wait_until_ns : now,
+				    all_sent ? out : b->scratch, all_sent ? results : b->p_results);
+	}
+	if (all_sent)
+		return good;
+	for (size_t k = 0; k < b->p_sent; k++) {
+		size_t i = b->p_slot[k];
+
+		results[i] = b->p_results[k];
+		if (results[i] == 0)
+			memcpy(out + i * b->p_len, b->scratch + k * b->p_len, b->p_len);
+	}
+	for (size_t i = 0; i < b->p_n; i++) {
+		bool sent = false;
+
+		for (size_t k = 0; k < b->p_sent && !sent; k++)
+			sent = b->p_slot[k] == i;
+		if (!sent)
+			results[i] = -EAGAIN;
+	}
+	return good;
 }
 
 int dxl_bus_sync_write(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint8_t *ids,

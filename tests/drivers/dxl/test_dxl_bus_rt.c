@@ -110,6 +110,27 @@ static int fast_sync_read_once(struct dxl_bus *b, long i)
 	return ret == 2 && res[0] == 0 && res[1] == 0 ? 0 : ret < 0 ? ret : -EPROTO;
 }
 
+/* The split form as the servo loop runs it: the request, then the replies
+ * collected with a bounded wait (0: the line's own deadline). */
+static int split_sync_read_once(struct dxl_bus *b, long i)
+{
+	uint8_t out[2 * DXL_SIZE_PRESENT_POSITION];
+	int res[2] = {1, 1};
+	int ret = dxl_bus_sync_read_begin(b, DXL_ADDR_PRESENT_POSITION, DXL_SIZE_PRESENT_POSITION,
+					  ids, 2);
+
+	(void)i;
+	if (ret < 0)
+		return ret;
+	ret = dxl_bus_sync_read_finish(b, 0, out, res);
+	return ret == 2 && res[0] == 0 && res[1] == 0 ? 0
+	       : ret < 0			       ? ret
+	       : res[0] == -ETIMEDOUT || res[1] == -ETIMEDOUT || res[0] == -EAGAIN ||
+			       res[1] == -EAGAIN
+		       ? -ETIMEDOUT
+		       : -EPROTO;
+}
+
 static int sync_write_once(struct dxl_bus *b, long i)
 {
 	uint8_t data[2 * DXL_SIZE_GOAL_POSITION];
@@ -196,6 +217,13 @@ static void fast_sync_read_succeeds_and_never_allocates(void **state)
 	run_counted(r->bus, fast_sync_read_once);
 }
 
+static void split_sync_read_succeeds_and_never_allocates(void **state)
+{
+	struct rig *r = *state;
+
+	run_counted(r->bus, split_sync_read_once);
+}
+
 static void sync_write_succeeds_and_never_allocates(void **state)
 {
 	struct rig *r = *state;
@@ -213,6 +241,7 @@ int main(void)
 		cmocka_unit_test(write_succeeds_and_never_allocates),
 		cmocka_unit_test(sync_read_succeeds_and_never_allocates),
 		cmocka_unit_test(fast_sync_read_succeeds_and_never_allocates),
+		cmocka_unit_test(split_sync_read_succeeds_and_never_allocates),
 		cmocka_unit_test(sync_write_succeeds_and_never_allocates),
 	};
 
