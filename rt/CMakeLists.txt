@@ -23,7 +23,7 @@ target_link_libraries(aalr_rt PUBLIC Threads::Threads PRIVATE aalr_common)
 
 # conf/: the INI file aalr-rt and aalr-sim read (Debian's libinih), strict, into plain
 # values; the programs turn them into the rt task, driver and control-law configs.
-pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET GLOBAL inih)
 add_library(aalr_conf STATIC conf/conf.c conf/conf_keys.c conf/conf_check.c)
 target_include_directories(aalr_conf PUBLIC conf)
 target_link_libraries(aalr_conf PRIVATE aalr_common PkgConfig::INIH)

@@ -41,8 +41,10 @@ static const char *line_subject(struct conf_parse *p, const char *s, size_t n, c
 
 	while (k > 0 && isspace((unsigned char)s[k - 1]))
 		k--;
-	if (!p->in_sec)
-		snprintf(buf, len, "%.*s", (int)(k < 32 ? k : 32), s);
+	if (!p->in_sec && k > 0 && k < 32)
+		snprintf(buf, len, "%.*s", (int)k, s);
+	else if (!p->in_sec)
+		snprintf(buf, len, "(no section)");
 	else if (k > 0 && k < 32)
 		snprintf(buf, len, "%s.%.*s", conf__key_name(sec, sizeof(sec), p->sec, p->idx, NULL),
 			 (int)k, s);
