@@ -25,6 +25,15 @@ static int later(const struct conf_parse *p, enum conf_sec sec, unsigned idx, co
 	return la > lb ? la : lb;
 }
 
+/* The line of @a, or of @b when the file has no @a: a reason names @a first. */
+static int first_of(const struct conf_parse *p, enum conf_sec sec, unsigned idx, const char *a,
+		    const char *b)
+{
+	int la = line_of(p, sec, idx, a);
+
+	return la ? la : line_of(p, sec, idx, b);
+}
+
 static const char *sname(char *buf, size_t len, enum conf_sec sec, unsigned idx)
 {
 	return conf__key_name(buf, len, sec, idx, NULL);
@@ -118,7 +127,7 @@ static int check_arm(struct conf_parse *p, unsigned i)
 
 	sname(n, sizeof(n), CONF_SEC_ARM, i);
 	if (!(a->min_deg < a->max_deg))
-		return conf__fail(p, line_of(p, CONF_SEC_ARM, i, "min_deg"),
+		return conf__fail(p, first_of(p, CONF_SEC_ARM, i, "min_deg", "max_deg"),
 				  "%s.min_deg: %g is not below %s.max_deg %g", n, a->min_deg, n,
 				  a->max_deg);
 	if (!(a->min_deg <= -half))
@@ -251,7 +260,7 @@ static int check_zone_limits(struct conf_parse *p, unsigned i)
 
 	sname(n, sizeof(n), Z, i);
 	if (!(z->min_c < z->max_c))
-		return conf__fail(p, later(p, Z, i, "min_c", "max_c"),
+		return conf__fail(p, first_of(p, Z, i, "min_c", "max_c"),
 				  "%s.min_c: %g is not below %s.max_c %g", n, z->min_c, n, z->max_c);
 	if (!(z->target_max_c > z->min_c && z->target_max_c <= z->max_c))
 		return conf__fail(p, tl ? tl : later(p, Z, i, "min_c", "max_c"),

@@ -267,7 +267,7 @@ static const struct bad bad_lines[] = {
 	{ZONE2("target_max_c = 70\n"), false,
 	 "t.ini:18: zone.2.target_max_c: 70 is outside (min_c -20, max_c 60]"},
 	{ZONE2("min_c = 40\nmax_c = 30\n"), false,
-	 "t.ini:19: zone.2.min_c: 40 is not below zone.2.max_c 30"},
+	 "t.ini:18: zone.2.min_c: 40 is not below zone.2.max_c 30"},
 	{ZONE2("min_c = -inf\n"), false, "t.ini:18: zone.2.min_c: -inf: want a number in [-55, 50]"},
 	{ZONE2("max_c = inf\n"), false, "t.ini:18: zone.2.max_c: inf: want a number in [0, 125]"},
 	{ZONE2("kp = nan\n"), false, "t.ini:18: zone.2.kp: nan: want a number in [0, 10]"},
@@ -519,6 +519,7 @@ static void files_that_cannot_be_read_or_are_not_text_are_refused(void **state)
 /* inih's options are process-wide: a load leaves them as it found them. */
 static void a_load_puts_back_inihs_options(void **state)
 {
+	bool multiline = ini_allow_multiline, stop = ini_stop_on_first_error;
 	struct aalr_conf c;
 
 	(void)state;
@@ -530,6 +531,8 @@ static void a_load_puts_back_inihs_options(void **state)
 	/* and a continuation is still refused with multiline on before the load */
 	assert_int_equal(load_over_pattern("[rt]\npriority = 80\n  81\n", NULL), -EINVAL);
 	assert_true(ini_allow_multiline);
+	ini_allow_multiline = multiline;
+	ini_stop_on_first_error = stop;
 }
 
 int main(void)
