@@ -53,7 +53,8 @@ static const char *line_subject(struct conf_parse *p, const char *s, size_t n, c
 	return buf;
 }
 
-/* The section an end of section closes had a key. */
+/* A section without a key is refused: a header left behind, or its keys lost
+ * to a typo in it. */
 static int close_section(struct conf_parse *p)
 {
 	char name[32];
