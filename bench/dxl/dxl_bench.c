@@ -7,14 +7,16 @@
  * are counted and printed, and fail the run only with --strict.
  */
 #include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <inttypes.h>
-#include <libgen.h>
 #include <limits.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -22,6 +24,7 @@
 
 #include "dxl.h"
 #include "aalr_cli.h"
+#include "aalr_err.h"
 #include "aalr_time.h"
 
 /* The cycle reads Present Current .. Present Position and writes the
@@ -71,100 +74,289 @@ static void codec(long n, double *build_per_s, double *parse_per_s)
 	(void)sink;
 }
 
-static pid_t start_sim(const char *sim, const char *link)
+/* How long the simulator may take to say it serves: an ASan build on a
+ * loaded 2-core machine starts slowly. */
+#define SIM_READY_MS 30000
+
+/* p99 of fewer than 100 samples is the maximum; 10 M cycles are 80 MB of
+ * samples and some minutes of pty traffic. */
+#define CYCLES_MIN 100
+#define CYCLES_MAX 10000000
+
+static const struct aalr_cli_doc doc = {
+	.summary = "the DYNAMIXEL codec's packets per second, and one servo-loop transaction "
+		   "over a pty to aalr-dxl-sim",
+	.usage = "[--cycles N] [--json] [--sim PATH] [--strict]",
+	.options = "      --cycles N      servo-loop transactions to time (count, in [100, "
+		   "10000000]; default 20000)\n"
+		   "      --json          JSON Lines on stdout instead of the text: one object per "
+		   "bench (default: text)\n"
+		   "      --sim PATH      the simulator to run (an executable; default: "
+		   "aalr-dxl-sim next to this program)\n"
+		   "      --strict        any failed cycle makes the exit status 1 (default: failed "
+		   "cycles are a figure, exit 0)\n",
+	.example = "  aalr-dxlbench\n"
+		   "  aalr-dxlbench --cycles 100000 --json\n",
+	.notes = "A cycle reads 10 bytes (Present Current, Velocity, Position: instruction 126 "
+		 "of 10 bytes)\n"
+		 "and writes 4 (Goal Position: 116 of 4), return delay 0, over a pty to the\n"
+		 "simulator started on /tmp/aalr-dxlbench-PID. Columns: failed = cycles with a "
+		 "timeout or\n"
+		 "error (a loaded machine misses deadlines); p50/p99/max = round trip of one cycle "
+		 "in us.\n"
+		 "--json prints two records: {\"bench\":\"codec\",...} then "
+		 "{\"bench\":\"cycle\",...}.\n"
+		 "A pty moves bytes at memory speed: on a U2D2 add the wire time (10 us/byte at 1 "
+		 "Mbps)\n"
+		 "and the FTDI latency timer.\n",
+};
+
+/* aalr-dxl-sim next to this program (not next to argv[0], which need not
+ * name a path when the program was found through PATH). */
+static void default_sim(char out[PATH_MAX])
+{
+	char self[PATH_MAX - 16];
+	ssize_t n = readlink("/proc/self/exe", self, sizeof(self) - 1);
+	char *slash;
+
+	if (n <= 0) {
+		snprintf(out, PATH_MAX, "aalr-dxl-sim");
+		return;
+	}
+	self[n] = '\0';
+	slash = strrchr(self, '/');
+	if (slash)
+		*slash = '\0';
+	snprintf(out, PATH_MAX, "%s/aalr-dxl-sim", self);
+}
+
+/* @path is a file this process may execute; else the reason. [init] */
+static int check_exec(const char *path, char *err, size_t errlen)
 {
 	struct stat st;
-	pid_t pid = fork();
 
+	if (stat(path, &st) != 0)
+		return aalr_fail(err, errlen, -errno, "cannot run %s: %s", path, strerror(errno));
+	if (!S_ISREG(st.st_mode))
+		return aalr_fail(err, errlen, -EACCES, "cannot run %s: not a regular file", path);
+	if (access(path, X_OK) != 0)
+		return aalr_fail(err, errlen, -errno, "cannot run %s: %s", path, strerror(errno));
+	return 0;
+}
+
+/* "exited with status 3", "was killed by signal 9 (Killed)". */
+static void describe_status(int status, char *out, size_t len)
+{
+	if (WIFEXITED(status))
+		snprintf(out, len, "exited with status %d", WEXITSTATUS(status));
+	else if (WIFSIGNALED(status))
+		snprintf(out, len, "was killed by signal %d (%s)", WTERMSIG(status),
+			 strsignal(WTERMSIG(status)));
+	else
+		snprintf(out, len, "stopped (status 0x%x)", (unsigned)status);
+}
+
+static void stop_sim(pid_t pid)
+{
+	int status;
+
+	kill(pid, SIGTERM);
+	/* Bounded: a simulator that ignores SIGTERM for 5 s is killed. */
+	for (int i = 0; i < 500; i++) {
+		if (waitpid(pid, &status, WNOHANG) != 0)
+			return;
+		usleep(10000);
+	}
+	kill(pid, SIGKILL);
+	waitpid(pid, &status, 0);
+}
+
+/* Wait, up to SIM_READY_MS, for the simulator's "servo(s) on" line on @fd:
+ * 0, -EPIPE (it closed its output, i.e. it is gone), -ETIMEDOUT. */
+static int wait_ready(int fd)
+{
+	char buf[1024];
+	size_t have = 0;
+	int64_t deadline = aalr_mono_ns() + (int64_t)SIM_READY_MS * 1000000;
+
+	for (;;) {
+		struct pollfd p = {.fd = fd, .events = POLLIN};
+		int64_t left_ms = (deadline - aalr_mono_ns()) / 1000000;
+		ssize_t n;
+
+		if (left_ms <= 0)
+			return -ETIMEDOUT;
+		if (poll(&p, 1, (int)left_ms) < 0) {
+			if (errno == EINTR)
+				continue;
+			return -errno;
+		}
+		if (p.revents == 0)
+			continue;
+		n = read(fd, buf + have, sizeof(buf) - 1 - have);
+		if (n < 0 && errno == EINTR)
+			continue;
+		if (n <= 0)
+			return -EPIPE;
+		have += (size_t)n;
+		buf[have] = '\0';
+		if (strstr(buf, "servo(s) on"))
+			return 0;
+		/* Keep the tail: the line may arrive in pieces. */
+		if (have > sizeof(buf) / 2) {
+			memmove(buf, buf + have - 64, 64);
+			have = 64;
+		}
+	}
+}
+
+/* Start @sim serving servo 1 on @link and wait until it says it serves.
+ * The parent tells "could not start" (exec failed: the child sends errno
+ * over a close-on-exec pipe, which a successful exec closes empty) from
+ * "started and exited". 0 and *pid, or -errno with the reason. [init] */
+static int start_sim(const char *sim, const char *link, pid_t *out, char *err, size_t errlen)
+{
+	int ex[2], so[2], e = 0, status, ret;
+	char how[96];
+	pid_t pid;
+	ssize_t n;
+
+	if (pipe2(ex, O_CLOEXEC) != 0)
+		return aalr_fail(err, errlen, -errno, "pipe: %s", strerror(errno));
+	if (pipe2(so, O_CLOEXEC) != 0) {
+		e = errno;
+		close(ex[0]);
+		close(ex[1]);
+		return aalr_fail(err, errlen, -e, "pipe: %s", strerror(e));
+	}
+	pid = fork();
+	if (pid < 0) {
+		e = errno;
+		close(ex[0]);
+		close(ex[1]);
+		close(so[0]);
+		close(so[1]);
+		return aalr_fail(err, errlen, -e, "fork: %s", strerror(e));
+	}
 	if (pid == 0) {
-		if (!freopen("/dev/null", "w", stdout))
-			_exit(126);
-		execl(sim, sim, "--ids", "1", "--link", link, (char *)NULL);
+		/* Async-signal-safe calls only. The simulator goes (and takes its
+		 * link with it) when the bench does, whatever ends the bench. */
+		prctl(PR_SET_PDEATHSIG, SIGTERM);
+		if (dup2(so[1], STDOUT_FILENO) >= 0)
+			execl(sim, sim, "--ids", "1", "--link", link, (char *)NULL);
+		e = errno;
+		if (write(ex[1], &e, sizeof(e)) < 0)
+			_exit(127);
 		_exit(127);
 	}
-	/* Up to 30 s: an ASan build on a loaded 2-core machine starts slowly. */
-	for (int i = 0; i < 3000 && lstat(link, &st) != 0; i++) {
-		int status;
-
-		if (pid > 0 && waitpid(pid, &status, WNOHANG) == pid) {
-			fprintf(stderr, "aalr-dxlbench: %s exited (status 0x%x) before making %s\n", sim,
-				(unsigned)status, link);
-			return -1;
+	close(ex[1]);
+	close(so[1]);
+	do
+		n = read(ex[0], &e, sizeof(e));
+	while (n < 0 && errno == EINTR);
+	close(ex[0]);
+	if (n == (ssize_t)sizeof(e)) {
+		close(so[0]);
+		waitpid(pid, &status, 0);
+		return aalr_fail(err, errlen, -e, "cannot run %s: %s", sim, strerror(e));
+	}
+	ret = wait_ready(so[0]);
+	/* The simulator ignores SIGPIPE: its later lines may go nowhere. */
+	close(so[0]);
+	if (ret == 0) {
+		*out = pid;
+		return 0;
+	}
+	if (ret == -ETIMEDOUT) {
+		stop_sim(pid);
+		return aalr_fail(err, errlen, ret, "%s did not say it serves within %d s", sim,
+				 SIM_READY_MS / 1000);
+	}
+	/* Its output closed: it is exiting; wait for it, bounded. */
+	for (int i = 0; i < 500; i++) {
+		if (waitpid(pid, &status, WNOHANG) == pid) {
+			describe_status(status, how, sizeof(how));
+			return aalr_fail(err, errlen, -ECHILD, "%s %s before it served %s", sim,
+					 how, link);
 		}
 		usleep(10000);
 	}
-	return pid;
+	stop_sim(pid);
+	return aalr_fail(err, errlen, -EPIPE, "%s closed its output before it served %s", sim,
+			 link);
 }
 
 int main(int argc, char **argv)
 {
 	static const struct option lo[] = {
 		{"cycles", required_argument, NULL, 'n'}, {"json", no_argument, NULL, 'j'},
-		{"sim", required_argument, NULL, 's'}, {"help", no_argument, NULL, 'h'},
-		{"strict", no_argument, NULL, 'S'},
+		{"sim", required_argument, NULL, 's'},    {"strict", no_argument, NULL, 'S'},
+		{"help", no_argument, NULL, 'h'},         {"version", no_argument, NULL, 'V'},
 		{NULL, 0, NULL, 0},
 	};
 	struct dxl_link_config cfg = {.baud = 1000000};
-	char sim[PATH_MAX], self[PATH_MAX], link[64], err[256];
+	char sim[PATH_MAX], link[64], err[PATH_MAX + 128];
 	long cycles = 20000, fails = 0;
-	bool json = false, strict = false;
+	bool json = false, strict = false, sim_given = false;
 	double bps, pps;
 	struct dxl_bus *b;
 	int64_t *rtt;
 	uint8_t v[CYCLE_READ], zero = 0;
-	pid_t pid;
+	pid_t pid = -1;
 	int ch;
 
-	snprintf(self, sizeof(self), "%s", argv[0]);
-	snprintf(sim, sizeof(sim), "%s/aalr-dxl-sim", dirname(self));
-	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
+	aalr_cli_begin(argv[0]);
+	opterr = 0;
+	default_sim(sim);
+	while ((ch = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
 		switch (ch) {
 		case 'n': {
 			uint64_t n;
 
-			if (aalr_cli_parse_u64("--cycles", optarg, 10, 100000000, &n, err,
-					       sizeof(err)) != 0) {
-				fprintf(stderr, "aalr-dxlbench: %s\n", err);
-				return 2;
-			}
+			if (aalr_cli_parse_u64("--cycles", optarg, CYCLES_MIN, CYCLES_MAX, &n, err,
+					       sizeof(err)) != 0)
+				return aalr_cli_usage("%s", err);
 			cycles = (long)n;
 			break;
 		}
 		case 'S': strict = true; break;
 		case 'j': json = true; break;
-		case 's': snprintf(sim, sizeof(sim), "%s", optarg); break;
-		case 'h':
-			printf("usage: aalr-dxlbench [--cycles N] [--json] [--sim PATH] [--strict]\n"
-			       "  failed cycles are a figure (a loaded machine misses deadlines);\n"
-			       "  --strict makes any failed cycle exit 1\n");
-			return 0;
-		default: return 2;
+		case 's':
+			if (!optarg[0] || strlen(optarg) >= sizeof(sim))
+				return aalr_cli_usage("--sim '%.64s': want the path of an executable",
+						      optarg);
+			snprintf(sim, sizeof(sim), "%s", optarg);
+			sim_given = true;
+			break;
+		case 'h': return aalr_cli_help(&doc);
+		case 'V': return aalr_cli_version();
+		default: return aalr_cli_bad_option(argv[optind - 1]);
 		}
 	}
+	if (optind < argc)
+		return aalr_cli_bad_operand(argv[optind]);
+	/* A simulator that cannot run is known before any work. */
+	if (check_exec(sim, err, sizeof(err)) != 0)
+		return aalr_cli_usage("--sim: %s%s", err, sim_given ? "" : " (the default)");
+	rtt = calloc((size_t)cycles, sizeof(*rtt));
+	if (!rtt)
+		return aalr_cli_fail("out of memory for %ld cycles", cycles);
+
 	codec(2000000, &bps, &pps);
 	snprintf(link, sizeof(link), "/tmp/aalr-dxlbench-%d", (int)getpid());
-	pid = start_sim(sim, link);
+	if (start_sim(sim, link, &pid, err, sizeof(err)) != 0) {
+		free(rtt);
+		return aalr_cli_fail("%s", err);
+	}
 	cfg.path = link;
-	if (pid < 0 || dxl_bus_open(&b, &cfg, NULL, err, sizeof(err)) < 0) {
-		fprintf(stderr, "aalr-dxlbench: cannot reach %s on %s: %s\n", sim, link,
-			pid < 0 ? "the simulator did not start" : err);
-		if (pid > 0) {
-			kill(pid, SIGTERM);
-			waitpid(pid, NULL, 0);
-		}
-		return 1;
+	if (dxl_bus_open(&b, &cfg, NULL, err, sizeof(err)) < 0) {
+		stop_sim(pid);
+		free(rtt);
+		return aalr_cli_fail("cannot reach %s on %s: %s", sim, link, err);
 	}
 	/* The servo loop's settings: no return delay. */
 	dxl_bus_write(b, 1, DXL_ADDR_RETURN_DELAY_TIME, &zero, DXL_SIZE_RETURN_DELAY_TIME);
 	dxl_bus_set_timing(b, 0, 5000);
-	rtt = calloc((size_t)cycles, sizeof(*rtt));
-	if (!rtt) {
-		fprintf(stderr, "aalr-dxlbench: out of memory for %ld cycles\n", cycles);
-		dxl_bus_close(b);
-		kill(pid, SIGTERM);
-		waitpid(pid, NULL, 0);
-		return 1;
-	}
 	for (long i = 0; i < cycles; i++) {
 		int64_t t0 = aalr_mono_ns();
 
@@ -173,11 +365,13 @@ int main(int argc, char **argv)
 				  DXL_SIZE_GOAL_POSITION) != 0)
 			fails++;
 		rtt[i] = aalr_mono_ns() - t0;
+		if ((i & 1023) == 0)
+			aalr_cli_progress("cycle %ld of %ld, %ld failed", i, cycles, fails);
 	}
+	aalr_cli_progress_end();
 	qsort(rtt, (size_t)cycles, sizeof(*rtt), cmp);
 	dxl_bus_close(b);
-	kill(pid, SIGTERM);
-	waitpid(pid, NULL, 0);
+	stop_sim(pid);
 	if (json) {
 		printf("{\"bench\":\"codec\",\"build_sync_write_per_s\":%.0f,\"parse_status_per_s\":%.0f}\n",
 		       bps, pps);
@@ -196,6 +390,9 @@ int main(int argc, char **argv)
 		       "1 Mbps, and the FTDI latency timer)\n");
 	}
 	free(rtt);
+	ch = aalr_cli_close_out(stdout);
+	if (ch != 0)
+		return aalr_cli_fail("stdout: %s", strerror(-ch));
 	/* A benchmark prints figures: a deadline missed on a busy machine is one
 	 * of them, not a failure, unless asked. */
 	return strict && fails ? 1 : 0;

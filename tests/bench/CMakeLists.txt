@@ -1,3 +1,8 @@
 aalr_add_test(test_jitter_hist SOURCES jitter/test_jitter_hist.c
               ${PROJECT_SOURCE_DIR}/bench/jitter/jitter_ext.c LIBS aalr_rt LABELS "unit")
 target_include_directories(test_jitter_hist PRIVATE ${PROJECT_SOURCE_DIR}/bench/jitter)
+
+# aalr-dxlbench names a simulator that cannot run apart from one that exited.
+add_test(NAME dxlbench_sim_failures
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/dxl/dxlbench_sim.sh $<TARGET_FILE:aalr-dxlbench>)
+set_tests_properties(dxlbench_sim_failures PROPERTIES TIMEOUT 120 LABELS "bench")
