@@ -6,3 +6,8 @@ target_include_directories(test_jitter_hist PRIVATE ${PROJECT_SOURCE_DIR}/bench/
 add_test(NAME dxlbench_sim_failures
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/dxl/dxlbench_sim.sh $<TARGET_FILE:aalr-dxlbench>)
 set_tests_properties(dxlbench_sim_failures PROPERTIES TIMEOUT 120 LABELS "bench")
+
+# aalr-swimbench through a pipe: each line when it is measured.
+add_test(NAME swimbench_piped_lines
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/swim/swimbench_piped.sh $<TARGET_FILE:aalr-swimbench>)
+set_tests_properties(swimbench_piped_lines PROPERTIES TIMEOUT 300 LABELS "bench")
