@@ -87,28 +87,25 @@ static const struct aalr_cli_doc doc = {
 	.summary = "the DYNAMIXEL codec's packets per second, and one servo-loop transaction "
 		   "over a pty to aalr-dxl-sim",
 	.usage = "[--cycles N] [--json] [--sim PATH] [--strict]",
-	.options = "      --cycles N      servo-loop transactions to time (count, in [100, "
-		   "10000000]; default 20000)\n"
-		   "      --json          JSON Lines on stdout instead of the text: one object per "
-		   "bench (default: text)\n"
-		   "      --sim PATH      the simulator to run (an executable; default: "
-		   "aalr-dxl-sim next to this program)\n"
-		   "      --strict        any failed cycle makes the exit status 1 (default: failed "
-		   "cycles are a figure, exit 0)\n",
+	.options = "      --cycles N      servo-loop transactions to time (count, in [100, 10000000];\n"
+		   "                      default 20000)\n"
+		   "      --json          JSON Lines on stdout instead of the text, one object per\n"
+		   "                      bench (default: text)\n"
+		   "      --sim PATH      the simulator to run (an executable file; default:\n"
+		   "                      aalr-dxl-sim in the directory of this program)\n"
+		   "      --strict        any failed cycle makes the exit status 1 (default: failed\n"
+		   "                      cycles are a figure, exit 0)\n",
 	.example = "  aalr-dxlbench\n"
 		   "  aalr-dxlbench --cycles 100000 --json\n",
-	.notes = "A cycle reads 10 bytes (Present Current, Velocity, Position: instruction 126 "
-		 "of 10 bytes)\n"
-		 "and writes 4 (Goal Position: 116 of 4), return delay 0, over a pty to the\n"
-		 "simulator started on /tmp/aalr-dxlbench-PID. Columns: failed = cycles with a "
-		 "timeout or\n"
-		 "error (a loaded machine misses deadlines); p50/p99/max = round trip of one cycle "
-		 "in us.\n"
-		 "--json prints two records: {\"bench\":\"codec\",...} then "
-		 "{\"bench\":\"cycle\",...}.\n"
-		 "A pty moves bytes at memory speed: on a U2D2 add the wire time (10 us/byte at 1 "
-		 "Mbps)\n"
-		 "and the FTDI latency timer.\n",
+	.notes = "A cycle reads 10 bytes from address 126 (Present Current, Velocity, Position) and\n"
+		 "writes 4 to address 116 (Goal Position), return delay 0, through a pty to the\n"
+		 "simulator, which serves servo 1 on /tmp/aalr-dxlbench-PID while the bench runs.\n"
+		 "failed: cycles that timed out (5 ms past the wire time) or erred; a loaded machine\n"
+		 "misses deadlines.\n"
+		 "p50/p99/max: the round trip of one cycle, in us.\n"
+		 "--json prints JSON Lines, two objects: {\"bench\":\"codec\",...} and\n"
+		 "{\"bench\":\"cycle\",...}. A pty moves bytes at memory speed: on a U2D2 add the\n"
+		 "wire time (10 us/byte at 1 Mbps) and the FTDI latency timer.\n",
 };
 
 /* aalr-dxl-sim next to this program (not next to argv[0], which need not
@@ -343,6 +340,11 @@ int main(int argc, char **argv)
 		return aalr_cli_fail("out of memory for %ld cycles", cycles);
 
 	codec(2000000, &bps, &pps);
+	/* Each figure when it is measured: a reader of a pipe need not wait
+	 * for the cycles. */
+	if (!json)
+		printf("codec: build 4-servo sync write %.2f M/s, parse 10-byte status %.2f M/s\n",
+		       bps / 1e6, pps / 1e6);
 	snprintf(link, sizeof(link), "/tmp/aalr-dxlbench-%d", (int)getpid());
 	if (start_sim(sim, link, &pid, err, sizeof(err)) != 0) {
 		free(rtt);
@@ -380,8 +382,6 @@ int main(int argc, char **argv)
 		       cycles, fails, rtt[cycles / 2] / 1e3, rtt[cycles * 99 / 100] / 1e3,
 		       rtt[cycles - 1] / 1e3);
 	} else {
-		printf("codec: build 4-servo sync write %.2f M/s, parse 10-byte status %.2f M/s\n",
-		       bps / 1e6, pps / 1e6);
 		printf("servo-loop cycle over a pty to aalr-dxl-sim (read 126/10 + write 116/4, RDT 0): "
 		       "%ld cycles, %ld failed, p50 %.1f us, p99 %.1f us, max %.1f us\n",
 		       cycles, fails, rtt[cycles / 2] / 1e3, rtt[cycles * 99 / 100] / 1e3,
