@@ -84,8 +84,7 @@ static void codec(long n, double *build_per_s, double *parse_per_s)
 #define CYCLES_MAX 10000000
 
 static const struct aalr_cli_doc doc = {
-	.summary = "the DYNAMIXEL codec's packets per second, and one servo-loop transaction "
-		   "over a pty to aalr-dxl-sim",
+	.summary = "DYNAMIXEL codec packets per second, and servo-loop round trips to aalr-dxl-sim",
 	.usage = "[--cycles N] [--json] [--sim PATH] [--strict]",
 	.options = "      --cycles N      servo-loop transactions to time (count, in [100, 10000000];\n"
 		   "                      default 20000)\n"
