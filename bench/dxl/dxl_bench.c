@@ -338,12 +338,6 @@ int main(int argc, char **argv)
 	if (!rtt)
 		return aalr_cli_fail("out of memory for %ld cycles", cycles);
 
-	codec(2000000, &bps, &pps);
-	/* Each figure when it is measured: a reader of a pipe need not wait
-	 * for the cycles. */
-	if (!json)
-		printf("codec: build 4-servo sync write %.2f M/s, parse 10-byte status %.2f M/s\n",
-		       bps / 1e6, pps / 1e6);
 	snprintf(link, sizeof(link), "/tmp/aalr-dxlbench-%d", (int)getpid());
 	if (start_sim(sim, link, &pid, err, sizeof(err)) != 0) {
 		free(rtt);
@@ -355,6 +349,15 @@ int main(int argc, char **argv)
 		free(rtt);
 		return aalr_cli_fail("cannot reach %s on %s: %s", sim, link, err);
 	}
+	/* The simulator and the bus first: a run that cannot reach a servo
+	 * fails before the codec's seconds. The simulator idles in a 1 ms
+	 * poll meanwhile. */
+	codec(2000000, &bps, &pps);
+	/* Each figure when it is measured: a reader of a pipe need not wait
+	 * for the cycles. */
+	if (!json)
+		printf("codec: build 4-servo sync write %.2f M/s, parse 10-byte status %.2f M/s\n",
+		       bps / 1e6, pps / 1e6);
 	/* The servo loop's settings: no return delay. */
 	dxl_bus_write(b, 1, DXL_ADDR_RETURN_DELAY_TIME, &zero, DXL_SIZE_RETURN_DELAY_TIME);
 	dxl_bus_set_timing(b, 0, 5000);
