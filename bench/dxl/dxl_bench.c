@@ -241,8 +241,10 @@ static int start_sim(const char *sim, const char *link, pid_t *out, char *err, s
 		if (dup2(so[1], STDOUT_FILENO) >= 0)
 			execl(sim, sim, "--ids", "1", "--link", link, (char *)NULL);
 		e = errno;
-		if (write(ex[1], &e, sizeof(e)) < 0)
-			_exit(127);
+		/* A short write leaves the parent an empty pipe: it then reports
+		 * exit status 127, still not a run. */
+		n = write(ex[1], &e, sizeof(e));
+		(void)n;
 		_exit(127);
 	}
 	close(ex[1]);
