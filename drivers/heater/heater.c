@@ -76,6 +76,38 @@ static int write_file(int fd, bool on)
 	return pwrite(fd, on ? "1\n" : "0\n", 2, 0) == 2 ? 0 : (errno ? -errno : -EIO);
 }
 
+/* The writer's lock (heater.h): whole file, on the open file description,
+ * so it goes with the last close of this fd or with the process. */
+static int lock_file(int fd, const char *path, char *err, size_t len)
+{
+	struct flock fl = {.l_type = F_WRLCK, .l_whence = SEEK_SET};
+
+	if (fcntl(fd, F_OFD_SETLK, &fl) == 0)
+		return 0;
+	if (errno == EAGAIN || errno == EACCES)
+		return aalr_fail(err, len, -EBUSY, "heater: %s: another writer holds it", path);
+	return aalr_fail(err, len, -errno, "heater: %s: lock: %s", path, strerror(errno));
+}
+
+static int open_file(struct heater *h, const struct heater_config *cfg, char *err, size_t len)
+{
+	int ret;
+
+	h->fd = open(cfg->path, O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+	if (h->fd < 0)
+		return aalr_fail(err, len, -errno, "heater: %s: %s", cfg->path, strerror(errno));
+	ret = lock_file(h->fd, cfg->path, err, len);
+	if (ret == 0)
+		ret = write_file(h->fd, false);
+	if (ret == 0 && ftruncate(h->fd, 2) != 0)
+		ret = -errno;
+	if (ret < 0) {
+		close(h->fd);
+		h->fd = -1;
+	}
+	return ret;
+}
+
 int heater_open(struct heater **out, const struct heater_config *cfg, char *err, size_t len)
 {
 	struct heater *h;
@@ -91,13 +123,7 @@ int heater_open(struct heater **out, const struct heater_config *cfg, char *err,
 	if (cfg->backend == HEATER_GPIOD) {
 		ret = open_gpiod(h, cfg, err, len);
 	} else if (cfg->backend == HEATER_FILE && cfg->path) {
-		h->fd = open(cfg->path, O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
-		ret = h->fd < 0 ? aalr_fail(err, len, -errno, "heater: %s: %s", cfg->path, strerror(errno))
-				: write_file(h->fd, false);
-		if (h->fd >= 0 && ret == 0 && ftruncate(h->fd, 2) != 0)
-			ret = -errno;
-		if (ret < 0 && h->fd >= 0)
-			close(h->fd);
+		ret = open_file(h, cfg, err, len);
 	} else {
 		ret = aalr_fail(err, len, -EINVAL, "heater: backend must be gpiod (chip, line) or file (path)");
 	}

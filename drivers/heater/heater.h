@@ -10,9 +10,13 @@
  *
  * The file backend has no such release: a writer killed by SIGKILL (or any
  * death that skips heater_close()) leaves "1\n" in the file for ever. So
- * whoever reads the file (aalr-sim's thermal plant) must treat a writer
- * that died as heater off, as the pull-down does on the robot, e.g. by
- * watching the writer's pid or a lease, never the file's last value alone.
+ * the writer holds an open-file-description write lock on the whole file
+ * (fcntl F_OFD_SETLK) from heater_open() on, which the kernel drops when
+ * the writer dies, however it dies. A reader (aalr-sim's thermal plant)
+ * counts the heater on only while "1" is in the file AND someone holds that
+ * lock (F_OFD_GETLK on its own descriptor reports it), which is what the
+ * pull-down does on the robot. The lock also makes a second writer of the
+ * same file fail with -EBUSY, as a GPIO line held by another consumer does.
  *
  * heater_open()/heater_close() are [init]; heater_set() is [rt]: one
  * syscall (the GPIO value ioctl, or one pwrite).
@@ -43,7 +47,8 @@ struct heater;
 
 /* Open and drive low. On success *@out is set; free with heater_close().
  * Returns 0 or -ENOENT (no such chip or file), -EINVAL (no such line or bad
- * configuration), -EBUSY (line used by another consumer), -EACCES or
+ * configuration), -EBUSY (line used by another consumer, or the value file's
+ * lock held by another writer), -EACCES or
  * another -errno, with a one-line reason in @err. */
 int heater_open(struct heater **out, const struct heater_config *cfg, char *err,
 		size_t errlen);

@@ -10,6 +10,7 @@
 #include <fcntl.h>
 #include <setjmp.h>
 #include <stdarg.h>
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -32,6 +33,18 @@ static void file_content(const char *path, char *buf, size_t len)
 	close(fd);
 	assert_true(n >= 0);
 	buf[n] = '\0';
+}
+
+/* Does anyone hold a write lock on @path (the writer's liveness, heater.h)? */
+static bool writer_lock_held(const char *path)
+{
+	struct flock fl = {.l_type = F_RDLCK, .l_whence = SEEK_SET};
+	int fd = open(path, O_RDONLY | O_CLOEXEC);
+
+	assert_true(fd >= 0);
+	assert_int_equal(fcntl(fd, F_OFD_GETLK, &fl), 0);
+	close(fd);
+	return fl.l_type != F_UNLCK;
 }
 
 static void file_backend_starts_off_switches_and_ends_off(void **state)
@@ -156,7 +169,8 @@ static void gpiod_backend_refuses_a_busy_line(void **state)
 /*
  * What heater.h warns about: the file keeps "1" after its writer is
  * SIGKILLed (no release, unlike a GPIO line), so the simulator reading it
- * must treat a dead writer as heater off itself.
+ * must treat a dead writer as heater off itself: the writer's lock, held
+ * while it lives, is gone once the kernel has buried it.
  */
 static void file_backend_keeps_on_after_its_writer_is_killed(void **state)
 {
@@ -193,6 +207,7 @@ static void file_backend_keeps_on_after_its_writer_is_killed(void **state)
 	polled = poll(&pfd, 1, 30000);
 	if (polled == 1 && read(ready[0], &c, 1) != 1)
 		c = 0;
+	bool held_alive = c == 'R' && writer_lock_held(path);
 	/* Kill and reap before any assertion can return early. */
 	kill(pid, SIGKILL);
 	waitpid(pid, &status, 0);
@@ -202,6 +217,33 @@ static void file_backend_keeps_on_after_its_writer_is_killed(void **state)
 	assert_true(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
 	file_content(path, buf, sizeof(buf));
 	assert_string_equal(buf, "1\n"); /* still "on": nobody released it */
+	assert_true(held_alive);
+	assert_false(writer_lock_held(path)); /* but its writer is gone */
+	unlink(path);
+}
+
+/* Two controllers on one value file would fight over it, as two consumers
+ * of one GPIO line would: the second is refused while the first lives. */
+static void a_second_file_writer_is_refused_with_ebusy(void **state)
+{
+	char path[] = "/tmp/heater-XXXXXX", err[128] = "", buf[8];
+	struct heater_config cfg = {.backend = HEATER_FILE, .path = path};
+	struct heater *a = NULL, *b = NULL;
+	int fd = mkstemp(path);
+
+	(void)state;
+	close(fd);
+	assert_int_equal(heater_open(&a, &cfg, err, sizeof(err)), 0);
+	assert_int_equal(heater_set(a, true), 0);
+	assert_int_equal(heater_open(&b, &cfg, err, sizeof(err)), -EBUSY);
+	assert_null(b);
+	assert_non_null(strstr(err, "another writer holds it"));
+	file_content(path, buf, sizeof(buf));
+	assert_string_equal(buf, "1\n"); /* the refused open changed nothing */
+	heater_close(a);
+	assert_false(writer_lock_held(path));
+	assert_int_equal(heater_open(&b, &cfg, err, sizeof(err)), 0);
+	heater_close(b);
 	unlink(path);
 }
 
@@ -211,6 +253,7 @@ int main(void)
 		cmocka_unit_test(file_backend_starts_off_switches_and_ends_off),
 		cmocka_unit_test(file_backend_refuses_what_it_cannot_open),
 		cmocka_unit_test(file_backend_keeps_on_after_its_writer_is_killed),
+		cmocka_unit_test(a_second_file_writer_is_refused_with_ebusy),
 		cmocka_unit_test(switching_never_allocates),
 		cmocka_unit_test(gpiod_backend_refuses_a_missing_chip_or_label),
 		cmocka_unit_test(gpiod_backend_refuses_a_busy_line),
