@@ -72,7 +72,7 @@ int swim_init(struct swim *s, const struct swim_config *c, const char **why)
 	memset(s, 0, sizeof(*s));
 	s->cfg = *c;
 	s->plan = plan;
-	if (c->body == SWIM_PLANAR) {
+	if (c->body == SWIM_PLANAR || c->four_arms) {
 		s->n_arms = 4;
 		for (int i = 0; i < 4; i++)
 			arm_setup(&s->arm[i], planar_deg[i], 1);
@@ -93,35 +93,39 @@ int swim_init(struct swim *s, const struct swim_config *c, const char **why)
 	return 0;
 }
 
-void swim_step(struct swim *s)
+/* The body's velocity, body frame: surge u, sway v, yaw rate r. */
+static void body_velocity(const struct swim *s, double *u, double *v, double *r)
+{
+	*u = *v = *r = 0;
+	if (s->cfg.body == SWIM_RAIL) {
+		*u = s->rail.v_mps;
+	} else if (s->cfg.body == SWIM_PLANAR) {
+		*u = s->planar.u_mps;
+		*v = s->planar.v_mps;
+		*r = s->planar.r_rad_s;
+	}
+}
+
+/* Arm kinematics from each servo's angle and speed (@pos_deg, @vel_dps:
+ * stroke angle), then the hydro forces (with the paddle as it is), the
+ * paddle, the load on each servo, and the sum on the body. */
+static void arms_water(struct swim *s, const double *pos_deg, const double *vel_dps)
 {
 	const struct swim_config *c = &s->cfg;
 	const double dt = c->dt_s, kc = c->kc;
-	struct stroke_sample smp;
-	double u = 0, v = 0, r = 0, fx = 0, fy = 0, mz = 0;
+	double u, v, r, fx = 0, fy = 0, mz = 0;
 
-	if (c->body == SWIM_RAIL) {
-		u = s->rail.v_mps;
-	} else if (c->body == SWIM_PLANAR) {
-		u = s->planar.u_mps;
-		v = s->planar.v_mps;
-		r = s->planar.r_rad_s;
-	}
-	/* generator -> servo profile */
-	stroke_eval(&s->plan, s->t_s, &smp);
-	s->goal_deg = smp.pos_deg;
+	body_velocity(s, &u, &v, &r);
 	for (int i = 0; i < s->n_arms; i++) {
 		struct swim_arm *a = &s->arm[i];
 		struct hydro_arm_motion m = {
-			.y_rad = kc * a->servo.pos_deg * DEG,
-			.ydot_rad_s = kc * a->servo.vel_dps * DEG,
+			.y_rad = kc * pos_deg[i] * DEG,
+			.ydot_rad_s = kc * vel_dps[i] * DEG,
 			.vx_mps = u * a->ex[0] + v * a->ex[1],
 			.vy_mps = u * a->ey[0] + v * a->ey[1],
 			.omega_rad_s = a->hand * r,
 		};
 
-		xw540_set_goal(&a->servo, smp.pos_deg);
-		/* kinematics -> hydro forces (with the paddle as it is) -> paddle */
 		hydro_arm_eval(&c->hydro, a->paddle.kappa, &m, &a->f);
 		hydro_paddle_step(&a->paddle, &c->hydro, a->f.vn_paddle_mps, dt);
 		a->load_nm = kc * (a->f.qy_nm - m.y_rad / (N_JOINTS * N_JOINTS) * c->kj_sum_nm_rad);
@@ -129,18 +133,53 @@ void swim_step(struct swim *s)
 		fy += a->weight * (a->f.fx_n * a->ex[1] + a->f.fy_n * a->ey[1]);
 		mz += a->weight * a->hand * a->f.mz_nm;
 	}
-	/* -> servo -> body */
-	for (int i = 0; i < s->n_arms; i++)
-		xw540_step(&s->arm[i].servo, s->arm[i].load_nm, dt);
 	s->fx_n = fx;
 	s->fy_n = fy;
 	s->mz_nm = mz;
-	if (c->body == SWIM_RAIL)
-		body_rail_step(&s->rail, fx, dt);
-	else if (c->body == SWIM_PLANAR)
-		body_planar_step(&s->planar, fx, fy, mz, dt);
+}
+
+static void body_step(struct swim *s)
+{
+	const double dt = s->cfg.dt_s;
+
+	if (s->cfg.body == SWIM_RAIL)
+		body_rail_step(&s->rail, s->fx_n, dt);
+	else if (s->cfg.body == SWIM_PLANAR)
+		body_planar_step(&s->planar, s->fx_n, s->fy_n, s->mz_nm, dt);
 	s->steps++;
-	s->t_s = (double)s->steps * dt;
+	s->t_s = (double)s->steps * s->cfg.dt_s;
+}
+
+void swim_step(struct swim *s)
+{
+	double pos[SWIM_MAX_ARMS], vel[SWIM_MAX_ARMS];
+	struct stroke_sample smp;
+
+	/* generator -> servo profile */
+	stroke_eval(&s->plan, s->t_s, &smp);
+	s->goal_deg = smp.pos_deg;
+	for (int i = 0; i < s->n_arms; i++) {
+		xw540_set_goal(&s->arm[i].servo, smp.pos_deg);
+		pos[i] = s->arm[i].servo.pos_deg;
+		vel[i] = s->arm[i].servo.vel_dps;
+	}
+	arms_water(s, pos, vel);
+	/* -> servo -> body */
+	for (int i = 0; i < s->n_arms; i++)
+		xw540_step(&s->arm[i].servo, s->arm[i].load_nm, s->cfg.dt_s);
+	body_step(s);
+}
+
+void swim_couple_step(struct swim *s, const struct swim_servo_motion *m)
+{
+	double pos[SWIM_MAX_ARMS], vel[SWIM_MAX_ARMS];
+
+	for (int i = 0; i < s->n_arms; i++) {
+		pos[i] = m[i].pos_deg;
+		vel[i] = m[i].vel_dps;
+	}
+	arms_water(s, pos, vel);
+	body_step(s);
 }
 
 double swim_speed_mps(const struct swim *s)

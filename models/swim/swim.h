@@ -46,6 +46,8 @@ struct swim_config {
 	struct xw540_params servo;
 	struct hydro_params hydro;
 	struct body_planar_params bodyp; /* .surge is the rail's body too */
+	bool four_arms;         /* false: the mirrored pairs on the rail and held;
+				 * true: four arms each its own (aalr-sim: one servo each) */
 };
 
 /* The defaults: 1 ms, rail, k_c 1, K_J of fully liquid joints, models.md's parameters. */
@@ -84,6 +86,24 @@ int swim_init(struct swim *s, const struct swim_config *c, const char **why);
 
 /* One step of cfg.dt_s. [rt] */
 void swim_step(struct swim *s);
+
+/* One arm's servo, moved by someone else (aalr-sim's emulated servo): the
+ * stroke angle, deg, and its rate, deg/s. */
+struct swim_servo_motion {
+	double pos_deg;
+	double vel_dps;
+};
+
+/*
+ * One step of cfg.dt_s with the servos outside the model: the water on arm
+ * i at @m[i] (n_arms entries, in arm[] order: +45, -45, +135, -135 deg with
+ * four arms), the paddles and the body; the model's own XW540s and the
+ * stroke generator are not used. Each arm's load torque on its servo (N m,
+ * stroke-angle frame, the generalised force and the joints' spring) is left
+ * in arm[i].load_nm for the caller's servo to carry over the next step: one
+ * servo state, the caller's. [rt]
+ */
+void swim_couple_step(struct swim *s, const struct swim_servo_motion *m);
 
 /* The body's speed along X (rail) or surge (planar); 0 when held. */
 double swim_speed_mps(const struct swim *s);

@@ -36,6 +36,11 @@ static void stepping_never_allocates(void **state)
 	aalr_nomalloc_begin();
 	for (int i = 0; i < 6000; i++) /* 6 s at 1 ms */
 		swim_step(&s);
+	for (int i = 0; i < 1000; i++) { /* and aalr-sim's coupling step */
+		struct swim_servo_motion m[SWIM_MAX_ARMS] = {{10, 50}, {10, 50}, {10, 50}, {10, 50}};
+
+		swim_couple_step(&s, m);
+	}
 	assert_int_equal(aalr_nomalloc_end(), 0);
 	assert_true(swim_x_m(&s) > 0.05);
 }
@@ -321,6 +326,64 @@ static void the_arms_damp_a_yaw_rate(void **state)
 	assert_true(s.planar.r_rad_s > 0 && s.planar.r_rad_s < 0.9 * r0);
 }
 
+/* The coupling step is the model's own step with the servo moved outside:
+ * an outside XW540 per arm, fed the load it leaves, gives bit-identical
+ * servo, paddle and body states to swim_step (one servo state either way). */
+static void the_coupling_step_with_outside_servos_is_swim_step(void **state)
+{
+	struct swim_config c;
+	struct swim a, b;
+	struct xw540 servo[SWIM_MAX_ARMS];
+	const char *why = NULL;
+
+	(void)state;
+	swim_config_default(&c);
+	c.stroke.amplitude_deg = 110;
+	c.four_arms = true;
+	assert_int_equal(swim_init(&a, &c, &why), 0);
+	assert_int_equal(swim_init(&b, &c, &why), 0);
+	assert_int_equal(a.n_arms, 4);
+	for (int i = 0; i < b.n_arms; i++)
+		servo[i] = b.arm[i].servo;
+	for (int k = 0; k < 3000; k++) {
+		struct swim_servo_motion m[SWIM_MAX_ARMS];
+		struct stroke_sample smp;
+
+		swim_step(&a);
+		stroke_eval(&b.plan, b.t_s, &smp);
+		for (int i = 0; i < b.n_arms; i++) {
+			xw540_set_goal(&servo[i], smp.pos_deg);
+			m[i] = (struct swim_servo_motion){servo[i].pos_deg, servo[i].vel_dps};
+		}
+		swim_couple_step(&b, m);
+		for (int i = 0; i < b.n_arms; i++)
+			xw540_step(&servo[i], b.arm[i].load_nm, c.dt_s);
+	}
+	for (int i = 0; i < a.n_arms; i++) {
+		assert_true(a.arm[i].servo.pos_deg == servo[i].pos_deg);
+		assert_true(a.arm[i].load_nm == b.arm[i].load_nm);
+		assert_true(a.arm[i].paddle.kappa == b.arm[i].paddle.kappa);
+	}
+	assert_true(swim_x_m(&a) == swim_x_m(&b));
+	assert_true(swim_speed_mps(&a) == swim_speed_mps(&b));
+	assert_true(swim_x_m(&a) > 0.01); /* it swam: the comparison means something */
+}
+
+/* Four arms each counted once swim as the mirrored pairs counted twice. */
+static void four_arms_on_the_rail_swim_as_the_mirrored_pairs(void **state)
+{
+	struct swim_config c;
+	struct swim_result two, four;
+	const char *why = NULL;
+
+	(void)state;
+	swim_config_default(&c);
+	assert_int_equal(swim_run(&c, NULL, &two, &why), 0);
+	c.four_arms = true;
+	assert_int_equal(swim_run(&c, NULL, &four, &why), 0);
+	assert_float_equal(four.mean_speed_mps, two.mean_speed_mps, 1e-9);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -334,6 +397,8 @@ int main(void)
 		cmocka_unit_test(the_trace_sees_every_nth_step),
 		cmocka_unit_test(planar_straight_swimming_matches_the_rail),
 		cmocka_unit_test(the_arms_damp_a_yaw_rate),
+		cmocka_unit_test(the_coupling_step_with_outside_servos_is_swim_step),
+		cmocka_unit_test(four_arms_on_the_rail_swim_as_the_mirrored_pairs),
 		cmocka_unit_test(stepping_never_allocates),
 	};
 
