@@ -5,6 +5,7 @@
  * The motion model is in dxl_emu_motion.c.
  */
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -55,14 +56,19 @@ static void factory_defaults(struct emu_servo *s, bool keep_id, bool keep_baud)
 		s->mem[DXL_ADDR_BAUD_RATE] = baud;
 }
 
-/* RAM (DXL_EEPROM_END and up) back to its defaults, as after power-up or reboot. */
+/* RAM (DXL_EEPROM_END and up) back to its defaults, as after power-up or
+ * reboot. The shaft stays where it is: the encoder reads it again (within
+ * one turn, as the absolute encoder does after a power-up). */
 static void ram_defaults(struct emu_servo *s)
 {
 	uint8_t eeprom[DXL_EEPROM_END];
+	double turn = fmod(s->dyn.pos_deg, 360.0);
 
 	memcpy(eeprom, s->mem, sizeof(eeprom));
 	factory_defaults(s, false, false);
 	memcpy(s->mem, eeprom, sizeof(eeprom));
+	dxl_emu__set(s, DXL_ADDR_PRESENT_POSITION,
+		     (int32_t)lround((turn < 0 ? turn + 360.0 : turn) * 4096.0 / 360.0));
 	dxl_emu__motion_reset(s);
 }
 
@@ -591,6 +597,22 @@ int dxl_emu_raise_hw_error(struct dxl_emu *e, uint8_t id, uint8_t bits)
 	s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] |= bits;
 	if (s->mem[DXL_ADDR_HARDWARE_ERROR_STATUS] & s->mem[DXL_ADDR_SHUTDOWN])
 		s->mem[DXL_ADDR_TORQUE_ENABLE] = 0; /* shutdown: torque off until reboot */
+	return 0;
+}
+
+int dxl_emu_place(struct dxl_emu *e, uint8_t id, double pos_deg)
+{
+	struct emu_servo *s = by_id(e, id);
+
+	if (!s)
+		return -ENOENT;
+	if (!(pos_deg >= 0 && pos_deg < 360))
+		return -EINVAL;
+	if (s->mem[DXL_ADDR_TORQUE_ENABLE])
+		return -EBUSY;
+	dxl_emu__set(s, DXL_ADDR_PRESENT_POSITION, (int32_t)lround(pos_deg * 4096.0 / 360.0));
+	dxl_emu__motion_reset(s);
+	dxl_emu__motion_step(s, 0);
 	return 0;
 }
 

@@ -75,6 +75,12 @@ void dxl_emu_set_faults(struct dxl_emu *e, const struct dxl_emu_faults *f);
  * Only a reboot clears them. 0 or -ENOENT. */
 int dxl_emu_raise_hw_error(struct dxl_emu *e, uint8_t id, uint8_t bits);
 
+/* Place servo @id's shaft at @pos_deg (0..360, 180 = 2048 pulses) by hand,
+ * at rest: the plant's starting pose (a new emulator's shafts are at 0).
+ * Torque must be off. 0, -ENOENT, -EINVAL (out of range, NaN) or -EBUSY
+ * (torque on). A reboot keeps the shaft where it is, as the encoder does. */
+int dxl_emu_place(struct dxl_emu *e, uint8_t id, double pos_deg);
+
 /* The load torque on servo @id's output, N m (gives Present Current). */
 int dxl_emu_set_load(struct dxl_emu *e, uint8_t id, double torque_nm);
 

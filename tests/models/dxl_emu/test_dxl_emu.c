@@ -336,6 +336,41 @@ static void hardware_errors_alert_shut_down_and_reboot_clears(void **state)
 	bus_free(b);
 }
 
+/* The plant's starting pose: a shaft placed by hand reads back where it was
+ * put, torque on refuses it, and a reboot (a fault reset) leaves the shaft
+ * where it is instead of teleporting it to 0. */
+static void a_placed_shaft_stays_put_through_a_reboot(void **state)
+{
+	static const uint8_t ids[2] = {1, 2};
+	struct bus *b = bus_new(ids, 2);
+	double pos, vel;
+	int32_t v;
+
+	(void)state;
+	assert_int_equal(dxl_emu_place(b->emu, 1, 180.0), 0);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_PRESENT_POSITION, 4, &v);
+	assert_int_equal(v, 2048);
+	assert_int_equal(dxl_emu_motion(b->emu, 1, &pos, &vel), 0);
+	assert_float_equal(pos * 180.0 / M_PI, 180.0, 1e-9);
+	assert_int_equal(dxl_emu_place(b->emu, 9, 10.0), -ENOENT);
+	assert_int_equal(dxl_emu_place(b->emu, 1, NAN), -EINVAL);
+	assert_int_equal(dxl_emu_place(b->emu, 1, INFINITY), -EINVAL);
+	assert_int_equal(dxl_emu_place(b->emu, 1, 360.0), -EINVAL);
+	assert_int_equal(dxl_emu_place(b->emu, 1, -0.5), -EINVAL);
+	assert_int_equal(write1(b, 2, 64, 1), 0);
+	assert_int_equal(dxl_emu_place(b->emu, 2, 90.0), -EBUSY);
+	dxl_emu_peek(b->emu, 2, DXL_ADDR_PRESENT_POSITION, 4, &v);
+	assert_int_equal(v, 0); /* refused: nothing moved */
+	for (int i = 0; i < 100; i++)
+		dxl_emu_step(b->emu, 0.001);
+	xfer(b, txb, dxl_build_reboot(txb, sizeof(txb), 1));
+	assert_int_equal(b->nframes, 1);
+	dxl_emu_step(b->emu, 0.001);
+	dxl_emu_peek(b->emu, 1, DXL_ADDR_PRESENT_POSITION, 4, &v);
+	assert_int_equal(v, 2048);
+	bus_free(b);
+}
+
 static void velocity_profile_reaches_the_goal_at_its_speed(void **state)
 {
 	static const uint8_t ids[1] = {1};
@@ -662,6 +697,7 @@ int main(void)
 		cmocka_unit_test(fast_sync_read_is_one_frame_with_running_crcs),
 		cmocka_unit_test(fast_sync_read_answers_each_servo_once),
 		cmocka_unit_test(hardware_errors_alert_shut_down_and_reboot_clears),
+		cmocka_unit_test(a_placed_shaft_stays_put_through_a_reboot),
 		cmocka_unit_test(velocity_profile_reaches_the_goal_at_its_speed),
 		cmocka_unit_test(time_based_profile_takes_the_given_time),
 		cmocka_unit_test(load_torque_deflects_and_shows_as_present_current),
