@@ -49,3 +49,13 @@ add_executable(aalr-heat tool/heat_main.c)
 target_link_libraries(aalr-heat PRIVATE model_thermal aalr_ctl)
 add_executable(aalr-model tool/model_main.c tool/model_swim.c tool/model_args.c)
 target_link_libraries(aalr-model PRIVATE model_thermal model_swim aalr_common m)
+
+# sim/: the plant aalr-sim runs (emulated servos loaded by the water, the body, the joints'
+# heat, the robot's files), testable without processes; aalr-sim serves it in real time.
+add_library(sim STATIC sim/sim_plant.c sim/sim_files.c sim/sim_cmd.c sim/sim_wire.c)
+target_include_directories(sim PUBLIC sim)
+target_link_libraries(sim PUBLIC dxl_emu PRIVATE model_swim model_thermal aalr_common m)
+
+add_executable(aalr-sim sim/sim_main.c sim/sim_loop.c sim/sim_conf.c)
+target_link_libraries(aalr-sim PRIVATE sim aalr_conf aalr_shm aalr_status aalr_common
+                      Threads::Threads m)
