@@ -69,3 +69,8 @@ set_tests_properties(aalr_model_param_bad PROPERTIES LABELS "integration")
 add_test(NAME aalr_dxl_sim_bad_number
   COMMAND sh -c "out=$(\"$0\" --drop-every abc 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--drop-every abc: want an integer in [0, 1000000000]'*) ;; *) exit 1;; esac; \"$0\" --hw-error 1:0x20x 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-dxl-sim>)
 set_tests_properties(aalr_dxl_sim_bad_number PROPERTIES LABELS "integration" TIMEOUT 60)
+
+# aalr-sim's plant without a process: heat, water, the loaded servo, the robot's files read back
+# by drivers/heater's and drivers/tsens's own code, the fault commands, the wire's time.
+aalr_add_test(test_sim SOURCES sim/test_sim.c LIBS sim heater tsens dxl_proto m LABELS "unit"
+              NOMALLOC TIMEOUT 120)
