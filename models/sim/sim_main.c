@@ -71,9 +71,10 @@ static const struct aalr_cli_doc doc = {
 		 "  servo-silent ID on|off        hw-error ID BITS (1..0xff)\n"
 		 "  sensor-frozen ZONE on|off     sensor-detached ZONE on|off (reads the ambient)\n"
 		 "  sensor-crc ZONE on|off        heater-disconnected ZONE on|off\n"
-		 "SIGTERM/SIGINT: the link, the FIFO, the sensor files, the locks and the truth\n"
-		 "segment are removed, a summary line (steps, late steps, step times) is printed,\n"
-		 "exit 0. Exit 2: a usage or configuration error (nothing created); 1: setup failed.\n",
+		 "SIGTERM/SIGINT: the link, the FIFO, the sensor files and the truth segment are\n"
+		 "removed (the lock files stay, unlocked), a summary line (steps, late steps,\n"
+		 "step times) is printed, exit 0.\n"
+		 "Exit 2: a usage or configuration error (nothing created); 1: setup failed.\n",
 };
 
 struct overrides {
@@ -478,14 +479,12 @@ static void teardown(struct sim_app *a)
 	if (a->pty >= 0)
 		close(a->pty);
 	sim_plant_free(a->plant);
-	if (a->link_lock >= 0) {
-		unlink(a->link_lock_path);
+	/* The lock files stay: unlinking one while another simulator has it
+	 * open, waiting, would let a third lock a new file of the same name. */
+	if (a->link_lock >= 0)
 		close(a->link_lock);
-	}
-	if (a->dir_lock >= 0) {
-		unlink(a->dir_lock_path);
+	if (a->dir_lock >= 0)
 		close(a->dir_lock);
-	}
 }
 
 static void on_signal(int sig)

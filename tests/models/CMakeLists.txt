@@ -74,3 +74,11 @@ set_tests_properties(aalr_dxl_sim_bad_number PROPERTIES LABELS "integration" TIM
 # by drivers/heater's and drivers/tsens's own code, the fault commands, the wire's time.
 aalr_add_test(test_sim SOURCES sim/test_sim.c LIBS sim heater tsens dxl_proto m LABELS "unit"
               NOMALLOC TIMEOUT 120)
+# aalr-sim as a process through the robot's interfaces: the bus on its link, tsens on its sensor
+# files, the heater driver on its value files, its FIFO and its ground truth.
+aalr_add_test(test_sim_proc SOURCES sim/test_sim_proc.c
+              LIBS dxl tsens heater aalr_shm aalr_status sim m LABELS "integration;concurrent"
+              TIMEOUT 120)
+target_compile_definitions(test_sim_proc PRIVATE AALR_SIM="$<TARGET_FILE:aalr-sim>"
+                           AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_sim_proc aalr-sim)

@@ -1,0 +1,253 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Tests' helper: run aalr-sim (the plant process) with a config file of the
+ * test's own, and talk to it.
+ *
+ * Readiness is its line "aalr-sim: N servo(s) on PTY = LINK, Z zone(s) in
+ * DIR" on a pipe from its stdout, printed once the pty, the link, the sensor
+ * files, the FIFO and the truth segment exist and the plant steps. The pipe
+ * stays open: each FIFO command is acknowledged there with one line ("ok:"
+ * or "refused:"), which aalr_sim_proc_command() waits for, so a test knows
+ * the fault is in place before it looks. Every wait is bounded; the child
+ * gets SIGTERM when the test process dies (PR_SET_PDEATHSIG).
+ *
+ * aalr_sim_proc_config() writes config/sim.ini with every /tmp/aalr-sim
+ * replaced by a fresh directory, so tests running at once do not meet.
+ */
+#ifndef TESTS_AALR_SIM_PROC_H
+#define TESTS_AALR_SIM_PROC_H
+
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#define AALR_SIM_PROC_READY_MS 20000
+#define AALR_SIM_PROC_STOP_MS 5000
+
+struct aalr_sim_proc {
+	pid_t pid;
+	int out;             /* its stdout, read end */
+	char dir[64];        /* the state dir (= every path of the config) */
+	char config[96];
+	char truth_shm[64];
+	char line[256];      /* the last line read */
+};
+
+static inline long aalr_sim_proc__ms_since(const struct timespec *t0)
+{
+	struct timespec t;
+
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (long)(t.tv_sec - t0->tv_sec) * 1000 + (t.tv_nsec - t0->tv_nsec) / 1000000;
+}
+
+/* A fresh directory and sim.ini in it, from @src (config/sim.ini). 0 or -1. */
+static inline int aalr_sim_proc_config(struct aalr_sim_proc *s, const char *src)
+{
+	static const char from[] = "/tmp/aalr-sim";
+	char text[8192], *p;
+	FILE *in, *out;
+	size_t n;
+
+	memset(s, 0, sizeof(*s));
+	s->out = -1;
+	snprintf(s->dir, sizeof(s->dir), "/tmp/aalr-sim-t-XXXXXX");
+	if (!mkdtemp(s->dir))
+		return -1;
+	snprintf(s->config, sizeof(s->config), "%s/sim.ini", s->dir);
+	snprintf(s->truth_shm, sizeof(s->truth_shm), "/aalr-sim-t-%d-%s", (int)getpid(),
+		 s->dir + strlen("/tmp/aalr-sim-t-"));
+	in = fopen(src, "r");
+	if (!in)
+		return -1;
+	n = fread(text, 1, sizeof(text) - 1, in);
+	fclose(in);
+	text[n] = '\0';
+	out = fopen(s->config, "w");
+	if (!out)
+		return -1;
+	for (p = text; *p;) {
+		char *hit = strstr(p, from);
+
+		if (!hit) {
+			fputs(p, out);
+			break;
+		}
+		fwrite(p, 1, (size_t)(hit - p), out);
+		fputs(s->dir, out);
+		p = hit + strlen(from);
+	}
+	return fclose(out) == 0 ? 0 : -1;
+}
+
+/* Read one line from its stdout within @ms into s->line; 0, or -1 (timeout,
+ * end of file). */
+static inline int aalr_sim_proc_read_line(struct aalr_sim_proc *s, long ms)
+{
+	struct timespec t0;
+	size_t n = 0;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	while (n < sizeof(s->line) - 1) {
+		long left = ms - aalr_sim_proc__ms_since(&t0);
+		struct pollfd p = {.fd = s->out, .events = POLLIN};
+		ssize_t r;
+
+		if (left <= 0)
+			return -1;
+		if (poll(&p, 1, (int)left) < 0 && errno != EINTR)
+			return -1;
+		if (!(p.revents & (POLLIN | POLLHUP)))
+			continue;
+		r = read(s->out, s->line + n, 1);
+		if (r == 0)
+			return -1;
+		if (r < 0) {
+			if (errno == EINTR || errno == EAGAIN)
+				continue;
+			return -1;
+		}
+		if (s->line[n] == '\n') {
+			s->line[n] = '\0';
+			return 0;
+		}
+		n++;
+	}
+	return -1;
+}
+
+/* Reap within @ms: the wait status, or -1. */
+static inline int aalr_sim_proc__reap(pid_t pid, long ms)
+{
+	struct timespec t0;
+	int status;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	for (;;) {
+		pid_t r = waitpid(pid, &status, WNOHANG);
+
+		if (r == pid)
+			return status;
+		if ((r < 0 && errno != EINTR) || aalr_sim_proc__ms_since(&t0) >= ms)
+			return -1;
+		usleep(2000);
+	}
+}
+
+/* Start aalr-sim (@prog) on s->config with @extra arguments (NULL-terminated);
+ * returns once it says it is ready. 0, or -1 with nothing left running. */
+static inline int aalr_sim_proc_start(struct aalr_sim_proc *s, const char *prog,
+				      char *const extra[])
+{
+	char *argv[32] = {(char *)prog, "--config", s->config, "--truth-shm", s->truth_shm};
+	pid_t parent = getpid();
+	int k = 5, out[2];
+
+	for (int i = 0; extra && extra[i] && k < 31; i++)
+		argv[k++] = extra[i];
+	argv[k] = NULL;
+	if (pipe(out) != 0)
+		return -1;
+	s->pid = fork();
+	if (s->pid == 0) {
+		close(out[0]);
+		if (prctl(PR_SET_PDEATHSIG, SIGTERM) != 0 || getppid() != parent)
+			_exit(125);
+		if (dup2(out[1], STDOUT_FILENO) < 0)
+			_exit(126);
+		close(out[1]);
+		execv(prog, argv);
+		_exit(127);
+	}
+	close(out[1]);
+	if (s->pid < 0) {
+		s->pid = 0;
+		close(out[0]);
+		return -1;
+	}
+	s->out = out[0];
+	if (aalr_sim_proc_read_line(s, AALR_SIM_PROC_READY_MS) == 0 &&
+	    strncmp(s->line, "aalr-sim: ", 10) == 0 && strstr(s->line, " servo(s) on "))
+		return 0;
+	kill(s->pid, SIGKILL);
+	aalr_sim_proc__reap(s->pid, AALR_SIM_PROC_STOP_MS);
+	s->pid = 0;
+	close(s->out);
+	s->out = -1;
+	return -1;
+}
+
+/* Write @cmd (no newline) into the FIFO and wait for its answer line;
+ * 0 when it says "ok: CMD", 1 when "refused:", -1 otherwise. */
+static inline int aalr_sim_proc_command(struct aalr_sim_proc *s, const char *cmd)
+{
+	char path[96], text[128];
+	int fd, n;
+
+	snprintf(path, sizeof(path), "%s/cmd", s->dir);
+	n = snprintf(text, sizeof(text), "%s\n", cmd);
+	fd = open(path, O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+	if (fd < 0)
+		return -1;
+	if (write(fd, text, (size_t)n) != n) {
+		close(fd);
+		return -1;
+	}
+	close(fd);
+	if (aalr_sim_proc_read_line(s, AALR_SIM_PROC_READY_MS) != 0)
+		return -1;
+	if (strncmp(s->line, "aalr-sim: ok: ", 14) == 0 && strcmp(s->line + 14, cmd) == 0)
+		return 0;
+	return strncmp(s->line, "aalr-sim: refused: ", 19) == 0 ? 1 : -1;
+}
+
+/* SIGTERM, a bounded wait, SIGKILL: its exit status (0 when it shut down
+ * cleanly), or -1. */
+static inline int aalr_sim_proc_stop(struct aalr_sim_proc *s)
+{
+	int status;
+
+	if (s->pid <= 0)
+		return -1;
+	kill(s->pid, SIGTERM);
+	status = aalr_sim_proc__reap(s->pid, AALR_SIM_PROC_STOP_MS);
+	if (status == -1) {
+		kill(s->pid, SIGKILL);
+		aalr_sim_proc__reap(s->pid, AALR_SIM_PROC_STOP_MS);
+	}
+	s->pid = 0;
+	if (status == -1 || !WIFEXITED(status))
+		return -1;
+	return WEXITSTATUS(status);
+}
+
+/* For teardowns, after a failed assertion too: stop it, close the pipe,
+ * remove the directory's files (a killed simulator leaves them). */
+static inline void aalr_sim_proc_cleanup(struct aalr_sim_proc *s)
+{
+	char cmd[160];
+
+	if (s->pid > 0)
+		(void)aalr_sim_proc_stop(s);
+	if (s->out >= 0)
+		close(s->out);
+	s->out = -1;
+	if (s->truth_shm[0])
+		shm_unlink(s->truth_shm); /* gone already unless it was killed */
+	if (s->dir[0] && strncmp(s->dir, "/tmp/aalr-sim-t-", 16) == 0) {
+		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", s->dir);
+		if (system(cmd) != 0)
+			s->dir[0] = '\0';
+	}
+}
+
+#endif /* TESTS_AALR_SIM_PROC_H */
