@@ -78,23 +78,24 @@ static const struct aalr_cli_doc doc = {
 };
 
 struct overrides {
-	const char *config, *link, *state_dir, *truth_shm, *ids;
-	const char *medium, *body;
+	const char *config, *link, *state_dir, *truth_shm;
+	uint8_t ids[SIM_MAX_ARMS];
+	unsigned n_ids;                /* 0: the file's */
+	int medium, body;              /* -1: the file's */
 	bool zones_set, baud_set, initial_set, ambient_set, no_pacing, latency_set, sensor_set;
 	uint64_t zones, baud, latency_ms, sensor_ms;
 	double initial_c, ambient_c;
 };
 
-static int parse_ids(const char *text, struct sim_config *c)
+static int parse_ids(const char *text, struct overrides *o)
 {
 	char buf[64], *save = NULL, *tok, err[160];
 	unsigned n = 0;
 
-	if (strlen(text) >= sizeof(buf))
+	if (strlen(text) >= sizeof(buf) || !text[0] || text[strlen(text) - 1] == ',' ||
+	    strstr(text, ",,"))
 		return aalr_cli_usage("--ids %s: want 1 to 4 servo IDs like 1,2,3,4", text);
 	strcpy(buf, text);
-	if (!buf[0] || buf[strlen(buf) - 1] == ',' || strstr(buf, ",,"))
-		return aalr_cli_usage("--ids %s: want 1 to 4 servo IDs like 1,2,3,4", text);
 	for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
 		uint64_t v;
 
@@ -103,14 +104,12 @@ static int parse_ids(const char *text, struct sim_config *c)
 		if (aalr_cli_parse_u64("--ids", tok, 0, 252, &v, err, sizeof(err)) != 0)
 			return aalr_cli_usage("%s", err);
 		for (unsigned j = 0; j < n; j++)
-			if (c->arm[j].servo_id == v)
+			if (o->ids[j] == v)
 				return aalr_cli_usage("--ids %s: servo ID %u twice", text,
 						      (unsigned)v);
-		if (n >= c->n_arms)
-			c->arm[n] = (struct sim_arm_config){.direction = 1, .zero_offset_deg = 180};
-		c->arm[n++].servo_id = (uint8_t)v;
+		o->ids[n++] = (uint8_t)v;
 	}
-	c->n_arms = n;
+	o->n_ids = n;
 	return 0;
 }
 
@@ -125,12 +124,12 @@ static int word(const char *flag, const char *text, const char *const *words, in
 	return aalr_cli_usage("%s %s: want %s, %s or %s", flag, text, words[0], words[1], words[2]);
 }
 
-static int set_path(const char *flag, const char *text, char *dst, size_t size, size_t room)
+/* An absolute path that leaves @room characters for what is appended. */
+static int check_path(const char *flag, const char *text, size_t room)
 {
-	if (text[0] != '/' || strlen(text) + room >= size)
+	if (text[0] != '/' || strlen(text) + room >= SIM_PATH_SIZE)
 		return aalr_cli_usage("%s %s: want an absolute path of at most %zu characters", flag,
-				      text, size - room - 1);
-	strcpy(dst, text);
+				      text, SIM_PATH_SIZE - room - 1);
 	return 0;
 }
 
@@ -144,43 +143,34 @@ static int check_shm_name(const char *text)
 	return 0;
 }
 
-/* The overrides onto the file's configuration; 0 or the usage exit code. */
-static int apply(struct sim_config *c, const struct overrides *o, unsigned file_zones)
+/* The overrides onto the file's configuration (all checked already but
+ * --zones against the file's count); 0 or the usage exit code. */
+static int apply(struct sim_config *c, const struct overrides *o)
 {
-	static const char *const media[] = {"air", "water", "rowing"};
-	static const char *const bodies[] = {"rail", "held", "planar"};
-	int r, w;
-
-	if (o->link && (r = set_path("--link", o->link, c->link, sizeof(c->link), 5)) != 0)
-		return r;
-	if (o->state_dir &&
-	    (r = set_path("--state-dir", o->state_dir, c->state_dir, sizeof(c->state_dir), 16)) != 0)
-		return r;
-	if (o->truth_shm) {
-		if ((r = check_shm_name(o->truth_shm)) != 0)
-			return r;
+	if (o->link)
+		strcpy(c->link, o->link);
+	if (o->state_dir)
+		strcpy(c->state_dir, o->state_dir);
+	if (o->truth_shm)
 		strcpy(c->truth_shm, o->truth_shm);
+	for (unsigned i = 0; i < o->n_ids; i++) {
+		if (i >= c->n_arms) /* an arm the file does not have */
+			c->arm[i] = (struct sim_arm_config){.direction = 1, .zero_offset_deg = 180};
+		c->arm[i].servo_id = o->ids[i];
 	}
-	if (o->ids && (r = parse_ids(o->ids, c)) != 0)
-		return r;
-	if (o->zones_set && o->zones > file_zones)
+	if (o->n_ids)
+		c->n_arms = o->n_ids;
+	if (o->zones_set && o->zones > c->n_zones)
 		return aalr_cli_usage("--zones %llu: want an integer in [0, %u] (the file's zones)",
-				      (unsigned long long)o->zones, file_zones);
+				      (unsigned long long)o->zones, c->n_zones);
 	if (o->zones_set)
 		c->n_zones = (unsigned)o->zones;
-	if (o->baud_set && dxl_baud_code((uint32_t)o->baud) < 0)
-		return aalr_cli_usage("--baud %llu: want 9600, 57600, 115200, 1000000, 2000000, "
-				      "3000000, 4000000 or 4500000", (unsigned long long)o->baud);
 	if (o->baud_set)
 		c->baud = (uint32_t)o->baud;
-	if (o->medium && (r = word("--medium", o->medium, media, &w)) != 0)
-		return r;
-	if (o->medium)
-		c->medium = (enum sim_medium)w;
-	if (o->body && (r = word("--body", o->body, bodies, &w)) != 0)
-		return r;
-	if (o->body)
-		c->body = (enum sim_body)w;
+	if (o->medium >= 0)
+		c->medium = (enum sim_medium)o->medium;
+	if (o->body >= 0)
+		c->body = (enum sim_body)o->body;
 	if (o->initial_set)
 		c->initial_c = o->initial_c;
 	if (o->ambient_set)
@@ -191,6 +181,18 @@ static int apply(struct sim_config *c, const struct overrides *o, unsigned file_
 		c->latency_timer_ms = (uint32_t)o->latency_ms;
 	if (o->sensor_set)
 		c->sensor_period_ms = (uint32_t)o->sensor_ms;
+	return 0;
+}
+
+static int baud(const char *text, uint64_t *out)
+{
+	char err[160];
+
+	if (aalr_cli_parse_u64("--baud", text, 9600, 4500000, out, err, sizeof(err)) != 0)
+		return aalr_cli_usage("%s", err);
+	if (dxl_baud_code((uint32_t)*out) < 0)
+		return aalr_cli_usage("--baud %s: want 9600, 57600, 115200, 1000000, 2000000, "
+				      "3000000, 4000000 or 4500000", text);
 	return 0;
 }
 
@@ -240,23 +242,35 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 		{"version", no_argument, NULL, OPT_VERSION},
 		{NULL, 0, NULL, 0},
 	};
+	static const char *const media[] = {"air", "water", "rowing"};
+	static const char *const bodies[] = {"rail", "held", "planar"};
 	int ch, r = 0;
 
+	o->medium = o->body = -1;
 	opterr = 0;
 	while (r == 0 && (ch = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
 		switch (ch) {
 		case OPT_CONFIG: o->config = optarg; break;
-		case OPT_LINK: o->link = optarg; break;
-		case OPT_STATE: o->state_dir = optarg; break;
-		case OPT_SHM: o->truth_shm = optarg; break;
-		case OPT_IDS: o->ids = optarg; break;
+		case OPT_LINK:
+			o->link = optarg;
+			r = check_path("--link", optarg, 5); /* + ".lock" */
+			break;
+		case OPT_STATE:
+			o->state_dir = optarg;
+			r = check_path("--state-dir", optarg, 15); /* + "/aalr-sim.lock" */
+			break;
+		case OPT_SHM:
+			o->truth_shm = optarg;
+			r = check_shm_name(optarg);
+			break;
+		case OPT_IDS: r = parse_ids(optarg, o); break;
 		case OPT_ZONES:
 			o->zones_set = true;
 			r = integer("--zones", optarg, 0, SIM_MAX_ZONES, &o->zones);
 			break;
 		case OPT_BAUD:
 			o->baud_set = true;
-			r = integer("--baud", optarg, 9600, 4500000, &o->baud);
+			r = baud(optarg, &o->baud);
 			break;
 		case OPT_INITIAL:
 			o->initial_set = true;
@@ -266,8 +280,8 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 			o->ambient_set = true;
 			r = number("--ambient-c", optarg, -20, 50, &o->ambient_c);
 			break;
-		case OPT_MEDIUM: o->medium = optarg; break;
-		case OPT_BODY: o->body = optarg; break;
+		case OPT_MEDIUM: r = word("--medium", optarg, media, &o->medium); break;
+		case OPT_BODY: r = word("--body", optarg, bodies, &o->body); break;
 		case OPT_NO_PACING: o->no_pacing = true; break;
 		case OPT_LATENCY:
 			o->latency_set = true;
@@ -313,7 +327,7 @@ static int configure(int argc, char **argv, struct sim_app *a)
 		strcpy(conf.bus.port, "");
 	if (sim_conf_fill(&a->cfg, &conf, o.config, err, sizeof(err)) != 0)
 		return aalr_cli_usage("%s", err);
-	if ((r = apply(&a->cfg, &o, a->cfg.n_zones)) != 0)
+	if ((r = apply(&a->cfg, &o)) != 0)
 		return r;
 	if (sim_config_check(&a->cfg, &why) != 0)
 		return aalr_cli_usage("%s: %s", o.config, why);

@@ -241,11 +241,11 @@ static void a_silenced_servo_times_out_while_the_others_answer(void **state)
 	assert_int_equal(dxl_bus_ping(rig.bus, 2, NULL, NULL), 0);
 }
 
-/* A second simulator on the same state dir, or the same link, is refused
- * (exit 1, one line naming the holder) while the first lives. */
-static int run_second(char *const extra[], char *err, size_t len)
+/* Run aalr-sim on @config to its end (bounded); its exit code, its stderr
+ * in @err. */
+static int run_sim(const char *config, char *const extra[], char *err, size_t len)
 {
-	char *argv[16] = {AALR_SIM, "--config", rig.sim.config, "--truth-shm", "/aalr-sim-t-second"};
+	char *argv[16] = {AALR_SIM, "--config", (char *)config, "--truth-shm", "/aalr-sim-t-second"};
 	int k = 5, pipefd[2], status;
 	ssize_t n;
 	pid_t pid;
@@ -275,6 +275,8 @@ static int run_second(char *const extra[], char *err, size_t len)
 	return status == -1 || !WIFEXITED(status) ? -1 : WEXITSTATUS(status);
 }
 
+/* A second simulator on the same state dir, or the same link, is refused
+ * (exit 1, one line naming the holder) while the first lives. */
 static void a_second_simulator_on_its_state_dir_or_link_is_refused(void **state)
 {
 	char err[512], want[256], other[96], link[96];
@@ -282,19 +284,56 @@ static void a_second_simulator_on_its_state_dir_or_link_is_refused(void **state)
 
 	(void)state;
 	start(NULL);
-	assert_int_equal(run_second(NULL, err, sizeof(err)), 1);
+	assert_int_equal(run_sim(rig.sim.config, NULL, err, sizeof(err)), 1);
 	snprintf(want, sizeof(want), "aalr-sim: another aalr-sim (pid %d) serves %s\n",
 		 (int)rig.sim.pid, rig.sim.dir);
 	assert_string_equal(err, want);
 	snprintf(other, sizeof(other), "%s/other", rig.sim.dir);
 	snprintf(link, sizeof(link), "%s/dxl", rig.sim.dir);
-	assert_int_equal(run_second(same_link, err, sizeof(err)), 1);
+	assert_int_equal(run_sim(rig.sim.config, same_link, err, sizeof(err)), 1);
 	snprintf(want, sizeof(want), "aalr-sim: another aalr-sim (pid %d) serves %s\n",
 		 (int)rig.sim.pid, link);
 	assert_string_equal(err, want);
 	/* the first still serves */
 	open_bus();
 	assert_int_equal(dxl_bus_ping(rig.bus, 1, NULL, NULL), 0);
+}
+
+/* Configurations aalr-sim cannot serve are usage errors (exit 2, one line
+ * naming the file and the key), found before anything is created. */
+static void configurations_it_cannot_serve_are_refused_before_it_starts(void **state)
+{
+	char err[512], path[128], text[512];
+	struct stat st;
+
+	(void)state;
+	assert_int_equal(aalr_sim_proc_config(&rig.sim, AALR_CONFIG_DIR "/sim.ini"), 0);
+	/* the robot's own file: heaters on GPIO lines */
+	assert_int_equal(run_sim(AALR_CONFIG_DIR "/aalr.ini", NULL, err, sizeof(err)), 2);
+	assert_non_null(strstr(err, "aalr-sim: " AALR_CONFIG_DIR "/aalr.ini: zone.1.backend: gpio: "
+				    "aalr-sim reads value files only"));
+	assert_non_null(strchr(err, '\n'));
+	assert_string_equal(strchr(err, '\n'), "\n"); /* one line */
+	/* a bus.port the simulator's link is not */
+	snprintf(path, sizeof(path), "%s/port.ini", rig.sim.dir);
+	snprintf(text, sizeof(text), "sed 's|^port = .*|port = /dev/ttyUSB0|' %s > %s", rig.sim.config,
+		 path);
+	assert_int_equal(system(text), 0);
+	assert_int_equal(run_sim(path, NULL, err, sizeof(err)), 2);
+	assert_non_null(strstr(err, "port.ini: bus.port: /dev/ttyUSB0 is not sim.link "));
+	/* a bad line: the loader's FILE:LINE */
+	snprintf(path, sizeof(path), "%s/medium.ini", rig.sim.dir);
+	snprintf(text, sizeof(text), "sed 's|^medium = air|medium = lava|' %s > %s", rig.sim.config,
+		 path);
+	assert_int_equal(system(text), 0);
+	assert_int_equal(run_sim(path, NULL, err, sizeof(err)), 2);
+	assert_non_null(strstr(err, "medium.ini:"));
+	assert_non_null(strstr(err, ": sim.medium: "));
+	/* nothing was made */
+	snprintf(path, sizeof(path), "%s/dxl", rig.sim.dir);
+	assert_int_equal(lstat(path, &st), -1);
+	snprintf(path, sizeof(path), "%s/cmd", rig.sim.dir);
+	assert_int_equal(lstat(path, &st), -1);
 }
 
 /* SIGTERM: exit 0 within the bound, the link, the FIFO, the sensor files
@@ -330,6 +369,8 @@ int main(void)
 						fresh, cleanup),
 		cmocka_unit_test_setup_teardown(a_second_simulator_on_its_state_dir_or_link_is_refused,
 						fresh, cleanup),
+		cmocka_unit_test_setup_teardown(
+			configurations_it_cannot_serve_are_refused_before_it_starts, fresh, cleanup),
 		cmocka_unit_test_setup_teardown(sigterm_stops_it_and_removes_what_it_made, fresh,
 						cleanup),
 	};
