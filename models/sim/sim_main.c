@@ -9,6 +9,7 @@
 #include <fcntl.h>
 #include <getopt.h>
 #include <limits.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -52,6 +53,8 @@ static const struct aalr_cli_doc doc = {
 		"                         [0, 255], 0 none (default: sim.latency_timer_ms)\n"
 		"  --sensor-period-ms N   between sensor files, ms in [100, 10000] (default 750, a\n"
 		"                         DS18B20's conversion)\n"
+		"  --priority N           SCHED_FIFO priority of the step and bus threads, 1..98, 0\n"
+		"                         normal scheduling (default 0; below aalr-rt's 80)\n"
 		"  --duration-s S         stop by itself after S s of real time, [0, 86400], 0 never\n"
 		"                         (default 0)\n"
 		"  -h, --help             this help\n"
@@ -83,7 +86,7 @@ struct overrides {
 	unsigned n_ids;                /* 0: the file's */
 	int medium, body;              /* -1: the file's */
 	bool zones_set, baud_set, initial_set, ambient_set, no_pacing, latency_set, sensor_set;
-	uint64_t zones, baud, latency_ms, sensor_ms;
+	uint64_t zones, baud, latency_ms, sensor_ms, priority;
 	double initial_c, ambient_c;
 };
 
@@ -217,7 +220,7 @@ static int integer(const char *flag, const char *text, uint64_t lo, uint64_t hi,
 enum {
 	OPT_CONFIG = 256, OPT_LINK, OPT_STATE, OPT_SHM, OPT_IDS, OPT_ZONES, OPT_BAUD,
 	OPT_INITIAL, OPT_AMBIENT, OPT_MEDIUM, OPT_BODY, OPT_NO_PACING, OPT_LATENCY,
-	OPT_SENSOR, OPT_DURATION, OPT_VERSION,
+	OPT_SENSOR, OPT_DURATION, OPT_PRIORITY, OPT_VERSION,
 };
 
 static int options(int argc, char **argv, struct overrides *o, double *duration_s)
@@ -238,6 +241,7 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 		{"latency-timer-ms", required_argument, NULL, OPT_LATENCY},
 		{"sensor-period-ms", required_argument, NULL, OPT_SENSOR},
 		{"duration-s", required_argument, NULL, OPT_DURATION},
+		{"priority", required_argument, NULL, OPT_PRIORITY},
 		{"help", no_argument, NULL, 'h'},
 		{"version", no_argument, NULL, OPT_VERSION},
 		{NULL, 0, NULL, 0},
@@ -291,6 +295,9 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 			o->sensor_set = true;
 			r = integer("--sensor-period-ms", optarg, 100, 10000, &o->sensor_ms);
 			break;
+		case OPT_PRIORITY:
+			r = integer("--priority", optarg, 0, 98, &o->priority);
+			break;
 		case OPT_DURATION:
 			r = number("--duration-s", optarg, 0, 86400, duration_s);
 			break;
@@ -325,6 +332,7 @@ static int configure(int argc, char **argv, struct sim_app *a)
 	/* --link replaces sim.link, and with it the bus.port it must match. */
 	if (o.link)
 		strcpy(conf.bus.port, "");
+	a->priority = (int)o.priority;
 	if (sim_conf_fill(&a->cfg, &conf, o.config, err, sizeof(err)) != 0)
 		return aalr_cli_usage("%s", err);
 	if ((r = apply(&a->cfg, &o)) != 0)
@@ -507,12 +515,22 @@ static void on_signal(int sig)
 	sim_app__signalled = 1;
 }
 
+/* Both plant threads at @prio; 0 or the errno of the refusal. */
+static int real_time(pthread_t step, pthread_t bus, int prio)
+{
+	struct sched_param sp = {.sched_priority = prio};
+	int ret = pthread_setschedparam(step, SCHED_FIFO, &sp);
+
+	return ret ? ret : pthread_setschedparam(bus, SCHED_FIFO, &sp);
+}
+
 static int run(struct sim_app *a)
 {
 	struct sigaction sa = {.sa_handler = on_signal};
 	pthread_t step, bus;
 	double p50, p99, max;
 	struct sim_truth t;
+	int ret;
 
 	sigaction(SIGINT, &sa, NULL);
 	sigaction(SIGTERM, &sa, NULL);
@@ -524,6 +542,13 @@ static int run(struct sim_app *a)
 		atomic_store(&a->stop, true);
 		pthread_join(step, NULL);
 		return aalr_cli_fail("the bus thread cannot start");
+	}
+	if (a->priority && (ret = real_time(step, bus, a->priority)) != 0) {
+		atomic_store(&a->stop, true);
+		pthread_join(bus, NULL);
+		pthread_join(step, NULL);
+		return aalr_cli_fail("--priority %d: SCHED_FIFO not granted: %s", a->priority,
+				     strerror(ret));
 	}
 	/* Ready once the plant has stepped: the truth holds a state. */
 	while (atomic_load_explicit(&a->steps_run, memory_order_acquire) == 0 && !sim_app__signalled)

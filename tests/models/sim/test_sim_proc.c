@@ -113,9 +113,17 @@ static void attach_truth(void)
 	assert_int_equal(aalr_status_attach(&rig.truth, mem, size, sizeof(struct sim_truth)), 0);
 }
 
+/* The latest truth. A writer preempted in the middle of its write (a
+ * loaded machine) makes a read give up with -EAGAIN: try again, bounded. */
 static void truth(struct sim_truth *t)
 {
-	assert_int_equal(aalr_status_read(&rig.truth, t, 0, NULL), 0);
+	struct timespec t0;
+	int ret;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	while ((ret = aalr_status_read(&rig.truth, t, 0, NULL)) == -EAGAIN && ms_since(&t0) < WAIT_MS)
+		usleep(1000);
+	assert_int_equal(ret, 0);
 	assert_int_equal(t->version, SIM_TRUTH_VERSION);
 }
 
