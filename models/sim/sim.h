@@ -74,6 +74,7 @@ struct sim_config {
 	char state_dir[SIM_PATH_SIZE];  /* the lock and the FIFO */
 	char link[SIM_PATH_SIZE];       /* the pty's symlink */
 	char truth_shm[64];             /* the ground truth's segment, "/name" */
+	struct dxl_emu_faults emu_faults; /* aalr-dxl-sim's switches, for the whole bus (0: off) */
 };
 
 /* The defaults: four arms IDs 1-4 (directions +1, -1, +1, -1, zero 180),
@@ -119,8 +120,10 @@ void sim_plant_note_bus(struct sim_plant *p, uint64_t rx_bytes, uint64_t tx_byte
 void sim_plant_note_timing(struct sim_plant *p, uint64_t late, uint64_t skipped,
 			   uint64_t step_ns);
 
-/* Whether reply @data (@len bytes, one status packet) comes from a servo
- * that is silent now: its bytes never reach the wire. [rt] */
+/* Whether the status packet starting at @data (@len bytes from there, at
+ * least its first 5) comes from a servo that is silent now: its bytes never
+ * reach the wire. (The split switch cuts packets anywhere: the caller walks
+ * the reply stream packet by packet.) [rt] */
 bool sim_plant_reply_silenced(const struct sim_plant *p, const uint8_t *data, size_t len);
 
 /* The ground truth now. [rt] */

@@ -21,6 +21,7 @@ struct sim_app {
 	struct sim_config cfg;
 	double duration_s;            /* 0: until SIGTERM/SIGINT */
 	int priority;                 /* SCHED_FIFO of the plant's threads, 0 none */
+	struct sim_cmd hw_error;      /* --hw-error at start; kind 0: none */
 	struct sim_plant *plant;
 	pthread_mutex_t lock;         /* the plant: step thread, bus thread, commands */
 	int pty;                      /* the master side */

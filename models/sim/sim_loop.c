@@ -108,31 +108,73 @@ struct pending {
 	uint8_t store[REPLY_BYTES];
 };
 
+/* Which bytes of the queued stream @all (@total bytes) belong to a silent
+ * servo's status packet: walked packet by packet (header, ID, LEN), since
+ * the split switch cuts packets into pieces anywhere, the header too.
+ * Bytes that are no packet (a corrupted one's tail) pass. The number of
+ * packets silenced. */
+static uint64_t mark_silenced(const struct sim_plant *pl, const uint8_t *all, size_t total,
+			      bool *drop)
+{
+	uint64_t packets = 0;
+
+	for (size_t pos = 0; pos < total;) {
+		size_t plen = 1;
+		bool silent = false;
+
+		if (total - pos >= 7 && all[pos] == 0xFF && all[pos + 1] == 0xFF &&
+		    all[pos + 2] == 0xFD && all[pos + 3] == 0x00) {
+			plen = 7 + (size_t)(all[pos + 5] | all[pos + 6] << 8);
+			silent = sim_plant_reply_silenced(pl, all + pos, total - pos);
+			packets += silent;
+		}
+		for (size_t k = pos; k < pos + plen && k < total; k++)
+			drop[k] = silent;
+		pos += plen;
+	}
+	return packets;
+}
+
 /* Take the emulator's replies (the lock held): each one's bytes, and when
- * its last byte has crossed the line; silent servos' replies never do. */
+ * its last byte has crossed the line; silent servos' bytes never do. */
 static uint64_t take_replies(struct sim_app *a, struct pending *p, int64_t end_ns)
 {
+	static uint8_t all[REPLY_BYTES]; /* the bus thread's */
+	static bool drop[REPLY_BYTES];
 	struct dxl_emu *e = sim_plant_emu(a->plant);
-	uint64_t silenced = 0;
+	size_t total = 0, n = dxl_emu_replies(e), start[MAX_REPLIES + 1];
+	int64_t delay[MAX_REPLIES];
+	uint64_t silenced;
 
-	p->n = p->bytes = 0;
-	for (size_t i = 0; i < dxl_emu_replies(e); i++) {
+	/* More than any instruction to four servos causes is cut off. */
+	n = n < MAX_REPLIES ? n : MAX_REPLIES;
+	for (size_t i = 0; i < n; i++) {
 		const struct dxl_emu_reply *r = dxl_emu_reply(e, i);
+		size_t len = r->len < REPLY_BYTES - total ? r->len : REPLY_BYTES - total;
 
-		if (sim_plant_reply_silenced(a->plant, r->data, r->len)) {
-			silenced++;
+		start[i] = total;
+		delay[i] = r->delay_ns;
+		memcpy(all + total, r->data, len);
+		total += len;
+	}
+	start[n] = total;
+	dxl_emu_clear_replies(e);
+	silenced = mark_silenced(a->plant, all, total, drop);
+	p->n = p->bytes = 0;
+	for (size_t i = 0; i < n; i++) {
+		size_t kept = 0;
+
+		for (size_t k = start[i]; k < start[i + 1]; k++)
+			if (!drop[k])
+				p->store[p->bytes + kept++] = all[k];
+		if (!kept)
 			continue;
-		}
-		if (p->n == MAX_REPLIES || p->bytes + r->len > REPLY_BYTES)
-			break; /* more than any instruction of four servos causes */
-		memcpy(p->store + p->bytes, r->data, r->len);
 		p->data[p->n] = p->store + p->bytes;
-		p->len[p->n] = r->len;
-		p->due_ns[p->n] = sim_wire_reply(&a->wire, end_ns, r->delay_ns, r->len);
-		p->bytes += r->len;
+		p->len[p->n] = kept;
+		p->due_ns[p->n] = sim_wire_reply(&a->wire, end_ns, delay[i], kept);
+		p->bytes += kept;
 		p->n++;
 	}
-	dxl_emu_clear_replies(e);
 	/* An FTDI adapter passes on what it holds when its latency timer runs
 	 * out: the burst arrives together, a timer after its last byte. */
 	if (p->n && a->wire.latency_ns)

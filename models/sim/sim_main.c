@@ -53,6 +53,13 @@ static const struct aalr_cli_doc doc = {
 		"                         [0, 255], 0 none (default: sim.latency_timer_ms)\n"
 		"  --sensor-period-ms N   between sensor files, ms in [100, 10000] (default 750, a\n"
 		"                         DS18B20's conversion)\n"
+		"  --drop-every N         drop every Nth reply, 0..1e9, 0 off (default 0)\n"
+		"  --corrupt-every N      flip a CRC bit in every Nth reply, 0..1e9 (default 0)\n"
+		"  --delay-us N           add N us to every reply, 0..1e9 (default 0)\n"
+		"  --silent-after N       stop answering after N packets, 0..1e9 (default 0)\n"
+		"  --split N              deliver replies in N-byte pieces, 0..1e9 (default 0)\n"
+		"  --hw-error ID:BITS     raise Hardware Error Status BITS (1..0xff) on servo ID at\n"
+		"                         start (aalr-dxl-sim's switches, as the hw-error command)\n"
 		"  --priority N           SCHED_FIFO priority of the step and bus threads, 1..98, 0\n"
 		"                         normal scheduling (default 0; below aalr-rt's 80)\n"
 		"  --duration-s S         stop by itself after S s of real time, [0, 86400], 0 never\n"
@@ -87,6 +94,8 @@ struct overrides {
 	int medium, body;              /* -1: the file's */
 	bool zones_set, baud_set, initial_set, ambient_set, no_pacing, latency_set, sensor_set;
 	uint64_t zones, baud, latency_ms, sensor_ms, priority;
+	struct dxl_emu_faults faults;
+	struct sim_cmd hw_error;       /* kind 0: none */
 	double initial_c, ambient_c;
 };
 
@@ -184,6 +193,7 @@ static int apply(struct sim_config *c, const struct overrides *o)
 		c->latency_timer_ms = (uint32_t)o->latency_ms;
 	if (o->sensor_set)
 		c->sensor_period_ms = (uint32_t)o->sensor_ms;
+	c->emu_faults = o->faults;
 	return 0;
 }
 
@@ -217,10 +227,37 @@ static int integer(const char *flag, const char *text, uint64_t lo, uint64_t hi,
 	return 0;
 }
 
+/* A fault switch's count, as aalr-dxl-sim takes it. */
+static int count(const char *flag, const char *text, uint32_t *out)
+{
+	uint64_t v;
+	int r = integer(flag, text, 0, 1000000000, &v);
+
+	if (r == 0)
+		*out = (uint32_t)v;
+	return r;
+}
+
+/* "ID:BITS", the hw-error command's operands. */
+static int hw_error(const char *text, struct sim_cmd *out)
+{
+	char line[64];
+	const char *why = NULL;
+	const char *colon = strchr(text, ':');
+
+	if (!colon || strlen(text) > 40)
+		return aalr_cli_usage("--hw-error %s: want ID:BITS, e.g. 2:0x20", text);
+	snprintf(line, sizeof(line), "hw-error %.*s %s", (int)(colon - text), text, colon + 1);
+	if (sim_cmd_parse(line, out, &why) != 0)
+		return aalr_cli_usage("--hw-error %s: %s", text, why);
+	return 0;
+}
+
 enum {
 	OPT_CONFIG = 256, OPT_LINK, OPT_STATE, OPT_SHM, OPT_IDS, OPT_ZONES, OPT_BAUD,
 	OPT_INITIAL, OPT_AMBIENT, OPT_MEDIUM, OPT_BODY, OPT_NO_PACING, OPT_LATENCY,
-	OPT_SENSOR, OPT_DURATION, OPT_PRIORITY, OPT_VERSION,
+	OPT_SENSOR, OPT_DURATION, OPT_PRIORITY, OPT_DROP, OPT_CORRUPT, OPT_DELAY, OPT_SILENT,
+	OPT_SPLIT, OPT_HW_ERROR, OPT_VERSION,
 };
 
 static int options(int argc, char **argv, struct overrides *o, double *duration_s)
@@ -242,6 +279,12 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 		{"sensor-period-ms", required_argument, NULL, OPT_SENSOR},
 		{"duration-s", required_argument, NULL, OPT_DURATION},
 		{"priority", required_argument, NULL, OPT_PRIORITY},
+		{"drop-every", required_argument, NULL, OPT_DROP},
+		{"corrupt-every", required_argument, NULL, OPT_CORRUPT},
+		{"delay-us", required_argument, NULL, OPT_DELAY},
+		{"silent-after", required_argument, NULL, OPT_SILENT},
+		{"split", required_argument, NULL, OPT_SPLIT},
+		{"hw-error", required_argument, NULL, OPT_HW_ERROR},
 		{"help", no_argument, NULL, 'h'},
 		{"version", no_argument, NULL, OPT_VERSION},
 		{NULL, 0, NULL, 0},
@@ -295,6 +338,14 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 			o->sensor_set = true;
 			r = integer("--sensor-period-ms", optarg, 100, 10000, &o->sensor_ms);
 			break;
+		case OPT_DROP: r = count("--drop-every", optarg, &o->faults.drop_every); break;
+		case OPT_CORRUPT:
+			r = count("--corrupt-every", optarg, &o->faults.corrupt_crc_every);
+			break;
+		case OPT_DELAY: r = count("--delay-us", optarg, &o->faults.extra_delay_us); break;
+		case OPT_SILENT: r = count("--silent-after", optarg, &o->faults.silent_after); break;
+		case OPT_SPLIT: r = count("--split", optarg, &o->faults.split_reply_bytes); break;
+		case OPT_HW_ERROR: r = hw_error(optarg, &o->hw_error); break;
 		case OPT_PRIORITY:
 			r = integer("--priority", optarg, 0, 98, &o->priority);
 			break;
@@ -315,6 +366,14 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 	return 0;
 }
 
+static bool has_arm(const struct sim_config *c, uint32_t id)
+{
+	for (unsigned i = 0; i < c->n_arms; i++)
+		if (c->arm[i].servo_id == id)
+			return true;
+	return false;
+}
+
 /* Every usage and configuration error, before anything is created. */
 static int configure(int argc, char **argv, struct sim_app *a)
 {
@@ -333,12 +392,16 @@ static int configure(int argc, char **argv, struct sim_app *a)
 	if (o.link)
 		strcpy(conf.bus.port, "");
 	a->priority = (int)o.priority;
+	a->hw_error = o.hw_error;
 	if (sim_conf_fill(&a->cfg, &conf, o.config, err, sizeof(err)) != 0)
 		return aalr_cli_usage("%s", err);
 	if ((r = apply(&a->cfg, &o)) != 0)
 		return r;
 	if (sim_config_check(&a->cfg, &why) != 0)
 		return aalr_cli_usage("%s: %s", o.config, why);
+	if (o.hw_error.kind && !has_arm(&a->cfg, o.hw_error.target))
+		return aalr_cli_usage("--hw-error %u:...: no servo %u among the arms",
+				      o.hw_error.target, o.hw_error.target);
 	return 0;
 }
 
@@ -453,6 +516,7 @@ static int open_fifo(struct sim_app *a)
 
 static int setup(struct sim_app *a)
 {
+	const char *why = NULL;
 	char err[256];
 	int ret;
 
@@ -468,6 +532,8 @@ static int setup(struct sim_app *a)
 		return ret;
 	if (sim_plant_new(&a->plant, &a->cfg, err, sizeof(err)) != 0)
 		return aalr_cli_fail("%s", err);
+	if (a->hw_error.kind && sim_plant_command(a->plant, &a->hw_error, &why) != 0)
+		return aalr_cli_fail("--hw-error: servo %u: %s", a->hw_error.target, why);
 	if ((ret = open_bus(a)) != 0)
 		return ret;
 	for (unsigned z = 0; z < a->cfg.n_zones; z++) {

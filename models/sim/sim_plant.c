@@ -151,6 +151,7 @@ int sim_plant_new(struct sim_plant **out, const struct sim_config *c, char *err,
 			     dxl_baud_code(c->baud));
 		dxl_emu_place(p->emu, ids[i], c->arm[i].zero_offset_deg);
 	}
+	dxl_emu_set_faults(p->emu, &c->emu_faults);
 	swim_setup(&sc, c);
 	if (swim_init(&p->swim, &sc, &why) != 0) {
 		dxl_emu_free(p->emu);

@@ -30,6 +30,7 @@
 #include "aalr_sim_proc.h"
 #include "aalr_status.h"
 #include "dxl.h"
+#include "dxl_proto.h"
 #include "heater.h"
 #include "sim_truth.h"
 #include "tsens.h"
@@ -249,6 +250,46 @@ static void a_silenced_servo_times_out_while_the_others_answer(void **state)
 	assert_int_equal(dxl_bus_ping(rig.bus, 2, NULL, NULL), 0);
 }
 
+/* With aalr-dxl-sim's split switch the replies come in pieces: a silent
+ * servo's pieces all stay off the line, the others' all arrive. */
+static void a_silenced_servo_stays_silent_when_replies_come_in_pieces(void **state)
+{
+	char *extra[] = {"--split", "3", NULL};
+	uint8_t v = 0;
+
+	(void)state;
+	start(extra);
+	open_bus();
+	assert_int_equal(aalr_sim_proc_command(&rig.sim, "servo-silent 2 on"), 0);
+	assert_int_equal(dxl_bus_ping(rig.bus, 2, NULL, NULL), -ETIMEDOUT);
+	assert_int_equal(dxl_bus_read(rig.bus, 1, DXL_ADDR_ID, 1, &v), 0);
+	assert_int_equal(v, 1);
+	assert_int_equal(dxl_bus_ping(rig.bus, 3, NULL, NULL), 0);
+	assert_int_equal(dxl_bus_servo(rig.bus, 3)->crc_errors, 0);
+}
+
+/* hw-error through the FIFO, and --hw-error at start: the servo's status
+ * packets carry the Alert bit and Hardware Error Status reads the bits. */
+static void a_hardware_error_shows_in_the_servos_status(void **state)
+{
+	char *extra[] = {"--hw-error", "4:0x04", NULL};
+	uint8_t v = 0;
+
+	(void)state;
+	start(extra);
+	open_bus();
+	assert_int_equal(dxl_bus_ping(rig.bus, 3, NULL, NULL), 0);
+	assert_false(dxl_bus_servo(rig.bus, 3)->alert);
+	assert_int_equal(aalr_sim_proc_command(&rig.sim, "hw-error 3 0x20"), 0);
+	assert_int_equal(dxl_bus_read(rig.bus, 3, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, &v), 0);
+	assert_int_equal(v, 0x20);
+	assert_true(dxl_bus_servo(rig.bus, 3)->alert);
+	assert_int_equal(dxl_bus_read(rig.bus, 4, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, &v), 0);
+	assert_int_equal(v, 0x04);
+	assert_int_equal(dxl_bus_read(rig.bus, 1, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, &v), 0);
+	assert_int_equal(v, 0);
+}
+
 /* Run aalr-sim on @config to its end (bounded); its exit code, its stderr
  * in @err. */
 static int run_sim(const char *config, char *const extra[], char *err, size_t len)
@@ -375,6 +416,10 @@ int main(void)
 						cleanup),
 		cmocka_unit_test_setup_teardown(a_silenced_servo_times_out_while_the_others_answer,
 						fresh, cleanup),
+		cmocka_unit_test_setup_teardown(
+			a_silenced_servo_stays_silent_when_replies_come_in_pieces, fresh, cleanup),
+		cmocka_unit_test_setup_teardown(a_hardware_error_shows_in_the_servos_status, fresh,
+						cleanup),
 		cmocka_unit_test_setup_teardown(a_second_simulator_on_its_state_dir_or_link_is_refused,
 						fresh, cleanup),
 		cmocka_unit_test_setup_teardown(
