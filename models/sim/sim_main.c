@@ -63,9 +63,7 @@ static const struct aalr_cli_doc doc = {
 		"  --priority N           SCHED_FIFO priority of the step and bus threads, 1..98, 0\n"
 		"                         normal scheduling (default 0; below aalr-rt's 80)\n"
 		"  --duration-s S         stop by itself after S s of real time, [0, 86400], 0 never\n"
-		"                         (default 0)\n"
-		"  -h, --help             this help\n"
-		"  --version              the version\n",
+		"                         (default 0)\n",
 	.example = "  build/bin/aalr-sim --config config/sim.ini &\n"
 		   "  echo 'servo-silent 2 on' > /tmp/aalr-sim/cmd\n",
 	.notes = "Readiness: one line on stdout, printed once the pty, the link, the sensor files,\n"
@@ -83,8 +81,8 @@ static const struct aalr_cli_doc doc = {
 		 "  sensor-crc ZONE on|off        heater-disconnected ZONE on|off\n"
 		 "SIGTERM/SIGINT: the link, the FIFO, the sensor files and the truth segment are\n"
 		 "removed (the lock files stay, unlocked), a summary line (steps, late steps,\n"
-		 "step times) is printed, exit 0.\n"
-		 "Exit 2: a usage or configuration error (nothing created); 1: setup failed.\n",
+		 "step times) is printed, exit 0. A config file aalr-sim cannot serve is a usage\n"
+		 "error like a bad flag.\n",
 };
 
 struct overrides {
