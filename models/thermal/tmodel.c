@@ -45,7 +45,14 @@ void tmodel_init(struct tmodel *m, const struct tmodel_config *c)
 	memset(m, 0, sizeof(*m));
 	m->cfg = *c;
 	m->t_base = m->t_heater = m->t_ga = m->t_cover = m->sensor_c = c->start_c;
-	m->phi = c->start_liquid < 0 ? 0 : c->start_liquid > 1 ? 1 : c->start_liquid;
+	/* The phase the temperature says: a solid start above T_m would clamp
+	 * the gallium to T_m on the first step and melt it from nothing. */
+	if (c->start_c > TMODEL_MELT_C)
+		m->phi = 1;
+	else if (c->start_c == TMODEL_MELT_C && c->start_liquid >= 0 && c->start_liquid <= 1)
+		m->phi = c->start_liquid;
+	else
+		m->phi = 0;
 	m->seed = m->phi < 1;
 }
 
@@ -76,6 +83,22 @@ double tmodel_string_power_w(const struct tmodel_config *c, double duty)
 static double to_ambient(double h, double t)
 {
 	return 1.0 / (1.0 / (h * AREA_OUT) + (t / 2) / (K_SIL * AREA_OUT));
+}
+
+double tmodel_steady_cover_c(const struct tmodel_config *c, double duty)
+{
+	const double g_hb = K_SIL * AREA / (T_HEAT / 2 + T_BASE / 2);
+	const double g_hg = K_SIL * AREA / (T_HEAT / 2);
+	const double g_gc = K_SIL * AREA / (T_COVER / 2);
+	double g_ba = to_ambient(c->h_w_m2k, T_BASE), g_ca = to_ambient(c->h_w_m2k, T_COVER);
+	/* Two series paths from the heater node: through the base, and through
+	 * gallium and cover; the cover sits at its path's share of the rise. */
+	double g_base = 1.0 / (1.0 / g_hb + 1.0 / g_ba);
+	double g_top = 1.0 / (1.0 / g_hg + 1.0 / g_gc + 1.0 / g_ca);
+	double p = tmodel_string_power_w(c, duty < 0 ? 0 : duty > 1 ? 1 : duty) / 3;
+	double rise_heater = p / (g_base + g_top);
+
+	return c->ambient_c + g_top * rise_heater / g_ca;
 }
 
 /* Gallium: heat @q_j in; melting, sensible heat, supercooling, recalescence. */
@@ -188,6 +211,9 @@ void tmodel_heat_run(const struct tmodel_config *c, double duty, double target_c
 
 	ev->melt_s = ev->liquid_s = ev->reach_s = -1;
 	tmodel_init(&m, c);
+	ev->liquid_at_start = m.phi >= 1;
+	if (ev->liquid_at_start)
+		ev->melt_s = ev->liquid_s = 0;
 	for (long i = 0; i <= n && ev->reach_s < 0; i++) {
 		double t = i * dt;
 
@@ -215,8 +241,11 @@ void tmodel_heat_describe(const struct tmodel_heat_events *ev, double target_c, 
 		else
 			snprintf(w[k], sizeof w[k], "%.0f s", at[k]);
 	}
-	snprintf(buf, len, "melting starts %s, all liquid %s, cover at %.0f degC %s", w[0], w[1], target_c,
-		 w[2]);
+	if (ev->liquid_at_start)
+		snprintf(buf, len, "liquid from the start, cover at %.0f degC %s", target_c, w[2]);
+	else
+		snprintf(buf, len, "melting starts %s, all liquid %s, cover at %.0f degC %s", w[0], w[1],
+			 target_c, w[2]);
 	if (ev->reach_s < 0) {
 		size_t n = strlen(buf);
 

@@ -31,7 +31,7 @@ struct tmodel_config {
 	double other_load_a;  /* pack current of everything else (the Pi: ~1 A) */
 	double supercool_k;   /* nucleation undercooling (20 K) */
 	double start_c;       /* every node's initial temperature */
-	double start_liquid;  /* initial liquid fraction, 0..1 */
+	double start_liquid;  /* liquid fraction when start_c is exactly T_m (0..1) */
 	double sensor_tau_s;  /* first-order lag of the sensor on the cover */
 };
 
@@ -48,11 +48,21 @@ struct tmodel {
  * everything at 10 degC and solid, a 5 s sensor lag (DS18B20). */
 void tmodel_config_default(struct tmodel_config *c);
 
+/* The gallium's initial phase follows start_c: liquid above TMODEL_MELT_C,
+ * solid below it (a supercooled start is not offered), and at exactly
+ * TMODEL_MELT_C the liquid fraction start_liquid (default 0: solid;
+ * outside 0..1 or NaN it is taken as solid). */
 void tmodel_init(struct tmodel *m, const struct tmodel_config *c);
 
 /* String power (all three joints) at @duty, W: the pack, the L298N drop
  * and the 4.8 ohm string (models.md section 2). */
 double tmodel_string_power_w(const struct tmodel_config *c, double duty);
+
+/* The cover's steady temperature at @duty, degC: where the heat the
+ * string puts into a joint all leaves through base and cover (the gallium's
+ * phase stores heat, it does not change where the curve ends). What the
+ * heater can hold the cover at, at most, in @c's medium and ambient. */
+double tmodel_steady_cover_c(const struct tmodel_config *c, double duty);
 
 /* Advance @dt_s (at most 0.2 s) with the heater at @duty (0..1). */
 void tmodel_step(struct tmodel *m, double duty, double dt_s);
@@ -74,6 +84,7 @@ struct tmodel_heat_events {
 	double melt_s;
 	double liquid_s;
 	double reach_s;
+	bool liquid_at_start; /* started above T_m: melt_s and liquid_s are 0 */
 };
 
 /*
@@ -86,7 +97,8 @@ void tmodel_heat_run(const struct tmodel_config *c, double duty, double target_c
 		     void *ctx, struct tmodel_heat_events *ev);
 
 /* The run's summary line: "melting starts 55 s, all liquid 175 s, cover at
- * 40 degC 199 s", with "never" for what did not happen within @max_s. */
+ * 40 degC 199 s", with "never" for what did not happen within @max_s, and
+ * "liquid from the start, cover at 40 degC 12 s" for a start above T_m. */
 void tmodel_heat_describe(const struct tmodel_heat_events *ev, double target_c, double max_s,
 			  char *buf, size_t len);
 

@@ -5,6 +5,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include <cmocka.h>
 
@@ -182,6 +183,95 @@ static void stiffness_falls_as_the_gallium_melts(void **state)
 	}
 }
 
+/* The initial phase follows the initial temperature (issue 13: `heat
+ * --start 35` began solid above T_m, `--start 50` never became "all
+ * liquid"): above T_m liquid, below solid, at exactly T_m start_liquid. */
+static void the_initial_phase_follows_the_initial_temperature(void **state)
+{
+	static const struct {
+		double start_c, start_liquid, phi;
+	} cases[] = {
+		{35, 0, 1},         /* above: liquid whatever start_liquid says */
+		{50, 0, 1},
+		{29.77, 0, 1},
+		{TMODEL_MELT_C, 0, 0},   /* at T_m: the default is solid */
+		{TMODEL_MELT_C, 0.5, 0.5},
+		{TMODEL_MELT_C, 1, 1},
+		{TMODEL_MELT_C, NAN, 0}, /* a bad fraction is solid */
+		{TMODEL_MELT_C, INFINITY, 0},
+		{TMODEL_MELT_C, 2, 0},
+		{29.75, 1, 0},      /* below: solid (no supercooled start) */
+		{10, 1, 0},
+		{-20, 0, 0},
+	};
+	struct tmodel_config c;
+	struct tmodel m;
+
+	(void)state;
+	for (size_t i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+		tmodel_config_default(&c);
+		c.start_c = cases[i].start_c;
+		c.start_liquid = cases[i].start_liquid;
+		tmodel_init(&m, &c);
+		assert_true(m.phi == cases[i].phi);
+		assert_true(m.seed == (cases[i].phi < 1));
+		assert_true(m.t_ga == cases[i].start_c);
+	}
+}
+
+/* From 50 degC the heating run starts liquid and says so; from 35 the
+ * gallium is not first pulled down to T_m to melt (the cover keeps rising). */
+static void a_heating_run_from_above_the_melting_point_starts_liquid(void **state)
+{
+	struct tmodel_config c;
+	struct tmodel_heat_events ev;
+	struct tmodel m;
+	char line[160];
+
+	(void)state;
+	tmodel_config_default(&c);
+	c.start_c = 50;
+	tmodel_heat_run(&c, 1.0, 55, 600, 0, NULL, NULL, &ev);
+	assert_true(ev.liquid_at_start);
+	assert_true(ev.melt_s == 0 && ev.liquid_s == 0);
+	assert_true(ev.reach_s > 0);
+	tmodel_heat_describe(&ev, 55, 600, line, sizeof(line));
+	assert_string_equal(strstr(line, "liquid from the start, cover at 55 degC ") == line ? "ok" : line, "ok");
+
+	c.start_c = 35;
+	tmodel_init(&m, &c);
+	for (int i = 0; i < 200; i++) { /* 10 s at full power */
+		tmodel_step(&m, 1.0, DT);
+		assert_true(m.phi == 1);
+		assert_true(m.t_ga > TMODEL_MELT_C + 4);
+	}
+}
+
+/* Where full power leaves the cover: the long run's end, in still water
+ * (below T_m: no melting ever, issue 13's autotune message) and in air. */
+static void the_steady_cover_temperature_is_where_a_long_run_ends(void **state)
+{
+	static const double h[] = {TMODEL_H_AIR, TMODEL_H_WATER, TMODEL_H_ROWING};
+	struct tmodel_config c;
+	struct tmodel m;
+
+	(void)state;
+	for (int k = 0; k < 3; k++) {
+		tmodel_config_default(&c);
+		c.h_w_m2k = h[k];
+		tmodel_init(&m, &c);
+		for (int i = 0; i < 200000; i++) /* 10000 s */
+			tmodel_step(&m, 1.0, DT);
+		assert_true(fabs(m.t_cover - tmodel_steady_cover_c(&c, 1.0)) < 0.05);
+	}
+	tmodel_config_default(&c);
+	c.h_w_m2k = TMODEL_H_WATER;
+	assert_true(tmodel_steady_cover_c(&c, 1.0) < TMODEL_MELT_C);
+	assert_true(tmodel_steady_cover_c(&c, 0.0) == c.ambient_c);
+	c.h_w_m2k = TMODEL_H_AIR;
+	assert_true(tmodel_steady_cover_c(&c, 1.0) > 112);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -191,6 +281,9 @@ int main(void)
 		cmocka_unit_test(water_holds_the_gallium_below_its_melting_point),
 		cmocka_unit_test(liquid_gallium_supercools_then_freezes_with_recalescence),
 		cmocka_unit_test(stiffness_falls_as_the_gallium_melts),
+		cmocka_unit_test(the_initial_phase_follows_the_initial_temperature),
+		cmocka_unit_test(a_heating_run_from_above_the_melting_point_starts_liquid),
+		cmocka_unit_test(the_steady_cover_temperature_is_where_a_long_run_ends),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
