@@ -45,7 +45,8 @@ add_executable(aalr-dxl-sim dxl_emu/dxl_sim_main.c)
 target_link_libraries(aalr-dxl-sim PRIVATE dxl_emu aalr_common)
 
 # tool/: aalr-heat and aalr-model, the plant models offline.
-add_executable(aalr-heat tool/heat_main.c)
-target_link_libraries(aalr-heat PRIVATE model_thermal aalr_ctl)
-add_executable(aalr-model tool/model_main.c tool/model_swim.c tool/model_args.c)
-target_link_libraries(aalr-model PRIVATE model_thermal model_swim aalr_common m)
+# aalr-heat is aalr-model heat under its old name: the same code (model_heat.c), its own main.
+add_executable(aalr-heat tool/heat_main.c tool/model_heat.c tool/model_args.c)
+target_link_libraries(aalr-heat PRIVATE model_thermal aalr_ctl aalr_common)
+add_executable(aalr-model tool/model_main.c tool/model_heat.c tool/model_swim.c tool/model_args.c)
+target_link_libraries(aalr-model PRIVATE model_thermal model_swim aalr_ctl aalr_common m)

@@ -13,7 +13,7 @@ bool model_number(const char *opt, const char *s, double lo, double hi, double *
 
 	snprintf(flag, sizeof(flag), "--%s", opt);
 	if (aalr_cli_parse_double(flag, s, lo, hi, out, err, sizeof(err)) != 0) {
-		fprintf(stderr, "aalr-model: %s\n", err);
+		aalr_cli_usage("%s", err);
 		return false;
 	}
 	return true;

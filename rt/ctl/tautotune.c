@@ -103,9 +103,11 @@ const char *tautotune_describe(const struct tautotune *a, char *buf, unsigned le
 		snprintf(buf, len, "done: Ku %.4f per degC, Tu %.1f s", a->ku, a->tu);
 		break;
 	case TAUTOTUNE_NO_OSCILLATION:
+		/* What full power reaches depends on the medium and the ambient,
+		 * which the tuner does not know: the caller says it. */
 		snprintf(buf, len, "no oscillation around %.1f degC within %.0f s: the heater cannot "
-			 "hold it there (in 20 degC water full power tops out near 29 degC); tune in "
-			 "air, or at a lower setpoint", a->cfg.setpoint_c, a->cfg.max_s);
+			 "hold it there; tune at a lower setpoint, or where the joint loses less heat",
+			 a->cfg.setpoint_c, a->cfg.max_s);
 		break;
 	case TAUTOTUNE_TOO_HOT:
 		snprintf(buf, len, "stopped: above max_c %.1f degC; heater off", a->cfg.max_c);

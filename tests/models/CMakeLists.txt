@@ -69,3 +69,22 @@ set_tests_properties(aalr_model_param_bad PROPERTIES LABELS "integration")
 add_test(NAME aalr_dxl_sim_bad_number
   COMMAND sh -c "out=$(\"$0\" --drop-every abc 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--drop-every abc: want an integer in [0, 1000000000]'*) ;; *) exit 1;; esac; \"$0\" --hw-error 1:0x20x 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-dxl-sim>)
 set_tests_properties(aalr_dxl_sim_bad_number PROPERTIES LABELS "integration" TIMEOUT 60)
+
+# Issue 13. aalr-heat is aalr-model heat under its old name: the same output byte for byte.
+add_test(NAME aalr_heat_is_aalr_model_heat
+  COMMAND sh -c "for a in '' '--water --soc 0.5' '--start 35 --json' '--rowing --ambient 5 --duty 0.5 --target 30' '--autotune 40'; do \"$0\" $a > /dev/null || exit 1; test \"$(\"$0\" $a)\" = \"$(\"$1\" heat $a)\" || { echo \"differ: $a\"; exit 1; }; done" $<TARGET_FILE:aalr-heat> $<TARGET_FILE:aalr-model>)
+set_tests_properties(aalr_heat_is_aalr_model_heat PROPERTIES LABELS "integration" TIMEOUT 60)
+# A tuner that cannot finish says what full power reaches in the medium and ambient given (it
+# said "in 20 degC water ... 29 degC" whatever they were), on stderr, exit 1.
+add_test(NAME aalr_heat_autotune_says_what_this_medium_reaches
+  COMMAND sh -c "out=$(\"$0\" --autotune 50 --ambient -20 --soc 0 2>&1 >/dev/null); test $? -eq 1 || exit 1; case \"$out\" in *water*) exit 1;; *'cover tops out near 28.4 degC at full power in -20 degC air') ;; *) exit 1;; esac; out=$(\"$0\" --autotune 45 --water 2>&1 >/dev/null); test $? -eq 1 || exit 1; case \"$out\" in *'tops out near 25.3 degC at full power in 20 degC water') exit 0;; esac; exit 1" $<TARGET_FILE:aalr-heat>)
+set_tests_properties(aalr_heat_autotune_says_what_this_medium_reaches PROPERTIES LABELS "integration" TIMEOUT 60)
+# Above the melting point the gallium starts liquid (it started solid and never became "all liquid").
+add_test(NAME aalr_model_heat_starts_liquid_above_the_melting_point COMMAND aalr-model heat --start 50 --target 55)
+set_tests_properties(aalr_model_heat_starts_liquid_above_the_melting_point PROPERTIES LABELS "integration"
+  PASS_REGULAR_EXPRESSION "\n     0     50.00     50.00     50.00    1.00\n.*\nliquid from the start, cover at 55 degC [0-9]+ s\n$")
+# --body planar reaches the model: equal to the rail by the gait's symmetry, apart once the rail
+# has friction (which the free body has not).
+add_test(NAME aalr_model_body_planar_is_wired
+  COMMAND sh -c "s() { \"$0\" point --amplitude 110 --freq 1 --json \"$@\" | sed 's/.*\"speed_mm_s\":\\([0-9.]*\\),.*/\\1/'; }; r0=$(s); p0=$(s --body planar); r1=$(s --param coulomb_n=1); p1=$(s --body planar --param coulomb_n=1); echo \"rail $r0 planar $p0; with F_c 1 N: rail $r1 planar $p1\"; test -n \"$r0\" && test \"$r0\" = \"$p0\" && test \"$p1\" = \"$p0\" && test \"$r1\" != \"$p1\"" $<TARGET_FILE:aalr-model>)
+set_tests_properties(aalr_model_body_planar_is_wired PROPERTIES LABELS "integration" TIMEOUT 60)

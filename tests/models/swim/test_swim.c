@@ -321,6 +321,31 @@ static void the_arms_damp_a_yaw_rate(void **state)
 	assert_true(s.planar.r_rad_s > 0 && s.planar.r_rad_s < 0.9 * r0);
 }
 
+/* Issue 13: `--body planar` printed the rail's numbers. Physics, not wiring:
+ * the symmetric gait makes the free body's surge equation the rail's, and the
+ * one term they do not share, the rail's friction (0 as fitted), tells them
+ * apart: it changes the rail's speed and leaves the free body's as it was. */
+static void planar_and_rail_differ_only_by_the_rails_friction(void **state)
+{
+	struct swim_config c;
+	struct swim_result rail0, rail1, free0, free1;
+
+	(void)state;
+	swim_config_default(&c);
+	c.stroke.amplitude_deg = 110;
+	assert_int_equal(swim_run(&c, NULL, &rail0, NULL), 0);
+	c.bodyp.surge.coulomb_n = 1;
+	assert_int_equal(swim_run(&c, NULL, &rail1, NULL), 0);
+	c.body = SWIM_PLANAR;
+	assert_int_equal(swim_run(&c, NULL, &free1, NULL), 0);
+	c.bodyp.surge.coulomb_n = 0;
+	assert_int_equal(swim_run(&c, NULL, &free0, NULL), 0);
+	within(free0.mean_speed_mps, rail0.mean_speed_mps, 1e-6, "planar vs rail, no friction");
+	assert_true(free1.mean_speed_mps == free0.mean_speed_mps); /* F_c is not the free body's */
+	assert_true(fabs(rail1.mean_speed_mps - rail0.mean_speed_mps) > 1e-3); /* but the rail's */
+	assert_true(fabs(rail1.mean_speed_mps - free1.mean_speed_mps) > 1e-3);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -333,6 +358,7 @@ int main(void)
 		cmocka_unit_test(bad_configurations_are_refused),
 		cmocka_unit_test(the_trace_sees_every_nth_step),
 		cmocka_unit_test(planar_straight_swimming_matches_the_rail),
+		cmocka_unit_test(planar_and_rail_differ_only_by_the_rails_friction),
 		cmocka_unit_test(the_arms_damp_a_yaw_rate),
 		cmocka_unit_test(stepping_never_allocates),
 	};

@@ -152,6 +152,9 @@ static void cold_water_cannot_oscillate_and_says_so(void **state)
 	assert_int_equal(tautotune_init(&a, &c), 0);
 	assert_int_equal(tune(&a, &m), TAUTOTUNE_NO_OSCILLATION);
 	assert_non_null(strstr(tautotune_describe(&a, why, sizeof(why)), "no oscillation around 32.0"));
+	/* the tuner knows neither medium nor ambient: no claim about them */
+	assert_null(strstr(why, "water"));
+	assert_null(strstr(why, "degC water"));
 	assert_true(tautotune_step(&a, 20, 0.1) == 0); /* stays off once stopped */
 }
 
