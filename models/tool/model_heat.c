@@ -53,8 +53,8 @@ static const struct aalr_cli_doc heat_doc_model = {
 };
 
 static const struct aalr_cli_doc heat_doc_own = {
-	.summary = "the heating curve of an arm's three gallium joints (the VSJ model); the same "
-		   "program as aalr-model heat",
+	.summary = "an arm's three gallium joints heating (the VSJ model); the same program as "
+		   "aalr-model heat",
 	.usage = "[OPTIONS]",
 	.options = HEAT_OPTIONS,
 	.example = "  aalr-heat                          # 10 -> 40 degC in 20 degC air at full power\n"
