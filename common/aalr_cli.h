@@ -57,6 +57,8 @@ struct aalr_cli_doc {
 	const char *options; /* "  -x, --long N   what (unit; default D)\n" lines */
 	const char *example; /* "  NAME --flag 3\n" lines */
 	const char *notes;   /* free text: outputs, exit codes */
+	bool no_short_help;  /* -h means something else here (aalr-jitter: the
+			      * histogram, as in cyclictest): only --help is listed */
 };
 
 /* Call first in main(): remembers basename(@argv0) as the name errors are

@@ -172,6 +172,43 @@ static void usage_errors_exit_2_and_failures_1(void **state)
 	assert_int_equal(aalr_cli_fail("it broke"), 1);
 }
 
+/* What aalr_cli_help() prints for @doc, read back from a temporary stdout. */
+static void help_text(const struct aalr_cli_doc *doc, char *buf, size_t len)
+{
+	FILE *tmp = tmpfile();
+	int saved = dup(STDOUT_FILENO);
+	size_t n;
+
+	assert_non_null(tmp);
+	assert_true(saved >= 0);
+	fflush(stdout);
+	assert_true(dup2(fileno(tmp), STDOUT_FILENO) >= 0);
+	assert_int_equal(aalr_cli_help(doc), 0);
+	fflush(stdout);
+	assert_true(dup2(saved, STDOUT_FILENO) >= 0);
+	close(saved);
+	rewind(tmp);
+	n = fread(buf, 1, len - 1, tmp);
+	buf[n] = '\0';
+	fclose(tmp);
+}
+
+static void help_lists_dash_h_unless_the_program_gives_it_another_meaning(void **state)
+{
+	struct aalr_cli_doc doc = {.summary = "an example", .usage = "[OPTIONS]"};
+	char text[2048];
+
+	(void)state;
+	aalr_cli_begin("aalr-example");
+	help_text(&doc, text, sizeof(text));
+	assert_int_equal(strncmp(text, "aalr-example: an example\n", 25), 0);
+	assert_non_null(strstr(text, "\n  -h, --help "));
+	doc.no_short_help = true;
+	help_text(&doc, text, sizeof(text));
+	assert_null(strstr(text, "-h, --help"));
+	assert_non_null(strstr(text, "\n      --help          this text, then exit 0\n"));
+}
+
 static void output_paths_are_checked_and_dash_is_stdout(void **state)
 {
 	char path[] = "/tmp/aalr-cli-out-XXXXXX";
@@ -238,6 +275,7 @@ int main(void)
 		cmocka_unit_test(null_arguments_and_inverted_ranges_are_bad_calls),
 		cmocka_unit_test(the_name_is_the_basename_and_the_version_is_the_builds),
 		cmocka_unit_test(usage_errors_exit_2_and_failures_1),
+		cmocka_unit_test(help_lists_dash_h_unless_the_program_gives_it_another_meaning),
 		cmocka_unit_test(output_paths_are_checked_and_dash_is_stdout),
 		cmocka_unit_test(cpus_are_checked_against_the_affinity),
 	};
