@@ -4,8 +4,8 @@ add_executable(aalr-ringbench ring/ring_bench.c)
 target_link_libraries(aalr-ringbench PRIVATE aalr_common aalr_ring aalr_shm PkgConfig::CK
                       Threads::Threads rt m)
 
-add_executable(aalr-jitter jitter/jitter.c jitter/jitter_ext.c)
-target_link_libraries(aalr-jitter PRIVATE aalr_rt m)
+add_executable(aalr-jitter jitter/jitter.c jitter/jitter_args.c jitter/jitter_ext.c)
+target_link_libraries(aalr-jitter PRIVATE aalr_rt aalr_common m)
 
 add_executable(aalr-dxlbench dxl/dxl_bench.c)
 target_link_libraries(aalr-dxlbench PRIVATE dxl aalr_common)

@@ -5,11 +5,13 @@
  * optionally side by side with cyclictest itself under the same load, in
  * interleaved rounds so that both see the same machine.
  *
- * On a VM the millisecond spikes are the hypervisor taking the vCPU away
- * (steal time); every report says how much steal the measured CPU had.
+ * Every run reports the steal time of the measured CPU (the hypervisor
+ * taking the vCPU away); the kernel counts it in whole ticks, so it can
+ * attribute a long stall but cannot clear a millisecond one.
  */
 #include <errno.h>
 #include <getopt.h>
+#include <sched.h>
 #include <inttypes.h>
 #include <math.h>
 #include <signal.h>
@@ -19,6 +21,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "aalr_cli.h"
 #include "jitter.h"
 
 /* Budgets of --verify: this VM's cyclictest-against-itself noise band
@@ -59,44 +62,99 @@ static void step_cpu(void *ctx, const struct aalr_rt_cycle *c)
 
 /* ---- options ---- */
 
-static void usage(FILE *out)
+static const struct aalr_cli_doc doc = {
+	.summary = "loop timing of the aalr RT task, measured as cyclictest measures it",
+	.usage = "[OPTIONS]",
+	.options =
+	"  -i, --interval-us N   period, us, 10 .. 1000000 (default 1000)\n"
+	"  -D, --duration T      per run, 1 s .. 7 d: N seconds, or Ns, Nm, Nh, Nd as\n"
+	"                        cyclictest; fractions honoured to 1 ms (default 10)\n"
+	"  -p, --priority P      SCHED_FIFO priority, 1 .. 98 (default 80)\n"
+	"  -a, --cpu N           CPU of the RT thread, one this process may use\n"
+	"                        (default: the last of them)\n"
+	"  -h, --histogram US    histogram range, us, 1 us bins, 1 .. 1000000 (default\n"
+	"                        10000); -h is the histogram here, as in cyclictest\n"
+	"      --histfile FILE   the last aalr run's histogram in cyclictest's --histfile\n"
+	"                        format (- for stdout; default: none)\n"
+	"      --json FILE       every figure as one JSON object (- for stdout; default:\n"
+	"                        none)\n"
+	"      --allow-degraded  run without SCHED_FIFO/memlock (reports say so; default off)\n"
+	"      --workload W      what the RT step does: none | cpu-us:N (N us busy, less\n"
+	"                        than the period) | servo-sim (not built yet) (default none)\n"
+	"      --compare-cyclictest  run rt-tests' cyclictest with the same settings\n"
+	"                        before each aalr run (default off)\n"
+	"      --rounds N        interleaved rounds (cyclictest, aalr, ...), 1 .. 64\n"
+	"                        (default 1)\n"
+	"      --load L          none | cpu | mixed: stress-ng on all CPUs meanwhile\n"
+	"                        (default none)\n"
+	"      --verify          --compare-cyclictest, then PASS/FAIL on the round\n"
+	"                        medians (aalr p99 <= 1.25 x cyclictest's, p99.9 <= 1.40 x,\n"
+	"                        no overrun in a run without steal); FAIL exits 3\n",
+	.example =
+	"  aalr-jitter -i 1000 -a 1 -p 80 -D 10 --rounds 4 --load cpu --verify \\\n"
+	"      --json jitter.json --histfile jitter.hist\n"
+	"  aalr-jitter -D 2.5 --allow-degraded --json - | jq .runs\n",
+	.notes =
+	"Output: one line per run on stdout (samples/expected, min, avg, p50 ... p99.99,\n"
+	"max in us of wake-up lateness against the absolute release; the step's\n"
+	"p50/p99/max and overruns; the steal time of the measured CPU during the run,\n"
+	"counted by the kernel in whole ticks of 10 ms, so a millisecond spike with\n"
+	"steal 0 is not attributed by it). --json writes one JSON object (not JSON\n"
+	"Lines) at the end; when --json or --histfile is -, that file is stdout and the\n"
+	"report goes to stderr. Progress is shown on stderr when it is a terminal.\n"
+	"Needs root for SCHED_FIFO and mlockall unless --allow-degraded.\n",
+	.no_short_help = true, /* -h is the histogram, as in cyclictest */
+};
+
+/* The flag as the user wrote it, for the message: -D or --duration. The
+ * option word is the one before optarg's word, or optarg's own ("-D5",
+ * "--duration=5"). */
+static const char *typed(char **argv, const char *shrt, const char *lng)
 {
-	fprintf(out,
-		"usage: aalr-jitter [options]\n"
-		"  -i, --interval-us N   period in us (default 1000)\n"
-		"  -D, --duration S      seconds per run (default 10)\n"
-		"  -p, --priority P      SCHED_FIFO priority (default 80)\n"
-		"  -a, --cpu N           CPU of the RT thread (default: the last one)\n"
-		"  -h, --histogram US    histogram range, 1 us bins (default 10000)\n"
-		"      --histfile FILE   aalr's histogram in cyclictest's --histfile format\n"
-		"      --json FILE       every figure as JSON\n"
-		"      --allow-degraded  run without SCHED_FIFO/memlock (reports say so)\n"
-		"      --workload W      none | cpu-us:N | servo-sim (step of the RT task)\n"
-		"      --compare-cyclictest  run rt-tests' cyclictest with the same settings\n"
-		"      --rounds N        interleaved rounds (cyclictest, aalr, ...; default 1)\n"
-		"      --load L          none | cpu | mixed: stress-ng on all CPUs meanwhile\n"
-		"      --verify          PASS/FAIL on the round medians against cyclictest\n");
+	const char *word = argv[optind - 1];
+
+	if (word == optarg && optind >= 2)
+		word = argv[optind - 2];
+	return strncmp(word, "--", 2) == 0 ? lng : shrt;
 }
 
-static int parse_workload(const char *s, struct jitter_opts *o)
+/* The highest CPU this process may run on (the default of -a), or 0. */
+static int last_cpu(void)
 {
-	if (strcmp(s, "none") == 0) {
-		o->workload = WORK_NONE;
-		return 0;
-	}
-	if (strncmp(s, "cpu-us:", 7) == 0 && atoll(s + 7) > 0) {
-		o->workload = WORK_CPU;
-		o->work_us = atoll(s + 7);
-		return 0;
-	}
-	if (strcmp(s, "servo-sim") == 0) {
-		o->workload = WORK_SERVO_SIM;
-		return 0;
-	}
-	return -1;
+	cpu_set_t set;
+
+	CPU_ZERO(&set);
+	if (sched_getaffinity(0, sizeof(set), &set) == 0)
+		for (int c = CPU_SETSIZE - 1; c >= 0; c--)
+			if (CPU_ISSET(c, &set))
+				return c;
+	return 0;
 }
 
-static int parse(int argc, char **argv, struct jitter_opts *o)
+/* Cross-flag checks, once every flag is read. */
+static int check_opts(const struct jitter_opts *o, const char *cpu_flag)
+{
+	char err[256];
+
+	if (cpu_flag && aalr_cli_check_cpu(cpu_flag, o->cpu, err, sizeof(err)) != 0)
+		return aalr_cli_usage("%s", err);
+	if (o->workload == WORK_CPU && !(o->work_us < o->interval_us))
+		return aalr_cli_usage("--workload cpu-us:%lld with --interval-us %lld: the step's "
+				      "busy time must be shorter than the period",
+				      (long long)o->work_us, (long long)o->interval_us);
+	if (o->workload == WORK_SERVO_SIM)
+		/* The hook: the servo-loop step against the simulator joins here
+		 * when the servo loop and aalr-sim land. */
+		return aalr_cli_usage("--workload servo-sim: needs the servo loop and the "
+				      "simulator, which are not built yet");
+	if (o->json && o->histfile && strcmp(o->json, "-") == 0 && strcmp(o->histfile, "-") == 0)
+		return aalr_cli_usage("--json - with --histfile -: only one of them can be stdout");
+	return 0;
+}
+
+/* 0 with @o filled and *@go set when there is work; otherwise the exit code
+ * (help, version, a usage error). */
+static int parse(int argc, char **argv, struct jitter_opts *o, bool *go)
 {
 	static const struct option lo[] = {
 		{"interval-us", required_argument, NULL, 'i'},
@@ -113,63 +171,79 @@ static int parse(int argc, char **argv, struct jitter_opts *o)
 		{"load", required_argument, NULL, 'L'},
 		{"verify", no_argument, NULL, 'V'},
 		{"help", no_argument, NULL, 'H'},
+		{"version", no_argument, NULL, 'v'},
 		{NULL, 0, NULL, 0},
 	};
-	long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+	char err[256];
+	const char *cpu_flag = NULL; /* as typed, when given */
+	int64_t i64;
+	uint64_t u64;
 	int ch;
 
-	*o = (struct jitter_opts){.interval_us = 1000, .duration_s = 10, .priority = 80,
-				  .cpu = (int)(ncpu > 0 ? ncpu - 1 : 0), .hist_us = 10000,
-				  .rounds = 1};
+	*go = false;
+	*o = (struct jitter_opts){.interval_us = 1000, .duration_ms = 10000, .priority = 80,
+				  .cpu = last_cpu(), .hist_us = 10000, .rounds = 1};
+	opterr = 0;
 	while ((ch = getopt_long(argc, argv, "i:D:p:a:h:", lo, NULL)) != -1) {
 		switch (ch) {
-		case 'i': o->interval_us = atoll(optarg); break;
-		case 'D': o->duration_s = atoi(optarg); break;
-		case 'p': o->priority = atoi(optarg); break;
-		case 'a': o->cpu = atoi(optarg); break;
-		case 'h': o->hist_us = (uint32_t)strtoul(optarg, NULL, 10); break;
+		case 'i':
+			if (aalr_cli_parse_i64(typed(argv, "-i", "--interval-us"), optarg, 10, 1000000,
+					       &o->interval_us, err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			break;
+		case 'D':
+			if (jx_parse_duration_ms(typed(argv, "-D", "--duration"), optarg,
+						 &o->duration_ms, err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			break;
+		case 'p':
+			if (aalr_cli_parse_i64(typed(argv, "-p", "--priority"), optarg, 1, 98, &i64,
+					       err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			o->priority = (int)i64;
+			break;
+		case 'a':
+			/* cpu_mask is 64 bits wide. */
+			cpu_flag = typed(argv, "-a", "--cpu");
+			if (aalr_cli_parse_i64(cpu_flag, optarg, 0, 63, &i64, err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			o->cpu = (int)i64;
+			break;
+		case 'h':
+			if (aalr_cli_parse_u64(typed(argv, "-h", "--histogram"), optarg, 1, 1000000,
+					       &u64, err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			o->hist_us = (uint32_t)u64;
+			break;
+		case 'R':
+			/* The medians of --verify take at most 64 runs a side. */
+			if (aalr_cli_parse_u64("--rounds", optarg, 1, 64, &u64, err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			o->rounds = (unsigned)u64;
+			break;
 		case 'F': o->histfile = optarg; break;
 		case 'J': o->json = optarg; break;
 		case 'G': o->allow_degraded = true; break;
 		case 'C': o->compare = true; break;
-		case 'R': o->rounds = (unsigned)strtoul(optarg, NULL, 10); break;
 		case 'V': o->verify = o->compare = true; break;
 		case 'W':
-			if (parse_workload(optarg, o) != 0) {
-				fprintf(stderr, "aalr-jitter: --workload wants none, cpu-us:N or servo-sim\n");
-				return -1;
-			}
+			if (jx_parse_workload(optarg, o, err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
 			break;
 		case 'L':
-			o->load = !strcmp(optarg, "cpu") ? LOAD_CPU : !strcmp(optarg, "mixed") ? LOAD_MIXED : LOAD_NONE;
-			if (o->load == LOAD_NONE && strcmp(optarg, "none")) {
-				fprintf(stderr, "aalr-jitter: --load wants none, cpu or mixed\n");
-				return -1;
-			}
+			if (jx_parse_load(optarg, o, err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
 			break;
-		case 'H': usage(stdout); exit(0);
-		default: usage(stderr); return -1;
+		case 'H': return aalr_cli_help(&doc);
+		case 'v': return aalr_cli_version();
+		default: return aalr_cli_bad_option(argv[optind - 1]);
 		}
 	}
-	if (optind != argc || o->interval_us < 10 || o->interval_us > 1000000 ||
-	    o->duration_s < 1 || o->rounds < 1 || o->hist_us < 1 || o->hist_us > 1000000 ||
-	    o->cpu < 0 || o->cpu >= ncpu) {
-		fprintf(stderr, "aalr-jitter: bad arguments (interval 10..1000000 us, duration >= 1 s, "
-			"rounds >= 1, histogram 1..1000000 us, CPU 0..%ld)\n", ncpu - 1);
-		return -1;
-	}
-	if (o->workload == WORK_CPU && o->work_us >= o->interval_us) {
-		fprintf(stderr, "aalr-jitter: --workload cpu-us:%lld does not fit a %lld us period\n",
-			(long long)o->work_us, (long long)o->interval_us);
-		return -1;
-	}
-	if (o->workload == WORK_SERVO_SIM) {
-		/* The hook: the servo-loop step against the simulator joins here
-		 * when the servo loop and aalr-sim land. */
-		fprintf(stderr, "aalr-jitter: --workload servo-sim needs the servo loop and the "
-			"simulator, which are not built yet\n");
-		return -1;
-	}
+	if (optind < argc)
+		return aalr_cli_bad_operand(argv[optind]);
+	if ((ch = check_opts(o, cpu_flag)) != 0)
+		return ch;
+	*go = true;
 	return 0;
 }
 
@@ -181,8 +255,24 @@ static int alloc_snap(struct aalr_rt_hist_snap *s, uint32_t bins)
 	return s->counts ? 0 : -ENOMEM;
 }
 
+/* Sleep out a run of @duration_ms, ticking every 100 ms; a false tick
+ * ends it early. */
+static void wait_run(int64_t duration_ms, jx_tick_fn tick, void *arg)
+{
+	int64_t t0 = mono_ns(), end = t0 + duration_ms * 1000000;
+
+	for (int64_t now = t0; now < end; now = mono_ns()) {
+		int64_t next = now + 100000000 < end ? now + 100000000 : end;
+		struct timespec ts = {.tv_sec = next / 1000000000, .tv_nsec = next % 1000000000};
+
+		if (tick && !tick(arg, (now - t0) / 1000000))
+			return;
+		clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
+	}
+}
+
 static int run_aalr(const struct jitter_opts *o, struct jitter_run *run,
-		    struct aalr_rt_report *rep)
+		    struct aalr_rt_report *rep, jx_tick_fn tick, void *arg)
 {
 	struct workload w = {.busy_ns = o->work_us * 1000};
 	struct aalr_rt_config cfg;
@@ -204,10 +294,11 @@ static int run_aalr(const struct jitter_opts *o, struct jitter_run *run,
 	ret = aalr_rt_task_start(&t, &cfg, o->workload == WORK_CPU ? step_cpu : step_none, &w,
 				 rep, err, sizeof(err));
 	if (ret < 0) {
-		fprintf(stderr, "aalr-jitter: %s\n", err);
+		aalr_cli_progress_end();
+		(void)aalr_cli_fail("%s", err);
 		return ret;
 	}
-	sleep((unsigned)o->duration_s);
+	wait_run(o->duration_ms, tick, arg);
 	aalr_rt_task_hist(t, AALR_RT_HIST_WAKE, &run->wake);
 	aalr_rt_task_hist(t, AALR_RT_HIST_STEP, &run->step);
 	aalr_rt_task_counts(t, &c);
@@ -231,7 +322,7 @@ static int setup_process(const struct jitter_opts *o)
 	pc.allow_degraded = o->allow_degraded;
 	ret = aalr_rt_process_setup(&pc, NULL, err, sizeof(err));
 	if (ret < 0)
-		fprintf(stderr, "aalr-jitter: %s\n", err);
+		(void)aalr_cli_fail("%s", err);
 	return ret;
 }
 
@@ -242,10 +333,12 @@ static int probe(const struct jitter_opts *o, struct aalr_rt_report *rep)
 	struct jitter_run run = {0};
 	int ret;
 
-	quick.duration_s = 0;
-	if (alloc_snap(&run.wake, 1) < 0 || alloc_snap(&run.step, 1) < 0)
+	quick.duration_ms = 0;
+	if (alloc_snap(&run.wake, 1) < 0 || alloc_snap(&run.step, 1) < 0) {
+		free(run.wake.counts);
 		return -ENOMEM;
-	ret = run_aalr(&quick, &run, rep);
+	}
+	ret = run_aalr(&quick, &run, rep, NULL, NULL);
 	free(run.wake.counts);
 	free(run.step.counts);
 	return ret;
@@ -258,45 +351,65 @@ static double us(int64_t ns)
 	return (double)ns / 1000.0;
 }
 
-static void print_run(const struct jitter_run *r, const struct aalr_rt_report *rep)
+/* A duration in seconds as text: "10", "2.5". */
+static const char *seconds(int64_t ms, char *buf, size_t len)
+{
+	size_t n = (size_t)snprintf(buf, len, "%lld.%03lld", (long long)(ms / 1000),
+				    (long long)(ms % 1000));
+
+	n = n < len ? n : len - 1;
+	while (n > 0 && buf[n - 1] == '0')
+		buf[--n] = '\0';
+	if (n > 0 && buf[n - 1] == '.')
+		buf[--n] = '\0';
+	return buf;
+}
+
+static void print_run(FILE *out, const struct jitter_run *r, const struct aalr_rt_report *rep)
 {
 	const struct aalr_rt_hist_snap *w = &r->wake;
 
+	aalr_cli_progress_end();
 	/* cyclictest's summary line, then ours */
-	printf("%-10s round %u  C:%8" PRIu64 "/%-8" PRIu64 " Min:%6.1f Avg:%6.1f p50:%6.1f p99:%6.1f "
-	       "p99.9:%7.1f p99.99:%8.1f Max:%8.1f  steal %.0f ms",
-	       r->impl, r->round, w->samples, r->expected, us(w->min_ns), r->avg_us,
-	       us(aalr_rt_hist_quantile_ns(w, 0.5)), us(aalr_rt_hist_quantile_ns(w, 0.99)),
-	       us(aalr_rt_hist_quantile_ns(w, 0.999)), us(aalr_rt_hist_quantile_ns(w, 0.9999)),
-	       us(w->max_ns), r->steal_ms);
+	fprintf(out, "%-10s round %u  C:%8" PRIu64 "/%-8" PRIu64 " Min:%6.1f Avg:%6.1f p50:%6.1f "
+		"p99:%6.1f p99.9:%7.1f p99.99:%8.1f Max:%8.1f  steal %.0f ms",
+		r->impl, r->round, w->samples, r->expected, us(w->min_ns), r->avg_us,
+		us(aalr_rt_hist_quantile_ns(w, 0.5)), us(aalr_rt_hist_quantile_ns(w, 0.99)),
+		us(aalr_rt_hist_quantile_ns(w, 0.999)), us(aalr_rt_hist_quantile_ns(w, 0.9999)),
+		us(w->max_ns), r->steal_ms);
 	if (r->step.samples)
-		printf("  step p50/p99/max %.1f/%.1f/%.1f  overruns %" PRIu64 " (skipped %" PRIu64 ")",
-		       us(aalr_rt_hist_quantile_ns(&r->step, 0.5)),
-		       us(aalr_rt_hist_quantile_ns(&r->step, 0.99)), us(r->step.max_ns),
-		       r->overruns, r->skipped);
+		fprintf(out, "  step p50/p99/max %.1f/%.1f/%.1f  overruns %" PRIu64
+			" (skipped %" PRIu64 ")",
+			us(aalr_rt_hist_quantile_ns(&r->step, 0.5)),
+			us(aalr_rt_hist_quantile_ns(&r->step, 0.99)), us(r->step.max_ns),
+			r->overruns, r->skipped);
 	if (r->step.samples && rep->degraded)
-		printf("  DEGRADED");
-	printf("\n");
-	fflush(stdout); /* a run line as soon as the run ends, also into a pipe */
+		fprintf(out, "  DEGRADED");
+	fprintf(out, "\n");
+	fflush(out); /* a run line as soon as the run ends, also into a pipe */
 }
 
-static void print_context(const struct aalr_rt_report *rep, const struct jitter_opts *o)
+static void print_context(FILE *out, const struct aalr_rt_report *rep, const struct jitter_opts *o)
 {
 	static const char *loads[] = {"none", "cpu (stress-ng --cpu 2)",
 				      "mixed (stress-ng cpu+vm+hdd+io+switch)"};
+	char d[32];
 
-	printf("aalr-jitter: %lld us period, FIFO %d on CPU %d, %d s per run, %u round(s), load %s\n",
-	       (long long)o->interval_us, o->priority, o->cpu, o->duration_s, o->rounds,
-	       loads[o->load]);
-	printf("system: kernel %s; preemption %s; isolated [%s]; nohz_full [%s]; governor %s\n",
-	       rep->kernel, rep->preemption, rep->isolated, rep->nohz_full, rep->governor);
-	printf("obtained: %s %d, CPUs 0x%llx, memory %s, cpu_dma_latency %s%s%s\n",
-	       aalr_rt_policy_name(rep->policy), rep->priority, (unsigned long long)rep->cpu_mask,
-	       rep->memory_locked ? "locked" : "NOT locked", rep->dma_latency_held ? "0 us" : "not held",
-	       rep->degraded ? "; DEGRADED: " : "", rep->degraded ? rep->degraded_reason : "");
-	printf("latency = wake - absolute release, us (1 us bins as cyclictest); on a VM the ms tail is "
-	       "steal, shown per run\n\n");
-	fflush(stdout);
+	fprintf(out, "aalr-jitter: %lld us period, FIFO %d on CPU %d, %s s per run, %u round(s), "
+		"load %s\n", (long long)o->interval_us, o->priority, o->cpu,
+		seconds(o->duration_ms, d, sizeof(d)), o->rounds, loads[o->load]);
+	fprintf(out, "system: kernel %s; preemption %s; isolated [%s]; nohz_full [%s]; governor %s\n",
+		rep->kernel, rep->preemption, rep->isolated, rep->nohz_full, rep->governor);
+	fprintf(out, "obtained: %s %d, CPUs 0x%llx, memory %s, cpu_dma_latency %s%s%s\n",
+		aalr_rt_policy_name(rep->policy), rep->priority, (unsigned long long)rep->cpu_mask,
+		rep->memory_locked ? "locked" : "NOT locked",
+		rep->dma_latency_held ? "0 us" : "not held", rep->degraded ? "; DEGRADED: " : "",
+		rep->degraded ? rep->degraded_reason : "");
+	/* /proc/stat counts steal in whole ticks (10 ms at USER_HZ 100): a
+	 * spike of 2 ms can be steal and still show 0. */
+	fprintf(out, "latency = wake - absolute release, us (1 us bins as cyclictest); steal = the "
+		"hypervisor's time on the CPU, in 10 ms ticks (0 does not rule it out)\n\n");
+	fflush(out);
 }
 
 static void json_run(FILE *f, const struct jitter_run *r, bool last)
@@ -328,15 +441,20 @@ static void json_string(FILE *f, const char *key, const char *v, bool comma)
 	fprintf(f, "\"%s\n", comma ? "," : "");
 }
 
-static int write_json(const char *path, const struct jitter_opts *o, const struct aalr_rt_report *rep,
-		      const struct jitter_run *runs, unsigned n, const char *verdict)
-{
-	FILE *f = fopen(path, "w");
+/* What --verify found: the verdict and, on FAIL, each limit that failed. */
+struct verdict {
+	const char *word; /* "PASS", "FAIL", or NULL without --verify */
+	char why[512];    /* "; "-separated failed limits, "" on PASS */
+};
 
-	if (!f)
-		return -errno;
-	fprintf(f, "{\n  \"interval_us\": %lld, \"duration_s\": %d, \"priority\": %d, \"cpu\": %d, "
-		"\"rounds\": %u,\n", (long long)o->interval_us, o->duration_s, o->priority, o->cpu, o->rounds);
+static void write_json(FILE *f, const struct jitter_opts *o, const struct aalr_rt_report *rep,
+		       const struct jitter_run *runs, unsigned n, const struct verdict *v)
+{
+	char d[32];
+
+	fprintf(f, "{\n  \"interval_us\": %lld, \"duration_s\": %s, \"priority\": %d, \"cpu\": %d, "
+		"\"rounds\": %u,\n", (long long)o->interval_us, seconds(o->duration_ms, d, sizeof(d)),
+		o->priority, o->cpu, o->rounds);
 	json_string(f, "kernel", rep->kernel, true);
 	json_string(f, "preemption", rep->preemption, true);
 	json_string(f, "isolated", rep->isolated, true);
@@ -345,13 +463,14 @@ static int write_json(const char *path, const struct jitter_opts *o, const struc
 	fprintf(f, "  \"memory_locked\": %s, \"degraded\": %s,\n", rep->memory_locked ? "true" : "false",
 		rep->degraded ? "true" : "false");
 	json_string(f, "degraded_reason", rep->degraded_reason, true);
-	if (verdict)
-		json_string(f, "verdict", verdict, true);
+	if (v->word) {
+		json_string(f, "verdict", v->word, true);
+		json_string(f, "verdict_failed", v->why, true);
+	}
 	fprintf(f, "  \"runs\": [\n");
 	for (unsigned i = 0; i < n; i++)
 		json_run(f, &runs[i], i + 1 == n);
 	fprintf(f, "  ]\n}\n");
-	return fclose(f) == 0 ? 0 : -errno;
 }
 
 /* ---- verification on the round medians ---- */
@@ -375,15 +494,30 @@ static double median_q(const struct jitter_run *runs, unsigned n, const char *im
 	return k == 0 ? NAN : k % 2 ? v[k / 2] : (v[k / 2 - 1] + v[k / 2]) / 2;
 }
 
-/* Side by side on the round medians; with @judge, PASS or FAIL too. */
-static const char *compare(const struct jitter_run *runs, unsigned n, bool judge)
+/* One limit of --verify: aalr's median within @budget x cyclictest's. The
+ * test is written as the one that must pass, so a NaN median (no run of a
+ * side) fails it. */
+static void judge_ratio(struct verdict *v, const char *what, double a, double c, double budget)
+{
+	size_t used = strlen(v->why);
+
+	if (a <= budget * c)
+		return;
+	snprintf(v->why + used, sizeof(v->why) - used,
+		 "%s%s: aalr %.1f us > %.2f x cyclictest's %.1f us (ratio %.2f)", used ? "; " : "",
+		 what, a, budget, c, a / c);
+}
+
+/* Side by side on the round medians; with @judge, PASS or FAIL too, and
+ * which limit failed with the measured figure. */
+static struct verdict compare(FILE *out, const struct jitter_run *runs, unsigned n, bool judge)
 {
 	double a99 = median_q(runs, n, "aalr", 0.99), c99 = median_q(runs, n, "cyclictest", 0.99);
 	double a999 = median_q(runs, n, "aalr", 0.999), c999 = median_q(runs, n, "cyclictest", 0.999);
+	struct verdict v = {0};
 	unsigned unexplained = 0;
 	uint64_t overruns = 0;
 	double steal = 0;
-	bool pass;
 
 	for (unsigned i = 0; i < n; i++) {
 		if (strcmp(runs[i].impl, "aalr") != 0)
@@ -395,17 +529,31 @@ static const char *compare(const struct jitter_run *runs, unsigned n, bool judge
 		if (runs[i].overruns && runs[i].steal_ms <= 0)
 			unexplained++;
 	}
-	pass = a99 <= BUDGET_P99 * c99 && a999 <= BUDGET_P999 * c999 && unexplained == 0;
-	printf("\nmedians over the rounds    aalr     cyclictest   ratio   budget (--verify)\n");
-	printf("  p99 wake latency (us)  %8.1f   %8.1f   %6.2f   %5.2f\n", a99, c99, a99 / c99, BUDGET_P99);
-	printf("  p99.9 wake latency (us)%8.1f   %8.1f   %6.2f   %5.2f\n", a999, c999, a999 / c999,
-	       BUDGET_P999);
-	printf("  aalr overruns %" PRIu64 " with %.0f ms steal on the CPU; runs with overruns and no "
-	       "steal: %u\n", overruns, steal, unexplained);
+	fprintf(out, "\nmedians over the rounds    aalr     cyclictest   ratio   budget (--verify)\n");
+	fprintf(out, "  p99 wake latency (us)  %8.1f   %8.1f   %6.2f   %5.2f\n", a99, c99, a99 / c99,
+		BUDGET_P99);
+	fprintf(out, "  p99.9 wake latency (us)%8.1f   %8.1f   %6.2f   %5.2f\n", a999, c999,
+		a999 / c999, BUDGET_P999);
+	fprintf(out, "  aalr overruns %" PRIu64 " with %.0f ms steal on the CPU; runs with overruns "
+		"and no steal: %u\n", overruns, steal, unexplained);
 	if (!judge)
-		return NULL;
-	printf("%s\n", pass ? "PASS" : "FAIL");
-	return pass ? "PASS" : "FAIL";
+		return v;
+	judge_ratio(&v, "p99", a99, c99, BUDGET_P99);
+	judge_ratio(&v, "p99.9", a999, c999, BUDGET_P999);
+	if (unexplained != 0) {
+		size_t used = strlen(v.why);
+
+		snprintf(v.why + used, sizeof(v.why) - used,
+			 "%s%u run(s) with overruns and no steal (limit 0)", used ? "; " : "",
+			 unexplained);
+	}
+	v.word = v.why[0] ? "FAIL" : "PASS";
+	if (v.why[0])
+		fprintf(out, "FAIL: %s\n", v.why);
+	else
+		fprintf(out, "PASS\n");
+	fflush(out);
+	return v;
 }
 
 /* ---- main ---- */
@@ -418,73 +566,195 @@ static void on_signal(int sig)
 	interrupted = 1;
 }
 
-int main(int argc, char **argv)
+/* Where the run stands, for the progress line. */
+struct progress {
+	bool show;
+	const char *impl;
+	unsigned round, rounds;
+	int64_t duration_ms;
+};
+
+static bool tick(void *arg, int64_t elapsed_ms)
 {
-	struct jitter_opts o;
-	struct aalr_rt_report rep = {0};
-	struct jitter_run *runs;
-	const char *verdict = NULL;
-	unsigned n = 0, per_round;
-	pid_t load = 0;
+	const struct progress *p = arg;
+
+	if (p->show)
+		aalr_cli_progress("round %u/%u: %s %lld/%lld s", p->round, p->rounds, p->impl,
+				  (long long)(elapsed_ms / 1000), (long long)(p->duration_ms / 1000));
+	return !interrupted;
+}
+
+/* The output files, opened before the work; on a failed run the files
+ * created for it are removed rather than left half-written. */
+struct outputs {
+	const char *json_path, *hist_path;
+	FILE *json, *hist;
+};
+
+static int open_outputs(struct outputs *out, const struct jitter_opts *o)
+{
+	char err[256];
+
+	*out = (struct outputs){.json_path = o->json, .hist_path = o->histfile};
+	if (o->json && aalr_cli_open_out("--json", o->json, &out->json, err, sizeof(err)) != 0)
+		return aalr_cli_usage("%s", err);
+	if (o->histfile &&
+	    aalr_cli_open_out("--histfile", o->histfile, &out->hist, err, sizeof(err)) != 0) {
+		if (out->json && out->json != stdout) {
+			fclose(out->json);
+			unlink(o->json);
+		}
+		return aalr_cli_usage("%s", err);
+	}
+	return 0;
+}
+
+static void discard_outputs(struct outputs *out)
+{
+	if (out->json && out->json != stdout) {
+		fclose(out->json);
+		unlink(out->json_path);
+	}
+	if (out->hist && out->hist != stdout) {
+		fclose(out->hist);
+		unlink(out->hist_path);
+	}
+	out->json = out->hist = NULL;
+}
+
+/* The measured runs, in order: per round cyclictest (with --compare) then
+ * aalr. 0 with *@n runs done (fewer on an interrupt), or -errno. */
+static int run_rounds(FILE *report, const struct jitter_opts *o, struct jitter_run *runs,
+		      unsigned *n, struct aalr_rt_report *rep)
+{
+	unsigned per_round = o->compare ? 2 : 1;
+	struct progress p = {.rounds = o->rounds, .duration_ms = o->duration_ms,
+			     .show = (int64_t)o->rounds * per_round * o->duration_ms > 2000};
 	int ret = 0;
 
-	if (parse(argc, argv, &o) != 0)
-		return 2;
-	per_round = o.compare ? 2 : 1;
-	runs = calloc(o.rounds * per_round, sizeof(*runs));
-	if (!runs)
-		return 1;
-	signal(SIGINT, on_signal);
-	signal(SIGTERM, on_signal);
-	if (setup_process(&o) < 0 || probe(&o, &rep) < 0)
-		return 1;
-	print_context(&rep, &o);
-	if (o.load != LOAD_NONE) {
-		load = jx_load_start(o.load);
-		if (load < 0) {
-			fprintf(stderr, "aalr-jitter: cannot start stress-ng: %s\n", strerror(-load));
-			return 1;
-		}
-		sleep(1); /* let the load spin up */
-	}
-	for (unsigned r = 0; r < o.rounds && !interrupted && ret == 0; r++) {
-		for (unsigned k = 0; k < per_round && ret == 0; k++) {
-			struct jitter_run *run = &runs[n];
-			bool ct = o.compare && k == 0;
+	*n = 0;
+	for (unsigned r = 0; r < o->rounds && !interrupted && ret == 0; r++) {
+		for (unsigned k = 0; k < per_round && ret == 0 && !interrupted; k++) {
+			struct jitter_run *run = &runs[*n];
+			bool ct = o->compare && k == 0;
 
 			*run = (struct jitter_run){.impl = ct ? "cyclictest" : "aalr", .round = r + 1,
-						   .expected = (uint64_t)o.duration_s * 1000000 /
-							       (uint64_t)o.interval_us};
-			if (alloc_snap(&run->wake, o.hist_us) < 0 || alloc_snap(&run->step, o.hist_us) < 0) {
+						   .expected = (uint64_t)(o->duration_ms * 1000 /
+									  o->interval_us)};
+			p.impl = run->impl;
+			p.round = r + 1;
+			if (alloc_snap(&run->wake, o->hist_us) < 0 ||
+			    alloc_snap(&run->step, o->hist_us) < 0) {
 				ret = -ENOMEM;
+				(void)aalr_cli_fail("cannot allocate the histograms (%u us)", o->hist_us);
 				break;
 			}
-			ret = ct ? jx_cyclictest(&o, run) : run_aalr(&o, run, &rep);
+			ret = ct ? jx_cyclictest(o, run, tick, &p) : run_aalr(o, run, rep, tick, &p);
 			if (ret < 0)
 				break;
-			n++;
-			print_run(run, &rep);
+			(*n)++;
+			print_run(report, run, rep);
 		}
 	}
-	jx_load_stop(load);
-	if (ret == 0 && o.compare)
-		verdict = compare(runs, n, o.verify);
-	if (ret == 0 && o.histfile) {
+	aalr_cli_progress_end();
+	return ret;
+}
+
+/* Results into the output files; 0 or 1 (the exit code, message printed). */
+static int finish_outputs(struct outputs *out, const struct jitter_opts *o,
+			  const struct aalr_rt_report *rep, const struct jitter_run *runs,
+			  unsigned n, const struct verdict *v)
+{
+	int ret = 0;
+
+	if (out->hist) {
 		/* The last aalr run, in cyclictest's format. */
 		for (unsigned i = n; i-- > 0;)
 			if (strcmp(runs[i].impl, "aalr") == 0) {
-				ret = jx_write_histfile(o.histfile, &runs[i].wake, runs[i].avg_us);
+				jx_write_histfile(out->hist, &runs[i].wake, runs[i].avg_us);
 				break;
 			}
+		if (aalr_cli_close_out(out->hist) != 0)
+			ret = aalr_cli_fail("--histfile %s: cannot write it", o->histfile);
 	}
-	if (ret == 0 && o.json)
-		ret = write_json(o.json, &o, &rep, runs, n, verdict);
-	for (unsigned i = 0; i < o.rounds * per_round; i++) {
+	if (out->json) {
+		write_json(out->json, o, rep, runs, n, v);
+		if (aalr_cli_close_out(out->json) != 0)
+			ret = aalr_cli_fail("--json %s: cannot write it", o->json);
+	}
+	out->json = out->hist = NULL;
+	return ret;
+}
+
+static void free_runs(struct jitter_run *runs, unsigned count)
+{
+	for (unsigned i = 0; i < count; i++) {
 		free(runs[i].wake.counts);
 		free(runs[i].step.counts);
 	}
 	free(runs);
-	if (ret < 0)
+}
+
+int main(int argc, char **argv)
+{
+	struct jitter_opts o;
+	struct aalr_rt_report rep = {0};
+	struct outputs out;
+	struct jitter_run *runs;
+	struct verdict v = {0};
+	unsigned n = 0, count;
+	FILE *report;
+	pid_t load = 0;
+	bool go;
+	int ret;
+
+	aalr_cli_begin(argv[0]);
+	ret = parse(argc, argv, &o, &go);
+	if (!go)
+		return ret;
+	count = o.rounds * (o.compare ? 2 : 1);
+	runs = calloc(count, sizeof(*runs));
+	if (!runs)
+		return aalr_cli_fail("cannot allocate %u runs", count);
+	if ((ret = open_outputs(&out, &o)) != 0) {
+		free(runs);
+		return ret;
+	}
+	/* stdout is a file of its own then: the report goes beside it. */
+	report = out.json == stdout || out.hist == stdout ? stderr : stdout;
+	signal(SIGINT, on_signal);
+	signal(SIGTERM, on_signal);
+	if (setup_process(&o) < 0 || probe(&o, &rep) < 0) {
+		discard_outputs(&out);
+		free_runs(runs, count);
 		return 1;
-	return verdict && strcmp(verdict, "FAIL") == 0 ? 3 : 0;
+	}
+	print_context(report, &rep, &o);
+	if (o.load != LOAD_NONE) {
+		load = jx_load_start(o.load);
+		if (load < 0) {
+			discard_outputs(&out);
+			free_runs(runs, count);
+			return aalr_cli_fail("cannot start stress-ng: %s", strerror(-load));
+		}
+		sleep(1); /* let the load spin up */
+	}
+	ret = run_rounds(report, &o, runs, &n, &rep);
+	jx_load_stop(load);
+	if (ret < 0) {
+		discard_outputs(&out);
+		free_runs(runs, count);
+		return 1;
+	}
+	if (o.compare)
+		v = compare(report, runs, n, o.verify);
+	ret = finish_outputs(&out, &o, &rep, runs, n, &v);
+	free_runs(runs, count);
+	if (ret != 0)
+		return ret;
+	if (v.word && strcmp(v.word, "FAIL") == 0) {
+		(void)aalr_cli_fail("--verify FAIL: %s", v.why);
+		return 3;
+	}
+	return 0;
 }

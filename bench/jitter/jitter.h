@@ -4,14 +4,16 @@
 #define AALR_JITTER_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <sys/types.h>
 
 #include "aalr_rt.h"
 
 struct jitter_opts {
 	int64_t interval_us;
-	int duration_s;
+	int64_t duration_ms;        /* per run, whole ms (-D 2.5 is 2500) */
 	int priority;
 	int cpu;
 	uint32_t hist_us;
@@ -38,6 +40,28 @@ struct jitter_run {
 	double avg_us;
 };
 
+/* ---- jitter_args.c: what the command line says ---- */
+
+/* -D/--duration as cyclictest takes it: a number of seconds, or of minutes,
+ * hours or days after an m, h or d suffix (s: seconds; either case), here
+ * with a decimal fraction too ("2.5", "1.5m"), honoured to the
+ * millisecond. Into *@ms (untouched on error). 0; -EINVAL not a duration,
+ * or a fraction of a millisecond ("1.0005"); -ERANGE outside [1 s, 7 d].
+ * The reason names @flag. [init] */
+#define JX_DURATION_MIN_MS 1000
+#define JX_DURATION_MAX_MS (7 * 86400000LL)
+int jx_parse_duration_ms(const char *flag, const char *text, int64_t *ms, char *err,
+			 size_t errlen);
+
+/* --workload: "none", "cpu-us:N" (N us of busy CPU per step, 1 .. 999999)
+ * or "servo-sim" into @o's workload and work_us (untouched on error). 0 or
+ * -EINVAL with the reason. Whether N fits the period is the caller's
+ * cross-flag check. [init] */
+int jx_parse_workload(const char *text, struct jitter_opts *o, char *err, size_t errlen);
+
+/* --load: "none", "cpu" or "mixed" into @o->load. 0 or -EINVAL. [init] */
+int jx_parse_load(const char *text, struct jitter_opts *o, char *err, size_t errlen);
+
 /* ---- jitter_ext.c: the world outside (tools, /proc, files) ---- */
 
 /* Steal time of @cpu in ms so far (from /proc/stat), or -1. */
@@ -48,12 +72,22 @@ double jx_steal_ms(int cpu);
 pid_t jx_load_start(int load);
 void jx_load_stop(pid_t pid);
 
-/* Run cyclictest with @o's interval, priority, CPU, duration and histogram
- * size and read its histogram into @run. 0 or -errno (message printed). */
-int jx_cyclictest(const struct jitter_opts *o, struct jitter_run *run);
+/* Called every ~100 ms while a run lasts, with the ms since it began;
+ * false ends the run early (an interrupt). */
+typedef bool (*jx_tick_fn)(void *arg, int64_t elapsed_ms);
 
-/* Write @snap as cyclictest's --histfile text (one thread). 0 or -errno. */
-int jx_write_histfile(const char *path, const struct aalr_rt_hist_snap *snap, double avg_us);
+/* Run cyclictest with @o's interval, priority, CPU, duration and histogram
+ * size and read its histogram into @run. A duration of whole seconds goes
+ * to cyclictest as -D, any other as -l (the number of periods in it), since
+ * cyclictest's -D takes whole seconds only. @tick (may be NULL) is called
+ * while it runs; when it returns false cyclictest gets SIGINT, which ends
+ * its run with the histogram so far. 0 or -errno (message printed). */
+int jx_cyclictest(const struct jitter_opts *o, struct jitter_run *run, jx_tick_fn tick,
+		  void *arg);
+
+/* Write @snap as cyclictest's --histfile text (one thread) to @f (not
+ * closed). 0 or -EIO. */
+int jx_write_histfile(FILE *f, const struct aalr_rt_hist_snap *snap, double avg_us);
 
 /* Read a cyclictest --histfile (one thread) into @snap (bins set by the
  * caller, counts allocated by it); avg in *@avg_us. 0 or -EINVAL. */

@@ -8,9 +8,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "aalr_cli.h"
 #include "jitter.h"
 
 double jx_steal_ms(int cpu)
@@ -71,12 +73,8 @@ void jx_load_stop(pid_t pid)
 	kill(-pid, SIGKILL); /* stragglers of the group, if any */
 }
 
-int jx_write_histfile(const char *path, const struct aalr_rt_hist_snap *s, double avg_us)
+int jx_write_histfile(FILE *f, const struct aalr_rt_hist_snap *s, double avg_us)
 {
-	FILE *f = fopen(path, "w");
-
-	if (!f)
-		return -errno;
 	fprintf(f, "# Histogram\n");
 	for (uint32_t i = 0; i < s->bins; i++)
 		fprintf(f, "%06u %06" PRIu64 "\n", i, s->counts[i]);
@@ -86,7 +84,7 @@ int jx_write_histfile(const char *path, const struct aalr_rt_hist_snap *s, doubl
 	fprintf(f, "# Max Latencies: %05lld\n", (long long)(s->max_ns > 0 ? s->max_ns / 1000 : 0));
 	fprintf(f, "# Histogram Overflows: %05" PRIu64 "\n", s->overflow);
 	fprintf(f, "# Histogram Overflow at cycle number:\n# Thread 0:\n");
-	return fclose(f) == 0 ? 0 : -errno;
+	return fflush(f) == 0 && !ferror(f) ? 0 : -EIO;
 }
 
 /* "# Key: value" lines of cyclictest's histogram file. */
@@ -141,9 +139,45 @@ int jx_read_histfile(const char *path, struct aalr_rt_hist_snap *s, double *avg_
 	return 0;
 }
 
-int jx_cyclictest(const struct jitter_opts *o, struct jitter_run *run)
+static int64_t mono_ms(void)
 {
-	char path[] = "/tmp/aalr-jitter-ct-XXXXXX", a_i[32], a_p[16], a_d[16], a_a[16],
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+/* Wait for cyclictest, ticking; a false tick sends SIGINT (cyclictest then
+ * ends its run and writes its histogram), and one that does not end within
+ * 10 s of it is killed. */
+static int wait_cyclictest(pid_t pid, int *status, jx_tick_fn tick, void *arg)
+{
+	const struct timespec step = {.tv_nsec = 100000000};
+	int64_t t0 = mono_ms(), elapsed_ms = 0, stopped_ms = -1;
+
+	for (;; elapsed_ms = mono_ms() - t0) {
+		pid_t w = waitpid(pid, status, WNOHANG);
+
+		if (w == pid)
+			return 0;
+		if (w < 0 && errno != EINTR)
+			return -ECHILD;
+		if (stopped_ms < 0 && tick && !tick(arg, elapsed_ms)) {
+			kill(pid, SIGINT);
+			stopped_ms = elapsed_ms;
+		}
+		if (stopped_ms >= 0 && elapsed_ms - stopped_ms > 10000) {
+			kill(pid, SIGKILL);
+			return waitpid(pid, status, 0) == pid ? 0 : -ECHILD;
+		}
+		nanosleep(&step, NULL);
+	}
+}
+
+int jx_cyclictest(const struct jitter_opts *o, struct jitter_run *run, jx_tick_fn tick,
+		  void *arg)
+{
+	char path[] = "/tmp/aalr-jitter-ct-XXXXXX", a_i[32], a_p[16], a_d[32], a_a[16],
 	     a_h[16], a_hf[64], a_main[32];
 	char *argv[] = {"cyclictest", "-m", "-q", "--policy=fifo", a_p, a_i, a_d, a_a, "-t", "1",
 			a_h, a_hf, a_main, NULL};
@@ -156,7 +190,11 @@ int jx_cyclictest(const struct jitter_opts *o, struct jitter_run *run)
 	close(fd);
 	snprintf(a_p, sizeof(a_p), "-p%d", o->priority);
 	snprintf(a_i, sizeof(a_i), "-i%lld", (long long)o->interval_us);
-	snprintf(a_d, sizeof(a_d), "-D%d", o->duration_s);
+	if (o->duration_ms % 1000 == 0)
+		snprintf(a_d, sizeof(a_d), "-D%lld", (long long)(o->duration_ms / 1000));
+	else
+		snprintf(a_d, sizeof(a_d), "-l%lld",
+			 (long long)(o->duration_ms * 1000 / o->interval_us));
 	snprintf(a_a, sizeof(a_a), "-a%d", o->cpu);
 	snprintf(a_h, sizeof(a_h), "-h%u", o->hist_us);
 	snprintf(a_hf, sizeof(a_hf), "--histfile=%s", path);
@@ -171,16 +209,21 @@ int jx_cyclictest(const struct jitter_opts *o, struct jitter_run *run)
 		execvp(argv[0], argv);
 		_exit(127);
 	}
-	if (pid < 0 || waitpid(pid, &status, 0) != pid) {
+	if (pid < 0 || wait_cyclictest(pid, &status, tick, arg) < 0) {
+		int e = pid < 0 ? errno : ECHILD;
+
 		unlink(path);
-		return -ECHILD;
+		(void)aalr_cli_fail("cannot run cyclictest: %s", strerror(e));
+		return -e;
 	}
 	if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-		fprintf(stderr, "aalr-jitter: cyclictest failed (exit %d)%s\n",
-			WIFEXITED(status) ? WEXITSTATUS(status) : -1,
-			WIFEXITED(status) && WEXITSTATUS(status) == 127
-				? ": not installed (Debian rt-tests; make deps)"
-				: "");
+		aalr_cli_progress_end();
+		(void)aalr_cli_fail("cyclictest failed (%s %d)%s",
+			      WIFEXITED(status) ? "exit" : "signal",
+			      WIFEXITED(status) ? WEXITSTATUS(status) : WTERMSIG(status),
+			      WIFEXITED(status) && WEXITSTATUS(status) == 127
+				      ? ": not installed (Debian rt-tests; make deps)"
+				      : "");
 		unlink(path);
 		return -EIO;
 	}
@@ -188,6 +231,6 @@ int jx_cyclictest(const struct jitter_opts *o, struct jitter_run *run)
 	ret = jx_read_histfile(path, &run->wake, &run->avg_us);
 	unlink(path);
 	if (ret < 0)
-		fprintf(stderr, "aalr-jitter: cannot read cyclictest's histogram\n");
+		(void)aalr_cli_fail("cannot read cyclictest's histogram file");
 	return ret;
 }

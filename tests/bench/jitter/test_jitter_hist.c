@@ -78,10 +78,13 @@ static void what_it_writes_it_reads_back(void **state)
 				      .min_ns = 1200, .max_ns = 45600, .sum_ns = 0};
 	struct aalr_rt_hist_snap r = {.bins = 8, .counts = in};
 	char *path = temp_file(NULL);
+	FILE *f = fopen(path, "w");
 	double avg;
 
 	(void)state;
-	assert_int_equal(jx_write_histfile(path, &w, 6.6), 0);
+	assert_non_null(f);
+	assert_int_equal(jx_write_histfile(f, &w, 6.6), 0);
+	assert_int_equal(fclose(f), 0);
 	assert_int_equal(jx_read_histfile(path, &r, &avg), 0);
 	unlink(path);
 	assert_memory_equal(in, out, sizeof(out));
