@@ -4,7 +4,8 @@ add_executable(aalr-ringbench ring/ring_bench.c)
 target_link_libraries(aalr-ringbench PRIVATE aalr_common aalr_ring aalr_shm PkgConfig::CK
                       Threads::Threads rt m)
 
-add_executable(aalr-jitter jitter/jitter.c jitter/jitter_args.c jitter/jitter_ext.c)
+add_executable(aalr-jitter jitter/jitter.c jitter/jitter_args.c jitter/jitter_verify.c
+               jitter/jitter_ext.c)
 target_link_libraries(aalr-jitter PRIVATE aalr_rt aalr_common m)
 
 add_executable(aalr-dxlbench dxl/dxl_bench.c)
@@ -25,6 +26,13 @@ if(BUILD_TESTING)
            --histfile ${CMAKE_BINARY_DIR}/jitter-smoke.hist
            --json ${CMAKE_BINARY_DIR}/jitter-smoke.json)
   set_tests_properties(jitter_smoke PROPERTIES TIMEOUT 60 LABELS "bench" RUN_SERIAL TRUE)
+  # -D 1.5 ran 1 s when atoi read it: the run follows the fraction (the
+  # expected count is the duration over the period), and --json - is one
+  # object on stdout with the report beside it on stderr.
+  add_test(NAME jitter_fraction
+           COMMAND sh -c "out=$(\"$0\" -D 1.5 --allow-degraded --json - 2>/dev/null) && echo \"$out\" | grep -q '\"duration_s\": 1.5,' && echo \"$out\" | grep -q '\"expected\": 1500,'"
+           $<TARGET_FILE:aalr-jitter>)
+  set_tests_properties(jitter_fraction PROPERTIES TIMEOUT 60 LABELS "bench" RUN_SERIAL TRUE)
   add_test(NAME dxlbench_smoke COMMAND aalr-dxlbench --cycles 200 --json)
   set_tests_properties(dxlbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench")
   # Usage errors still exit 2 (failed cycles no longer do without --strict).

@@ -24,11 +24,6 @@
 #include "aalr_cli.h"
 #include "jitter.h"
 
-/* Budgets of --verify: this VM's cyclictest-against-itself noise band
- * (1.11x at p99, 1.22x at p99.9 over 3 rounds of 10 s), with margin. */
-#define BUDGET_P99 1.25
-#define BUDGET_P999 1.40
-
 static const double quantiles[] = {0.5, 0.99, 0.999, 0.9999};
 
 /* ---- workloads: what the RT step does ---- */
@@ -441,14 +436,8 @@ static void json_string(FILE *f, const char *key, const char *v, bool comma)
 	fprintf(f, "\"%s\n", comma ? "," : "");
 }
 
-/* What --verify found: the verdict and, on FAIL, each limit that failed. */
-struct verdict {
-	const char *word; /* "PASS", "FAIL", or NULL without --verify */
-	char why[512];    /* "; "-separated failed limits, "" on PASS */
-};
-
 static void write_json(FILE *f, const struct jitter_opts *o, const struct aalr_rt_report *rep,
-		       const struct jitter_run *runs, unsigned n, const struct verdict *v)
+		       const struct jitter_run *runs, unsigned n, const struct jx_verdict *v)
 {
 	char d[32];
 
@@ -463,8 +452,8 @@ static void write_json(FILE *f, const struct jitter_opts *o, const struct aalr_r
 	fprintf(f, "  \"memory_locked\": %s, \"degraded\": %s,\n", rep->memory_locked ? "true" : "false",
 		rep->degraded ? "true" : "false");
 	json_string(f, "degraded_reason", rep->degraded_reason, true);
-	if (v->word) {
-		json_string(f, "verdict", v->word, true);
+	if (o->verify) {
+		json_string(f, "verdict", v->pass ? "PASS" : "FAIL", true);
 		json_string(f, "verdict_failed", v->why, true);
 	}
 	fprintf(f, "  \"runs\": [\n");
@@ -475,85 +464,22 @@ static void write_json(FILE *f, const struct jitter_opts *o, const struct aalr_r
 
 /* ---- verification on the round medians ---- */
 
-static int cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return x < y ? -1 : x > y;
-}
-
-static double median_q(const struct jitter_run *runs, unsigned n, const char *impl, double q)
-{
-	double v[64];
-	unsigned k = 0;
-
-	for (unsigned i = 0; i < n && k < 64; i++)
-		if (strcmp(runs[i].impl, impl) == 0)
-			v[k++] = us(aalr_rt_hist_quantile_ns(&runs[i].wake, q));
-	qsort(v, k, sizeof(v[0]), cmp_double);
-	return k == 0 ? NAN : k % 2 ? v[k / 2] : (v[k / 2 - 1] + v[k / 2]) / 2;
-}
-
-/* One limit of --verify: aalr's median within @budget x cyclictest's. The
- * test is written as the one that must pass, so a NaN median (no run of a
- * side) fails it. */
-static void judge_ratio(struct verdict *v, const char *what, double a, double c, double budget)
-{
-	size_t used = strlen(v->why);
-
-	if (a <= budget * c)
-		return;
-	snprintf(v->why + used, sizeof(v->why) - used,
-		 "%s%s: aalr %.1f us > %.2f x cyclictest's %.1f us (ratio %.2f)", used ? "; " : "",
-		 what, a, budget, c, a / c);
-}
-
-/* Side by side on the round medians; with @judge, PASS or FAIL too, and
+/* Side by side on the round medians; with --verify, PASS or FAIL too, and
  * which limit failed with the measured figure. */
-static struct verdict compare(FILE *out, const struct jitter_run *runs, unsigned n, bool judge)
+static void compare(FILE *out, const struct jx_verdict *v, bool judge)
 {
-	double a99 = median_q(runs, n, "aalr", 0.99), c99 = median_q(runs, n, "cyclictest", 0.99);
-	double a999 = median_q(runs, n, "aalr", 0.999), c999 = median_q(runs, n, "cyclictest", 0.999);
-	struct verdict v = {0};
-	unsigned unexplained = 0;
-	uint64_t overruns = 0;
-	double steal = 0;
-
-	for (unsigned i = 0; i < n; i++) {
-		if (strcmp(runs[i].impl, "aalr") != 0)
-			continue;
-		overruns += runs[i].overruns;
-		steal += runs[i].steal_ms;
-		/* An overrun needs a wake-up a period late: with no steal at
-		 * all in that run, it is ours. */
-		if (runs[i].overruns && runs[i].steal_ms <= 0)
-			unexplained++;
-	}
 	fprintf(out, "\nmedians over the rounds    aalr     cyclictest   ratio   budget (--verify)\n");
-	fprintf(out, "  p99 wake latency (us)  %8.1f   %8.1f   %6.2f   %5.2f\n", a99, c99, a99 / c99,
-		BUDGET_P99);
-	fprintf(out, "  p99.9 wake latency (us)%8.1f   %8.1f   %6.2f   %5.2f\n", a999, c999,
-		a999 / c999, BUDGET_P999);
+	fprintf(out, "  p99 wake latency (us)  %8.1f   %8.1f   %6.2f   %5.2f\n", v->a99_us,
+		v->c99_us, v->a99_us / v->c99_us, JX_BUDGET_P99);
+	fprintf(out, "  p99.9 wake latency (us)%8.1f   %8.1f   %6.2f   %5.2f\n", v->a999_us,
+		v->c999_us, v->a999_us / v->c999_us, JX_BUDGET_P999);
 	fprintf(out, "  aalr overruns %" PRIu64 " with %.0f ms steal on the CPU; runs with overruns "
-		"and no steal: %u\n", overruns, steal, unexplained);
-	if (!judge)
-		return v;
-	judge_ratio(&v, "p99", a99, c99, BUDGET_P99);
-	judge_ratio(&v, "p99.9", a999, c999, BUDGET_P999);
-	if (unexplained != 0) {
-		size_t used = strlen(v.why);
-
-		snprintf(v.why + used, sizeof(v.why) - used,
-			 "%s%u run(s) with overruns and no steal (limit 0)", used ? "; " : "",
-			 unexplained);
-	}
-	v.word = v.why[0] ? "FAIL" : "PASS";
-	if (v.why[0])
-		fprintf(out, "FAIL: %s\n", v.why);
-	else
+		"and no steal: %u\n", v->overruns, v->steal_ms, v->unexplained);
+	if (judge && v->pass)
 		fprintf(out, "PASS\n");
+	else if (judge)
+		fprintf(out, "FAIL: %s\n", v->why);
 	fflush(out);
-	return v;
 }
 
 /* ---- main ---- */
@@ -577,10 +503,11 @@ struct progress {
 static bool tick(void *arg, int64_t elapsed_ms)
 {
 	const struct progress *p = arg;
+	char d[32];
 
 	if (p->show)
-		aalr_cli_progress("round %u/%u: %s %lld/%lld s", p->round, p->rounds, p->impl,
-				  (long long)(elapsed_ms / 1000), (long long)(p->duration_ms / 1000));
+		aalr_cli_progress("round %u/%u: %s %.1f/%s s", p->round, p->rounds, p->impl,
+				  (double)elapsed_ms / 1000.0, seconds(p->duration_ms, d, sizeof(d)));
 	return !interrupted;
 }
 
@@ -663,7 +590,7 @@ static int run_rounds(FILE *report, const struct jitter_opts *o, struct jitter_r
 /* Results into the output files; 0 or 1 (the exit code, message printed). */
 static int finish_outputs(struct outputs *out, const struct jitter_opts *o,
 			  const struct aalr_rt_report *rep, const struct jitter_run *runs,
-			  unsigned n, const struct verdict *v)
+			  unsigned n, const struct jx_verdict *v)
 {
 	int ret = 0;
 
@@ -701,7 +628,7 @@ int main(int argc, char **argv)
 	struct aalr_rt_report rep = {0};
 	struct outputs out;
 	struct jitter_run *runs;
-	struct verdict v = {0};
+	struct jx_verdict v = {0};
 	unsigned n = 0, count;
 	FILE *report;
 	pid_t load = 0;
@@ -746,13 +673,15 @@ int main(int argc, char **argv)
 		free_runs(runs, count);
 		return 1;
 	}
-	if (o.compare)
-		v = compare(report, runs, n, o.verify);
+	if (o.compare) {
+		jx_verify(runs, n, &v);
+		compare(report, &v, o.verify);
+	}
 	ret = finish_outputs(&out, &o, &rep, runs, n, &v);
 	free_runs(runs, count);
 	if (ret != 0)
 		return ret;
-	if (v.word && strcmp(v.word, "FAIL") == 0) {
+	if (o.verify && !v.pass) {
 		(void)aalr_cli_fail("--verify FAIL: %s", v.why);
 		return 3;
 	}

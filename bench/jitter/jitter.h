@@ -62,6 +62,30 @@ int jx_parse_workload(const char *text, struct jitter_opts *o, char *err, size_t
 /* --load: "none", "cpu" or "mixed" into @o->load. 0 or -EINVAL. [init] */
 int jx_parse_load(const char *text, struct jitter_opts *o, char *err, size_t errlen);
 
+/* ---- jitter_verify.c: --verify on the round medians ---- */
+
+/* Budgets of --verify: this VM's cyclictest-against-itself noise band
+ * (1.11x at p99, 1.22x at p99.9 over 3 rounds of 10 s), with margin. */
+#define JX_BUDGET_P99 1.25
+#define JX_BUDGET_P999 1.40
+
+struct jx_verdict {
+	double a99_us, c99_us;     /* median p99 wake latency: aalr, cyclictest */
+	double a999_us, c999_us;   /* median p99.9 */
+	uint64_t overruns;         /* aalr's, all runs */
+	double steal_ms;           /* during aalr's runs */
+	unsigned unexplained;      /* aalr runs with overruns and no steal */
+	bool pass;
+	char why[512];             /* each failed limit with its figures, "; "
+				    * between; "" on PASS */
+};
+
+/* Judge @n runs: aalr's median p99 within JX_BUDGET_P99 x cyclictest's,
+ * p99.9 within JX_BUDGET_P999 x, and no aalr run with overruns and no
+ * steal. Each test is the one that must pass, so a side without runs (a NaN
+ * median) fails. Medians of at most 64 runs a side. [init] */
+void jx_verify(const struct jitter_run *runs, unsigned n, struct jx_verdict *v);
+
 /* ---- jitter_ext.c: the world outside (tools, /proc, files) ---- */
 
 /* Steal time of @cpu in ms so far (from /proc/stat), or -1. */
