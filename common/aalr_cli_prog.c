@@ -59,6 +59,9 @@ int aalr_cli_version(void)
 	return fflush(stdout) == 0 ? 0 : 1;
 }
 
+/* The attribute lets clang's -Wformat-nonliteral see fmt as the callers'
+ * checked format rather than an unchecked one. */
+__attribute__((format(printf, 2, 0)))
 static void vsay(const char *what, const char *fmt, va_list ap)
 {
 	char line[512];
