@@ -5,7 +5,7 @@ target_link_libraries(aalr-ringbench PRIVATE aalr_common aalr_ring aalr_shm PkgC
                       Threads::Threads rt m)
 
 add_executable(aalr-jitter jitter/jitter.c jitter/jitter_args.c jitter/jitter_verify.c
-               jitter/jitter_ext.c)
+               jitter/jitter_report.c jitter/jitter_ext.c)
 target_link_libraries(aalr-jitter PRIVATE aalr_rt aalr_common m)
 
 add_executable(aalr-dxlbench dxl/dxl_bench.c)

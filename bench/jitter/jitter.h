@@ -86,6 +86,26 @@ struct jx_verdict {
  * median) fails. Medians of at most 64 runs a side. [init] */
 void jx_verify(const struct jitter_run *runs, unsigned n, struct jx_verdict *v);
 
+/* ---- jitter_report.c: what it prints ---- */
+
+/* @ms as seconds, "10" or "2.5", in @buf; returns @buf. */
+const char *jx_seconds(int64_t ms, char *buf, size_t len);
+
+/* The run's line (cyclictest's summary, then the step, overruns, steal),
+ * flushed so that a pipe sees it when the run ends. */
+void jx_print_run(FILE *out, const struct jitter_run *r, const struct aalr_rt_report *rep);
+
+/* What was asked, the system, what the task obtained, the units. */
+void jx_print_context(FILE *out, const struct aalr_rt_report *rep, const struct jitter_opts *o);
+
+/* The medians side by side; with @judge the verdict too, FAIL with each
+ * failed limit. */
+void jx_print_compare(FILE *out, const struct jx_verdict *v, bool judge);
+
+/* Every figure as one JSON object (the verdict with --verify). */
+void jx_write_json(FILE *f, const struct jitter_opts *o, const struct aalr_rt_report *rep,
+		   const struct jitter_run *runs, unsigned n, const struct jx_verdict *v);
+
 /* ---- jitter_ext.c: the world outside (tools, /proc, files) ---- */
 
 /* Steal time of @cpu in ms so far (from /proc/stat), or -1. */
