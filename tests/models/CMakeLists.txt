@@ -67,5 +67,5 @@ add_test(NAME aalr_model_param_bad
 set_tests_properties(aalr_model_param_bad PROPERTIES LABELS "integration")
 # aalr-dxl-sim's fault switches are parsed strictly: junk is a usage error (exit 2), not 0.
 add_test(NAME aalr_dxl_sim_bad_number
-  COMMAND sh -c "out=$(\"$0\" --drop-every abc 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--drop-every abc: want an integer in [0, 1000000000]'*) ;; *) exit 1;; esac; \"$0\" --hw-error 1:0x20x 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-dxl-sim>)
+  COMMAND sh -c "out=$(\"$0\" --drop-every abc 2>&1); test $? -eq 2 || exit 1; case \"$out\" in *'--drop-every abc: want an integer in [0, 1000000]'*) ;; *) exit 1;; esac; \"$0\" --hw-error 1:0x20x 2>/dev/null; test $? -eq 2" $<TARGET_FILE:aalr-dxl-sim>)
 set_tests_properties(aalr_dxl_sim_bad_number PROPERTIES LABELS "integration" TIMEOUT 60)

@@ -67,6 +67,7 @@ static inline int sim_proc__reap(pid_t pid, long ms)
  * status, or -1 if the child could not be reaped. */
 static inline int sim_proc__end(struct sim_proc *s)
 {
+	char lock[sizeof(s->link) + 8];
 	int status;
 
 	if (s->pid <= 0)
@@ -76,7 +77,10 @@ static inline int sim_proc__end(struct sim_proc *s)
 	if (status == -1) {
 		kill(s->pid, SIGKILL);
 		status = sim_proc__reap(s->pid, SIM_PROC_STOP_MS);
-		unlink(s->link); /* a killed simulator leaves its link behind */
+		/* a killed simulator leaves its link and lock file behind */
+		unlink(s->link);
+		snprintf(lock, sizeof(lock), "%s.lock", s->link);
+		unlink(lock);
 		if (status != -1)
 			status = -1; /* it did not stop when asked: a failure */
 	}

@@ -4,6 +4,7 @@
  * and codec on the other side, as a servo loop would use them.
  */
 #include <errno.h>
+#include <poll.h>
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -223,6 +224,163 @@ static void a_vanished_port_is_lost_until_reopened(void **state)
 	assert_int_equal(sim_proc_stop(&rig.proc), 0);
 }
 
+/* A second simulator of a test, and a path a test made: the teardown ends
+ * and removes them after a failed assertion too. */
+static pid_t other;
+static char made[80];
+
+static int cleanup_other(void **state)
+{
+	if (other > 0) {
+		kill(other, SIGKILL);
+		(void)sim_proc__reap(other, SIM_PROC_STOP_MS);
+		other = 0;
+	}
+	if (made[0]) {
+		char lock[sizeof(made) + 8];
+
+		snprintf(lock, sizeof(lock), "%s.lock", made);
+		unlink(made);
+		unlink(lock);
+	}
+	made[0] = '\0';
+	return cleanup(state);
+}
+
+/* Run a simulator on @link that should refuse it: its exit status, with
+ * its stdout and stderr in @out; -1 if it did not exit in the bound or
+ * started serving instead (then it is stopped). */
+static int run_refused(const char *link, char *out, size_t cap)
+{
+	char *argv[] = {AALR_DXL_SIM, "--ids", "1", "--link", (char *)link, NULL};
+	struct timespec t0;
+	size_t n = 0;
+	int fds[2], status;
+
+	out[0] = '\0';
+	assert_int_equal(pipe(fds), 0);
+	other = fork();
+	assert_true(other >= 0);
+	if (other == 0) {
+		close(fds[0]);
+		if (dup2(fds[1], STDOUT_FILENO) < 0 || dup2(fds[1], STDERR_FILENO) < 0)
+			_exit(126);
+		execv(AALR_DXL_SIM, argv);
+		_exit(127);
+	}
+	close(fds[1]);
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	while (n < cap - 1 && !strstr(out, "servo(s) on")) {
+		long left = SIM_PROC_READY_MS - sim_proc__ms_since(&t0);
+		struct pollfd p = {.fd = fds[0], .events = POLLIN};
+		ssize_t r;
+
+		if (left <= 0 || (poll(&p, 1, (int)left) < 0 && errno != EINTR))
+			break;
+		r = read(fds[0], out + n, cap - 1 - n);
+		if (r == 0)
+			break; /* it exited */
+		if (r > 0)
+			out[n += (size_t)r] = '\0';
+	}
+	close(fds[0]);
+	if (strstr(out, "servo(s) on"))
+		kill(other, SIGTERM); /* it took the link: the failure the test shows */
+	status = sim_proc__reap(other, SIM_PROC_STOP_MS);
+	if (status == -1)
+		return -1; /* the teardown kills it */
+	other = 0;
+	return strstr(out, "servo(s) on") ? -1 : status;
+}
+
+static void link_target(const char *link, char *target, size_t cap)
+{
+	ssize_t n = readlink(link, target, cap - 1);
+
+	assert_true(n > 0);
+	target[n] = '\0';
+}
+
+/* A second simulator on a live --link took it over and deleted it when it
+ * exited, stranding the first: it is refused (exit 1, naming the owner), and
+ * the first keeps its link and serves on. */
+static void a_second_simulator_on_a_live_link_is_refused(void **state)
+{
+	struct dxl_frame f;
+	char out[512], want[160], before[64], after[64];
+	uint8_t tx[64];
+	int status;
+
+	(void)state;
+	start(&rig, NULL);
+	link_target(rig.proc.link, before, sizeof(before));
+	status = run_refused(rig.proc.link, out, sizeof(out));
+	if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 1)
+		print_error("second simulator: status %d: %s\n", status, out);
+	assert_true(status != -1 && WIFEXITED(status));
+	assert_int_equal(WEXITSTATUS(status), 1);
+	snprintf(want, sizeof(want), "aalr-dxl-sim: --link %s: in use by the aalr-dxl-sim of PID %d",
+		 rig.proc.link, (int)rig.proc.pid);
+	assert_non_null(strstr(out, want));
+	link_target(rig.proc.link, after, sizeof(after));
+	assert_string_equal(after, before);
+	assert_int_equal(txrx(&rig, tx, dxl_build_ping(tx, sizeof(tx), 1), &f, 1000000000), 0);
+	assert_int_equal(dxl_status_check(&f, 1, 3), 0);
+	finish(&rig); /* exit 0, and its link gone */
+}
+
+/* The owner is gone (killed: the link and the lock file stay behind): the
+ * link is stale and the next simulator takes it. What is not a simulator's
+ * link is nobody's to replace. */
+static void a_stale_link_is_taken_and_a_foreign_one_is_left_alone(void **state)
+{
+	char out[512], lock[96], target[64];
+	FILE *f;
+	int status;
+
+	(void)state;
+	snprintf(rig.proc.link, sizeof(rig.proc.link), "/tmp/aalr-dxl-sim-%d-stale", (int)getpid());
+	snprintf(made, sizeof(made), "%s", rig.proc.link);
+	snprintf(lock, sizeof(lock), "%s.lock", rig.proc.link);
+	unlink(rig.proc.link);
+	assert_int_equal(symlink("/dev/pts/4000000", rig.proc.link), 0);
+	f = fopen(lock, "w"); /* as a killed owner leaves it: a PID, unlocked */
+	assert_non_null(f);
+	fprintf(f, "999999\n");
+	fclose(f);
+	assert_int_equal(sim_proc_start(&rig.proc, "1", NULL), 0);
+	link_target(rig.proc.link, target, sizeof(target));
+	assert_string_not_equal(target, "/dev/pts/4000000");
+	assert_int_equal(sim_proc_stop(&rig.proc), 0);
+	assert_int_equal(access(lock, F_OK), -1); /* the owner took its lock file with it */
+
+	assert_int_equal(symlink("/dev/null", rig.proc.link), 0);
+	status = run_refused(rig.proc.link, out, sizeof(out));
+	assert_true(status != -1 && WIFEXITED(status));
+	assert_int_equal(WEXITSTATUS(status), 1);
+	assert_non_null(strstr(out, "points at /dev/null, not at a simulator's pty"));
+	link_target(rig.proc.link, target, sizeof(target));
+	assert_string_equal(target, "/dev/null");
+	assert_int_equal(access(lock, F_OK), -1);
+}
+
+/* A simulator removes its link when it stops, but only while the link is
+ * still the one it made. */
+static void a_simulator_leaves_a_link_it_did_not_make(void **state)
+{
+	char tmp[96], target[64];
+
+	(void)state;
+	assert_int_equal(sim_proc_start(&rig.proc, "1", NULL), 0);
+	snprintf(made, sizeof(made), "%s", rig.proc.link);
+	snprintf(tmp, sizeof(tmp), "%s.new", rig.proc.link);
+	assert_int_equal(symlink("/dev/null", tmp), 0);
+	assert_int_equal(rename(tmp, rig.proc.link), 0); /* someone else's now */
+	assert_int_equal(sim_proc_stop(&rig.proc), 0);
+	link_target(rig.proc.link, target, sizeof(target));
+	assert_string_equal(target, "/dev/null");
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -231,6 +389,12 @@ int main(void)
 		cmocka_unit_test_setup_teardown(a_silent_servo_times_out_at_the_deadline, fresh, cleanup),
 		cmocka_unit_test_setup_teardown(the_driver_must_use_the_servos_rate, fresh, cleanup),
 		cmocka_unit_test_setup_teardown(a_vanished_port_is_lost_until_reopened, fresh, cleanup),
+		cmocka_unit_test_setup_teardown(a_second_simulator_on_a_live_link_is_refused, fresh,
+						cleanup_other),
+		cmocka_unit_test_setup_teardown(a_stale_link_is_taken_and_a_foreign_one_is_left_alone,
+						fresh, cleanup_other),
+		cmocka_unit_test_setup_teardown(a_simulator_leaves_a_link_it_did_not_make, fresh,
+						cleanup_other),
 	};
 
 	signal(SIGPIPE, SIG_IGN);
