@@ -3,7 +3,8 @@
  * aalr-dxl: DYNAMIXEL bus tool. list, scan, ping, read, write, monitor,
  * reboot, setup. Exit status: 0 done, 1 the bus or a servo said no (or would:
  * torque during a shutdown, a goal outside the position limits), 2 usage
- * (checked before the port opens; every number strictly, aalr_cli.h).
+ * (checked before the port opens; every number strictly, aalr_cli.h). Each
+ * command has its own --help.
  */
 #include <errno.h>
 #include <getopt.h>
@@ -29,40 +30,29 @@ struct opts {
 	int64_t min_pos, max_pos;
 	bool rdt_set, min_set, max_set;
 	long new_baud;            /* a Baud Rate code, or -1 */
+	uint64_t margin_ms;       /* --margin-ms; 0: each command's default */
 };
 
-/* Strict numbers (aalr_cli): on error the one-line reason, and -1 (exit 2). */
+/* The reason of the last refused argument, for the one line of exit 2. */
+static char why[256];
+
+/* Strict numbers (aalr_cli): 0, or -1 with the reason in why[]. */
 static int num_u64(const char *flag, const char *text, uint64_t lo, uint64_t hi, uint64_t *out)
 {
-	char err[160];
-
-	if (aalr_cli_parse_u64(flag, text, lo, hi, out, err, sizeof(err)) == 0)
-		return 0;
-	fprintf(stderr, "aalr-dxl: %s\n", err);
-	return -1;
+	return aalr_cli_parse_u64(flag, text, lo, hi, out, why, sizeof(why)) == 0 ? 0 : -1;
 }
 
 static int num_i64(const char *flag, const char *text, int64_t lo, int64_t hi, int64_t *out)
 {
-	char err[160];
-
-	if (aalr_cli_parse_i64(flag, text, lo, hi, out, err, sizeof(err)) == 0)
-		return 0;
-	fprintf(stderr, "aalr-dxl: %s\n", err);
-	return -1;
+	return aalr_cli_parse_i64(flag, text, lo, hi, out, why, sizeof(why)) == 0 ? 0 : -1;
 }
 
 static int num_double(const char *flag, const char *text, double lo, double hi, double *out)
 {
-	char err[160];
-
-	if (aalr_cli_parse_double(flag, text, lo, hi, out, err, sizeof(err)) == 0)
-		return 0;
-	fprintf(stderr, "aalr-dxl: %s\n", err);
-	return -1;
+	return aalr_cli_parse_double(flag, text, lo, hi, out, why, sizeof(why)) == 0 ? 0 : -1;
 }
 
-/* A rate the servo has a Baud Rate code for: its code, or -1 (said why). */
+/* A rate the servo has a Baud Rate code for: its code, or -1 (why[]). */
 static long baud_arg(const char *flag, const char *text)
 {
 	uint64_t v;
@@ -70,8 +60,8 @@ static long baud_arg(const char *flag, const char *text)
 	if (num_u64(flag, text, 9600, 4500000, &v) != 0)
 		return -1;
 	if (dxl_baud_code((uint32_t)v) < 0) {
-		fprintf(stderr, "aalr-dxl: %s %s: want 9600 57600 115200 1000000 2000000 3000000 "
-			"4000000 4500000\n", flag, text);
+		snprintf(why, sizeof(why), "%s %s: want 9600 57600 115200 1000000 2000000 3000000 "
+			 "4000000 4500000", flag, text);
 		return -1;
 	}
 	return dxl_baud_code((uint32_t)v);
@@ -85,22 +75,131 @@ static void on_signal(int sig)
 	stop = 1;
 }
 
-static void usage(FILE *out)
-{
-	fprintf(out,
-		"usage: aalr-dxl [--baud N] [--set-latency] COMMAND ...\n"
-		"  list                          serial ports, with USB descriptions\n"
-		"  scan PORT [--baud N|--all]    IDs and models on the bus\n"
-		"  ping PORT ID\n"
-		"  read PORT ID ITEM|ADDR [LEN]  items by control-table name (raw and SI)\n"
-		"  write PORT ID ITEM VALUE [--si]  VALUE raw, or in the item's SI unit\n"
-		"  monitor PORT ID [--hz N] [--count N]\n"
-		"  reboot PORT ID\n"
-		"  setup PORT ID [--rdt US] [--min-pos P] [--max-pos P] [--new-baud N] [--dry-run]\n"
-		"                                torque off, then only the settings given\n"
-		"  --baud N defaults to 57600 (the factory rate); --set-latency writes the FTDI\n"
-		"  latency timer to 1 ms when it is higher; put -- before a negative VALUE\n");
-}
+/* The options every command but list takes. */
+#define BUS_OPTIONS \
+	"  --baud N            the bus rate (baud; default 57600, the factory's): 9600 57600\n" \
+	"                      115200 1000000 2000000 3000000 4000000 4500000\n" \
+	"  --set-latency       set the FTDI latency timer to 1 ms when it is higher (default:\n" \
+	"                      leave it, and warn)\n" \
+	"  --margin-ms N       how long past its due time a reply may come (ms; 1..1000;\n" \
+	"                      default: scan 5 on a pty, the latency timer + 2 on a USB adapter;\n" \
+	"                      other commands 500 on a pty, the latency timer + 20); raise it\n" \
+	"                      for a slow adapter or a loaded machine\n"
+
+static const struct aalr_cli_doc doc = {
+	.summary = "DYNAMIXEL Protocol 2.0 bus tool: find, read, set up and move XW540-T140 "
+		   "servos",
+	.usage = "[OPTIONS] COMMAND [ARGS] (aalr-dxl COMMAND --help for each)",
+	.options =
+	BUS_OPTIONS
+	"\nCommands (aalr-dxl COMMAND --help for each; options may come anywhere):\n"
+	"  list                           serial ports, with USB descriptions\n"
+	"  scan PORT [--all]              the IDs and models that answer\n"
+	"  ping PORT ID                   one servo's model and firmware\n"
+	"  read PORT ID ITEM|ADDR [LEN]   a control-table item (raw and SI), or LEN bytes\n"
+	"  write PORT ID ITEM VALUE [--si]  an item, raw or in its SI unit\n"
+	"  monitor PORT ID [--hz N] [--count N]  position, velocity, current, temperature\n"
+	"  reboot PORT ID                 clear a latched hardware error (torque off)\n"
+	"  setup PORT ID [--rdt US] [--min-pos P] [--max-pos P] [--new-baud N] [--dry-run]\n"
+	"                                 torque off, then only the settings given\n"
+	"\nGeneral options:\n",
+	.example =
+	"  aalr-dxl-sim --ids 1,2 --link /tmp/dxl &     # or a U2D2's /dev/ttyUSB0\n"
+	"  aalr-dxl --baud 1000000 scan /tmp/dxl\n"
+	"  aalr-dxl --baud 1000000 write /tmp/dxl 1 torque_enable 1   # first: it sets goal := present\n"
+	"  aalr-dxl --baud 1000000 write /tmp/dxl 1 goal_position 1.57 --si\n"
+	"  aalr-dxl --baud 1000000 monitor /tmp/dxl 1 --hz 5 --count 10\n",
+	.notes =
+	"PORT is a serial port (aalr-dxl list) or a pty of aalr-dxl-sim. ID is 0..252. Put --\n"
+	"before a negative VALUE. Torque on writes Goal Position := Present Position first (no\n"
+	"jump), so a goal written before torque on is overwritten: turn torque on, then set the\n"
+	"goal. Exit 1 also when a servo would refuse (torque during a shutdown, a goal outside\n"
+	"the position limits), with what to do.\n",
+};
+
+struct command {
+	const char *name;
+	int min_args, max_args;   /* operands after the command's name */
+	const char *want;         /* its operands, for a usage error */
+	struct aalr_cli_doc doc;
+};
+
+static const struct command commands[] = {
+	{"list", 0, 0, "no operands", {
+		.summary = "list: the serial ports there are, with their USB descriptions",
+		.usage = "list",
+		.example = "  aalr-dxl list\n",
+		.notes = "One line a port: name, VID:PID, serial number, description; a U2D2 is\n"
+			 "marked. A pty of aalr-dxl-sim is not listed but works as PORT.\n"}},
+	{"scan", 1, 1, "PORT", {
+		.summary = "scan: ping every ID (0..252) on PORT and print the ones that answer",
+		.usage = "scan PORT [--all] [OPTIONS]",
+		.options = "  --all               try every rate, factory's first (default: --baud only)\n"
+			   BUS_OPTIONS,
+		.example = "  aalr-dxl scan /dev/ttyUSB0 --all\n"
+			   "  aalr-dxl --baud 1000000 scan /tmp/dxl --margin-ms 20\n",
+		.notes = "Each ID gets two pings before it is called absent, each with --margin-ms:\n"
+			 "a rate costs about 253 x 2 x margin when nobody answers (2.5 s at 5 ms).\n"
+			 "(The driver's own default margin is 2 ms, for a servo loop; a scan allows\n"
+			 "more, as one lost reply would hide a servo.)\n"
+			 "Output: one line a servo, \"baud B  ID N  model M  firmware F\". Exit 1 when\n"
+			 "no servo answered.\n"}},
+	{"ping", 2, 2, "PORT ID", {
+		.summary = "ping: one servo's model number and firmware version",
+		.usage = "ping PORT ID [OPTIONS]",
+		.options = BUS_OPTIONS,
+		.example = "  aalr-dxl --baud 1000000 ping /tmp/dxl 1\n",
+		.notes = "Exit 1 when the servo does not answer, with what to check.\n"}},
+	{"read", 3, 4, "PORT ID ITEM|ADDR [LEN]", {
+		.summary = "read: a control-table item by its e-Manual name, or LEN bytes at ADDR",
+		.usage = "read PORT ID ITEM|ADDR [LEN] [OPTIONS]",
+		.options = "  LEN                 bytes to read (1..256; default the item's size, or 1)\n"
+			   BUS_OPTIONS,
+		.example = "  aalr-dxl --baud 1000000 read /tmp/dxl 1 present_position\n"
+			   "  aalr-dxl --baud 1000000 read /tmp/dxl 1 116 4\n",
+		.notes = "An item prints raw and in its SI unit (\"present_position (132) = 1024\n"
+			 "= 1.5708 rad = 90.000 deg\"); an ADDR with LEN prints the bytes in hex.\n"}},
+	{"write", 4, 4, "PORT ID ITEM VALUE", {
+		.summary = "write: a control-table item, raw or in its SI unit",
+		.usage = "write PORT ID ITEM VALUE [--si] [OPTIONS]",
+		.options = "  --si                VALUE is in the item's SI unit (rad, rad/s, A, ...);\n"
+			   "                      default raw, in the item's range\n" BUS_OPTIONS,
+		.example = "  aalr-dxl --baud 1000000 write /tmp/dxl 1 torque_enable 1\n"
+			   "  aalr-dxl --baud 1000000 write /tmp/dxl 1 goal_position 1.57 --si\n",
+		.notes = "Torque on sets Goal Position := Present Position first (no jump): write\n"
+			 "the goal after it. EEPROM items need torque off. Put -- before a\n"
+			 "negative VALUE.\n"}},
+	{"monitor", 2, 2, "PORT ID", {
+		.summary = "monitor: a servo's position, velocity, current and temperature, a line "
+			   "a sample",
+		.usage = "monitor PORT ID [--hz N] [--count N] [OPTIONS]",
+		.options = "  --hz N              samples a second (Hz; 0.01..1000; default 10)\n"
+			   "  --count N           samples, then exit (1..1000000000; default: until\n"
+			   "                      Ctrl-C)\n" BUS_OPTIONS,
+		.example = "  aalr-dxl --baud 1000000 monitor /tmp/dxl 1 --hz 5 --count 10\n",
+		.notes = "Columns: tick_ms (the servo's Realtime Tick), pos_deg, vel_rpm, cur_A,\n"
+			 "temp (degC), moving (0/1), hw_error (Hardware Error Status, 0xff when\n"
+			 "unread). Each line is flushed as it is sampled.\n"}},
+	{"reboot", 2, 2, "PORT ID", {
+		.summary = "reboot: restart a servo, clearing a latched hardware error (torque off)",
+		.usage = "reboot PORT ID [OPTIONS]",
+		.options = BUS_OPTIONS,
+		.example = "  aalr-dxl --baud 1000000 reboot /tmp/dxl 1\n",
+		.notes = "Pings first: an absent ID is said in one reply's time.\n"}},
+	{"setup", 2, 2, "PORT ID", {
+		.summary = "setup: torque off, then write only the EEPROM settings given",
+		.usage = "setup PORT ID [--rdt US] [--min-pos P] [--max-pos P] [--new-baud N] "
+			 "[--dry-run] [OPTIONS]",
+		.options = "  --rdt US            Return Delay Time (us; even, 0..508; factory 500)\n"
+			   "  --min-pos P         Min Position Limit (pulses; 0..4095; factory 0)\n"
+			   "  --max-pos P         Max Position Limit (pulses; 0..4095; factory 4095)\n"
+			   "  --new-baud N        the servo's Baud Rate, written last (baud; one of\n"
+			   "                      --baud's rates; factory 57600)\n"
+			   "  --dry-run           print what would be set, write nothing\n"
+			   BUS_OPTIONS,
+		.example = "  aalr-dxl --baud 1000000 setup /tmp/dxl 1 --rdt 0 --max-pos 3000 --dry-run\n",
+		.notes = "A setting not given keeps the servo's value; at least one is needed.\n"}},
+};
 
 /* A person can act on these. */
 static int explain_op(int ret, uint8_t id, const struct dxl_bus *b, const struct opts *o,
@@ -112,23 +211,22 @@ static int explain_op(int ret, uint8_t id, const struct dxl_bus *b, const struct
 	case 0:
 		return 0;
 	case -ETIMEDOUT:
-		fprintf(stderr,
-			"aalr-dxl: no reply from ID %u at %u baud: check the servo's 12 V supply, the "
-			"wiring, its ID and baud (aalr-dxl scan PORT --all)\n", id, o->baud);
+		aalr_cli_fail("no reply from ID %u at %u baud: check the servo's 12 V supply, the "
+			"wiring, its ID and baud (aalr-dxl scan PORT --all)", id, o->baud);
 		break;
 	case -EIO:
-		fprintf(stderr, "aalr-dxl: ID %u: corrupted reply (CRC): check wiring, termination "
-			"and that only one device uses the ID\n", id);
+		aalr_cli_fail("ID %u: corrupted reply (CRC): check wiring, termination "
+			"and that only one device uses the ID", id);
 		break;
 	case -EREMOTEIO:
-		fprintf(stderr, "aalr-dxl: ID %u refused: %s%s\n", id,
+		aalr_cli_fail("ID %u refused: %s%s", id,
 			dxl_err_name(DXL_ERR_NUMBER(s ? s->last_error : 0)),
 			DXL_ERR_NUMBER(s ? s->last_error : 0) != DXL_ERR_ACCESS ? ""
 			: writing ? " (EEPROM items need torque off; read-only items cannot be written)"
 				  : " (no control-table item there)");
 		break;
 	default:
-		fprintf(stderr, "aalr-dxl: ID %u: %s\n", id, strerror(-ret));
+		aalr_cli_fail("ID %u: %s", id, strerror(-ret));
 	}
 	return 1;
 }
@@ -145,8 +243,8 @@ static void warn_alert(const struct dxl_bus *b, uint8_t id)
 	char what[96];
 
 	if (s && s->alert)
-		fprintf(stderr, "aalr-dxl: ID %u has a hardware error latched (Alert%s%s): "
-			"aalr-dxl reboot PORT %u clears it once the cause is gone\n", id,
+		aalr_cli_warn("ID %u has a hardware error latched (Alert%s%s): "
+			"aalr-dxl reboot PORT %u clears it once the cause is gone", id,
 			s->hw_error ? ": " : "",
 			s->hw_error ? dxl_hw_error_describe(s->hw_error, what, sizeof(what)) : "", id);
 }
@@ -163,16 +261,17 @@ static struct dxl_bus *open_bus(const char *port, uint32_t baud, const struct op
 	char err[256];
 
 	if (dxl_bus_open(&b, &cfg, &info, err, sizeof(err)) < 0) {
-		fprintf(stderr, "aalr-dxl: %s\n", err);
+		aalr_cli_fail("%s", err);
 		return NULL;
 	}
 	if (info.warning[0])
-		fprintf(stderr, "aalr-dxl: warning: %s\n", info.warning);
+		aalr_cli_warn("%s", info.warning);
 	latency_ms = info.latency_timer_ms;
 	/* A person is waiting, not a loop: allow the USB latency and some. A
 	 * pty's other end is a process (aalr-dxl-sim) that a busy machine may
 	 * not run for a while: 50 ms lost replies under load. */
-	dxl_bus_set_timing(b, 500, latency_ms > 0 ? (uint32_t)(latency_ms + 20) * 1000 : 500000);
+	dxl_bus_set_timing(b, 500, o->margin_ms ? (uint32_t)o->margin_ms * 1000
+				   : latency_ms > 0 ? (uint32_t)(latency_ms + 20) * 1000 : 500000);
 	return b;
 }
 
@@ -182,7 +281,7 @@ static int cmd_list(void)
 	int n = dxl_link_list(p, 32);
 
 	if (n < 0) {
-		fprintf(stderr, "aalr-dxl: cannot list ports: %s\n", strerror(-n));
+		aalr_cli_fail("cannot list ports: %s", strerror(-n));
 		return 1;
 	}
 	for (int i = 0; i < n; i++)
@@ -208,15 +307,20 @@ static int cmd_scan(const char *port, const struct opts *o)
 		if (!b)
 			return 1;
 		/* 253 pings per rate: just the USB latency and a little. */
-		dxl_bus_set_timing(b, 500, latency_ms > 0 ? (uint32_t)(latency_ms + 2) * 1000 : 5000);
+		dxl_bus_set_timing(b, 500, o->margin_ms ? (uint32_t)o->margin_ms * 1000
+					   : latency_ms > 0 ? (uint32_t)(latency_ms + 2) * 1000 : 5000);
 		for (int id = 0; id <= (int)DXL_MAX_ID && !stop; id++) {
 			uint16_t model;
 			uint8_t fw;
+
+			if (id % 8 == 0)
+				aalr_cli_progress("scan at %u baud: ID %d of 252", baud, id);
 
 			/* Twice before calling an ID absent: one lost reply is not a
 			 * missing servo. */
 			if (dxl_bus_ping(b, (uint8_t)id, &model, &fw) == 0 ||
 			    dxl_bus_ping(b, (uint8_t)id, &model, &fw) == 0) {
+				aalr_cli_progress_end();
 				printf("baud %7u  ID %3d  model %u%s  firmware %u\n", baud, id, model,
 				       model == DXL_XW540_T140_MODEL ? " (XW540-T140)" : "", fw);
 				found++;
@@ -224,8 +328,9 @@ static int cmd_scan(const char *port, const struct opts *o)
 		}
 		dxl_bus_close(b);
 	}
+	aalr_cli_progress_end();
 	if (!found)
-		fprintf(stderr, "aalr-dxl: no servo answered on %s (%s)\n", port,
+		aalr_cli_fail("no servo answered on %s (%s)", port,
 			o->baud_all ? "every rate" : "try --all");
 	return found ? 0 : 1;
 }
@@ -268,15 +373,14 @@ static int cmd_read(struct dxl_bus *b, uint8_t id, const char *what, const char 
 	int ret;
 
 	if (parse_target(what, &it, &addr) != 0) {
-		fprintf(stderr, "aalr-dxl: '%s' is no item or address (items: see the e-Manual names, "
-			"e.g. present_position)\n", what);
-		return 2;
+		return aalr_cli_usage("'%s' is no item or address (items: see the e-Manual names, "
+				      "e.g. present_position)", what);
 	}
 	if (lenarg) {
 		uint64_t v;
 
 		if (num_u64("LEN", lenarg, 1, sizeof(data), &v) != 0)
-			return 2;
+			return aalr_cli_usage("%s", why);
 		len = (uint16_t)v;
 	} else {
 		len = it ? it->size : 1;
@@ -313,8 +417,8 @@ static int check_not_shut_down(struct dxl_bus *b, uint8_t id, const struct opts 
 		return explain_op(ret, id, b, o, false);
 	if (!(hw & mask))
 		return 0;
-	fprintf(stderr, "aalr-dxl: ID %u is shut down (%s): torque stays off until a reboot "
-		"(aalr-dxl reboot PORT %u) once the cause is gone\n", id,
+	aalr_cli_fail("ID %u is shut down (%s): torque stays off until a reboot "
+		"(aalr-dxl reboot PORT %u) once the cause is gone", id,
 		dxl_hw_error_describe(hw, what, sizeof(what)), id);
 	return 1;
 }
@@ -335,8 +439,8 @@ static int check_position_limits(struct dxl_bus *b, uint8_t id, int32_t goal,
 		return explain_op(ret, id, b, o, false);
 	if (mode != 3 || (goal >= (int32_t)dxl_get_u32(lo) && goal <= (int32_t)dxl_get_u32(hi)))
 		return 0;
-	fprintf(stderr, "aalr-dxl: goal_position %d is outside ID %u's position limits [%d, %d] "
-		"(aalr-dxl setup --min-pos/--max-pos)\n", goal, id, (int32_t)dxl_get_u32(lo),
+	aalr_cli_fail("goal_position %d is outside ID %u's position limits [%d, %d] "
+		"(aalr-dxl setup --min-pos/--max-pos)", goal, id, (int32_t)dxl_get_u32(lo),
 		(int32_t)dxl_get_u32(hi));
 	return 1;
 }
@@ -346,37 +450,36 @@ static int cmd_write(struct dxl_bus *b, uint8_t id, const char *what, const char
 {
 	const struct dxl_item *it = dxl_table_find(what);
 	uint8_t data[4];
+	int64_t lo, hi;
 	int32_t raw;
-	char *end;
 	int ret;
 
 	if (!it) {
-		fprintf(stderr, "aalr-dxl: '%s' is not a control-table item\n", what);
+		return aalr_cli_usage("'%s' is not a control-table item (see aalr-dxl write --help)",
+				      what);
 		return 2;
 	}
+	/* The raw range: the item's own, else its type's. */
+	lo = it->has_range ? it->min : it->size == 1 ? 0 : it->size == 2 ? INT16_MIN : INT32_MIN;
+	hi = it->has_range ? it->max : it->size == 1 ? 255 : it->size == 2 ? UINT16_MAX : INT32_MAX;
 	if (o->si) {
-		double v = strtod(value, &end);
+		double v, si_lo = dxl_item_to_si(it, (int32_t)lo), si_hi = dxl_item_to_si(it, (int32_t)hi);
 
-		if (!value[0] || *end || dxl_item_from_si(it, v, &raw) != 0) {
-			fprintf(stderr, "aalr-dxl: %s %s is not a valid %s value%s\n", value,
-				it->si_unit, it->key, it->si_per_lsb == 0 ? " (it has no unit)" : "");
-			return 2;
-		}
+		if (it->si_per_lsb == 0)
+			return aalr_cli_usage("--si: %s has no unit: give it raw", it->key);
+		if (num_double(it->key, value, fmin(si_lo, si_hi), fmax(si_lo, si_hi), &v) != 0 ||
+		    dxl_item_from_si(it, v, &raw) != 0)
+			return aalr_cli_usage("%s %s: want a number in [%.6g, %.6g] %s (--si)", it->key,
+					      value, fmin(si_lo, si_hi), fmax(si_lo, si_hi), it->si_unit);
 	} else {
 		int64_t v;
-		int64_t lo = it->has_range ? it->min : it->size == 1 ? 0 : it->size == 2 ? INT16_MIN
-											 : INT32_MIN;
-		int64_t hi = it->has_range ? it->max : it->size == 1 ? 255 : it->size == 2 ? UINT16_MAX
-											   : INT32_MAX;
 
-		(void)end;
 		if (num_i64(it->key, value, lo, hi, &v) != 0)
-			return 2;
+			return aalr_cli_usage("%s", why);
 		raw = (int32_t)v;
 	}
 	if (it->access != DXL_ACCESS_RW) {
-		fprintf(stderr, "aalr-dxl: %s is read-only\n", it->key);
-		return 2;
+		return aalr_cli_usage("%s is read-only", it->key);
 	}
 	if (!b)
 		return 0; /* arguments checked, before the port opens */
@@ -442,12 +545,12 @@ static int check_limits_pair(struct dxl_bus *b, uint8_t id, const struct opts *o
 		return explain_op(ret, id, b, o, false);
 	other = (int32_t)dxl_get_u32(v);
 	if (o->min_set && o->min_pos > other) {
-		fprintf(stderr, "aalr-dxl: --min-pos %lld is above ID %u's max_position_limit %d\n",
+		aalr_cli_fail("--min-pos %lld is above ID %u's max_position_limit %d",
 			(long long)o->min_pos, id, other);
 		return 1;
 	}
 	if (o->max_set && o->max_pos < other) {
-		fprintf(stderr, "aalr-dxl: --max-pos %lld is below ID %u's min_position_limit %d\n",
+		aalr_cli_fail("--max-pos %lld is below ID %u's min_position_limit %d",
 			(long long)o->max_pos, id, other);
 		return 1;
 	}
@@ -502,18 +605,15 @@ static int parse_id(const char *s, uint8_t *id)
 	return 0;
 }
 
-static bool known_command(const char *cmd)
+static const struct command *find_command(const char *name)
 {
-	static const char *const cmds[] = {"list", "scan", "ping", "read", "write",
-					   "monitor", "reboot", "setup"};
-
-	for (size_t i = 0; i < sizeof(cmds) / sizeof(cmds[0]); i++)
-		if (!strcmp(cmd, cmds[i]))
-			return true;
-	return false;
+	for (size_t i = 0; i < sizeof(commands) / sizeof(commands[0]); i++)
+		if (!strcmp(name, commands[i].name))
+			return &commands[i];
+	return NULL;
 }
 
-/* The options, strictly; 0, or -1 after one line on stderr (exit 2). */
+/* The options, strictly; 0, or -1 with the reason in why[] (exit 2). */
 static int parse_option(int ch, const char *arg, struct opts *o)
 {
 	uint64_t u;
@@ -534,8 +634,8 @@ static int parse_option(int ch, const char *arg, struct opts *o)
 		if (num_u64("--rdt", arg, 0, 508, &u) != 0)
 			return -1;
 		if (u % 2) {
-			fprintf(stderr, "aalr-dxl: --rdt %s: the servo counts in 2 us: want an even "
-				"number in [0, 508]\n", arg);
+			snprintf(why, sizeof(why), "--rdt %s: the servo counts in 2 us: want an even "
+				"number in [0, 508]", arg);
 			return -1;
 		}
 		o->rdt_us = u;
@@ -551,40 +651,37 @@ static int parse_option(int ch, const char *arg, struct opts *o)
 		o->new_baud = baud_arg("--new-baud", arg);
 		return o->new_baud < 0 ? -1 : 0;
 	case 'd': o->dry_run = true; return 0;
+	case 'g': return num_u64("--margin-ms", arg, 1, 1000, &o->margin_ms);
 	default: return -1;
 	}
 }
 
 /* Everything a command needs checked before the port opens: usage errors
- * touch nothing. 0 or 2. */
-static int check_args(const char *cmd, int argc, char **argv, const struct opts *o)
+ * touch nothing. 0 or 2 (said why). */
+static int check_args(const struct command *c, int argc, char **argv, const struct opts *o)
 {
 	uint8_t id = 0;
 
-	if (!strcmp(cmd, "list"))
-		return 0;
-	if (argc < 1 || (strcmp(cmd, "scan") && argc < 2) || (!strcmp(cmd, "read") && argc < 3) ||
-	    (!strcmp(cmd, "write") && argc < 4)) {
-		usage(stderr);
-		return 2;
+	if (argc < c->min_args)
+		return aalr_cli_usage("%s: want %s (see %s %s --help)", c->name, c->want,
+				      aalr_cli_name(), c->name);
+	if (argc > c->max_args)
+		return aalr_cli_bad_operand(argv[c->max_args]);
+	if (o->margin_ms && !strcmp(c->name, "list"))
+		return aalr_cli_usage("--margin-ms: list opens no bus");
+	if (c->min_args >= 2 && parse_id(argv[1], &id) != 0)
+		return aalr_cli_usage("%s", why);
+	if (!strcmp(c->name, "setup")) {
+		if (!o->rdt_set && !o->min_set && !o->max_set && o->new_baud < 0)
+			return aalr_cli_usage("setup: nothing to set (--rdt, --min-pos, --max-pos or "
+					      "--new-baud)");
+		if (o->min_set && o->max_set && o->min_pos > o->max_pos)
+			return aalr_cli_usage("--min-pos %lld is above --max-pos %lld",
+					      (long long)o->min_pos, (long long)o->max_pos);
 	}
-	if (strcmp(cmd, "scan") && parse_id(argv[1], &id) != 0)
-		return 2;
-	if (!strcmp(cmd, "setup")) {
-		if (!o->rdt_set && !o->min_set && !o->max_set && o->new_baud < 0) {
-			fprintf(stderr, "aalr-dxl: setup: nothing to set (--rdt, --min-pos, "
-				"--max-pos or --new-baud)\n");
-			return 2;
-		}
-		if (o->min_set && o->max_set && o->min_pos > o->max_pos) {
-			fprintf(stderr, "aalr-dxl: --min-pos %lld is above --max-pos %lld\n",
-				(long long)o->min_pos, (long long)o->max_pos);
-			return 2;
-		}
-	}
-	if (!strcmp(cmd, "read"))
+	if (!strcmp(c->name, "read"))
 		return cmd_read(NULL, id, argv[2], argc >= 4 ? argv[3] : NULL, o);
-	if (!strcmp(cmd, "write"))
+	if (!strcmp(c->name, "write"))
 		return cmd_write(NULL, id, argv[2], argv[3], o);
 	return 0;
 }
@@ -612,54 +709,65 @@ int main(int argc, char **argv)
 		{"rdt", required_argument, NULL, 'r'}, {"min-pos", required_argument, NULL, 'm'},
 		{"max-pos", required_argument, NULL, 'M'},
 		{"new-baud", required_argument, NULL, 'B'},
+		{"margin-ms", required_argument, NULL, 'g'},
 		{"dry-run", no_argument, NULL, 'd'}, {"help", no_argument, NULL, 'h'},
+		{"version", no_argument, NULL, 'V'},
 		{NULL, 0, NULL, 0},
 	};
 	struct opts o = {.baud = 57600, .hz = 10, .new_baud = -1};
-	const char *cmd;
+	const struct command *c;
+	const char *bad_option = NULL;
+	char bad_number[sizeof(why)] = "";
 	struct dxl_bus *b;
+	bool help = false;
 	uint8_t id = 0;
 	int ch, ret;
 
+	aalr_cli_begin(argv[0]);
+	opterr = 0;
 	/* Options may come anywhere (GNU permutation); put "--" before a
-	 * negative VALUE. */
-	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
+	 * negative VALUE. --help wins over a bad option given with it, and
+	 * after a command it is that command's help. */
+	while ((ch = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
 		if (ch == 'h') {
-			usage(stdout);
-			return 0;
+			help = true;
+		} else if (ch == 'V') {
+			return aalr_cli_version();
+		} else if (ch == '?') {
+			if (!bad_option && !bad_number[0])
+				bad_option = argv[optind - 1];
+		} else if (parse_option(ch, optarg, &o) != 0 && !bad_option && !bad_number[0]) {
+			snprintf(bad_number, sizeof(bad_number), "%s", why);
 		}
-		if (ch == '?') {
-			usage(stderr);
-			return 2;
-		}
-		if (parse_option(ch, optarg, &o) != 0)
-			return 2;
 	}
-	if (optind >= argc) {
-		usage(stderr);
-		return 2;
-	}
-	cmd = argv[optind];
+	c = optind < argc ? find_command(argv[optind]) : NULL;
+	if (help)
+		return aalr_cli_help(c ? &c->doc : &doc);
+	if (bad_option)
+		return aalr_cli_bad_option(bad_option);
+	if (bad_number[0])
+		return aalr_cli_usage("%s", bad_number);
+	if (optind >= argc)
+		return aalr_cli_usage("want a COMMAND: list, scan, ping, read, write, monitor, reboot "
+				      "or setup (see %s --help)", aalr_cli_name());
+	if (!c)
+		return aalr_cli_usage("unknown command %s (see %s --help)",
+				      argv[optind][0] ? argv[optind] : "''", aalr_cli_name());
 	argv += optind + 1;
 	argc -= optind + 1;
-	if (!known_command(cmd)) {
-		fprintf(stderr, "aalr-dxl: unknown command %s\n", cmd);
-		usage(stderr);
-		return 2;
-	}
-	ret = check_args(cmd, argc, argv, &o);
+	ret = check_args(c, argc, argv, &o);
 	if (ret != 0)
 		return ret;
 	signal(SIGINT, on_signal);
-	if (!strcmp(cmd, "list"))
+	if (!strcmp(c->name, "list"))
 		return cmd_list();
-	if (!strcmp(cmd, "scan"))
+	if (!strcmp(c->name, "scan"))
 		return cmd_scan(argv[0], &o);
 	parse_id(argv[1], &id); /* checked above */
 	b = open_bus(argv[0], o.baud, &o);
 	if (!b)
 		return 1;
-	if (!strcmp(cmd, "ping")) {
+	if (!strcmp(c->name, "ping")) {
 		uint16_t model;
 		uint8_t fw;
 
@@ -669,13 +777,13 @@ int main(int argc, char **argv)
 			       model == DXL_XW540_T140_MODEL ? " (XW540-T140)" : "", fw);
 		ret = explain(ret, id, b, &o);
 		warn_alert(b, id);
-	} else if (!strcmp(cmd, "read")) {
+	} else if (!strcmp(c->name, "read")) {
 		ret = cmd_read(b, id, argv[2], argc >= 4 ? argv[3] : NULL, &o);
-	} else if (!strcmp(cmd, "write")) {
+	} else if (!strcmp(c->name, "write")) {
 		ret = cmd_write(b, id, argv[2], argv[3], &o);
-	} else if (!strcmp(cmd, "monitor")) {
+	} else if (!strcmp(c->name, "monitor")) {
 		ret = cmd_monitor(b, id, &o);
-	} else if (!strcmp(cmd, "reboot")) {
+	} else if (!strcmp(c->name, "reboot")) {
 		ret = cmd_reboot(b, id, &o);
 	} else {
 		ret = cmd_setup(b, id, &o);

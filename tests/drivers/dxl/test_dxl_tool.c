@@ -201,7 +201,7 @@ static void an_unknown_command_is_named_before_any_port_is_opened(void **state)
 {
 	(void)state;
 	assert_int_equal(tool("fly /nonexistent/aalr-port 1"), 2);
-	assert_non_null(strstr(out, "aalr-dxl: unknown command fly\n"));
+	assert_non_null(strstr(out, "aalr-dxl: unknown command fly (see aalr-dxl --help)\n"));
 	assert_null(strstr(out, "/nonexistent"));
 	/* usage errors of a known command touch no port either */
 	assert_int_equal(tool("read /nonexistent/aalr-port 1 no_such_item"), 2);
