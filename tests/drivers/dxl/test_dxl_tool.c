@@ -115,10 +115,13 @@ static void scan_finds_every_servo(void **state)
 	char args[128];
 
 	(void)state;
-	snprintf(args, sizeof(args), "scan %s", sim.link);
-	/* A scan gives each ID two 5 ms chances; a loaded machine can keep the
-	 * simulator off the CPU for both, so a scan that missed a servo is run
-	 * again (at most three times) before the test calls it a failure. */
+	/* --margin-ms 10 gives each ID two 10 ms chances (the default is 5 on a
+	 * pty) at 8 s a scan instead of 4.5. A loaded machine can still keep the
+	 * simulator off the CPU for both, and a margin that rules that out (the
+	 * hostile test needed 200 ms under sanitizers) would make a scan take
+	 * minutes: so a scan that missed a servo is still run again (at most
+	 * three times) before the test calls it a failure. */
+	snprintf(args, sizeof(args), "scan %s --margin-ms 10", sim.link);
 	for (int k = 0; k < 3; k++) {
 		assert_int_equal(tool(args), 0);
 		if (strstr(out, "ID   1") && strstr(out, "ID   3"))
