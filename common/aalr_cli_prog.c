@@ -42,8 +42,9 @@ int aalr_cli_help(const struct aalr_cli_doc *doc)
 	       doc->usage ? doc->usage : "[OPTIONS]");
 	if (doc->options)
 		printf("\nOptions:\n%s", doc->options);
-	printf("  -h, --help          this text, then exit 0\n"
-	       "      --version       the version of this build, then exit 0\n");
+	printf("%s --help          this text, then exit 0\n"
+	       "      --version       the version of this build, then exit 0\n",
+	       doc->no_short_help ? "     " : "  -h,");
 	if (doc->example)
 		printf("\nExample:\n%s", doc->example);
 	if (doc->notes)
