@@ -20,6 +20,7 @@
 
 #include "aalr_err.h"
 #include "dxl.h"
+#include "aalr_cli.h"
 #include "aalr_tty.h"
 #include "aalr_time.h"
 
@@ -196,8 +197,15 @@ static void check_latency_timer(const struct dxl_link_config *cfg, struct dxl_li
 	f = fopen(sys, "r");
 	if (!f)
 		return;
-	if (fgets(buf, sizeof(buf), f))
-		info->latency_timer_ms = atoi(buf);
+	if (fgets(buf, sizeof(buf), f)) {
+		int64_t ms;
+
+		/* Whole and in the driver's range, or unknown (-1): a garbled
+		 * sysfs value is not taken for a number. */
+		buf[strcspn(buf, "\n")] = '\0';
+		if (aalr_cli_parse_i64("latency_timer", buf, 0, 255, &ms, NULL, 0) == 0)
+			info->latency_timer_ms = (int)ms;
+	}
 	fclose(f);
 	if (info->latency_timer_ms <= 1)
 		return;

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * XW540-T140-R control table (e-Manual xw540-t140 and the control_table_*
- * pages it includes; ../shared/docs/dynamixel.md section 2).
+ * pages it includes; docs/dynamixel.md section 2).
  */
 #include <errno.h>
 #include <math.h>

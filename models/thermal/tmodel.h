@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * tmodel: the variable-stiffness joints' heat, after ../shared/docs/models.md
+ * tmodel: the variable-stiffness joints' heat, after docs/models.md
  * section 3. Each VSJ is four nodes (base, heater layer, gallium, cover);
  * base and cover lose heat to air or water; the gallium melts at 29.76 degC
  * with its latent heat, and fully liquid gallium supercools (it freezes only

@@ -14,7 +14,7 @@
  * joint heats, a fast one while it cools).
  *
  * The parameters are config values (tobserve_config_default() derives them
- * from the VSJ's geometry and materials, ../../shared/docs/models.md 3);
+ * from the VSJ's geometry and materials, docs/models.md section 3);
  * nothing here links the plant model. Plain data, no allocation. [rt]
  * except tobserve_config_default() and tobserve_init() [init/any].
  */
