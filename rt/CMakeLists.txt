@@ -19,3 +19,11 @@ add_library(aalr_rt STATIC
   task/rt_os_${AALR_RT_BACKEND}.c)
 target_include_directories(aalr_rt PUBLIC task)
 target_link_libraries(aalr_rt PUBLIC Threads::Threads PRIVATE aalr_common)
+
+# ctrl/  the controller's step as a pure core (no I/O): aalr-rt gathers a cycle's
+#        inputs, calls it, and carries out its outputs. It links no plant model; it
+#        takes from drivers only the protocol's units (dxl_proto) and tsens's codes.
+add_library(aalr_ctrl STATIC ctrl/ctrl_core.c ctrl/ctrl_setpoint.c ctrl/ctrl_motion.c
+            ctrl/ctrl_thermal.c ctrl/ctrl_fmt.c)
+target_include_directories(aalr_ctrl PUBLIC ctrl)
+target_link_libraries(aalr_ctrl PUBLIC aalr_ctl aalr_abi PRIVATE dxl_proto tsens aalr_common m)

@@ -186,6 +186,8 @@ struct aalr_abi_arm_status {
 	struct aalr_abi_arm_sample now;
 	uint32_t servo_id;
 	uint32_t comm_errors;    /* replies missed or refused, since start */
+	uint32_t goal_clamps;    /* goals clamped to the arm's limits, since start */
+	uint32_t reserved;
 };
 
 struct aalr_abi_zone_status {
@@ -273,6 +275,7 @@ _Static_assert(sizeof(struct aalr_abi_zone_sample) == 16, "zone sample");
 _Static_assert(sizeof(struct aalr_abi_telemetry) == 208, "telemetry record");
 _Static_assert(offsetof(struct aalr_abi_telemetry, arms) == 48, "telemetry.arms");
 _Static_assert(offsetof(struct aalr_abi_telemetry, zones) == 144, "telemetry.zones");
+_Static_assert(sizeof(struct aalr_abi_arm_status) == 40, "arm status");
 _Static_assert(sizeof(struct aalr_abi_status) % 8 == 0, "status payload: 8-byte words");
 _Static_assert(sizeof(struct aalr_abi_lease) == 128, "lease region");
 _Static_assert(sizeof(struct aalr_abi_setpoint) % 8 == 0 && sizeof(struct aalr_abi_event) % 8 == 0 &&

@@ -25,3 +25,7 @@ aalr_add_test(test_tautotune SOURCES ctl/test_tautotune.c LIBS aalr_ctl model_th
 # Every heater fault at every phase in air and water on the VSJ model: the table.
 aalr_add_test(test_heater_scenarios SOURCES ctl/test_heater_scenarios.c
               LIBS aalr_ctl model_thermal m LABELS "integration" TIMEOUT 120)
+
+# The controller's step, cycle by cycle on synthetic inputs, with its no-allocation proof.
+aalr_add_test(test_ctrl_core SOURCES ctrl/test_ctrl_core.c LIBS aalr_ctrl dxl_proto tsens m
+              LABELS "unit" NOMALLOC)

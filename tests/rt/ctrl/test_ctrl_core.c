@@ -1,0 +1,932 @@
+/* SPDX-License-Identifier: MIT */
+/* rt/ctrl: the controller's step driven cycle by cycle with synthetic
+ * inputs (ctrl_rig.h), every decision asserted on its outputs and events. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+
+#include <cmocka.h>
+
+#include "aalr_nomalloc.h"
+#include "ctrl_internal.h"
+#include "ctrl_rig.h"
+
+static int setup(void **state)
+{
+	(void)state;
+	rig_config(&R.cfg);
+	return rig_start() == 0 ? 0 : -1;
+}
+
+static double t_s(void)
+{
+	return (double)(R.now - RIG_T0) * 1e-9;
+}
+
+static double rel_of_raw(int32_t raw)
+{
+	return raw * 360.0 / 4096.0 - 180.0;
+}
+
+/* The goal the core must send for stroke angle @rel on arm 0 (zero 180, +1). */
+static int32_t goal_of_rel(double rel)
+{
+	return raw_of_deg(180.0 + rel);
+}
+
+/* A generator as the core drives it, started in the same cycle. */
+static struct stroke_gen ref;
+
+static void ref_start(const struct stroke_params *p, double from_rel)
+{
+	struct stroke_gen_config gc = {.approach_dps = R.cfg.homing_dps,
+				       .approach_dps2 = R.cfg.homing_dps2};
+
+	stroke_gen_init(&ref, &gc, from_rel);
+	assert_int_equal(stroke_gen_start(&ref, p, t_s(), NULL), 0);
+}
+
+static int32_t ref_goal(void)
+{
+	struct stroke_sample s;
+
+	stroke_gen_step(&ref, t_s(), &s);
+	return goal_of_rel(s.pos_deg);
+}
+
+static const struct stroke_params p110 = {.amplitude_deg = 110, .freq_hz = 1};
+
+/* Torque on at @raw, then row @p from there; the reference follows. */
+static void row_from(int32_t raw, const struct stroke_params *p)
+{
+	struct aalr_abi_setpoint sp = rig_row_sp(p->amplitude_deg, p->freq_hz);
+
+	R.servo[0].pos_raw = raw;
+	assert_int_equal(rig_torque(1, 1), 0);
+	assert_int_equal(rig_push(&sp), 0);
+	ref_start(p, rel_of_raw(raw));
+	assert_int_equal(R.out.arm[0].goal_raw, ref_goal());
+}
+
+static void torque_on_holds_the_present_position_without_a_jump(void **state)
+{
+	struct aalr_abi_setpoint sp = rig_sp(AALR_SP_TORQUE);
+
+	(void)state;
+	R.servo[0].pos_raw = 2100;
+	sp.arm_mask = 1;
+	sp.on = 1;
+	rig_feedback();
+	assert_int_equal(ctrl_setpoint(&R.c, &sp), 0);
+	ctrl_step(&R.c, &R.out);
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_ON);
+	assert_false(R.out.arm[0].send_goal); /* not before the no-jump path ran */
+	rig_carry_out();
+	assert_int_equal(rig_answer(sp.seq)->kind, AALR_EV_ACCEPTED);
+	rig_cycle();
+	assert_true(R.out.arm[0].send_goal);
+	assert_int_equal(R.out.arm[0].goal_raw, 2100);
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_NONE);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOLD);
+	rig_cycles(100);
+	assert_int_equal(R.servo[0].min_sent, 2100);
+	assert_int_equal(R.servo[0].max_sent, 2100);
+	assert_int_equal(R.servo[0].torque_on_requests, 1);
+}
+
+static void torque_on_outside_the_limits_is_switched_off_again(void **state)
+{
+	(void)state;
+	R.servo[0].pos_raw = raw_of_deg(100); /* limits 115 .. 245 */
+	assert_int_equal(rig_torque(1, 1), 0);
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_OFF);
+	assert_false(R.out.arm[0].send_goal);
+	assert_int_equal(R.servo[0].sent, 0);
+	assert_int_equal(rig_count(AALR_EV_INFO, 0, NULL), 1);
+}
+
+static void a_110_deg_1_hz_stroke_follows_the_generator_within_the_limits(void **state)
+{
+	int32_t lo = raw_of_deg(180 - 55), hi = raw_of_deg(180 + 55);
+
+	(void)state;
+	row_from(2048, &p110);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_ROWING);
+	for (int k = 0; k < 3000; k++) {
+		rig_cycle();
+		assert_true(R.out.arm[0].send_goal);
+		assert_int_equal(R.out.arm[0].goal_raw, ref_goal());
+	}
+	/* Sampled every 2 ms at up to 220 deg/s: within 0.44 deg of the ends. */
+	assert_in_range(R.servo[0].min_sent, lo, lo + 5);
+	assert_in_range(R.servo[0].max_sent, hi - 5, hi);
+	assert_true(R.c.strokes >= 7); /* 6 s less the approach's 1.9 s */
+	assert_int_equal(R.c.arm[0].clamps, 0);
+}
+
+static void a_stroke_beyond_the_arms_limits_is_refused(void **state)
+{
+	struct aalr_abi_setpoint sp;
+
+	(void)state;
+	rig_config(&R.cfg);
+	R.cfg.arm[0].max_deg = 230; /* the stroke's top is 235 */
+	assert_int_equal(rig_start(), 0);
+	assert_int_equal(rig_torque(1, 1), 0);
+	sp = rig_row_sp(110, 1);
+	assert_int_equal(rig_push(&sp), -ERANGE);
+	assert_string_equal(rig_answer(sp.seq)->field, "amplitude_deg");
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOLD);
+}
+
+static void a_parameter_change_takes_effect_at_the_next_stroke_boundary(void **state)
+{
+	struct stroke_params p60 = {.amplitude_deg = 60, .freq_hz = 1};
+	struct aalr_abi_setpoint sp = rig_row_sp(60, 1);
+	struct stroke_gen old;
+	struct stroke_sample s;
+	uint32_t boundary_stroke;
+
+	(void)state;
+	row_from(2048, &p110);
+	rig_cycles(1300); /* the approach (about 1.9 s), then into the strokes */
+	assert_int_equal(R.c.gen.phase, STROKE_RECOVERY);
+	(void)ref_goal();
+	old = ref;
+	boundary_stroke = ref.stroke + 1;
+	assert_int_equal(rig_push(&sp), 0);
+	assert_int_equal(stroke_gen_set(&ref, &p60, NULL), 0);
+	assert_int_equal(R.out.arm[0].goal_raw, ref_goal());
+	assert_int_equal(rig_count(AALR_EV_STROKE, 0, NULL), 0);
+	for (int k = 0; k < 1000; k++) {
+		rig_cycle();
+		stroke_gen_step(&ref, t_s(), &s);
+		assert_int_equal(R.out.arm[0].goal_raw, goal_of_rel(s.pos_deg));
+		if (s.stroke < boundary_stroke) {
+			/* Until the boundary, the stroke the arm was rowing. */
+			stroke_gen_step(&old, t_s(), &s);
+			assert_int_equal(R.out.arm[0].goal_raw, goal_of_rel(s.pos_deg));
+			assert_int_equal(rig_count(AALR_EV_STROKE, 0, NULL), 0);
+			assert_true(R.c.row.amplitude_deg == 110);
+		} else {
+			assert_int_equal(rig_count(AALR_EV_STROKE, 0, NULL), 1);
+			assert_true(R.c.row.amplitude_deg == 60);
+		}
+	}
+	assert_true(ref.stroke > boundary_stroke);
+}
+
+static void stop_ends_at_a_stroke_end_then_holds(void **state)
+{
+	struct aalr_abi_setpoint sp = rig_sp(AALR_SP_STOP);
+	struct stroke_sample s;
+	int32_t last = 0, end_hi = raw_of_deg(235), end_lo = raw_of_deg(125);
+	int k;
+
+	(void)state;
+	row_from(2048, &p110);
+	rig_cycles(1300);
+	assert_int_equal(R.c.gen.phase, STROKE_RECOVERY);
+	assert_int_equal(rig_push(&sp), 0);
+	(void)ref_goal();
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_STOPPING);
+	for (k = 0; k < 1000 && ctrl_state(&R.c) == AALR_STATE_STOPPING; k++) {
+		rig_cycle();
+		stroke_gen_step(&ref, t_s(), &s);
+		if (ctrl_state(&R.c) == AALR_STATE_STOPPING)
+			assert_int_equal(R.out.arm[0].goal_raw, goal_of_rel(s.pos_deg));
+	}
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOLD);
+	assert_true(k <= 1 + 500 / 2 + 1); /* within one stroke of 0.5 s */
+	last = R.out.arm[0].goal_raw;
+	assert_true(last == end_hi || last == end_lo);
+	for (k = 0; k < 500; k++) {
+		rig_cycle();
+		assert_int_equal(R.out.arm[0].goal_raw, last);
+	}
+}
+
+static void hold_brakes_and_a_braking_overshoot_is_clamped_to_the_limits(void **state)
+{
+	struct aalr_abi_setpoint sp;
+	int32_t lim = raw_of_deg(236);
+
+	(void)state;
+	rig_config(&R.cfg);
+	R.cfg.arm[0].max_deg = 236; /* one degree above the stroke's top */
+	R.cfg.hold_decel_dps2 = 500;
+	assert_int_equal(rig_start(), 0);
+	/* Constant speed: the arm turns round at full speed at the ends. */
+	row_from(2048, &p110);
+	while (!(R.c.gen.phase == STROKE_RECOVERY && R.out.arm[0].goal_raw > raw_of_deg(230)))
+		rig_cycle();
+	sp = rig_sp(AALR_SP_HOLD);
+	assert_int_equal(rig_push(&sp), 0);
+	rig_cycles(500);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOLD);
+	assert_int_equal(R.servo[0].max_sent, lim);
+	assert_true(R.c.arm[0].clamps > 0);
+	struct aalr_abi_status st;
+
+	ctrl_status(&R.c, &st);
+	assert_int_equal(st.arms[0].goal_clamps, R.c.arm[0].clamps);
+}
+
+static void home_moves_each_arm_to_the_centre_at_the_homing_speed(void **state)
+{
+	struct aalr_abi_setpoint sp = rig_sp(AALR_SP_HOME);
+	int32_t prev;
+	int k;
+
+	(void)state;
+
+	R.servo[0].pos_raw = raw_of_deg(200);
+	assert_int_equal(rig_torque(1, 1), 0);
+	sp.centre_deg = 0;
+	assert_int_equal(rig_push(&sp), 0);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOMING);
+	prev = R.out.arm[0].goal_raw;
+	for (k = 0; k < 2000 && ctrl_state(&R.c) == AALR_STATE_HOMING; k++) {
+		rig_cycle();
+		/* 30 deg/s is 0.06 deg (0.7 tick) per 2 ms cycle. */
+		assert_true(abs(R.out.arm[0].goal_raw - prev) <= 1);
+		prev = R.out.arm[0].goal_raw;
+	}
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOLD);
+	assert_int_equal(R.out.arm[0].goal_raw, 2048);
+}
+
+struct bad_row {
+	double amplitude, freq, offset, centre;
+	uint32_t accel;
+	int rc;
+	const char *field;
+};
+
+static void non_finite_and_out_of_envelope_setpoints_are_refused_and_change_nothing(void **state)
+{
+	static const struct bad_row bad[] = {
+		{NAN, 1, 0, 0, 0, -EINVAL, "amplitude_deg"},
+		{INFINITY, 1, 0, 0, 0, -EINVAL, "amplitude_deg"},
+		{110, NAN, 0, 0, 0, -EINVAL, "freq_hz"},
+		{110, -INFINITY, 0, 0, 0, -EINVAL, "freq_hz"},
+		{110, 1, NAN, 0, 0, -EINVAL, "offset_deg"},
+		{110, 1, 0, INFINITY, 0, -EINVAL, "centre_deg"},
+		{170, 1, 0, 0, 0, -ERANGE, "amplitude_deg"},
+		{110, 3, 0, 0, 0, -ERANGE, "freq_hz"},
+		{110, 1, 60, 0, 0, -ERANGE, "offset_deg"},
+		{110, 1, 0, 0, 5, -ERANGE, "accel_reg"},
+		{110, 1, 0, 0, 40000, -EINVAL, "accel_reg"},
+		{110, 1, 0, 9, 0, -ERANGE, "amplitude_deg"}, /* top at 64 + the arm: 244 ok; bottom -46 ok */
+		{120, 1, 0, 10, 0, -ERANGE, "amplitude_deg"}, /* top at 70: beyond +-65 */
+		{0, 1, 0, 0, 0, -EINVAL, "amplitude_deg"},
+	};
+	struct stroke_sample s;
+
+	(void)state;
+	row_from(2048, &p110);
+	rig_cycles(100);
+	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+		struct aalr_abi_setpoint sp = rig_row_sp(bad[k].amplitude, bad[k].freq);
+		const struct aalr_abi_event *e;
+		int rc;
+
+		if (k == 11)
+			continue; /* a stroke that fits: not a refusal case */
+		sp.offset_deg = bad[k].offset;
+		sp.centre_deg = bad[k].centre;
+		sp.accel_reg = bad[k].accel;
+		rc = rig_push(&sp);
+		stroke_gen_step(&ref, t_s(), &s);
+		if (R.out.arm[0].goal_raw != goal_of_rel(s.pos_deg))
+			fail_msg("case %zu: goal %d want %d (state %u)", k, R.out.arm[0].goal_raw,
+				 goal_of_rel(s.pos_deg), ctrl_state(&R.c));
+		e = rig_answer(sp.seq);
+		assert_non_null(e);
+		if (rc != bad[k].rc || strcmp(e->field, bad[k].field) != 0)
+			fail_msg("case %zu: rc %d field %s (%s)", k, rc, e->field, e->reason);
+		assert_int_equal(e->kind, AALR_EV_REJECTED);
+		assert_true(e->reason[0] != '\0');
+	}
+	/* Heat targets and HOME's centre the same way. */
+	struct aalr_abi_setpoint sp = rig_sp(AALR_SP_HEAT);
+	const double targets[] = {NAN, INFINITY, -INFINITY, 55, -30};
+	const int codes[] = {-EINVAL, -EINVAL, -EINVAL, -ERANGE, -ERANGE};
+
+	for (size_t k = 0; k < 5; k++) {
+		assert_int_equal(rig_heat(1, targets[k], 1), codes[k]);
+		assert_string_equal(rig_answer(R.sp_seq)->field, "target_c[0]");
+		assert_false(R.c.zone[0].heating);
+		stroke_gen_step(&ref, t_s(), &s);
+		assert_int_equal(R.out.arm[0].goal_raw, goal_of_rel(s.pos_deg));
+	}
+	for (int k = 0; k < 2; k++) {
+		sp = rig_sp(AALR_SP_HOME);
+		sp.centre_deg = k ? NAN : 30;
+		assert_int_equal(rig_push(&sp), k ? -EINVAL : -ERANGE);
+		assert_string_equal(rig_answer(sp.seq)->field, "centre_deg");
+	}
+	/* Nothing changed: the same stroke, and nothing sent beyond it. */
+	for (int k = 0; k < 2000; k++) {
+		rig_cycle();
+		stroke_gen_step(&ref, t_s(), &s);
+		assert_int_equal(R.out.arm[0].goal_raw, goal_of_rel(s.pos_deg));
+	}
+	assert_in_range(R.servo[0].min_sent, raw_of_deg(125), raw_of_deg(125) + 5);
+	assert_in_range(R.servo[0].max_sent, raw_of_deg(235) - 5, raw_of_deg(235));
+	assert_true(R.c.row.amplitude_deg == 110);
+	assert_int_equal(R.c.sp_rejected, 13 + 5 + 2);
+}
+
+static void masks_beyond_the_configured_arms_and_zones_are_refused(void **state)
+{
+	struct {
+		uint32_t kind, arm_mask, zone_mask, on;
+		const char *field;
+	} bad[] = {
+		{AALR_SP_TORQUE, 0x2, 0, 1, "arm_mask"}, {AALR_SP_TORQUE, 0, 0, 1, "arm_mask"},
+		{AALR_SP_TORQUE, 0x80000001u, 0, 0, "arm_mask"}, {AALR_SP_TORQUE, 1, 0, 2, "on"},
+		{AALR_SP_HEAT, 0, 0x2, 1, "zone_mask"}, {AALR_SP_HEAT, 0, 0, 0, "zone_mask"},
+		{AALR_SP_HEAT, 0, 1, 7, "on"},         {99, 1, 1, 1, "kind"},
+		{0, 1, 1, 1, "kind"},                   {AALR_SP_MEDIUM, 0, 0, 0, "medium"},
+	};
+
+	(void)state;
+	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+		struct aalr_abi_setpoint sp = rig_sp(bad[k].kind);
+
+		sp.arm_mask = bad[k].arm_mask;
+		sp.zone_mask = bad[k].zone_mask;
+		sp.on = bad[k].on;
+		sp.medium = 3;
+		sp.target_c[0] = sp.target_c[1] = 30;
+		assert_int_equal(rig_push(&sp), -EINVAL);
+		assert_string_equal(rig_answer(sp.seq)->field, bad[k].field);
+	}
+	assert_int_equal(R.servo[0].torque_on_requests, 0);
+	assert_false(R.c.zone[0].heating);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_IDLE);
+}
+
+/* Heating at 40 degC; the heater's on-cycles seen. */
+static void heat_to(double target_c)
+{
+	assert_int_equal(rig_heat(1, target_c, 1), 0);
+	rig_cycles(600);
+	assert_true(R.c.zone[0].heating);
+	assert_true(R.c.zone[0].duty > 0);
+}
+
+static void a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods(void **state)
+{
+	const struct aalr_abi_event *e = NULL;
+	int64_t silent_at, latched_at = 0;
+
+	(void)state;
+	row_from(2048, &p110);
+	heat_to(40);
+	R.servo[0].silent = true;
+	silent_at = R.now; /* the last good reply came in this cycle */
+	for (int k = 0; k < 100 && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++) {
+		rig_cycle();
+		latched_at = R.now;
+	}
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
+	assert_true(latched_at - silent_at > R.cfg.servo_timeout_ns);
+	assert_true(latched_at - silent_at <= R.cfg.servo_timeout_ns + 2 * R.cfg.period_ns);
+	/* The same cycle: heater off, torque off requested, no goal. */
+	assert_false(R.out.heater_on[0]);
+	assert_false(R.c.zone[0].heating);
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_OFF);
+	assert_false(R.out.arm[0].send_goal);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_FAULT);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "ID 1: no good reply for 2", 25), 0);
+	assert_non_null(strstr(ctrl_fault_reason(&R.c), "(last: timeout)"));
+	uint32_t sent = R.servo[0].sent;
+
+	rig_cycles(500);
+	assert_int_equal(rig_count(AALR_EV_FAULT, 0, &e), 1);
+	assert_int_equal(e->code, AALR_FAULT_SERVO_COMM);
+	assert_int_equal(e->index, 0);
+	assert_int_equal(R.servo[0].sent, sent);
+	assert_int_equal(R.servo[0].torque_off_requests, 1);
+}
+
+static void an_alert_asks_for_the_hardware_error_and_latches_its_decoded_bits(void **state)
+{
+	const struct aalr_abi_event *e = NULL;
+	struct aalr_abi_setpoint sp;
+
+	(void)state;
+	R.cfg.hw_error_read_every = 0; /* only the Alert asks */
+	assert_int_equal(rig_start(), 0);
+	row_from(2048, &p110);
+	rig_cycles(10);
+	R.servo[0].alert = true;
+	R.servo[0].hw_bits = 0x21;
+	rig_cycle();
+	assert_true(R.out.arm[0].read_hw_error);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	rig_cycle(); /* the read's byte comes in */
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_HW_ERROR);
+	assert_string_equal(ctrl_fault_reason(&R.c),
+			    "ID 1: hardware error bits 0x21 (input voltage, overload)");
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_OFF);
+	rig_cycles(1000);
+	assert_int_equal(R.servo[0].torque_on_requests, 1); /* the test's own */
+	assert_int_equal(rig_count(AALR_EV_FAULT, 0, &e), 1);
+	/* Reset is refused while the servo reports it, torque on too. */
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), -EBUSY);
+	e = rig_answer(sp.seq);
+	assert_int_equal(e->kind, AALR_EV_RESET_REFUSED);
+	assert_int_equal(e->code, AALR_FAULT_SERVO_HW_ERROR);
+	assert_int_equal(rig_torque(1, 1), -EBUSY);
+	assert_int_equal(R.servo[0].torque_on_requests, 1);
+	/* Rebooted: the Alert gone and the bits read 0. */
+	R.servo[0].alert = false;
+	R.servo[0].hw_bits = 0;
+	R.servo[0].hw_read_asked = true;
+	rig_cycle();
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), 0);
+	assert_int_equal(rig_count(AALR_EV_FAULT_CLEARED, AALR_FAULT_SERVO_HW_ERROR, NULL), 1);
+	rig_cycles(100);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_IDLE);
+	assert_int_equal(R.servo[0].torque_on_requests, 1); /* never by itself */
+}
+
+static void a_periodic_read_finds_hardware_error_bits_without_an_alert(void **state)
+{
+	(void)state;
+	R.cfg.hw_error_read_every = 10;
+	assert_int_equal(rig_start(), 0);
+
+	assert_int_equal(rig_torque(1, 1), 0);
+	R.servo[0].hw_bits = 0x04;
+	rig_cycles(12);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_HW_ERROR);
+	assert_string_equal(ctrl_fault_reason(&R.c), "ID 1: hardware error bits 0x04 (overheating)");
+}
+
+static void a_frozen_sensor_latches_stale_and_a_sensor_fault_latches_sensor(void **state)
+{
+	int k;
+
+	(void)state;
+	heat_to(40);
+	R.sensor_frozen[0] = true;
+	for (k = 0; k < 5000 && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++)
+		rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SENSOR_STALE);
+	/* Stale after 3 s, seen at the next 100 ms PID period. */
+	assert_true(k * 2 >= 3000 && k * 2 <= 3100 + 2);
+	assert_false(R.out.heater_on[0]);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 0: sensor stale", 20), 0);
+
+	rig_config(&R.cfg);
+	assert_int_equal(rig_start(), 0);
+	heat_to(40);
+	R.sensor_status[0] = TSENS_SENSOR_CRC;
+	rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SENSOR);
+	assert_false(R.out.heater_on[0]);
+	assert_int_equal(R.c.zone[0].fault, AALR_FAULT_SENSOR);
+}
+
+static void heat_is_refused_before_the_first_sample(void **state)
+{
+	(void)state;
+	R.sensor_status[0] = TSENS_NO_SAMPLE;
+	R.sensor_frozen[0] = true;
+	R.sample_ns[0] = INT64_MIN / 2;
+	rig_inputs();
+	R.in.zone[0].sensor[0].age_ns = INT64_MAX;
+	R.in.zone[0].sensor[0].temp_mC = TSENS_NO_TEMP_MC;
+	ctrl_feedback(&R.c, &R.in);
+	ctrl_step(&R.c, &R.out);
+	struct aalr_abi_setpoint sp = rig_sp(AALR_SP_HEAT);
+
+	sp.zone_mask = 1;
+	sp.on = 1;
+	sp.target_c[0] = 35;
+	assert_int_equal(ctrl_setpoint(&R.c, &sp), -EBUSY);
+	ctrl_step(&R.c, &R.out);
+	rig_carry_out();
+	assert_string_equal(rig_answer(sp.seq)->reason, "no sensor sample yet");
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+}
+
+static void the_heater_checks_map_to_their_fault_codes(void **state)
+{
+	static const struct {
+		double temp_c, supply_v;
+		uint32_t code;
+	} cases[] = {
+		{61, 0, AALR_FAULT_MAX_TEMP},
+		{-21, 0, AALR_FAULT_MIN_TEMP},
+		{25, NAN, AALR_FAULT_INVALID},
+		{25, INFINITY, AALR_FAULT_INVALID},
+	};
+
+	(void)state;
+	for (size_t k = 0; k < sizeof(cases) / sizeof(cases[0]); k++) {
+		rig_config(&R.cfg);
+		assert_int_equal(rig_start(), 0);
+		heat_to(40);
+		R.temp_c[0] = cases[k].temp_c;
+		R.supply_v = cases[k].supply_v;
+		rig_cycles(60);
+		if (ctrl_fault(&R.c) != cases[k].code)
+			fail_msg("case %zu: fault %u (%s)", k, ctrl_fault(&R.c), ctrl_fault_reason(&R.c));
+		assert_false(R.out.heater_on[0]);
+		assert_int_equal(R.c.zone[0].fault, cases[k].code);
+	}
+}
+
+static void a_detached_sensor_reading_ambient_at_full_duty_latches_heating_failed(void **state)
+{
+	int k;
+	bool was_on = false;
+
+	(void)state;
+	R.temp_c[0] = 20; /* the medium's, whatever the heater does */
+	assert_int_equal(rig_heat(1, 40, 1), 0);
+	for (k = 0; k < 60 * 500 && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++) {
+		rig_cycle();
+		was_on = was_on || R.out.heater_on[0];
+	}
+	assert_true(was_on);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_HEATING_FAILED);
+	assert_false(R.out.heater_on[0]);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 0: heating failed: ", 24), 0);
+}
+
+static void an_expired_lease_stops_at_the_stroke_end_then_holds(void **state)
+{
+	struct aalr_abi_setpoint sp;
+	int64_t last_renewal = 0;
+	int32_t held;
+	int k;
+
+	(void)state;
+	R.cfg.lease_timeout_ns = 1 * S;
+	assert_int_equal(rig_start(), 0);
+	row_from(2048, &p110);
+	heat_to(40);
+	rig_cycles(123);
+	R.renew_lease = false;
+	last_renewal = (R.now / (100 * MS)) * 100 * MS;
+	for (k = 0; k < 1000 && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++)
+		rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_LEASE);
+	assert_true(R.now - last_renewal > 1 * S && R.now - last_renewal <= 1 * S + R.cfg.period_ns);
+	assert_false(R.out.heater_on[0]);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "supervisor lease: not renewed for 100", 37), 0);
+	/* On to the stroke end (goals still sent), then holding there. */
+	for (k = 0; k < 500 && R.c.motion == CTRL_MOTION_GEN; k++) {
+		rig_cycle();
+		assert_true(R.out.arm[0].send_goal);
+	}
+	assert_int_equal(R.c.motion, CTRL_MOTION_HOLD);
+	held = R.out.arm[0].goal_raw;
+	assert_true(held == raw_of_deg(235) || held == raw_of_deg(125));
+	rig_cycles(200);
+	assert_int_equal(R.out.arm[0].goal_raw, held);
+	/* Reset refused while it stays expired, accepted once renewed. */
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), -EBUSY);
+	assert_int_equal(rig_answer(sp.seq)->code, AALR_FAULT_LEASE);
+	R.renew_lease = true;
+	rig_cycles(100);
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), 0);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOLD);
+	assert_false(R.c.zone[0].heating); /* not by itself */
+}
+
+static void a_lease_never_renewed_expires_after_the_start_up_grace(void **state)
+{
+	int k;
+
+	(void)state;
+	R.cfg.lease_timeout_ns = 1 * S;
+	R.cfg.lease_grace_ns = 2 * S;
+	assert_int_equal(rig_start(), 0);
+	R.renew_lease = false;
+	for (k = 1; k < 2000 && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++)
+		rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_LEASE);
+	assert_int_equal(R.now - RIG_T0, 2 * S + R.cfg.period_ns);
+	struct aalr_abi_status st;
+
+	ctrl_status(&R.c, &st);
+	assert_int_equal(st.lease_age_ms, UINT32_MAX);
+	assert_int_equal(st.lease_expired, 1);
+}
+
+static void reset_is_refused_while_the_servo_is_silent_and_accepted_after(void **state)
+{
+	struct aalr_abi_setpoint sp;
+	const struct aalr_abi_event *e = NULL;
+
+	(void)state;
+
+	assert_int_equal(rig_torque(1, 1), 0);
+	R.servo[0].silent = true;
+	rig_cycles(20);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), -EBUSY);
+	e = rig_answer(sp.seq);
+	assert_int_equal(e->kind, AALR_EV_RESET_REFUSED);
+	assert_int_equal(e->code, AALR_FAULT_SERVO_COMM);
+	assert_string_equal(e->reason, "a servo still does not answer");
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
+	R.servo[0].silent = false;
+	rig_cycle();
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), 0);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	assert_string_equal(ctrl_fault_reason(&R.c), "");
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_IDLE);
+	assert_int_equal(rig_torque(1, 1), 0);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOLD);
+	/* A second time it latches and is posted again. */
+	R.servo[0].silent = true;
+	rig_cycles(20);
+	assert_int_equal(rig_count(AALR_EV_FAULT, AALR_FAULT_SERVO_COMM, NULL), 2);
+}
+
+static void consecutive_overruns_latch_overrun(void **state)
+{
+	(void)state;
+
+	assert_int_equal(rig_torque(1, 1), 0);
+	for (int round = 0; round < 3; round++) {
+		R.overrun = true;
+		rig_cycles(4);
+		R.overrun = false;
+		rig_cycle();
+	}
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	assert_int_equal(R.c.overruns, 12);
+	R.overrun = true;
+	rig_cycles(5);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_OVERRUN);
+	assert_string_equal(ctrl_fault_reason(&R.c), "5 consecutive periods overrun");
+	assert_int_equal(R.out.telemetry.overruns, 17);
+	/* HOLD: torque stays on, the goal too. */
+	assert_true(R.out.arm[0].send_goal);
+	assert_int_equal(R.out.arm[0].goal_raw, 2048);
+}
+
+static void the_strongest_action_of_several_faults_holds(void **state)
+{
+	(void)state;
+	row_from(2048, &p110);
+	rig_cycles(100);
+	R.sensor_status[0] = TSENS_SENSOR_IO; /* thermal: hold */
+	rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SENSOR);
+	assert_int_equal(R.c.motion, CTRL_MOTION_BRAKE);
+	assert_true(R.out.arm[0].send_goal);
+	R.servo[0].silent = true; /* servo: torque off */
+	rig_cycles(20);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SENSOR); /* the first stays the fault */
+	assert_int_equal(rig_count(AALR_EV_FAULT, AALR_FAULT_SERVO_COMM, NULL), 1);
+	assert_false(R.out.arm[0].send_goal);
+	assert_int_equal(R.servo[0].torque_off_requests, 1);
+}
+
+static void telemetry_and_status_carry_the_cycle(void **state)
+{
+	struct aalr_abi_status st;
+	const struct aalr_abi_telemetry *t = &R.out.telemetry;
+
+	(void)state;
+	R.temp_c[0] = 27.5;
+	row_from(raw_of_deg(180), &p110);
+	heat_to(40);
+	rig_cycles(123);
+	assert_false(R.tel_gap);
+	assert_int_equal(t->seq, R.c.cycles);
+	assert_int_equal(t->t_mono_ns, R.now);
+	assert_int_equal(t->state, AALR_STATE_ROWING);
+	assert_int_equal(t->wake_latency_ns, 20000);
+	assert_int_equal(t->step_ns, 5000);
+	assert_int_equal(t->arms[0].goal_mdeg, (int32_t)lround(R.out.arm[0].goal_raw * 360000.0 / 4096));
+	assert_int_equal(t->arms[0].present_mdeg, (int32_t)lround(R.in.arm[0].position_raw * 360000.0 / 4096));
+	assert_int_equal(t->arms[0].current_ma, 269);
+	assert_int_equal(t->arms[0].velocity_mdeg_s, 13740);
+	assert_int_equal(t->arms[0].torque_on, 1);
+	assert_int_equal(t->arms[0].reply_ok, 1);
+	assert_int_equal(t->zones[0].temp_mc, 27500);
+	assert_int_equal(t->zones[0].target_mc, 40000);
+	assert_int_equal(t->zones[0].duty_permille, (uint16_t)lround(R.c.zone[0].duty * 1000));
+	assert_int_equal(t->zones[0].heater_on, R.out.heater_on[0]);
+	assert_int_equal(t->zones[0].sample_age_ms, 0);
+	assert_true(t->phase_urad >= 0 && t->phase_urad <= 6283186);
+	ctrl_status(&R.c, &st);
+	assert_int_equal(st.abi_version, AALR_ABI_VERSION);
+	assert_int_equal(st.state, AALR_STATE_ROWING);
+	assert_int_equal(st.cycles, R.c.cycles);
+	assert_int_equal(st.started_mono_ns, RIG_T0);
+	assert_int_equal(st.n_arms, 1);
+	assert_int_equal(st.n_zones, 1);
+	assert_int_equal(st.arms[0].servo_id, 1);
+	assert_true(st.amplitude_deg == 110 && st.freq_hz == 1);
+	assert_int_equal(st.wake_p99_ns, 21000); /* the 20 us bin's upper edge */
+	assert_int_equal(st.wake_max_ns, 20000);
+	assert_int_equal(st.step_max_ns, 5000);
+	assert_int_equal(st.setpoints_applied, 3);
+	assert_int_equal(st.last_setpoint_seq, R.sp_seq);
+	assert_int_equal(st.zones[0].now.target_mc, 40000);
+	assert_in_range(st.lease_age_ms, 0, 100); /* the rig renews every 100 ms */
+	assert_int_equal(st.fault, AALR_FAULT_NONE);
+	assert_string_equal(st.fault_reason, "");
+}
+
+static void event_seq_numbers_are_contiguous_and_overflow_is_counted(void **state)
+{
+	struct aalr_abi_setpoint sp;
+
+	(void)state;
+	rig_feedback();
+	for (int k = 0; k < (int)CTRL_MAX_EVENTS + 5; k++) {
+		sp = rig_sp(AALR_SP_MEDIUM);
+		sp.medium = AALR_MEDIUM_WATER;
+		assert_int_equal(ctrl_setpoint(&R.c, &sp), 0);
+	}
+	ctrl_step(&R.c, &R.out);
+	assert_int_equal(R.out.n_events, CTRL_MAX_EVENTS);
+	assert_int_equal(R.out.events_dropped, 5);
+	for (uint32_t k = 0; k < R.out.n_events; k++)
+		assert_int_equal(R.out.events[k].seq, k + 1);
+	rig_carry_out();
+	sp = rig_sp(AALR_SP_STOP);
+	assert_int_equal(rig_push(&sp), 0);
+	assert_int_equal(R.out.events[0].seq, CTRL_MAX_EVENTS + 5 + 1);
+}
+
+static void bad_configurations_are_refused_naming_the_field(void **state)
+{
+	struct ctrl_config cfg;
+	char err[200];
+	(void)state;
+
+#define BAD(stmt, want)                                                                      \
+	do {                                                                                 \
+		ctrl_config_default(&cfg);                                                   \
+		stmt;                                                                        \
+		err[0] = '\0';                                                               \
+		assert_int_equal(ctrl_config_check(&cfg, err, sizeof(err)), -EINVAL);        \
+		if (strncmp(err, want, strlen(want)) != 0)                                   \
+			fail_msg("%s: got '%s'", #stmt, err);                                \
+	} while (0)
+
+	ctrl_config_default(&cfg);
+	assert_int_equal(ctrl_config_check(&cfg, err, sizeof(err)), 0);
+	BAD(cfg.n_arms = 0, "n_arms");
+	BAD(cfg.n_arms = 5, "n_arms");
+	BAD(cfg.n_zones = 5, "n_zones");
+	BAD(cfg.period_ns = 0, "period_ns");
+	BAD(cfg.arm[0].direction = 0, "arm[0].direction");
+	BAD(cfg.arm[0].min_deg = NAN, "arm[0].min_deg");
+	BAD(cfg.arm[0].max_deg = INFINITY, "arm[0].min_deg/max_deg");
+	BAD(cfg.arm[0].zero_offset_deg = NAN, "arm[0].zero_offset_deg");
+	BAD(cfg.arm[0].servo_id = 253, "arm[0].servo_id");
+	BAD((cfg.n_arms = 2, cfg.arm[1] = cfg.arm[0]), "arm[1].servo_id");
+	BAD(cfg.arm[0].zone = 1, "arm[0].zone");
+	BAD((cfg.arm[0].min_deg = 10, cfg.arm[0].max_deg = 20), "arm[0].min_deg/max_deg: no overlap");
+	BAD(cfg.env.pos_max_deg = NAN, "envelope");
+	BAD(cfg.zone[0].pid.kp = NAN, "zone[0].pid");
+	BAD(cfg.zone[0].safe.max_c = INFINITY, "zone[0].safe");
+	BAD(cfg.zone[0].pid_rate_hz = NAN, "zone[0].pid_rate_hz");
+	BAD(cfg.zone[0].pid_rate_hz = 1000, "zone[0].pid_rate_hz");
+	BAD(cfg.zone[0].target_max_c = 55, "zone[0].target_max_c");
+	BAD(cfg.zone[0].target_max_c = NAN, "zone[0].target_max_c");
+	BAD(cfg.zone[0].n_sensors = 3, "zone[0].n_sensors");
+	BAD(cfg.homing_dps = INFINITY, "homing_dps");
+	BAD(cfg.homing_dps = 1000, "homing_dps");
+	BAD(cfg.hold_decel_dps2 = NAN, "hold_decel_dps2");
+	BAD(cfg.servo_timeout_ns = 0, "servo_timeout_ns");
+	BAD(cfg.lease_timeout_ns = -1, "lease_timeout_ns");
+	BAD(cfg.lease_grace_ns = -1, "lease_grace_ns");
+	BAD(cfg.ambient_c = NAN, "ambient_c");
+	BAD(cfg.safe_action[CTRL_CLASS_SERVO] = CTRL_SAFE_STOP_THEN_HOLD, "safe_action[servo]");
+	BAD(cfg.safe_action[CTRL_CLASS_LEASE] = (enum ctrl_safe_action)7, "safe_action[2]");
+	struct ctrl c;
+
+	ctrl_config_default(&cfg);
+	cfg.n_arms = 0;
+	assert_int_equal(ctrl_init(&c, &cfg, 0, err, sizeof(err)), -EINVAL);
+#undef BAD
+}
+
+static void the_formatter_is_bounded_and_writes_numbers(void **state)
+{
+	char buf[8];
+	struct ctrl__fmt f;
+
+	(void)state;
+	ctrl__fmt_init(&f, buf, sizeof(buf));
+	ctrl__fmt_s(&f, "ID ");
+	ctrl__fmt_u(&f, 1234567);
+	assert_string_equal(buf, "ID 1234");
+	char big[64];
+
+	ctrl__fmt_init(&f, big, sizeof(big));
+	ctrl__fmt_d1(&f, -12.34);
+	ctrl__fmt_s(&f, " ");
+	ctrl__fmt_d1(&f, NAN);
+	ctrl__fmt_s(&f, " ");
+	ctrl__fmt_d1(&f, -INFINITY);
+	ctrl__fmt_s(&f, " ");
+	ctrl__fmt_x2(&f, 0xa5);
+	ctrl__fmt_s(&f, " ");
+	ctrl__fmt_u(&f, 0);
+	ctrl__fmt_s(&f, " ");
+	ctrl__fmt_hw_bits(&f, 0);
+	ctrl__fmt_s(&f, "/");
+	ctrl__fmt_hw_bits(&f, 0x42);
+	assert_string_equal(big, "-12.3 nan -inf 0xa5 0 none/unknown bits");
+}
+
+/* The per-cycle calls, over rowing, heating, setpoints refused and taken,
+ * faults and a reset, allocate nothing. */
+static void the_per_cycle_calls_allocate_nothing(void **state)
+{
+	struct aalr_abi_status st;
+	struct aalr_abi_setpoint sp;
+
+	(void)state;
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	row_from(2048, &p110);
+	heat_to(40);
+	sp = rig_row_sp(NAN, 1);
+	assert_int_equal(rig_push(&sp), -EINVAL);
+	sp = rig_row_sp(80, 1.2);
+	assert_int_equal(rig_push(&sp), 0);
+	rig_cycles(1000);
+	ctrl_status(&R.c, &st);
+	R.servo[0].alert = true;
+	R.servo[0].hw_bits = 0x20;
+	rig_cycles(5);
+	R.servo[0].silent = true;
+	rig_cycles(20);
+	R.temp_c[0] = 70;
+	rig_cycles(60);
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), -EBUSY);
+	R.servo[0].silent = false;
+	R.servo[0].alert = false;
+	R.servo[0].hw_bits = 0;
+	R.servo[0].hw_read_asked = true;
+	R.temp_c[0] = 25;
+	rig_cycles(2);
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), 0);
+	ctrl_status(&R.c, &st);
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+}
+
+#define T(f) cmocka_unit_test_setup(f, setup)
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		T(torque_on_holds_the_present_position_without_a_jump),
+		T(torque_on_outside_the_limits_is_switched_off_again),
+		T(a_110_deg_1_hz_stroke_follows_the_generator_within_the_limits),
+		T(a_stroke_beyond_the_arms_limits_is_refused),
+		T(a_parameter_change_takes_effect_at_the_next_stroke_boundary),
+		T(stop_ends_at_a_stroke_end_then_holds),
+		T(hold_brakes_and_a_braking_overshoot_is_clamped_to_the_limits),
+		T(home_moves_each_arm_to_the_centre_at_the_homing_speed),
+		T(non_finite_and_out_of_envelope_setpoints_are_refused_and_change_nothing),
+		T(masks_beyond_the_configured_arms_and_zones_are_refused),
+		T(a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods),
+		T(an_alert_asks_for_the_hardware_error_and_latches_its_decoded_bits),
+		T(a_periodic_read_finds_hardware_error_bits_without_an_alert),
+		T(a_frozen_sensor_latches_stale_and_a_sensor_fault_latches_sensor),
+		T(heat_is_refused_before_the_first_sample),
+		T(the_heater_checks_map_to_their_fault_codes),
+		T(a_detached_sensor_reading_ambient_at_full_duty_latches_heating_failed),
+		T(an_expired_lease_stops_at_the_stroke_end_then_holds),
+		T(a_lease_never_renewed_expires_after_the_start_up_grace),
+		T(reset_is_refused_while_the_servo_is_silent_and_accepted_after),
+		T(consecutive_overruns_latch_overrun),
+		T(the_strongest_action_of_several_faults_holds),
+		T(telemetry_and_status_carry_the_cycle),
+		T(event_seq_numbers_are_contiguous_and_overflow_is_counted),
+		T(bad_configurations_are_refused_naming_the_field),
+		T(the_formatter_is_bounded_and_writes_numbers),
+		T(the_per_cycle_calls_allocate_nothing),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
