@@ -81,7 +81,13 @@ enum ctrl_class {
 };
 
 /* What the servos do under a fault, weakest first: of several latched
- * faults the strongest action holds. */
+ * faults the strongest action holds.
+ * On a dead bus (SERVO_COMM, PORT_LOST) nothing the core asks for may
+ * arrive: TORQUE_OFF still requests torque off for every arm and sends no
+ * more goals; a servo that hears the request stops there, one that hears
+ * nothing holds its last goal until its Bus Watchdog (armed at start-up by
+ * the process) trips and stops it. HOLD on a dead bus is the same minus
+ * the request. */
 enum ctrl_safe_action {
 	CTRL_SAFE_STOP_THEN_HOLD = 0, /* rowing: on to the next stroke end, then hold */
 	CTRL_SAFE_HOLD = 1,           /* brake at hold_decel_dps2, then hold there */
@@ -98,7 +104,9 @@ struct ctrl_arm_config {
 	uint8_t servo_id;       /* 0 .. 252 */
 	int direction;          /* +1 or -1 */
 	double zero_offset_deg; /* servo angle at theta_rel = 0 */
-	double min_deg, max_deg; /* servo angle limits: no goal outside is sent */
+	double min_deg, max_deg; /* servo angle limits; goals are sent only within
+				  * these and the envelope's pos_min/max_deg as
+				  * this arm is mounted */
 	int zone;               /* its heater zone, -1 none */
 };
 
@@ -211,7 +219,7 @@ struct ctrl_arm {
 	int64_t last_good_ns;
 	int last_result;
 	uint8_t error, hw_error;
-	bool alert, hw_read_wanted, hw_alert_pending;
+	bool alert, hw_read_wanted;
 	bool hw_error_fresh;        /* read this cycle */
 	int16_t current_raw;
 	int32_t velocity_raw, position_raw;
@@ -307,7 +315,8 @@ int ctrl_config_check(const struct ctrl_config *cfg, char *err, size_t errlen);
 
 /* Check @cfg and start at @now_ns: idle, every arm's torque taken as off,
  * every heater off, no fault; the servos were pinged by the caller, so
- * each arm's comm timeout runs from @now_ns. 0 or -EINVAL (as
+ * each arm's comm timeout runs from @now_ns (call it just before the loop's
+ * first cycle), as does the lease's start-up grace. 0 or -EINVAL (as
  * ctrl_config_check()), @c then unusable. [init] */
 int ctrl_init(struct ctrl *c, const struct ctrl_config *cfg, int64_t now_ns, char *err,
 	      size_t errlen);
@@ -348,17 +357,25 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in);
  */
 int ctrl_setpoint(struct ctrl *c, const struct aalr_abi_setpoint *sp);
 
-/* The torque switch asked for in the outputs was carried out: @result
- * of dxl_bus_torque(), @present_raw the servo's Present Position after it
- * (on). Torque on: the arm holds @present_raw from the next goal on (no
- * jump); failed, it stays off and an AALR_EV_INFO names the arm. 0, or
- * -EINVAL (@arm out of range), -ENOENT (no switch pending for it). [rt] */
+/* A torque-on request of the outputs was carried out: @result of
+ * dxl_bus_torque(id, true), @present_raw the servo's Present Position
+ * after it. The arm holds @present_raw from the next goal on (no jump);
+ * outside its limits, torque off is requested again (holding it there
+ * would clamp the goal: a jump to the limit); failed, it stays off, a
+ * Hardware Error Status read is asked for, and an AALR_EV_INFO names the
+ * arm. Torque off needs no answer. 0, or -EINVAL (@c NULL, @arm out of
+ * range), -ENOENT (no torque on pending for it: a fault dropped it, and
+ * the outputs asked for torque off instead). [rt] */
 int ctrl_torque_done(struct ctrl *c, uint32_t arm, int result, int32_t present_raw);
 
 /* The cycle: faults judged on the inputs, trajectory, goals (clamped to
  * each arm's limits and counted), thermal, safe outputs under a fault,
  * this cycle's events and telemetry record. Fills every field of @out.
- * [rt] */
+ * The telemetry's goal_mdeg is the last goal sent (this cycle's when
+ * send_goal). Events: AALR_EV_FAULT once per fault code until a reset,
+ * AALR_EV_STATE on every state change, AALR_EV_STROKE when a changed
+ * stroke takes effect at a boundary, AALR_EV_UNREACHABLE once per
+ * episode, and the setpoints' answers. [rt] */
 void ctrl_step(struct ctrl *c, struct ctrl_outputs *out);
 
 /* The one safe-state path: every heater off (and its heating request

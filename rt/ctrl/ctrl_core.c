@@ -252,10 +252,15 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in)
 			a->comm_errors++;
 		}
 		if (ai->result == 0 || ai->result == -EREMOTEIO) {
+			bool was = a->alert;
+
 			a->error = ai->error;
 			a->alert = (ai->error & DXL_ERR_ALERT) != 0;
-			if (a->alert)
-				a->hw_read_wanted = a->hw_alert_pending = true;
+			/* On the Alert's edge only: a read every cycle while it stays
+			 * would cost the bus a transaction per cycle; the periodic
+			 * reads see it after that. */
+			if (a->alert && !was)
+				a->hw_read_wanted = true;
 		}
 		if (ai->hw_error_valid)
 			a->hw_error = ai->hw_error;
@@ -384,8 +389,6 @@ static void judge_servos(struct ctrl *c)
 			ctrl__fmt_s(&f, ")");
 			ctrl__latch(c, AALR_FAULT_SERVO_HW_ERROR, (int32_t)i, why);
 		}
-		if (a->hw_error_fresh)
-			a->hw_alert_pending = false;
 	}
 	if (lost)
 		ctrl__latch(c, AALR_FAULT_PORT_LOST, -1, "the serial port is lost");

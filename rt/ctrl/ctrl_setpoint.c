@@ -285,8 +285,6 @@ static int sp_reset(struct ctrl *c, const struct aalr_abi_setpoint *sp)
 		c->zone[z].safe = safe[z];
 		c->zone[z].fault = AALR_FAULT_NONE;
 	}
-	for (uint32_t i = 0; i < c->cfg.n_arms; i++)
-		c->arm[i].hw_alert_pending = false;
 	c->fault = AALR_FAULT_NONE;
 	c->fault_reason[0] = '\0';
 	c->latched_mask = 0;

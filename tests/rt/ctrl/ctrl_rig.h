@@ -31,7 +31,7 @@ struct rig_servo {
 	uint8_t hw_bits;
 	bool alert;
 	int32_t min_sent, max_sent; /* every goal sent, over the run */
-	uint32_t sent, torque_on_requests, torque_off_requests;
+	uint32_t sent, torque_on_requests, torque_off_requests, hw_reads;
 	bool hw_read_asked;
 };
 
@@ -43,12 +43,15 @@ struct rig {
 	int64_t now;
 	struct rig_servo servo[CTRL_MAX_ARMS];
 	double temp_c[CTRL_MAX_ZONES];
+	double temp2_offset_c[CTRL_MAX_ZONES]; /* the second sensor's reading above the first */
+	bool heater_io_error[CTRL_MAX_ZONES];
 	int sensor_status[CTRL_MAX_ZONES];
 	bool sensor_frozen[CTRL_MAX_ZONES];
 	int64_t sample_ns[CTRL_MAX_ZONES];
 	bool renew_lease;
 	uint64_t lease;
 	bool overrun;
+	bool port_lost;
 	double supply_v;
 	uint64_t sp_seq;
 	uint32_t n_events;
@@ -82,10 +85,13 @@ static int rig_start(void)
 		R.sensor_status[z] = TSENS_OK;
 		R.sensor_frozen[z] = false;
 		R.sample_ns[z] = R.now;
+		R.temp2_offset_c[z] = 0;
+		R.heater_io_error[z] = false;
 	}
 	R.renew_lease = true;
 	R.lease = 0;
 	R.overrun = false;
+	R.port_lost = false;
 	R.supply_v = 0;
 	R.sp_seq = keep_seq;
 	R.n_events = 0;
@@ -103,6 +109,7 @@ static void rig_inputs(void)
 	in->wake_latency_ns = 20000;
 	in->last_step_ns = 5000;
 	in->overrun = R.overrun;
+	in->port_lost = R.port_lost;
 	in->supply_v = R.supply_v;
 	if (R.renew_lease && (R.now / MS) % 100 == 0)
 		R.lease++;
@@ -112,7 +119,7 @@ static void rig_inputs(void)
 		struct rig_servo *s = &R.servo[i];
 		struct ctrl_arm_in *a = &in->arm[i];
 
-		a->result = s->silent ? -ETIMEDOUT : 0;
+		a->result = R.port_lost ? -ENODEV : s->silent ? -ETIMEDOUT : 0;
 		a->error = s->alert ? DXL_ERR_ALERT : 0;
 		a->position_raw = s->pos_raw;
 		a->current_raw = 100;
@@ -132,6 +139,8 @@ static void rig_inputs(void)
 		si->temp_mC = (int32_t)lround(R.temp_c[z] * 1000);
 		si->age_ns = R.now - R.sample_ns[z];
 		in->zone[z].sensor[1] = *si;
+		in->zone[z].sensor[1].temp_mC = (int32_t)lround((R.temp_c[z] + R.temp2_offset_c[z]) * 1000);
+		in->zone[z].heater_io_error = R.heater_io_error[z];
 	}
 }
 
@@ -156,8 +165,10 @@ static void rig_carry_out(void)
 			s->torque_off_requests++;
 			s->torque = false;
 		}
-		if (a->read_hw_error)
+		if (a->read_hw_error) {
 			s->hw_read_asked = true;
+			s->hw_reads++;
+		}
 		if (a->send_goal) {
 			s->sent++;
 			if (a->goal_raw < s->min_sent)

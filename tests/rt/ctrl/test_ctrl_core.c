@@ -435,6 +435,8 @@ static void an_alert_asks_for_the_hardware_error_and_latches_its_decoded_bits(vo
 	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_OFF);
 	rig_cycles(1000);
 	assert_int_equal(R.servo[0].torque_on_requests, 1); /* the test's own */
+	/* One read for the Alert's edge, not one a cycle while it stays. */
+	assert_int_equal(R.servo[0].hw_reads, 1);
 	assert_int_equal(rig_count(AALR_EV_FAULT, 0, &e), 1);
 	/* Reset is refused while the servo reports it, torque on too. */
 	sp = rig_sp(AALR_SP_FAULT_RESET);
@@ -543,6 +545,73 @@ static void the_heater_checks_map_to_their_fault_codes(void **state)
 		assert_false(R.out.heater_on[0]);
 		assert_int_equal(R.c.zone[0].fault, cases[k].code);
 	}
+}
+
+static void every_heater_check_has_its_fault_code_and_class(void **state)
+{
+	static const struct {
+		enum tsafe_fault f;
+		uint32_t code;
+	} map[] = {
+		{TSAFE_OK, AALR_FAULT_NONE},
+		{TSAFE_MIN_TEMP, AALR_FAULT_MIN_TEMP},
+		{TSAFE_MAX_TEMP, AALR_FAULT_MAX_TEMP},
+		{TSAFE_STALE, AALR_FAULT_SENSOR_STALE},
+		{TSAFE_HEATING_FAILED, AALR_FAULT_HEATING_FAILED},
+		{TSAFE_RUNAWAY, AALR_FAULT_RUNAWAY},
+		{TSAFE_DISAGREE, AALR_FAULT_DISAGREE},
+		{TSAFE_LEASE, AALR_FAULT_HEATER_LEASE},
+		{TSAFE_INVALID, AALR_FAULT_INVALID},
+	};
+
+	(void)state;
+	for (size_t k = 0; k < sizeof(map) / sizeof(map[0]); k++) {
+		assert_int_equal(ctrl__tsafe_code(map[k].f), map[k].code);
+		if (k > 0 && map[k].code != AALR_FAULT_INVALID)
+			assert_int_equal(ctrl_fault_class(map[k].code), CTRL_CLASS_THERMAL);
+	}
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_SERVO_COMM), CTRL_CLASS_SERVO);
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_SERVO_HW_ERROR), CTRL_CLASS_SERVO);
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_PORT_LOST), CTRL_CLASS_SERVO);
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_INVALID), CTRL_CLASS_SERVO);
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_SENSOR), CTRL_CLASS_THERMAL);
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_HEATER_IO), CTRL_CLASS_THERMAL);
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_LEASE), CTRL_CLASS_LEASE);
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_OVERRUN), CTRL_CLASS_OVERRUN);
+	assert_int_equal(ctrl_fault_class(AALR_FAULT_COUNT + 7), CTRL_CLASS_SERVO);
+}
+
+static void two_sensors_apart_latch_disagree(void **state)
+{
+	int k;
+
+	(void)state;
+	R.cfg.zone[0].n_sensors = 2;
+	assert_int_equal(rig_start(), 0);
+	heat_to(40);
+	R.temp2_offset_c[0] = 6; /* disagree_c 5 */
+	for (k = 0; k < 3000 && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++)
+		rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_DISAGREE);
+	assert_true(k * 2 >= 3000); /* disagree_ns 3 s */
+	assert_false(R.out.heater_on[0]);
+}
+
+static void a_heater_write_failure_latches_heater_io(void **state)
+{
+	(void)state;
+	heat_to(40);
+	R.heater_io_error[0] = true;
+	rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_HEATER_IO);
+	assert_false(R.out.heater_on[0]);
+	struct aalr_abi_setpoint sp = rig_sp(AALR_SP_FAULT_RESET);
+
+	assert_int_equal(rig_push(&sp), -EBUSY);
+	assert_int_equal(rig_answer(sp.seq)->code, AALR_FAULT_HEATER_IO);
+	R.heater_io_error[0] = false;
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), 0);
 }
 
 static void a_detached_sensor_reading_ambient_at_full_duty_latches_heating_failed(void **state)
@@ -657,6 +726,29 @@ static void reset_is_refused_while_the_servo_is_silent_and_accepted_after(void *
 	R.servo[0].silent = true;
 	rig_cycles(20);
 	assert_int_equal(rig_count(AALR_EV_FAULT, AALR_FAULT_SERVO_COMM, NULL), 2);
+}
+
+static void a_lost_port_latches_port_lost_until_it_is_back(void **state)
+{
+	struct aalr_abi_setpoint sp;
+
+	(void)state;
+	row_from(2048, &p110);
+	heat_to(40);
+	R.port_lost = true;
+	rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_PORT_LOST);
+	assert_string_equal(ctrl_fault_reason(&R.c), "the serial port is lost");
+	assert_false(R.out.heater_on[0]);
+	assert_false(R.out.arm[0].send_goal);
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_OFF);
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), -EBUSY);
+	R.port_lost = false;
+	rig_cycle();
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), 0);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
 }
 
 static void consecutive_overruns_latch_overrun(void **state)
@@ -915,10 +1007,14 @@ int main(void)
 		T(a_frozen_sensor_latches_stale_and_a_sensor_fault_latches_sensor),
 		T(heat_is_refused_before_the_first_sample),
 		T(the_heater_checks_map_to_their_fault_codes),
+		T(every_heater_check_has_its_fault_code_and_class),
+		T(two_sensors_apart_latch_disagree),
+		T(a_heater_write_failure_latches_heater_io),
 		T(a_detached_sensor_reading_ambient_at_full_duty_latches_heating_failed),
 		T(an_expired_lease_stops_at_the_stroke_end_then_holds),
 		T(a_lease_never_renewed_expires_after_the_start_up_grace),
 		T(reset_is_refused_while_the_servo_is_silent_and_accepted_after),
+		T(a_lost_port_latches_port_lost_until_it_is_back),
 		T(consecutive_overruns_latch_overrun),
 		T(the_strongest_action_of_several_faults_holds),
 		T(telemetry_and_status_carry_the_cycle),
