@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "ctrl.h"
+#include "dxl_proto.h"
 #include "tsens.h"
 
 #define MS 1000000LL

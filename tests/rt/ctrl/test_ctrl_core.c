@@ -257,6 +257,64 @@ static void home_moves_each_arm_to_the_centre_at_the_homing_speed(void **state)
 	assert_int_equal(R.out.arm[0].goal_raw, 2048);
 }
 
+/* The robot: four arms, two mounted the other way round, one generator. */
+static void four_arms_row_together_each_as_it_is_mounted(void **state)
+{
+	static const double zero[4] = {180, 180, 90, 270};
+	static const int dir[4] = {1, -1, 1, -1};
+	struct aalr_abi_setpoint sp;
+	struct stroke_sample s;
+
+	(void)state;
+	R.cfg.n_arms = 4;
+	for (uint32_t i = 0; i < 4; i++)
+		R.cfg.arm[i] = (struct ctrl_arm_config){
+			.servo_id = (uint8_t)(i + 1), .direction = dir[i], .zero_offset_deg = zero[i],
+			.min_deg = zero[i] - 65, .max_deg = zero[i] + 65, .zone = 0};
+	assert_int_equal(rig_start(), 0);
+	for (uint32_t i = 0; i < 4; i++)
+		R.servo[i].pos_raw = raw_of_deg(zero[i] + dir[i] * (i == 2 ? 20.0 : 0.0));
+	assert_int_equal(rig_torque(0x5, 1), 0); /* arms 0 and 2 */
+	assert_true(R.servo[0].torque && R.servo[2].torque);
+	assert_false(R.servo[1].torque || R.servo[3].torque);
+	sp = rig_row_sp(110, 1);
+	assert_int_equal(rig_push(&sp), -EBUSY); /* arms 1 and 3 are off */
+	assert_int_equal(rig_torque(0xA, 1), 0);
+	sp = rig_row_sp(110, 1);
+	assert_int_equal(rig_push(&sp), -EBUSY); /* arm 2 holds 20 deg away */
+	assert_string_equal(rig_answer(sp.seq)->reason, "the arms hold apart: home them first");
+	sp = rig_sp(AALR_SP_HOME);
+	assert_int_equal(rig_push(&sp), 0);
+	for (int k = 0; k < 3000 && ctrl_state(&R.c) == AALR_STATE_HOMING; k++)
+		rig_cycle();
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_HOLD);
+	for (uint32_t i = 0; i < 4; i++)
+		assert_int_equal(R.out.arm[i].goal_raw, raw_of_deg(zero[i]));
+	sp = rig_row_sp(110, 1);
+	assert_int_equal(rig_push(&sp), 0);
+	ref_start(&p110, 0);
+	for (int k = 0; k < 2500; k++) {
+		rig_cycle();
+		stroke_gen_step(&ref, t_s(), &s);
+		for (uint32_t i = 0; i < 4; i++) {
+			assert_true(R.out.arm[i].send_goal);
+			assert_int_equal(R.out.arm[i].goal_raw, raw_of_deg(zero[i] + dir[i] * s.pos_deg));
+		}
+	}
+	for (uint32_t i = 0; i < 4; i++) {
+		assert_true(R.servo[i].min_sent >= raw_of_deg(zero[i] - 55));
+		assert_true(R.servo[i].max_sent <= raw_of_deg(zero[i] + 55));
+		assert_int_equal(R.c.arm[i].clamps, 0);
+	}
+	/* Torque off on one arm while rowing: the others go on, it gets nothing. */
+	assert_int_equal(rig_torque(0x2, 0), 0);
+	uint32_t sent1 = R.servo[1].sent;
+
+	rig_cycles(100);
+	assert_int_equal(R.servo[1].sent, sent1);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_ROWING);
+}
+
 struct bad_row {
 	double amplitude, freq, offset, centre;
 	uint32_t accel;
@@ -999,6 +1057,7 @@ int main(void)
 		T(stop_ends_at_a_stroke_end_then_holds),
 		T(hold_brakes_and_a_braking_overshoot_is_clamped_to_the_limits),
 		T(home_moves_each_arm_to_the_centre_at_the_homing_speed),
+		T(four_arms_row_together_each_as_it_is_mounted),
 		T(non_finite_and_out_of_envelope_setpoints_are_refused_and_change_nothing),
 		T(masks_beyond_the_configured_arms_and_zones_are_refused),
 		T(a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods),
