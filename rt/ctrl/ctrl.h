@@ -277,7 +277,8 @@ struct ctrl {
 	/* the lease, on RT's clock */
 	uint64_t lease_counter;
 	int32_t lease_pid;
-	int64_t lease_seen_ns;      /* when the counter last changed; 0 never */
+	bool lease_seen;            /* the counter has changed since init */
+	int64_t lease_seen_ns;      /* when it last changed */
 	bool lease_expired;
 	/* stats */
 	struct ctrl_hist wake, step;

@@ -188,6 +188,8 @@ int ctrl_init(struct ctrl *c, const struct ctrl_config *cfg, int64_t now_ns, cha
 		arm_range(cfg, i, &lo, &hi);
 		a->lo_raw = (int32_t)ceil(lo * 4096.0 / 360.0);
 		a->hi_raw = (int32_t)floor(hi * 4096.0 / 360.0);
+		if (a->hi_raw > 4095) /* the Goal Position's top in position mode */
+			a->hi_raw = 4095;
 		a->last_good_ns = now_ns;
 	}
 	for (uint32_t z = 0; z < cfg->n_zones; z++) {
@@ -233,8 +235,10 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in)
 	} else {
 		c->overrun_run = 0;
 	}
-	if (in->lease_pid > 0 && in->lease_counter != c->lease_counter)
+	if (in->lease_pid > 0 && in->lease_counter != c->lease_counter) {
+		c->lease_seen = true;
 		c->lease_seen_ns = c->now_ns;
+	}
 	c->lease_counter = in->lease_counter;
 	c->lease_pid = in->lease_pid;
 	for (uint32_t i = 0; i < c->cfg.n_arms; i++) {
@@ -298,6 +302,11 @@ void ctrl__event(struct ctrl *c, uint32_t kind, uint32_t code, uint64_t ref_seq,
 	e->value = value;
 	ctrl__copy(e->field, sizeof(e->field), field);
 	ctrl__copy(e->reason, sizeof(e->reason), reason);
+}
+
+bool ctrl__latched(const struct ctrl *c, uint32_t code)
+{
+	return code < AALR_FAULT_COUNT && (c->latched_mask & (1u << code)) != 0;
 }
 
 void ctrl__latch(struct ctrl *c, uint32_t code, int32_t index, const char *reason)
@@ -367,7 +376,8 @@ static void judge_servos(struct ctrl *c)
 		struct ctrl__fmt f;
 
 		lost = lost || a->last_result == -ENODEV;
-		if (!(c->now_ns - a->last_good_ns <= c->cfg.servo_timeout_ns)) {
+		if (!(c->now_ns - a->last_good_ns <= c->cfg.servo_timeout_ns) &&
+		    !ctrl__latched(c, AALR_FAULT_SERVO_COMM)) {
 			ctrl__fmt_init(&f, why, sizeof(why));
 			ctrl__fmt_s(&f, "ID ");
 			ctrl__fmt_u(&f, id);
@@ -378,7 +388,7 @@ static void judge_servos(struct ctrl *c)
 			ctrl__fmt_s(&f, ")");
 			ctrl__latch(c, AALR_FAULT_SERVO_COMM, (int32_t)i, why);
 		}
-		if (a->hw_error_fresh && a->hw_error != 0) {
+		if (a->hw_error_fresh && a->hw_error != 0 && !ctrl__latched(c, AALR_FAULT_SERVO_HW_ERROR)) {
 			ctrl__fmt_init(&f, why, sizeof(why));
 			ctrl__fmt_s(&f, "ID ");
 			ctrl__fmt_u(&f, id);
@@ -404,8 +414,9 @@ static void judge_lease(struct ctrl *c)
 		c->lease_expired = false;
 		return;
 	}
+	/* Judged every cycle (a reset needs it), formatted once. */
 	ctrl__fmt_init(&f, why, sizeof(why));
-	if (c->lease_seen_ns == 0) {
+	if (!c->lease_seen) {
 		t = c->now_ns - c->t0_ns;
 		c->lease_expired = !(t <= c->cfg.lease_grace_ns);
 		ctrl__fmt_s(&f, "supervisor lease: never renewed in the start-up grace of ");
@@ -418,7 +429,7 @@ static void judge_lease(struct ctrl *c)
 		c->lease_expired = !(t <= c->cfg.lease_timeout_ns);
 		ctrl__fmt_s(&f, "supervisor lease: not renewed for ");
 	}
-	if (!c->lease_expired)
+	if (!c->lease_expired || ctrl__latched(c, AALR_FAULT_LEASE))
 		return;
 	if (t >= 0) {
 		ctrl__fmt_u(&f, (uint64_t)(t / MS));
@@ -692,7 +703,7 @@ void ctrl_status(const struct ctrl *c, struct aalr_abi_status *st)
 	st->centre_deg = c->row.centre_deg;
 	st->accel_reg = c->row_accel_reg;
 	st->strokes = c->strokes;
-	if (c->lease_seen_ns == 0 || c->now_ns - c->lease_seen_ns >= (int64_t)UINT32_MAX * MS)
+	if (!c->lease_seen || c->now_ns - c->lease_seen_ns >= (int64_t)UINT32_MAX * MS)
 		st->lease_age_ms = UINT32_MAX;
 	else
 		st->lease_age_ms = (uint32_t)((c->now_ns - c->lease_seen_ns) / MS);

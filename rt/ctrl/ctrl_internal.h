@@ -34,6 +34,7 @@ void ctrl__event(struct ctrl *c, uint32_t kind, uint32_t code, uint64_t ref_seq,
 /* Latch @code (posted once until a reset clears it); the first latched
  * one is the robot's fault. */
 void ctrl__latch(struct ctrl *c, uint32_t code, int32_t index, const char *reason);
+bool ctrl__latched(const struct ctrl *c, uint32_t code);
 
 /* Angles and registers. */
 double ctrl__servo_deg(int32_t raw);

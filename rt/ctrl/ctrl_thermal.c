@@ -98,13 +98,22 @@ static void tsafe_reason(const struct ctrl *c, uint32_t z, char *buf, size_t len
 	ctrl__fmt_s(&f, ": ok");
 }
 
+/* A zone shows the first fault it had. */
+static void zone_fault(struct ctrl_zone *zn, uint32_t code)
+{
+	if (zn->fault == AALR_FAULT_NONE)
+		zn->fault = code;
+}
+
 static void zone_trip(struct ctrl *c, uint32_t z)
 {
 	char why[AALR_ABI_REASON_LEN];
 	uint32_t code = ctrl__tsafe_code(tsafe_fault(&c->zone[z].safe));
 
+	zone_fault(&c->zone[z], code);
+	if (ctrl__latched(c, code))
+		return;
 	tsafe_reason(c, z, why, sizeof(why));
-	c->zone[z].fault = code;
 	ctrl__latch(c, code, (int32_t)z, why);
 }
 
@@ -118,6 +127,9 @@ static void sensor_faults(struct ctrl *c, uint32_t z)
 
 		if (!tsens_status_is_fault((enum tsens_status)zn->s[k].status))
 			continue;
+		zone_fault(zn, AALR_FAULT_SENSOR);
+		if (ctrl__latched(c, AALR_FAULT_SENSOR))
+			continue;
 		ctrl__fmt_init(&f, why, sizeof(why));
 		ctrl__fmt_s(&f, "zone ");
 		ctrl__fmt_u(&f, z);
@@ -125,11 +137,10 @@ static void sensor_faults(struct ctrl *c, uint32_t z)
 		ctrl__fmt_u(&f, k);
 		ctrl__fmt_s(&f, " latched a fault: ");
 		ctrl__fmt_s(&f, tsens_status_name((enum tsens_status)zn->s[k].status));
-		zn->fault = AALR_FAULT_SENSOR;
 		ctrl__latch(c, AALR_FAULT_SENSOR, (int32_t)z, why);
 	}
 	if (zn->io_error) {
-		zn->fault = AALR_FAULT_HEATER_IO;
+		zone_fault(zn, AALR_FAULT_HEATER_IO);
 		ctrl__latch(c, AALR_FAULT_HEATER_IO, (int32_t)z, "the heater line could not be written");
 	}
 }

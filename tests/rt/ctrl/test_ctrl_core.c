@@ -553,6 +553,14 @@ static void a_frozen_sensor_latches_stale_and_a_sensor_fault_latches_sensor(void
 	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SENSOR);
 	assert_false(R.out.heater_on[0]);
 	assert_int_equal(R.c.zone[0].fault, AALR_FAULT_SENSOR);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 0: sensor 0 latched a fault: ", 34), 0);
+	/* Stale follows (no good sample any more): posted, the zone keeps its first. */
+	R.sensor_frozen[0] = true;
+	rig_cycles(2000);
+	assert_int_equal(rig_count(AALR_EV_FAULT, AALR_FAULT_SENSOR, NULL), 1);
+	assert_int_equal(rig_count(AALR_EV_FAULT, AALR_FAULT_SENSOR_STALE, NULL), 1);
+	assert_int_equal(R.c.zone[0].fault, AALR_FAULT_SENSOR);
+	assert_int_equal(R.out.telemetry.zones[0].fault, AALR_FAULT_SENSOR);
 }
 
 static void heat_is_refused_before_the_first_sample(void **state)
