@@ -58,6 +58,8 @@ int aalr_cli_version(void)
 	return fflush(stdout) == 0 ? 0 : 1;
 }
 
+static void vsay(const char *what, const char *fmt, va_list ap) __attribute__((format(printf, 2, 0)));
+
 static void vsay(const char *what, const char *fmt, va_list ap)
 {
 	char line[512];
