@@ -817,6 +817,39 @@ static void a_lost_port_latches_port_lost_until_it_is_back(void **state)
 	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
 }
 
+static void reset_after_max_temp_waits_for_the_hysteresis(void **state)
+{
+	struct aalr_abi_setpoint sp;
+	const struct aalr_abi_event *e;
+
+	(void)state;
+	heat_to(40);
+	R.temp_c[0] = 61; /* max_c 60 */
+	rig_cycles(60);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_MAX_TEMP);
+	assert_string_equal(ctrl_fault_reason(&R.c), "zone 0: above max_c, 61.0 degC against 60.0 degC");
+	R.temp_c[0] = 57; /* inside, but not below max_c - reset_hyst_c = 55 */
+	rig_cycles(60);
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), -EBUSY);
+	e = rig_answer(sp.seq);
+	assert_int_equal(e->kind, AALR_EV_RESET_REFUSED);
+	assert_int_equal(e->code, AALR_FAULT_MAX_TEMP);
+	assert_int_equal(e->index, 0);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_MAX_TEMP);
+	assert_int_equal(tsafe_fault(&R.c.zone[0].safe), TSAFE_MAX_TEMP); /* the copy was refused, not the zone */
+	R.temp_c[0] = 50;
+	rig_cycles(60);
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), 0);
+	assert_int_equal(tsafe_fault(&R.c.zone[0].safe), TSAFE_OK);
+	assert_int_equal(R.c.zone[0].fault, AALR_FAULT_NONE);
+	assert_false(R.c.zone[0].heating);
+	rig_cycles(600);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	assert_int_equal(rig_heat(1, 40, 1), 0);
+}
+
 static void consecutive_overruns_latch_overrun(void **state)
 {
 	(void)state;
@@ -1082,6 +1115,7 @@ int main(void)
 		T(a_lease_never_renewed_expires_after_the_start_up_grace),
 		T(reset_is_refused_while_the_servo_is_silent_and_accepted_after),
 		T(a_lost_port_latches_port_lost_until_it_is_back),
+		T(reset_after_max_temp_waits_for_the_hysteresis),
 		T(consecutive_overruns_latch_overrun),
 		T(the_strongest_action_of_several_faults_holds),
 		T(telemetry_and_status_carry_the_cycle),
