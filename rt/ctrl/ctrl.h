@@ -307,8 +307,8 @@ void ctrl_config_default(struct ctrl_config *cfg);
 
 /* 0, or -EINVAL with a one-line reason naming the field ("arm[1].max_deg:
  * ...") in @err: counts out of range, an ID twice, limits crossed or not
- * finite, an arm's limits outside the envelope's positions (through its
- * zero and direction, and neither wider than one turn), a zone's tpid,
+ * finite or outside [0, 360] deg, an arm's limits with no overlap with
+ * the envelope's positions as it is mounted, a zone's tpid,
  * tsafe or envelope refused, rates and times not positive (the PID
  * period at least one RT period), a servo safe action of STOP_THEN_HOLD
  * (the bus itself failed: there is nothing to row on). [init] */
