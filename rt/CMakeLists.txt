@@ -27,3 +27,11 @@ pkg_check_modules(INIH REQUIRED IMPORTED_TARGET GLOBAL inih)
 add_library(aalr_conf STATIC conf/conf.c conf/conf_keys.c conf/conf_check.c)
 target_include_directories(aalr_conf PUBLIC conf)
 target_link_libraries(aalr_conf PRIVATE aalr_common PkgConfig::INIH)
+
+# ctrl/  the controller's step as a pure core (no I/O): aalr-rt gathers a cycle's
+#        inputs, calls it, and carries out its outputs. It links no plant model; it
+#        takes from drivers only the protocol's units (dxl_proto) and tsens's codes.
+add_library(aalr_ctrl STATIC ctrl/ctrl_core.c ctrl/ctrl_setpoint.c ctrl/ctrl_motion.c
+            ctrl/ctrl_thermal.c ctrl/ctrl_fmt.c)
+target_include_directories(aalr_ctrl PUBLIC ctrl)
+target_link_libraries(aalr_ctrl PUBLIC aalr_ctl aalr_abi PRIVATE dxl_proto tsens aalr_common m)
