@@ -24,18 +24,22 @@
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
+#include <stdarg.h>
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
+#include "aalr_cli.h"
 #include "aalr_cpu.h"
+#include "aalr_err.h"
 #include "aalr_ring.h"
 #include "aalr_shm.h"
 
@@ -54,8 +58,8 @@ struct opts {
 	uint64_t samples;
 	int cpu_a, cpu_b;
 	uint64_t poll_ns;    /* throughput: wait before polling again */
-	bool json;
-	bool quick;
+	FILE *json;          /* JSON Lines, or NULL */
+	bool table;          /* the table on stdout (not when the JSON goes there) */
 	unsigned ipc_mask;   /* bit per enum ipc */
 	unsigned mode_mask;  /* 1 throughput, 2 latency */
 	uint32_t only_size;  /* 0: all */
@@ -80,13 +84,58 @@ struct side {
 	int cpu;
 };
 
+/*
+ * The segment's path under /dev/shm, fixed at start (the name carries our
+ * pid), so that a signal handler can unlink it with one async-signal-safe
+ * call whether or not a case has it open right now: an interrupted run must
+ * not leave /dev/shm/aalr-ringbench-PID behind. Only the process that
+ * creates segments (segment_owner) unlinks; a forked peer never does.
+ */
+static char segment_path[96];
+static pid_t segment_owner;
+
+static void segment_unlink(void)
+{
+	if (segment_path[0] && getpid() == segment_owner)
+		(void)unlink(segment_path);
+}
+
+/* SIGTERM/SIGINT/SIGHUP: remove the segment, then die of the same signal
+ * (SA_RESETHAND restored the default action, SA_NODEFER lets it land here). */
+static void on_stop(int sig)
+{
+	segment_unlink();
+	raise(sig);
+}
+
 static void on_watchdog(int sig)
 {
-	static const char msg[] = "aalr-ringbench: a run took over 120 s: stuck, giving up\n";
+	static const char msg[] = ": a run took over 120 s: stuck, giving up\n";
+	const char *name = aalr_cli_name();
 
 	(void)sig;
+	segment_unlink();
+	(void)!write(2, name, strlen(name));
 	(void)!write(2, msg, sizeof(msg) - 1);
 	_exit(1);
+}
+
+/* A runtime failure in either side: one line, exit 1; a forked peer leaves
+ * with _exit, so that it neither flushes the parent's stdio buffers nor
+ * runs its exit handlers. */
+static void die(const char *fmt, ...) __attribute__((format(printf, 1, 2), noreturn));
+static void die(const char *fmt, ...)
+{
+	char line[256];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(line, sizeof(line), fmt, ap);
+	va_end(ap);
+	fprintf(stderr, "%s: %s\n", aalr_cli_name(), line);
+	if (getpid() != segment_owner)
+		_exit(1);
+	exit(1);
 }
 
 static uint64_t now_ns(void)
@@ -158,11 +207,8 @@ static void pin(int cpu)
 
 	CPU_ZERO(&set);
 	CPU_SET(cpu, &set);
-	if (sched_setaffinity(0, sizeof(set), &set) != 0) {
-		fprintf(stderr, "aalr-ringbench: cannot pin to CPU %d: %s\n", cpu,
-			strerror(errno));
-		exit(1);
-	}
+	if (sched_setaffinity(0, sizeof(set), &set) != 0)
+		die("cannot pin to CPU %d: %s", cpu, strerror(errno));
 }
 
 /* ---- aalr: single-record calls, record size a constant per case ---- */
@@ -170,10 +216,10 @@ static void pin(int cpu)
 static void aalr_attach_or_die(struct aalr_ring *r, void *mem, size_t size,
 			       enum aalr_ring_role role)
 {
-	if (aalr_ring_attach(r, mem, size, role, 0, 0) != 0) {
-		fprintf(stderr, "aalr-ringbench: ring attach failed\n");
-		exit(1);
-	}
+	int ret = aalr_ring_attach(r, mem, size, role, 0, 0);
+
+	if (ret != 0)
+		die("ring attach failed: %s", strerror(-ret));
 }
 
 /*
@@ -442,10 +488,10 @@ static void ring_format(void *mem, size_t size, enum impl impl, uint32_t capacit
 	}
 	struct aalr_ring_config cfg = {capacity, rec_size, 0};
 
-	if (aalr_ring_init(mem, size, &cfg) != 0) {
-		fprintf(stderr, "aalr-ringbench: ring init failed\n");
-		exit(1);
-	}
+	int ret = aalr_ring_init(mem, size, &cfg);
+
+	if (ret != 0)
+		die("ring init failed: %s", strerror(-ret));
 }
 
 /* The producer (throughput) or echoing (latency) side. */
@@ -498,6 +544,7 @@ struct bench {
 	struct aalr_shm_region_spec regions[3];
 	struct aalr_shm *shm;
 	struct side local;
+	unsigned runs_done, runs_total; /* progress on a terminal */
 };
 
 static void bench_open(struct bench *b, uint32_t capacity, uint32_t size)
@@ -507,17 +554,16 @@ static void bench_open(struct bench *b, uint32_t capacity, uint32_t size)
 
 	if (ck_footprint(capacity, size) > ring)
 		ring = ck_footprint(capacity, size);
-	snprintf(b->name, sizeof(b->name), "/aalr-ringbench-%d", (int)getpid());
 	b->regions[0] = (struct aalr_shm_region_spec){REGION_CTL, AALR_SHM_KIND_RAW,
 						      sizeof(struct ctl)};
 	b->regions[1] = (struct aalr_shm_region_spec){REGION_A, AALR_SHM_KIND_RING, ring};
 	b->regions[2] = (struct aalr_shm_region_spec){REGION_B, AALR_SHM_KIND_RING, ring};
 	b->cfg = (struct aalr_shm_config){.name = b->name, .regions = b->regions,
 					  .n_regions = 3};
-	if (aalr_shm_create(&b->shm, &b->cfg, err, sizeof(err)) != 0 || aalr_shm_publish(b->shm) != 0) {
-		fprintf(stderr, "aalr-ringbench: %s\n", err);
-		exit(1);
-	}
+	if (aalr_shm_create(&b->shm, &b->cfg, err, sizeof(err)) != 0)
+		die("%s", err);
+	if (aalr_shm_publish(b->shm) != 0)
+		die("publish %s failed", b->name);
 }
 
 static void side_from(struct side *s, struct aalr_shm *shm, int cpu)
@@ -535,10 +581,15 @@ static void child_side(struct bench *b)
 	struct aalr_shm *shm;
 	struct side s;
 
-	if (aalr_shm_attach(&shm, &b->cfg, AALR_SHM_READ_WRITE, err, sizeof(err)) != 0) {
-		fprintf(stderr, "aalr-ringbench child: %s\n", err);
+	/* Die with the parent, which may be killed; a terminal's ^C reaches
+	 * us too, and then we just go (only the parent cleans up). */
+	signal(SIGTERM, SIG_DFL);
+	signal(SIGINT, SIG_DFL);
+	signal(SIGHUP, SIG_DFL);
+	if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != segment_owner)
 		_exit(1);
-	}
+	if (aalr_shm_attach(&shm, &b->cfg, AALR_SHM_READ_WRITE, err, sizeof(err)) != 0)
+		die("peer: %s", err);
 	side_from(&s, shm, b->o->cpu_b);
 	run_remote_side(&s);
 	_exit(0);
@@ -563,10 +614,14 @@ static uint64_t run_once(struct bench *b, enum ipc ipc, enum impl impl, uint32_t
 			  .poll_ns = latency ? 0 : b->o->poll_ns};
 	remote.cpu = b->o->cpu_b;
 	if (ipc == IPC_THREAD) {
-		if (pthread_create(&th, NULL, remote_thread, &remote) != 0)
-			exit(1);
+		int ret = pthread_create(&th, NULL, remote_thread, &remote);
+
+		if (ret != 0)
+			die("cannot start the peer thread: %s", strerror(ret));
 	} else {
 		pid = fork();
+		if (pid < 0)
+			die("cannot fork the peer: %s", strerror(errno));
 		if (pid == 0)
 			child_side(b);
 	}
@@ -582,11 +637,9 @@ static uint64_t run_once(struct bench *b, enum ipc ipc, enum impl impl, uint32_t
 		 WEXITSTATUS(status) != 0)
 		errors++;
 	alarm(0);
-	if (errors) {
-		fprintf(stderr, "aalr-ringbench: %s %s run delivered %" PRIu64
-			" wrong records\n", impl_name[impl], ipc_name[ipc], errors);
-		exit(1);
-	}
+	if (errors)
+		die("%s %s run delivered %" PRIu64 " wrong records", impl_name[impl],
+		    ipc_name[ipc], errors);
 	return t1 - t0;
 }
 
@@ -613,22 +666,36 @@ static struct lat lat_of(uint64_t *rtt, uint64_t n)
 	};
 }
 
-static void print_json_tput(enum impl impl, enum ipc ipc, uint32_t size, uint32_t cap,
+static void print_json_tput(FILE *f, enum impl impl, enum ipc ipc, uint32_t size, uint32_t cap,
 			    double rate, const struct opts *o)
 {
-	printf("{\"impl\":\"%s\",\"mode\":\"throughput\",\"ipc\":\"%s\",\"size\":%u,"
-	       "\"capacity\":%u,\"msgs_per_s\":%.0f,\"runs\":%u,\"records\":%" PRIu64
-	       ",\"poll_ns\":%" PRIu64 "}\n",
-	       impl_name[impl], ipc_name[ipc], size, cap, rate, o->runs, o->records, o->poll_ns);
+	fprintf(f, "{\"impl\":\"%s\",\"mode\":\"throughput\",\"ipc\":\"%s\",\"size\":%u,"
+		"\"capacity\":%u,\"msgs_per_s\":%.0f,\"runs\":%u,\"records\":%" PRIu64
+		",\"poll_ns\":%" PRIu64 "}\n",
+		impl_name[impl], ipc_name[ipc], size, cap, rate, o->runs, o->records, o->poll_ns);
 }
 
-static void print_json_lat(enum impl impl, enum ipc ipc, uint32_t size, uint32_t cap,
-			   struct lat l, uint64_t n)
+static void print_json_lat(FILE *f, enum impl impl, enum ipc ipc, uint32_t size, uint32_t cap,
+			   struct lat l, uint64_t n, const struct opts *o)
 {
-	printf("{\"impl\":\"%s\",\"mode\":\"latency\",\"ipc\":\"%s\",\"size\":%u,"
-	       "\"capacity\":%u,\"p50_ns\":%.1f,\"p99_ns\":%.1f,\"max_ns\":%.1f,"
-	       "\"samples\":%" PRIu64 "}\n",
-	       impl_name[impl], ipc_name[ipc], size, cap, l.p50, l.p99, l.max, n);
+	fprintf(f, "{\"impl\":\"%s\",\"mode\":\"latency\",\"ipc\":\"%s\",\"size\":%u,"
+		"\"capacity\":%u,\"p50_ns\":%.1f,\"p99_ns\":%.1f,\"max_ns\":%.1f,"
+		"\"samples\":%" PRIu64 ",\"runs\":%u}\n",
+		impl_name[impl], ipc_name[ipc], size, cap, l.p50, l.p99, l.max, n, o->runs);
+}
+
+/* One format per row kind, shared by its header line and its rows. */
+#define TPUT_HEAD "%-10s %-6s %5s %6s  %11s %11s %7s  %11s %8s\n"
+#define TPUT_ROW "%-10s %-6s %5u %6u  %11.2f %11.2f %7.2f  %11.2f %8.2f\n"
+#define LAT_HEAD "%-10s %-6s %5s %6s  %11s %11s %7s  %11s %11s %7s  %11s %11s\n"
+#define LAT_ROW "%-10s %-6s %5u %6u  %11.0f %11.0f %7.2f  %11.0f %11.0f %7.2f  %11.0f %11.0f\n"
+
+static void progress_run(struct bench *b, const char *mode, enum ipc ipc, uint32_t size,
+			 uint32_t cap, enum impl impl)
+{
+	b->runs_done++;
+	aalr_cli_progress("run %u/%u: %s %s, %u B, capacity %u, %s", b->runs_done,
+			  b->runs_total, mode, ipc_name[ipc], size, cap, impl_name[impl]);
 }
 
 static void throughput_case(struct bench *b, enum ipc ipc, uint32_t size, uint32_t cap)
@@ -638,23 +705,25 @@ static void throughput_case(struct bench *b, enum ipc ipc, uint32_t size, uint32
 
 	for (unsigned run = 0; run < o->runs; run++) {
 		for (int impl = 0; impl < 3; impl++) {
-			uint64_t ns = run_once(b, ipc, impl, size, cap, false, o->records, NULL);
-			double rate = o->records * 1e9 / (double)ns;
+			uint64_t ns;
+			double rate;
 
+			progress_run(b, "throughput", ipc, size, cap, impl);
+			ns = run_once(b, ipc, impl, size, cap, false, o->records, NULL);
+			rate = o->records * 1e9 / (double)(ns ? ns : 1);
 			if (rate > best[impl])
 				best[impl] = rate;
 		}
 	}
+	aalr_cli_progress_end();
 	if (o->json) {
-		print_json_tput(IMPL_AALR, ipc, size, cap, best[0], o);
-		print_json_tput(IMPL_CK, ipc, size, cap, best[1], o);
-		print_json_tput(IMPL_AALR_BATCH, ipc, size, cap, best[2], o);
-	} else {
-		printf("%-10s %-6s %5u %6u  %10.2f M/s %10.2f M/s %7.2f   batch %8.2f M/s %6.2f\n",
-		       "throughput", ipc_name[ipc], size, cap, best[0] / 1e6, best[1] / 1e6,
-		       best[0] / best[1], best[2] / 1e6, best[2] / best[1]);
+		print_json_tput(o->json, IMPL_AALR, ipc, size, cap, best[0], o);
+		print_json_tput(o->json, IMPL_CK, ipc, size, cap, best[1], o);
+		print_json_tput(o->json, IMPL_AALR_BATCH, ipc, size, cap, best[2], o);
 	}
-	fflush(stdout);
+	if (o->table)
+		printf(TPUT_ROW, "throughput", ipc_name[ipc], size, cap, best[0] / 1e6,
+		       best[1] / 1e6, best[0] / best[1], best[2] / 1e6, best[2] / best[1]);
 }
 
 static void latency_case(struct bench *b, enum ipc ipc, uint32_t size, uint32_t cap)
@@ -665,22 +734,24 @@ static void latency_case(struct bench *b, enum ipc ipc, uint32_t size, uint32_t 
 	struct lat l[2];
 
 	if (!rtt[0] || !rtt[1])
-		exit(1);
-	for (unsigned run = 0; run < o->runs; run++)
-		for (int impl = 0; impl < 2; impl++)
+		die("out of memory for %" PRIu64 " latency samples", n);
+	for (unsigned run = 0; run < o->runs; run++) {
+		for (int impl = 0; impl < 2; impl++) {
+			progress_run(b, "latency", ipc, size, cap, impl);
 			run_once(b, ipc, impl, size, cap, true, per_run, rtt[impl] + run * per_run);
+		}
+	}
+	aalr_cli_progress_end();
 	l[0] = lat_of(rtt[0], n);
 	l[1] = lat_of(rtt[1], n);
 	if (o->json) {
-		print_json_lat(IMPL_AALR, ipc, size, cap, l[0], n);
-		print_json_lat(IMPL_CK, ipc, size, cap, l[1], n);
-	} else {
-		printf("%-10s %-6s %5u %6u  p50 %6.0f ns p50 %6.0f ns %7.2f   p99 %6.0f/%-6.0f"
-		       " %5.2f   max %7.0f/%-7.0f\n",
-		       "latency", ipc_name[ipc], size, cap, l[0].p50, l[1].p50, l[0].p50 / l[1].p50,
-		       l[0].p99, l[1].p99, l[0].p99 / l[1].p99, l[0].max, l[1].max);
+		print_json_lat(o->json, IMPL_AALR, ipc, size, cap, l[0], n, o);
+		print_json_lat(o->json, IMPL_CK, ipc, size, cap, l[1], n, o);
 	}
-	fflush(stdout);
+	if (o->table)
+		printf(LAT_ROW, "latency", ipc_name[ipc], size, cap, l[0].p50, l[1].p50,
+		       l[0].p50 / l[1].p50, l[0].p99, l[1].p99, l[0].p99 / l[1].p99, l[0].max,
+		       l[1].max);
 	free(rtt[0]);
 	free(rtt[1]);
 }
@@ -697,146 +768,320 @@ static void print_context(const struct opts *o)
 
 			p = p ? p + 2 : line;
 			p[strcspn(p, "\n")] = '\0';
-			p[sizeof(model) - 1 < strlen(p) ? sizeof(model) - 1 : strlen(p)] = '\0';
-			memcpy(model, p, strlen(p) + 1);
+			snprintf(model, sizeof(model), "%.*s", (int)sizeof(model) - 1, p);
 			break;
 		}
 	}
 	if (f)
 		fclose(f);
 	uname(&u);
-	printf("aalr-ringbench: %s %s, %s; %ld CPUs online; producer/echo on CPU %d, "
+	printf("%s: %s %s, %s; %ld CPUs online; producer/echo on CPU %d, "
 	       "consumer/ping on CPU %d\n",
-	       u.sysname, u.release, model, sysconf(_SC_NPROCESSORS_ONLN), o->cpu_b, o->cpu_a);
+	       aalr_cli_name(), u.sysname, u.release, model, sysconf(_SC_NPROCESSORS_ONLN),
+	       o->cpu_b, o->cpu_a);
 	printf("throughput: best of %u runs of %" PRIu64 " records; a side that finds the "
 	       "ring empty/full %s;\nlatency: one-way = round trip / 2 over %" PRIu64
-	       " samples, polling flat out; runs of aalr and ck interleaved\n\n",
+	       " samples in %u runs, polling flat out; runs of aalr and ck interleaved\n\n",
 	       o->runs, o->records,
 	       o->poll_ns ? "polls every --poll-ns until 64 records/slots are there (slip)"
 			  : "polls flat out (--poll-ns 0)",
-	       o->samples);
-	printf("%-10s %-6s %5s %6s  %14s %14s %7s   %-20s %s\n", "mode", "ipc", "size", "cap",
-	       "aalr", "ck", "aalr/ck", "aalr-batch", "batch/ck");
+	       o->samples / o->runs * o->runs, o->runs);
+	if (o->mode_mask & 1)
+		printf(TPUT_HEAD, "throughput", "ipc", "size", "cap", "aalr M/s", "ck M/s",
+		       "aalr/ck", "batch M/s", "batch/ck");
+	if (o->mode_mask & 2)
+		printf(LAT_HEAD, "latency", "ipc", "size", "cap", "aalr p50 ns", "ck p50 ns",
+		       "aalr/ck", "aalr p99 ns", "ck p99 ns", "aalr/ck", "aalr max ns",
+		       "ck max ns");
 }
 
-static void usage(FILE *out)
+/* ---- the command line ---- */
+
+static const struct aalr_cli_doc doc = {
+	.summary = "the aalr SPSC ring against Concurrency Kit's ck_ring, throughput and "
+		   "latency, runs interleaved",
+	.usage = "[OPTIONS]",
+	.options =
+		"      --json [PATH]   JSON Lines (one object per implementation and case) to\n"
+		"                      PATH; - or no PATH: to stdout instead of the table\n"
+		"                      (default: the table only)\n"
+		"      --runs N        runs per case, aalr and ck interleaved, in [1, 1000]\n"
+		"                      (default 5; --quick 2)\n"
+		"      --records N     records per throughput run, in [1, 100000000]\n"
+		"                      (default 2000000; --quick 100000)\n"
+		"      --samples N     latency round trips per implementation and case, over all\n"
+		"                      runs (split evenly, the remainder dropped), in\n"
+		"                      [1, 10000000] and at least --runs (default 100000;\n"
+		"                      --quick 2000); 16 bytes of memory each\n"
+		"      --cpus A,B      consumer/ping side on CPU A, producer/echo side on CPU B,\n"
+		"                      CPUs this process may use (default: its first two, 0,1 on\n"
+		"                      most machines; both sides on one if it has only one)\n"
+		"      --poll-ns N     throughput runs: a side that finds the ring empty/full\n"
+		"                      polls every N ns until 64 records/slots are there, at most\n"
+		"                      32 times, in [0, 100000] ns (default 1000; 0: polls flat\n"
+		"                      out, no slip)\n"
+		"      --quick         small counts, a smoke test and not a measurement: runs 2,\n"
+		"                      records 100000, samples 2000; an explicit --runs, --records\n"
+		"                      or --samples wins, before or after it\n"
+		"      --ipc WHICH     thread: only the in-process cases (two threads); shm: only\n"
+		"                      those with a forked peer over shared memory (default both)\n"
+		"      --mode WHICH    throughput or latency: only those cases (default both)\n"
+		"      --size BYTES    16, 64 or 256: only that record size (default all three)\n"
+		"      --capacity N    1024 or 65536: only that ring capacity, in records (default\n"
+		"                      both)\n",
+	.example = "  aalr-ringbench --quick\n"
+		   "  aalr-ringbench --ipc shm --size 64 --json ring.jsonl\n"
+		   "  aalr-ringbench --mode latency --cpus 2,3 --runs 3\n",
+	.notes = "Output: a header (the machine, the CPUs, the counts), then one row per case\n"
+		 "and mode. Throughput rows: the best run's records per second of aalr and ck\n"
+		 "(M/s), aalr/ck, aalr through push_n/pop_n batches of 32 (batch) and\n"
+		 "batch/ck; higher is better. Latency rows: one-way = round trip / 2 over all\n"
+		 "samples, p50, p99 and max of aalr and ck in ns, and aalr/ck; lower is\n"
+		 "better. --json writes JSON Lines, not one object: {\"impl\", \"mode\", \"ipc\",\n"
+		 "\"size\", \"capacity\", then \"msgs_per_s\", \"runs\", \"records\", \"poll_ns\"\n"
+		 "(throughput) or \"p50_ns\", \"p99_ns\", \"max_ns\", \"samples\", \"runs\"\n"
+		 "(latency)}. Every record is checked on arrival; a wrong one fails the run\n"
+		 "(exit 1), as does a run that takes over 120 s. Progress goes to stderr when\n"
+		 "it is a terminal. SIGINT/SIGTERM/SIGHUP remove the shared-memory segment\n"
+		 "(/dev/shm/aalr-ringbench-PID) before the program dies of the signal.\n",
+};
+
+/* Which of the counts the command line set: --quick fills only the others. */
+struct given {
+	bool runs, records, samples, cpus;
+};
+
+/* The first two CPUs this process may use (the same one twice if it has one). */
+static void default_cpus(struct opts *o)
 {
-	fprintf(out,
-		"usage: aalr-ringbench [--json] [--runs N] [--records N] [--samples N]\n"
-		"                      [--cpus A,B] [--quick] [--ipc I] [--mode M]\n"
-		"                      [--size S] [--capacity C] [--poll-ns N]\n"
-		"  --json        one JSON object per line and case, nothing else\n"
-		"  --runs N      runs per case, aalr and ck interleaved (default 5)\n"
-		"  --records N   records per throughput run (default 2000000)\n"
-		"  --samples N   latency round trips per impl and case (default 100000)\n"
-		"  --cpus A,B    consumer/ping on A, producer/echo on B (default 0,1)\n"
-		"  --poll-ns N   throughput runs: a side that finds the ring empty/full\n"
-		"                polls every N ns until 64 records/slots are there\n"
-		"                (default 1000; 0: polls flat out, no slip)\n"
-		"  --quick       small counts: a smoke test, not a measurement\n"
-		"  --ipc thread|shm, --mode throughput|latency, --size 16|64|256,\n"
-		"  --capacity 1024|65536   run only the matching cases\n");
+	cpu_set_t set;
+	int found = 0, cpu[2] = {0, 0};
+
+	CPU_ZERO(&set);
+	if (sched_getaffinity(0, sizeof(set), &set) == 0)
+		for (int c = 0; c < CPU_SETSIZE && found < 2; c++)
+			if (CPU_ISSET(c, &set))
+				cpu[found++] = c;
+	o->cpu_a = cpu[0];
+	o->cpu_b = found == 2 ? cpu[1] : cpu[0];
 }
 
-static int parse(int argc, char **argv, struct opts *o)
+static int parse_cpus(const char *text, struct opts *o, char *err, size_t len)
 {
+	const char *comma = strchr(text, ',');
+	char first[32];
+	int64_t a, b;
+
+	if (!comma || (size_t)(comma - text) >= sizeof(first))
+		return aalr_fail(err, len, -EINVAL, "--cpus %s: want two CPUs A,B", text);
+	memcpy(first, text, (size_t)(comma - text));
+	first[comma - text] = '\0';
+	if (aalr_cli_parse_i64("--cpus", first, 0, CPU_SETSIZE - 1, &a, err, len) ||
+	    aalr_cli_parse_i64("--cpus", comma + 1, 0, CPU_SETSIZE - 1, &b, err, len))
+		return -EINVAL;
+	if (aalr_cli_check_cpu("--cpus", (long)a, err, len) ||
+	    aalr_cli_check_cpu("--cpus", (long)b, err, len))
+		return -EINVAL;
+	o->cpu_a = (int)a;
+	o->cpu_b = (int)b;
+	return 0;
+}
+
+/* One of a few sizes: "--size 32: want 16, 64 or 256". */
+static int parse_one_of(const char *flag, const char *text, const uint32_t *allowed, size_t n,
+			const char *want, uint32_t *out)
+{
+	char err[128];
+	uint64_t v;
+
+	if (aalr_cli_parse_u64(flag, text, 0, UINT32_MAX, &v, err, sizeof(err)) == 0)
+		for (size_t i = 0; i < n; i++)
+			if (v == allowed[i]) {
+				*out = (uint32_t)v;
+				return 0;
+			}
+	return aalr_cli_usage("%s %s: want %s", flag, text, want);
+}
+
+static int parse_count(const char *flag, const char *text, uint64_t hi, uint64_t *out)
+{
+	char err[128];
+
+	if (aalr_cli_parse_u64(flag, text, 1, hi, out, err, sizeof(err)) != 0)
+		return aalr_cli_usage("%s", err);
+	return 0;
+}
+
+/*
+ * Fills @o from the command line, @json_path with --json's PATH ("-" for
+ * stdout). -1: go on; otherwise the exit code (0 after --help/--version, 2
+ * on a usage error, reported).
+ */
+static int parse(int argc, char **argv, struct opts *o, const char **json_path)
+{
+	static const uint32_t sizes[] = {16, 64, 256}, caps[] = {1024, 65536};
 	static const struct option lo[] = {
-		{"json", no_argument, NULL, 'j'},     {"runs", required_argument, NULL, 'r'},
+		{"json", optional_argument, NULL, 'j'},
+		{"runs", required_argument, NULL, 'r'},
 		{"records", required_argument, NULL, 'n'},
 		{"samples", required_argument, NULL, 's'},
-		{"cpus", required_argument, NULL, 'c'}, {"quick", no_argument, NULL, 'q'},
+		{"cpus", required_argument, NULL, 'c'},
+		{"quick", no_argument, NULL, 'q'},
 		{"ipc", required_argument, NULL, 'i'},
 		{"poll-ns", required_argument, NULL, 'p'},
 		{"mode", required_argument, NULL, 'm'},
 		{"size", required_argument, NULL, 'z'},
 		{"capacity", required_argument, NULL, 'k'},
-		{"help", no_argument, NULL, 'h'},     {NULL, 0, NULL, 0},
+		{"help", no_argument, NULL, 'h'},
+		{"version", no_argument, NULL, 'V'},
+		{NULL, 0, NULL, 0},
 	};
+	struct given given = {0};
+	bool quick = false;
+	uint64_t v;
+	char err[256];
 	int ch;
 
-	*o = (struct opts){.runs = 5, .records = 2000000, .samples = 100000, .cpu_a = 0,
-			   .cpu_b = 1, .ipc_mask = 3, .mode_mask = 3, .poll_ns = 1000};
-	while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
+	*o = (struct opts){.runs = 5, .records = 2000000, .samples = 100000, .ipc_mask = 3,
+			   .mode_mask = 3, .poll_ns = 1000};
+	*json_path = NULL;
+	opterr = 0;
+	while ((ch = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
 		switch (ch) {
-		case 'j': o->json = true; break;
-		case 'r': o->runs = (unsigned)strtoul(optarg, NULL, 10); break;
-		case 'n': o->records = strtoull(optarg, NULL, 10); break;
-		case 's': o->samples = strtoull(optarg, NULL, 10); break;
-		case 'q': o->quick = true; break;
-		case 'p': o->poll_ns = strtoull(optarg, NULL, 10); break;
+		case 'j':
+			/* --json PATH as well as --json=PATH: a following word that
+			 * is not an option is the path (this program has no
+			 * operands). */
+			*json_path = optarg ? optarg : "-";
+			if (!optarg && optind < argc &&
+			    (argv[optind][0] != '-' || strcmp(argv[optind], "-") == 0))
+				*json_path = argv[optind++];
+			break;
+		case 'r':
+			if (parse_count("--runs", optarg, 1000, &v))
+				return 2;
+			o->runs = (unsigned)v;
+			given.runs = true;
+			break;
+		case 'n':
+			if (parse_count("--records", optarg, 100000000, &o->records))
+				return 2;
+			given.records = true;
+			break;
+		case 's':
+			if (parse_count("--samples", optarg, 10000000, &o->samples))
+				return 2;
+			given.samples = true;
+			break;
+		case 'q': quick = true; break;
+		case 'p':
+			if (aalr_cli_parse_u64("--poll-ns", optarg, 0, 100000, &o->poll_ns, err,
+					       sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			break;
 		case 'i':
 			o->ipc_mask = !strcmp(optarg, "thread") ? 1 : !strcmp(optarg, "shm") ? 2 : 0;
-			if (!o->ipc_mask) {
-				fprintf(stderr, "aalr-ringbench: --ipc wants thread or shm\n");
-				return -1;
-			}
+			if (!o->ipc_mask)
+				return aalr_cli_usage("--ipc %s: want thread or shm", optarg);
 			break;
 		case 'm':
 			o->mode_mask = !strcmp(optarg, "throughput") ? 1
 				       : !strcmp(optarg, "latency")  ? 2
 								     : 0;
-			if (!o->mode_mask) {
-				fprintf(stderr, "aalr-ringbench: --mode wants throughput or latency\n");
-				return -1;
-			}
+			if (!o->mode_mask)
+				return aalr_cli_usage("--mode %s: want throughput or latency",
+						      optarg);
 			break;
 		case 'z':
-			o->only_size = (uint32_t)strtoul(optarg, NULL, 10);
-			if (!ck_for(o->only_size)) {
-				fprintf(stderr, "aalr-ringbench: --size wants 16, 64 or 256\n");
-				return -1;
-			}
+			if (parse_one_of("--size", optarg, sizes, 3, "16, 64 or 256 (bytes)",
+					 &o->only_size))
+				return 2;
 			break;
 		case 'k':
-			o->only_cap = (uint32_t)strtoul(optarg, NULL, 10);
-			if (o->only_cap != 1024 && o->only_cap != 65536) {
-				fprintf(stderr, "aalr-ringbench: --capacity wants 1024 or 65536\n");
-				return -1;
-			}
+			if (parse_one_of("--capacity", optarg, caps, 2, "1024 or 65536 (records)",
+					 &o->only_cap))
+				return 2;
 			break;
 		case 'c':
-			if (sscanf(optarg, "%d,%d", &o->cpu_a, &o->cpu_b) != 2) {
-				fprintf(stderr, "aalr-ringbench: --cpus wants A,B\n");
-				return -1;
-			}
+			if (parse_cpus(optarg, o, err, sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			given.cpus = true;
 			break;
-		case 'h': usage(stdout); exit(0);
-		default: usage(stderr); return -1;
+		case 'h': return aalr_cli_help(&doc);
+		case 'V': return aalr_cli_version();
+		default: return aalr_cli_bad_option(argv[optind - 1]);
 		}
 	}
-	if (sysconf(_SC_NPROCESSORS_ONLN) < 2 && o->cpu_b == 1)
-		o->cpu_b = 0; /* one CPU: both sides on it (the figures then mean little) */
-	if (o->quick) {
-		o->runs = 2;
-		o->records = 100000;
-		o->samples = 2000;
+	if (optind < argc)
+		return aalr_cli_bad_operand(argv[optind]);
+	if (!given.cpus)
+		default_cpus(o);
+	if (quick) {
+		if (!given.runs)
+			o->runs = 2;
+		if (!given.records)
+			o->records = 100000;
+		if (!given.samples)
+			o->samples = 2000;
 	}
-	if (o->runs == 0 || o->records == 0 || o->samples < o->runs || optind != argc) {
-		usage(stderr);
-		return -1;
-	}
-	return 0;
+	if (o->samples < o->runs)
+		return aalr_cli_usage("--samples %" PRIu64 " with --runs %u: want at least one "
+				      "round trip per run", o->samples, o->runs);
+	return -1;
+}
+
+static void handle_stop_signals(void)
+{
+	struct sigaction sa = {.sa_handler = on_stop, .sa_flags = SA_RESETHAND | SA_NODEFER};
+	static const int sigs[] = {SIGTERM, SIGINT, SIGHUP};
+
+	sigemptyset(&sa.sa_mask);
+	for (size_t i = 0; i < sizeof(sigs) / sizeof(sigs[0]); i++)
+		sigaction(sigs[i], &sa, NULL);
+	signal(SIGALRM, on_watchdog);
+}
+
+static bool selected(const struct opts *o, int ipc, uint32_t size, uint32_t cap)
+{
+	return (o->ipc_mask & (1u << ipc)) && (!o->only_size || o->only_size == size) &&
+	       (!o->only_cap || o->only_cap == cap);
 }
 
 int main(int argc, char **argv)
 {
 	static const uint32_t sizes[] = {16, 64, 256}, caps[] = {1024, 65536};
+	unsigned per_case;
+	const char *json_path;
 	struct opts o;
 	struct bench b = {0};
+	char err[256];
+	int rc, ret;
 
-	if (parse(argc, argv, &o) != 0)
-		return 2;
+	aalr_cli_begin(argv[0]);
+	rc = parse(argc, argv, &o, &json_path);
+	if (rc >= 0)
+		return rc;
+	if (json_path && aalr_cli_open_out("--json", json_path, &o.json, err, sizeof(err)))
+		return aalr_cli_usage("%s", err);
+	o.table = o.json != stdout;
 	b.o = &o;
-	signal(SIGALRM, on_watchdog);
-	if (!o.json)
+	segment_owner = getpid();
+	snprintf(b.name, sizeof(b.name), "/aalr-ringbench-%d", (int)segment_owner);
+	snprintf(segment_path, sizeof(segment_path), "/dev/shm%s", b.name);
+	atexit(segment_unlink);
+	handle_stop_signals();
+	if (o.table)
 		print_context(&o);
 	pin(o.cpu_a);
+	per_case = ((o.mode_mask & 1) ? 3 : 0) + ((o.mode_mask & 2) ? 2 : 0);
+	for (int ipc = 0; ipc < 2; ipc++)
+		for (size_t si = 0; si < 3; si++)
+			for (size_t ci = 0; ci < 2; ci++)
+				b.runs_total += selected(&o, ipc, sizes[si], caps[ci]) ? per_case * o.runs : 0;
 	for (int ipc = 0; ipc < 2; ipc++) {
 		for (size_t si = 0; si < 3; si++) {
 			for (size_t ci = 0; ci < 2; ci++) {
-				if (!(o.ipc_mask & (1u << ipc)) ||
-				    (o.only_size && o.only_size != sizes[si]) ||
-				    (o.only_cap && o.only_cap != caps[ci]))
+				if (!selected(&o, ipc, sizes[si], caps[ci]))
 					continue;
 				bench_open(&b, caps[ci], sizes[si]);
 				side_from(&b.local, b.shm, o.cpu_a);
@@ -845,8 +1090,15 @@ int main(int argc, char **argv)
 				if (o.mode_mask & 2)
 					latency_case(&b, ipc, sizes[si], caps[ci]);
 				aalr_shm_close(b.shm);
+				b.shm = NULL;
 			}
 		}
 	}
+	ret = aalr_cli_close_out(o.json);
+	if (ret)
+		return aalr_cli_fail("--json %s: write failed: %s", json_path, strerror(-ret));
+	ret = o.json == stdout ? 0 : aalr_cli_close_out(stdout);
+	if (ret)
+		return aalr_cli_fail("stdout: write failed: %s", strerror(-ret));
 	return 0;
 }
