@@ -59,6 +59,8 @@ int aalr_cli_version(void)
 }
 
 static void vsay(const char *what, const char *fmt, va_list ap)
+	__attribute__((format(printf, 2, 0)));
+static void vsay(const char *what, const char *fmt, va_list ap)
 {
 	char line[512];
 
