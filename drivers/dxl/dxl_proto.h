@@ -227,6 +227,14 @@ struct dxl_item {
  * for 0; into @buf, which is returned. */
 const char *dxl_hw_error_describe(uint8_t bits, char *buf, size_t len);
 
+/* The name of Hardware Error Status bit @bit (0..7): "input voltage" (0),
+ * "overheating" (2), "motor encoder" (3), "electrical shock" (4),
+ * "overload" (5); NULL for the bits the XW540 does not define. One table
+ * for every formatter (dxl_hw_error_describe(), the controller's own
+ * allocation-free one). [any] */
+const char *dxl_hw_error_bit_name(unsigned bit);
+#define DXL_HW_ERROR_KNOWN_BITS 0x3Du
+
 /* Baud Rate item codes: dxl_baud_code(57600) = 1; -1 for a rate that is
  * not a DYNAMIXEL one. dxl_baud_rate(code) is the inverse (0 if none). */
 int dxl_baud_code(uint32_t baud);

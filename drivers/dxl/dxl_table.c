@@ -145,24 +145,27 @@ int dxl_item_from_si(const struct dxl_item *it, double si, int32_t *raw)
 	return 0;
 }
 
+const char *dxl_hw_error_bit_name(unsigned bit)
+{
+	static const char *const names[8] = {
+		[0] = "input voltage", [2] = "overheating", [3] = "motor encoder",
+		[4] = "electrical shock", [5] = "overload",
+	};
+
+	return bit < 8 ? names[bit] : NULL;
+}
+
 const char *dxl_hw_error_describe(uint8_t bits, char *buf, size_t len)
 {
-	static const struct {
-		uint8_t bit;
-		const char *name;
-	} names[] = {
-		{0x01, "input voltage"}, {0x04, "overheating"}, {0x08, "motor encoder"},
-		{0x10, "electrical shock"}, {0x20, "overload"},
-	};
 	size_t w = 0;
 
 	if (len == 0)
 		return buf;
 	buf[0] = '\0';
-	for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++)
-		if (bits & names[i].bit)
+	for (unsigned b = 0; b < 8; b++)
+		if ((bits & (1u << b)) && dxl_hw_error_bit_name(b))
 			w += (size_t)snprintf(buf + w, w < len ? len - w : 0, "%s%s", w ? ", " : "",
-					      names[i].name);
+					      dxl_hw_error_bit_name(b));
 	if (!buf[0])
 		snprintf(buf, len, "%s", bits ? "unknown bits" : "none");
 	return buf;

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "ctrl_internal.h"
+#include "dxl_proto.h"
 
 void ctrl__fmt_init(struct ctrl__fmt *f, char *buf, size_t len)
 {
@@ -74,24 +75,17 @@ void ctrl__fmt_d1(struct ctrl__fmt *f, double v)
 
 void ctrl__fmt_hw_bits(struct ctrl__fmt *f, uint8_t bits)
 {
-	/* The XW540's Hardware Error Status bits (docs/dynamixel.md, item 70). */
-	static const struct {
-		uint8_t bit;
-		const char *name;
-	} names[] = {
-		{0x01, "input voltage"}, {0x04, "overheating"}, {0x08, "motor encoder"},
-		{0x10, "electrical shock"}, {0x20, "overload"},
-	};
 	bool any = false;
 
-	for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++) {
-		if (bits & names[i].bit) {
+	/* The XW540's Hardware Error Status bits (docs/dynamixel.md, item 70). */
+	for (unsigned b = 0; b < 8; b++) {
+		if ((bits & (1u << b)) && dxl_hw_error_bit_name(b)) {
 			ctrl__fmt_s(f, any ? ", " : "");
-			ctrl__fmt_s(f, names[i].name);
+			ctrl__fmt_s(f, dxl_hw_error_bit_name(b));
 			any = true;
 		}
 	}
-	if (bits & 0xC2)
+	if (bits & (uint8_t)~DXL_HW_ERROR_KNOWN_BITS)
 		ctrl__fmt_s(f, any ? ", unknown bits" : "unknown bits");
 	else if (!any)
 		ctrl__fmt_s(f, "none");

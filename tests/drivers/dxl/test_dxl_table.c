@@ -191,6 +191,17 @@ static void hardware_errors_read_as_words(void **state)
 	assert_string_equal(dxl_hw_error_describe(0, buf, sizeof(buf)), "none");
 	assert_string_equal(dxl_hw_error_describe(0x21, buf, sizeof(buf)), "input voltage, overload");
 	assert_string_equal(dxl_hw_error_describe(0x04, buf, sizeof(buf)), "overheating");
+	/* The one table both formatters read: the XW540 defines bits 0, 2..5. */
+	assert_string_equal(dxl_hw_error_bit_name(0), "input voltage");
+	assert_string_equal(dxl_hw_error_bit_name(2), "overheating");
+	assert_string_equal(dxl_hw_error_bit_name(3), "motor encoder");
+	assert_string_equal(dxl_hw_error_bit_name(4), "electrical shock");
+	assert_string_equal(dxl_hw_error_bit_name(5), "overload");
+	assert_null(dxl_hw_error_bit_name(1));
+	assert_null(dxl_hw_error_bit_name(6));
+	assert_null(dxl_hw_error_bit_name(7));
+	assert_null(dxl_hw_error_bit_name(8));
+	assert_string_equal(dxl_hw_error_describe(0xC2, buf, sizeof(buf)), "unknown bits");
 	assert_string_equal(dxl_hw_error_describe(0x02, buf, sizeof(buf)), "unknown bits");
 	assert_string_equal(dxl_hw_error_describe(0x3D, buf, 12), "input volta");
 }
