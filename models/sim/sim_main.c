@@ -53,11 +53,14 @@ static const struct aalr_cli_doc doc = {
 		"                         [0, 255], 0 none (default: sim.latency_timer_ms)\n"
 		"  --sensor-period-ms N   between sensor files, ms in [100, 10000] (default 750, a\n"
 		"                         DS18B20's conversion)\n"
-		"  --drop-every N         drop every Nth reply, 0..1e9, 0 off (default 0)\n"
-		"  --corrupt-every N      flip a CRC bit in every Nth reply, 0..1e9 (default 0)\n"
-		"  --delay-us N           add N us to every reply, 0..1e9 (default 0)\n"
-		"  --silent-after N       stop answering after N packets, 0..1e9 (default 0)\n"
-		"  --split N              deliver replies in N-byte pieces, 0..1e9 (default 0)\n"
+		"  --drop-every N         drop every Nth reply (replies; 0..1000000, 0 off; default 0)\n"
+		"  --corrupt-every N      flip a CRC bit in every Nth reply (replies; 0..1000000;\n"
+		"                         default 0)\n"
+		"  --delay-us N           add N to every reply's Return Delay Time (us; 0..1000000;\n"
+		"                         default 0)\n"
+		"  --silent-after N       stop answering after N packets received (packets;\n"
+		"                         0..1000000000; default 0)\n"
+		"  --split N              send replies in pieces of N bytes (bytes; 0..1024; default 0)\n"
 		"  --hw-error ID:BITS     raise Hardware Error Status BITS (1..0xff) on servo ID at\n"
 		"                         start (aalr-dxl-sim's switches, as the hw-error command)\n"
 		"  --priority N           SCHED_FIFO priority of the step and bus threads, 1..98, 0\n"
@@ -225,11 +228,11 @@ static int integer(const char *flag, const char *text, uint64_t lo, uint64_t hi,
 	return 0;
 }
 
-/* A fault switch's count, as aalr-dxl-sim takes it. */
-static int count(const char *flag, const char *text, uint32_t *out)
+/* A fault switch's count, in aalr-dxl-sim's range for it. */
+static int count(const char *flag, const char *text, uint64_t hi, uint32_t *out)
 {
 	uint64_t v;
-	int r = integer(flag, text, 0, 1000000000, &v);
+	int r = integer(flag, text, 0, hi, &v);
 
 	if (r == 0)
 		*out = (uint32_t)v;
@@ -336,13 +339,21 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 			o->sensor_set = true;
 			r = integer("--sensor-period-ms", optarg, 100, 10000, &o->sensor_ms);
 			break;
-		case OPT_DROP: r = count("--drop-every", optarg, &o->faults.drop_every); break;
-		case OPT_CORRUPT:
-			r = count("--corrupt-every", optarg, &o->faults.corrupt_crc_every);
+		case OPT_DROP:
+			r = count("--drop-every", optarg, 1000000, &o->faults.drop_every);
 			break;
-		case OPT_DELAY: r = count("--delay-us", optarg, &o->faults.extra_delay_us); break;
-		case OPT_SILENT: r = count("--silent-after", optarg, &o->faults.silent_after); break;
-		case OPT_SPLIT: r = count("--split", optarg, &o->faults.split_reply_bytes); break;
+		case OPT_CORRUPT:
+			r = count("--corrupt-every", optarg, 1000000, &o->faults.corrupt_crc_every);
+			break;
+		case OPT_DELAY:
+			r = count("--delay-us", optarg, 1000000, &o->faults.extra_delay_us);
+			break;
+		case OPT_SILENT:
+			r = count("--silent-after", optarg, 1000000000, &o->faults.silent_after);
+			break;
+		case OPT_SPLIT:
+			r = count("--split", optarg, 1024, &o->faults.split_reply_bytes);
+			break;
 		case OPT_HW_ERROR: r = hw_error(optarg, &o->hw_error); break;
 		case OPT_PRIORITY:
 			r = integer("--priority", optarg, 0, 98, &o->priority);

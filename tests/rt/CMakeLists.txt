@@ -32,3 +32,7 @@ aalr_add_test(test_heater_scenarios SOURCES ctl/test_heater_scenarios.c
 aalr_add_test(test_aalr_conf SOURCES conf/test_aalr_conf.c LIBS aalr_conf aalr_ctl PkgConfig::INIH
               LABELS "unit")
 target_compile_definitions(test_aalr_conf PRIVATE AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+
+# The controller's step, cycle by cycle on synthetic inputs, with its no-allocation proof.
+aalr_add_test(test_ctrl_core SOURCES ctrl/test_ctrl_core.c LIBS aalr_ctrl dxl_proto tsens m
+              LABELS "unit" NOMALLOC)
