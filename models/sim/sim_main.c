@@ -352,7 +352,7 @@ static int options(int argc, char **argv, struct overrides *o, double *duration_
 			r = count("--silent-after", optarg, 1000000000, &o->faults.silent_after);
 			break;
 		case OPT_SPLIT:
-			r = count("--split", optarg, 1024, &o->faults.split_reply_bytes);
+			r = count("--split", optarg, DXL_MAX_FRAME, &o->faults.split_reply_bytes);
 			break;
 		case OPT_HW_ERROR: r = hw_error(optarg, &o->hw_error); break;
 		case OPT_PRIORITY:
