@@ -35,3 +35,14 @@ add_library(aalr_ctrl STATIC ctrl/ctrl_core.c ctrl/ctrl_setpoint.c ctrl/ctrl_mot
             ctrl/ctrl_thermal.c ctrl/ctrl_fmt.c)
 target_include_directories(aalr_ctrl PUBLIC ctrl)
 target_link_libraries(aalr_ctrl PUBLIC aalr_ctl aalr_abi PRIVATE dxl_proto tsens aalr_common m)
+
+# app/  aalr-rt: the process that drives ctrl's core with the bus, the heaters, the
+#       sensors, the rt task and the /aalr segment (links no plant model). The parts are a
+#       library so the cycle's no-allocation proof can run it over a pty bus.
+add_library(aalr_rtapp STATIC app/app_conf.c app/app_bringup.c app/app_cycle.c
+            app/app_status.c)
+target_include_directories(aalr_rtapp PUBLIC app)
+target_link_libraries(aalr_rtapp PUBLIC aalr_ctrl aalr_conf aalr_rt aalr_client dxl heater tsens
+                      PRIVATE aalr_common m)
+add_executable(aalr-rt app/main.c)
+target_link_libraries(aalr-rt PRIVATE aalr_rtapp aalr_common)

@@ -21,3 +21,11 @@ target_link_libraries(aalr_shm PRIVATE aalr_common rt)
 add_library(aalr_abi STATIC abi/abi.c)
 target_include_directories(aalr_abi PUBLIC abi)
 target_link_libraries(aalr_abi PUBLIC aalr_shm PRIVATE aalr_ring aalr_status)
+
+# client: the other side of aalr-rt's segment (attach, setpoints, events,
+# telemetry, lease, status) for the supervisor, the HMI and tests; aalr-rt
+# formats its segment with it. shm only.
+add_library(aalr_client STATIC client/client.c)
+target_include_directories(aalr_client PUBLIC client)
+target_link_libraries(aalr_client PUBLIC aalr_abi aalr_shm aalr_ring aalr_status
+                      PRIVATE aalr_common rt)
