@@ -171,8 +171,15 @@ static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, cons
 		};
 
 		for (size_t k = 0; k < sizeof(set) / sizeof(set[0]); k++) {
-			int ret = write_u(a, cfg->servo_id[i], set[k].addr, set[k].size,
-					  set[k].value);
+			int ret = -ETIMEDOUT;
+
+			/* Writes are idempotent: a reply lost (a loaded machine, a
+			 * settling adapter) is retried, as the pings are. */
+			for (int tries = 0; tries < RTAPP_PING_TRIES && (ret == -ETIMEDOUT ||
+									 ret == -EIO);
+			     tries++)
+				ret = write_u(a, cfg->servo_id[i], set[k].addr, set[k].size,
+					      set[k].value);
 
 			if (ret < 0)
 				return aalr_fail(err, errlen, ret, "bus %s: servo ID %u: %s := %u: %s",

@@ -226,6 +226,9 @@ static void publish(struct rtapp *a)
 	if (aalr_ring_push(&a->telemetry, &o->telemetry, sizeof(o->telemetry)) != 0)
 		a->telemetry_drops++;
 	ctrl_status(&a->ctrl, &a->st_buf);
+	/* This cycle's drops too, so cycles and drops in one block agree. */
+	a->st_buf.telemetry_drops = a->telemetry_drops;
+	a->st_buf.event_drops = a->event_drops;
 	a->st_buf.degraded = atomic_load_explicit(&a->degraded, memory_order_relaxed);
 	aalr_status_write(&a->status, &a->st_buf);
 }

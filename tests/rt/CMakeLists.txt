@@ -36,3 +36,4 @@ target_compile_definitions(test_aalr_conf PRIVATE AALR_CONFIG_DIR="${PROJECT_SOU
 # The controller's step, cycle by cycle on synthetic inputs, with its no-allocation proof.
 aalr_add_test(test_ctrl_core SOURCES ctrl/test_ctrl_core.c LIBS aalr_ctrl dxl_proto tsens m
               LABELS "unit" NOMALLOC)
+add_subdirectory(app)

@@ -1,0 +1,8 @@
+# aalr-rt as a process against aalr-dxl-sim, driven through shm/client as the supervisor
+# will: start, status, torque, strokes, refusals, the lease, signals, telemetry.
+aalr_add_test(test_aalr_rt SOURCES test_aalr_rt.c LIBS aalr_client dxl LABELS "integration"
+              TIMEOUT 300)
+target_compile_definitions(test_aalr_rt PRIVATE AALR_RT="$<TARGET_FILE:aalr-rt>"
+                           AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>"
+                           AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_aalr_rt aalr-rt aalr-dxl-sim)

@@ -1,0 +1,177 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Tests' helper: aalr-rt as a real process against aalr-dxl-sim, with the
+ * heater value files and DS18B20 w1_slave files a test writes itself under
+ * its own directory, and a generated configuration.
+ *
+ * Readiness is aalr-rt's own line "aalr-rt: running ..." on a pipe from
+ * its stdout, printed once the loop runs and the segment is published.
+ * Every wait is bounded; the child gets SIGKILL if the test process dies
+ * (PR_SET_PDEATHSIG), so a failed assertion leaves no controller behind.
+ */
+#ifndef TESTS_RT_PROC_H
+#define TESTS_RT_PROC_H
+
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "dxl_sim_proc.h"
+
+#define RT_PROC_READY_MS 20000
+/* SIGTERM's own bounds add up to 8 s (rt/app/main.c): more, then kill. */
+#define RT_PROC_STOP_MS 15000
+
+struct rt_proc {
+	pid_t pid;
+	char err_path[128];     /* its stderr */
+};
+
+static inline long rt_proc__ms_since(const struct timespec *t0)
+{
+	return sim_proc__ms_since(t0);
+}
+
+/* Read lines from @fd until one starts with @want (0), EOF or the bound (-1). */
+static inline int rt_proc__await_line(int fd, const char *want, long ms)
+{
+	char line[512];
+	size_t n = 0;
+	struct timespec t0;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	for (;;) {
+		long left = ms - rt_proc__ms_since(&t0);
+		struct pollfd p = {.fd = fd, .events = POLLIN};
+		ssize_t r;
+
+		if (left <= 0)
+			return -1;
+		if (poll(&p, 1, (int)left) < 0 && errno != EINTR)
+			return -1;
+		if (!(p.revents & (POLLIN | POLLHUP)))
+			continue;
+		r = read(fd, line + n, 1);
+		if (r == 0)
+			return -1;
+		if (r < 0) {
+			if (errno == EINTR || errno == EAGAIN)
+				continue;
+			return -1;
+		}
+		if (line[n] == '\n' || n == sizeof(line) - 2) {
+			line[n] = '\0';
+			if (!strncmp(line, want, strlen(want)))
+				return 0;
+			n = 0;
+			continue;
+		}
+		n++;
+	}
+}
+
+/* Run @argv (argv[0] the program) with stdout to @out_path (NULL:
+ * /dev/null) and stderr to @err_path; its wait status, or -1 (it did not
+ * end within @ms and was killed). */
+static inline int rt_proc_run(char *const argv[], const char *out_path, const char *err_path,
+			      long ms)
+{
+	pid_t pid = fork();
+	int status;
+
+	if (pid == 0) {
+		int o = open(out_path ? out_path : "/dev/null", O_WRONLY | O_CREAT | O_TRUNC, 0600);
+		int e = open(err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+
+		prctl(PR_SET_PDEATHSIG, SIGKILL);
+		if (o < 0 || e < 0 || dup2(o, 1) < 0 || dup2(e, 2) < 0)
+			_exit(126);
+		execv(argv[0], argv);
+		_exit(127);
+	}
+	if (pid < 0)
+		return -1;
+	status = sim_proc__reap(pid, ms);
+	if (status == -1) {
+		kill(pid, SIGKILL);
+		(void)sim_proc__reap(pid, 5000);
+	}
+	return status;
+}
+
+/* Start aalr-rt with @argv (argv[0] the program); returns once it says it
+ * runs: 0, or -1 with nothing left running (its stderr in err_path). */
+static inline int rt_proc_start(struct rt_proc *r, char *const argv[])
+{
+	int out[2];
+	pid_t parent = getpid();
+
+	if (pipe(out) != 0)
+		return -1;
+	r->pid = fork();
+	if (r->pid == 0) {
+		int e = open(r->err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+
+		close(out[0]);
+		if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent)
+			_exit(125);
+		if (e < 0 || dup2(out[1], 1) < 0 || dup2(e, 2) < 0)
+			_exit(126);
+		close(out[1]);
+		execv(argv[0], argv);
+		_exit(127);
+	}
+	close(out[1]);
+	if (r->pid < 0) {
+		r->pid = 0;
+		close(out[0]);
+		return -1;
+	}
+	if (rt_proc__await_line(out[0], "aalr-rt: running", RT_PROC_READY_MS) != 0) {
+		close(out[0]);
+		kill(r->pid, SIGKILL);
+		(void)sim_proc__reap(r->pid, 5000);
+		r->pid = 0;
+		return -1;
+	}
+	close(out[0]);
+	return 0;
+}
+
+/* Send @sig and reap within the bound (SIGKILL after it); the wait
+ * status, or -1 when it had to be killed. */
+static inline int rt_proc_signal_stop(struct rt_proc *r, int sig)
+{
+	int status;
+
+	if (r->pid <= 0)
+		return -1;
+	kill(r->pid, sig);
+	status = sim_proc__reap(r->pid, RT_PROC_STOP_MS);
+	if (status == -1) {
+		kill(r->pid, SIGKILL);
+		(void)sim_proc__reap(r->pid, 5000);
+	}
+	r->pid = 0;
+	return status;
+}
+
+static inline void rt_proc_cleanup(struct rt_proc *r)
+{
+	if (r->pid > 0) {
+		kill(r->pid, SIGKILL);
+		(void)sim_proc__reap(r->pid, 5000);
+		r->pid = 0;
+	}
+}
+
+#endif /* TESTS_RT_PROC_H */
