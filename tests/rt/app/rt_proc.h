@@ -25,6 +25,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "dxl.h"
 #include "dxl_sim_proc.h"
 
 #define RT_PROC_READY_MS 20000
@@ -172,6 +173,61 @@ static inline void rt_proc_cleanup(struct rt_proc *r)
 		(void)sim_proc__reap(r->pid, 5000);
 		r->pid = 0;
 	}
+}
+
+static inline int32_t rt_proc__le32(const uint8_t *p)
+{
+	return (int32_t)((uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
+			 (uint32_t)p[3] << 24);
+}
+
+/*
+ * The emulator's servos power up at 0 deg, outside the arms' limits:
+ * drive servos 1 .. @n on @link to 180 deg (the stroke's 0), wait until
+ * each is there and still (so it does not coast on), and switch torque
+ * off again, as an operator would have left the robot. 0 or -1 (within
+ * 20 s). Every reply lost to a loaded machine is retried.
+ */
+static inline int rt_proc_place_servos(const char *link, uint8_t n)
+{
+	struct dxl_link_config lc = {.path = link, .baud = 1000000};
+	uint8_t goal[4] = {0x00, 0x08, 0, 0}; /* 2048 */
+	struct timespec t0;
+	struct dxl_bus *b;
+	char err[256];
+	int ret = 0;
+
+	if (dxl_bus_open(&b, &lc, NULL, err, sizeof(err)) != 0)
+		return -1;
+	dxl_bus_set_timing(b, 500, 20000);
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	for (uint8_t id = 1; id <= n && !ret; id++) {
+		while (dxl_bus_torque(b, id, true) != 0 ||
+		       dxl_bus_write(b, id, DXL_ADDR_GOAL_POSITION, goal, 4) != 0)
+			if (rt_proc__ms_since(&t0) > 20000) {
+				ret = -1;
+				break;
+			}
+	}
+	for (uint8_t id = 1; id <= n && !ret; id++) {
+		for (;;) {
+			uint8_t p[8]; /* Present Velocity (128) and Position (132) */
+
+			if (dxl_bus_read(b, id, DXL_ADDR_PRESENT_VELOCITY, 8, p) >= 0 &&
+			    abs(rt_proc__le32(p + 4) - 2048) <= 1 && rt_proc__le32(p) == 0)
+				break;
+			if (rt_proc__ms_since(&t0) > 20000) {
+				ret = -1;
+				break;
+			}
+			usleep(10000);
+		}
+		while (!ret && dxl_bus_torque(b, id, false) != 0)
+			if (rt_proc__ms_since(&t0) > 20000)
+				ret = -1;
+	}
+	dxl_bus_close(b);
+	return ret;
 }
 
 #endif /* TESTS_RT_PROC_H */

@@ -15,7 +15,6 @@
 #include <cmocka.h>
 
 #include "aalr_client.h"
-#include "dxl.h"
 #include "rt_proc.h"
 
 #define N_ARMS 2
@@ -116,52 +115,6 @@ static void write_config(const char *path, uint32_t period_us, const char *zone_
 	write_file(path, text);
 }
 
-/* ---- the servos' start position ---- */
-
-/* The emulator's servos power up at 0 deg, outside the arms' limits:
- * drive both to 180 deg (the stroke's 0) and switch torque off again, as
- * an operator would have left the robot. */
-static void place_servos(void)
-{
-	struct dxl_link_config lc = {.path = F.link, .baud = 1000000};
-	struct timespec t0;
-	struct dxl_bus *b;
-	char err[256];
-	uint8_t goal[4] = {0x00, 0x08, 0, 0}; /* 2048 */
-
-	assert_int_equal(dxl_bus_open(&b, &lc, NULL, err, sizeof(err)), 0);
-	for (uint8_t id = 1; id <= N_ARMS; id++) {
-		int tries = 0;
-
-		while (dxl_bus_torque(b, id, true) != 0 && ++tries < 5)
-			;
-		assert_true(tries < 5);
-		assert_int_equal(dxl_bus_write(b, id, DXL_ADDR_GOAL_POSITION, goal, 4), 0);
-	}
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	for (uint8_t id = 1; id <= N_ARMS; id++) {
-		for (;;) {
-			uint8_t p[8];
-
-			/* Present Velocity (128) and Position (132): there, and
-			 * still, so it does not coast on once the torque is off */
-			if (dxl_bus_read(b, id, DXL_ADDR_PRESENT_VELOCITY, 8, p) >= 0) {
-				int32_t vel = (int32_t)(p[0] | p[1] << 8 | p[2] << 16 |
-							(uint32_t)p[3] << 24);
-				int32_t pos = (int32_t)(p[4] | p[5] << 8 | p[6] << 16 |
-							(uint32_t)p[7] << 24);
-
-				if (abs(pos - 2048) <= 1 && vel == 0)
-					break;
-			}
-			assert_true(rt_proc__ms_since(&t0) < 20000);
-			usleep(10000);
-		}
-		assert_int_equal(dxl_bus_torque(b, id, false), 0);
-	}
-	dxl_bus_close(b);
-}
-
 /* ---- fixture ---- */
 
 static int setup(void **state)
@@ -194,8 +147,7 @@ static int setup(void **state)
 	memcpy(F.sim.link, F.link, sizeof(F.sim.link));
 	if (sim_proc_start(&F.sim, "1,2", NULL) != 0)
 		return -1;
-	place_servos();
-	return 0;
+	return rt_proc_place_servos(F.link, N_ARMS);
 }
 
 static int teardown(void **state)

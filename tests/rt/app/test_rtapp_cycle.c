@@ -1,0 +1,231 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * aalr-rt's cycle (rtapp_cycle_at) on this thread over a pty bus against
+ * aalr-dxl-sim, with the heaters and sensors as files: its no-allocation
+ * proof in split and blocking bus modes, through torque on, a stroke, a
+ * heater target and rejected setpoints; and what it publishes.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "aalr_nomalloc.h"
+#include "rt_proc.h"
+#include "rtapp.h"
+
+struct fx {
+	char dir[48];
+	char link[64];
+	char shm[48];
+	char ini_text[4096];
+	struct sim_proc sim;
+	struct aalr_conf conf;
+	struct rtapp_config cfg;
+	struct rtapp app;
+	bool opened;
+	struct aalr_client cl;
+	bool attached;
+};
+
+static struct fx F;
+static int serial;
+
+static int64_t now_ns(void)
+{
+	struct timespec t;
+
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
+}
+
+static int write_file(const char *path, const char *text)
+{
+	FILE *f = fopen(path, "w");
+
+	if (!f)
+		return -1;
+	fputs(text, f);
+	return fclose(f);
+}
+
+static int setup_mode(const char *mode)
+{
+	char cmd[160], path[160], err[320];
+
+	memset(&F, 0, sizeof(F));
+	snprintf(F.dir, sizeof(F.dir), "/tmp/aalr-rtapp-test-%d-%d", (int)getpid(), serial);
+	snprintf(F.shm, sizeof(F.shm), "/aalr-rtapp-test-%d-%d", (int)getpid(), serial++);
+	snprintf(F.link, sizeof(F.link), "%s/dxl", F.dir);
+	snprintf(cmd, sizeof(cmd), "mkdir -p %s/sys/bus/w1/devices/28-000000000001", F.dir);
+	if (system(cmd) != 0)
+		return -1;
+	snprintf(path, sizeof(path), "%s/sys/bus/w1/devices/28-000000000001/w1_slave", F.dir);
+	if (write_file(path, "72 01 4b 46 7f ff 0e 10 57 : crc=57 YES\n"
+			     "72 01 4b 46 7f ff 0e 10 57 t=25000\n") != 0)
+		return -1;
+	snprintf(F.ini_text, sizeof(F.ini_text),
+		 "[rt]\nallow_degraded = true\ncpu = -1\n"
+		 "[bus]\nport = %s\nservo_timeout_ms = 1000\nmargin_us = 20000\nmode = %s\n"
+		 "watchdog_ms = 1000\n"
+		 "[arm.1]\nservo_id = 1\nmin_deg = -65\nmax_deg = 65\nzone = 1\n"
+		 "[arm.2]\nservo_id = 2\ndirection = -1\nmin_deg = -65\nmax_deg = 65\n"
+		 "[zone.1]\nbackend = file\nvalue_file = %s/heater.1\nsensor = ds18b20\n"
+		 "sensor_path = %s\nsensor_period_ms = 100\nfail_ms = 600000\n"
+		 "[lease]\ntimeout_ms = 60000\n"
+		 "[shm]\nname = %s\n",
+		 F.link, mode, F.dir, path, F.shm);
+	if (aalr_conf_load_string(&F.conf, "test.ini", F.ini_text, err, sizeof(err)) != 0) {
+		fprintf(stderr, "config: %s\n", err);
+		return -1;
+	}
+	if (rtapp_config_from_conf(&F.cfg, &F.conf, true, err, sizeof(err)) != 0) {
+		fprintf(stderr, "config: %s\n", err);
+		return -1;
+	}
+	memcpy(F.sim.link, F.link, sizeof(F.sim.link));
+	if (sim_proc_start(&F.sim, "1,2", NULL) != 0 || rt_proc_place_servos(F.link, 2) != 0)
+		return -1;
+	if (rtapp_open(&F.app, &F.cfg, err, sizeof(err)) != 0 ||
+	    rtapp_publish(&F.app, err, sizeof(err)) != 0) {
+		fprintf(stderr, "open: %s\n", err);
+		return -1;
+	}
+	F.opened = true;
+	struct aalr_client_where w = {.name = F.shm};
+
+	if (aalr_client_attach(&F.cl, &w,
+			       AALR_CLIENT_SETPOINTS | AALR_CLIENT_EVENTS | AALR_CLIENT_TELEMETRY,
+			       err, sizeof(err)) != 0) {
+		fprintf(stderr, "attach: %s\n", err);
+		return -1;
+	}
+	F.attached = true;
+	return 0;
+}
+
+static int setup_split(void **state)
+{
+	(void)state;
+	return setup_mode("split");
+}
+
+static int setup_blocking(void **state)
+{
+	(void)state;
+	return setup_mode("blocking");
+}
+
+static int teardown(void **state)
+{
+	char cmd[96];
+
+	(void)state;
+	if (F.attached)
+		aalr_client_close(&F.cl);
+	if (F.opened)
+		rtapp_close(&F.app);
+	sim_proc_cleanup(&F.sim);
+	snprintf(cmd, sizeof(cmd), "rm -rf %s", F.dir);
+	(void)system(cmd);
+	return 0;
+}
+
+/* @n cycles at the real clock, one period apart (the test's sleep between
+ * them is outside what is counted: the same thread, but no allocation). */
+static void cycles(uint32_t n)
+{
+	for (uint32_t k = 0; k < n; k++) {
+		int64_t t = now_ns();
+
+		rtapp_cycle_at(&F.app, t, t, false);
+		usleep(2000);
+	}
+}
+
+static bool torque_on_all(void)
+{
+	return F.app.ctrl.arm[0].torque_on && F.app.ctrl.arm[1].torque_on;
+}
+
+static void the_cycle_allocates_nothing(void)
+{
+	struct aalr_abi_setpoint torque = {.kind = AALR_SP_TORQUE, .arm_mask = 3, .on = 1};
+	struct aalr_abi_setpoint row = {.kind = AALR_SP_ROW, .amplitude_deg = 60, .freq_hz = 1};
+	struct aalr_abi_setpoint heat = {.kind = AALR_SP_HEAT, .zone_mask = 1, .on = 1,
+					 .target_c = {40}};
+	struct aalr_abi_setpoint bad = {.kind = AALR_SP_ROW, .amplitude_deg = NAN, .freq_hz = 1};
+	struct aalr_abi_telemetry t;
+	struct aalr_abi_event ev;
+	uint64_t n_tel = 0, last = 0;
+	int32_t gmin = INT32_MAX, gmax = INT32_MIN;
+	uint32_t rejected = 0, k;
+
+	cycles(300); /* replies in, a sensor sample, every lazy path taken once */
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	assert_true(aalr_client_push(&F.cl, &torque) > 0);
+	aalr_nomalloc_begin();
+	for (k = 0; k < 1000 && !torque_on_all(); k++)
+		cycles(1);
+	cycles(20);
+	unsigned calls = aalr_nomalloc_end();
+
+	assert_true(torque_on_all());
+	assert_int_equal(calls, 0);
+	assert_true(aalr_client_push(&F.cl, &row) > 0);
+	assert_true(aalr_client_push(&F.cl, &heat) > 0);
+	assert_true(aalr_client_push(&F.cl, &bad) > 0);
+	aalr_nomalloc_begin();
+	cycles(1200); /* the approach to the stroke's start, then a stroke or more */
+	assert_int_equal(aalr_nomalloc_end(), 0);
+
+	/* what it published: a record per cycle, in sequence, the stroke's
+	 * goals within the arm's limits, the bad one rejected */
+	while (aalr_client_pop_telemetry(&F.cl, &t) == 0) {
+		assert_true(n_tel == 0 || t.seq == last + 1);
+		last = t.seq;
+		n_tel++;
+		if (t.arms[0].torque_on && t.state == AALR_STATE_ROWING) {
+			gmin = t.arms[0].goal_mdeg < gmin ? t.arms[0].goal_mdeg : gmin;
+			gmax = t.arms[0].goal_mdeg > gmax ? t.arms[0].goal_mdeg : gmax;
+		}
+	}
+	assert_int_equal(n_tel, F.app.cycles);
+	while (aalr_client_pop_event(&F.cl, &ev) == 0) {
+		if (ev.kind == AALR_EV_REJECTED) {
+			rejected++;
+			assert_string_equal(ev.field, "amplitude_deg");
+		}
+	}
+	assert_true(gmax - gmin >= 40000);
+	assert_true(gmin >= 115000 && gmax <= 245000);
+	assert_int_equal(rejected, 1);
+	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
+}
+
+static void the_split_cycle_allocates_nothing(void **state)
+{
+	(void)state;
+	the_cycle_allocates_nothing();
+}
+
+static void the_blocking_cycle_allocates_nothing(void **state)
+{
+	(void)state;
+	the_cycle_allocates_nothing();
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test_setup_teardown(the_split_cycle_allocates_nothing, setup_split,
+						teardown),
+		cmocka_unit_test_setup_teardown(the_blocking_cycle_allocates_nothing, setup_blocking,
+						teardown),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
