@@ -20,3 +20,7 @@ aalr_add_test(test_shm_ipc SOURCES ipc/test_shm_ipc.c
 
 aalr_add_test(test_aalr_abi SOURCES abi/test_aalr_abi.c
               LIBS aalr_abi aalr_shm aalr_ring aalr_status rt LABELS "unit")
+
+# The segment's other side (shm/client), against a segment made as aalr-rt makes it.
+aalr_add_test(test_aalr_client SOURCES client/test_aalr_client.c LIBS aalr_client rt
+              LABELS "unit")

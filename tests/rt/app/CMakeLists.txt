@@ -12,3 +12,6 @@ aalr_add_test(test_rtapp_cycle SOURCES test_rtapp_cycle.c LIBS aalr_rtapp aalr_c
               LABELS "integration" TIMEOUT 120 NOMALLOC)
 target_compile_definitions(test_rtapp_cycle PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
 add_dependencies(test_rtapp_cycle aalr-dxl-sim)
+# The configuration file to every module's config.
+aalr_add_test(test_rtapp_conf SOURCES test_rtapp_conf.c LIBS aalr_rtapp LABELS "unit")
+target_compile_definitions(test_rtapp_conf PRIVATE AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
