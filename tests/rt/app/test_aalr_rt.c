@@ -706,6 +706,51 @@ static void after_sigkill_a_restart_replaces_the_stale_segment(void **state)
 	assert_false(segment_exists());
 }
 
+/* [shm] transport = sealed: the main thread hands the sealed segment to
+ * each attacher over the socket; status reads it the same way. */
+static void a_sealed_segment_is_handed_to_attachers_over_its_socket(void **state)
+{
+	char shm_extra[256], sock[96], out[160], err[160], text[4096];
+	char *argv[] = {AALR_RT, "status", "--json", "--config", F.ini, NULL};
+	struct aalr_client_where w = {.name = F.shm, .transport = AALR_SHM_SEALED,
+				      .socket_path = sock};
+	struct aalr_abi_status st;
+	char why[256];
+	int ws;
+
+	(void)state;
+	snprintf(sock, sizeof(sock), "%s/shm.sock", F.dir);
+	snprintf(shm_extra, sizeof(shm_extra), "transport = sealed\nsocket = %s\n", sock);
+	write_config(F.ini, 2000, NULL, NULL);
+	{
+		FILE *f = fopen(F.ini, "a");
+
+		assert_non_null(f);
+		fputs(shm_extra, f);
+		assert_int_equal(fclose(f), 0);
+	}
+	if (rt_proc_start(&F.rt, rt_argv(F.ini)) != 0) {
+		read_file(F.rt.err_path, why, sizeof(why));
+		fail_msg("aalr-rt did not start: %s", why);
+	}
+	assert_false(segment_exists()); /* no name in /dev/shm */
+	assert_int_equal(aalr_client_attach(&F.cl, &w, AALR_CLIENT_SETPOINTS, why, sizeof(why)), 0);
+	F.attached = true;
+	status(&st);
+	assert_int_equal(st.n_arms, N_ARMS);
+	snprintf(out, sizeof(out), "%s/status.out", F.dir);
+	snprintf(err, sizeof(err), "%s/status.err", F.dir);
+	ws = rt_proc_run(argv, out, err, 20000);
+	assert_true(WIFEXITED(ws));
+	assert_int_equal(WEXITSTATUS(ws), 0);
+	read_file(out, text, sizeof(text));
+	assert_non_null(strstr(text, "{\"mode\":\"idle\""));
+	aalr_client_close(&F.cl);
+	F.attached = false;
+	assert_int_equal(WEXITSTATUS(rt_proc_signal_stop(&F.rt, SIGTERM)), 0);
+	assert_int_equal(access(sock, F_OK), -1); /* the socket removed */
+}
+
 static void a_reader_gets_every_telemetry_record_in_sequence(void **state)
 {
 	struct aalr_abi_status st;
@@ -786,6 +831,8 @@ int main(void)
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(after_sigkill_a_restart_replaces_the_stale_segment,
 						setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			a_sealed_segment_is_handed_to_attachers_over_its_socket, setup, teardown),
 		cmocka_unit_test_setup_teardown(a_reader_gets_every_telemetry_record_in_sequence,
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(without_a_reader_telemetry_drops_are_counted_exactly,
