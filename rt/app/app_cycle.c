@@ -182,10 +182,16 @@ static void carry_out(struct rtapp *a)
 		if (o->arm[i].torque == CTRL_TORQUE_ON) {
 			uint8_t pos[4];
 			int ret = dxl_bus_torque(a->bus, id, true);
-			int32_t present = a->in.arm[i].position_raw;
+			int32_t present = a->ctrl.arm[i].position_raw; /* the last reply's */
 
-			if (ret == 0 && dxl_bus_read(a->bus, id, DXL_ADDR_PRESENT_POSITION, 4, pos) >= 0)
+			if (ret == 0 && dxl_bus_read(a->bus, id, DXL_ADDR_PRESENT_POSITION, 4, pos) >= 0) {
 				present = le32(pos);
+			} else if (ret == 0 && !a->ctrl.arm[i].have_position) {
+				/* On, but where it holds is unknown: holding a guess
+				 * would be a jump, so off again and a failure. */
+				(void)dxl_bus_torque(a->bus, id, false);
+				ret = -EIO;
+			}
 			(void)ctrl_torque_done(&a->ctrl, i, ret, present);
 		} else if (o->arm[i].torque == CTRL_TORQUE_OFF) {
 			(void)dxl_bus_torque(a->bus, id, false);

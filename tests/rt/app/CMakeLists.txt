@@ -7,9 +7,9 @@ target_compile_definitions(test_aalr_rt PRIVATE AALR_RT="$<TARGET_FILE:aalr-rt>"
                            AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 add_dependencies(test_aalr_rt aalr-rt aalr-dxl-sim)
 # The cycle itself on the test's thread over a pty bus: its no-allocation proof, both bus
-# modes.
+# modes; concurrent: the sensor readers run beside it in the process.
 aalr_add_test(test_rtapp_cycle SOURCES test_rtapp_cycle.c LIBS aalr_rtapp aalr_client dxl
-              LABELS "integration" TIMEOUT 120 NOMALLOC)
+              LABELS "integration;concurrent" TIMEOUT 120 NOMALLOC)
 target_compile_definitions(test_rtapp_cycle PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")
 add_dependencies(test_rtapp_cycle aalr-dxl-sim)
 # The configuration file to every module's config.

@@ -175,9 +175,13 @@ static void the_cycle_allocates_nothing(void)
 
 	assert_true(torque_on_all());
 	assert_int_equal(calls, 0);
-	assert_true(aalr_client_push(&F.cl, &row) > 0);
+	int64_t row_seq = aalr_client_push(&F.cl, &row);
+
+	assert_true(row_seq > 0);
 	assert_true(aalr_client_push(&F.cl, &heat) > 0);
-	assert_true(aalr_client_push(&F.cl, &bad) > 0);
+	int64_t bad_seq = aalr_client_push(&F.cl, &bad);
+
+	assert_true(bad_seq > 0);
 	aalr_nomalloc_begin();
 	cycles(1200); /* the approach to the stroke's start, then a stroke or more */
 	assert_int_equal(aalr_nomalloc_end(), 0);
@@ -195,7 +199,11 @@ static void the_cycle_allocates_nothing(void)
 	}
 	assert_int_equal(n_tel, F.app.cycles);
 	while (aalr_client_pop_event(&F.cl, &ev) == 0) {
-		if (ev.kind == AALR_EV_REJECTED) {
+		if (ev.kind == AALR_EV_REJECTED && ev.ref_seq == (uint64_t)row_seq)
+			fail_msg("ROW refused: %s: %s (fault %s: %s)", ev.field, ev.reason,
+				 aalr_abi_fault_name(ctrl_fault(&F.app.ctrl)),
+				 ctrl_fault_reason(&F.app.ctrl));
+		if (ev.kind == AALR_EV_REJECTED && ev.ref_seq == (uint64_t)bad_seq) {
 			rejected++;
 			assert_string_equal(ev.field, "amplitude_deg");
 		}
