@@ -639,6 +639,57 @@ static void a_lease_not_renewed_faults_and_turns_the_heaters_off(void **state)
 	assert_int_equal(WEXITSTATUS(rt_proc_signal_stop(&F.rt, SIGTERM)), 0);
 }
 
+static bool reset_accepted(const void *arg)
+{
+	struct aalr_abi_setpoint reset = {.kind = AALR_SP_FAULT_RESET};
+
+	(void)arg;
+	return push(&reset)->kind == AALR_EV_ACCEPTED;
+}
+
+/* The emulator stopped (SIGSTOP: it hears nothing, says nothing): the
+ * SERVO_COMM fault with its reason, heaters off, the arms' torque dropped;
+ * a reset is refused while it stays silent and taken once it answers. */
+static void a_silent_bus_faults_servo_comm_and_drives_the_outputs_safe(void **state)
+{
+	uint32_t comm = AALR_FAULT_SERVO_COMM;
+	struct aalr_abi_setpoint reset = {.kind = AALR_SP_FAULT_RESET};
+	struct ev_want fault_ev = {.kind = AALR_EV_FAULT, .code = AALR_FAULT_SERVO_COMM};
+	struct aalr_abi_status st;
+	const struct aalr_abi_event *ev;
+
+	(void)state;
+	write_config(F.ini, 2000, "fail_ms = 600000\n", NULL);
+	start(AALR_CLIENT_SETPOINTS | AALR_CLIENT_EVENTS);
+	assert_true(pump_until(10000, replies_in, NULL));
+	torque_on();
+	heat(40);
+	assert_true(pump_until(10000, heaters_on, NULL));
+	assert_int_equal(kill(F.sim.pid, SIGSTOP), 0);
+	assert_true(pump_until(10000, fault_is, &comm));
+	assert_true(pump_until(10000, have_event, &fault_ev));
+	pump(100);
+	status(&st);
+	assert_int_equal(st.state, AALR_STATE_FAULT);
+	/* whichever arm's timeout ran out first names itself */
+	assert_true(!strncmp(st.fault_reason, "ID 1: no good reply for ", 24) ||
+		    !strncmp(st.fault_reason, "ID 2: no good reply for ", 24));
+	assert_true(heater_is(0, "0\n") && heater_is(1, "0\n"));
+	for (int i = 0; i < N_ARMS; i++)
+		assert_int_equal(st.arms[i].now.torque_on, 0);
+	ev = push(&reset);
+	assert_int_equal(ev->kind, AALR_EV_RESET_REFUSED);
+	assert_int_equal(ev->code, AALR_FAULT_SERVO_COMM);
+	assert_int_equal(kill(F.sim.pid, SIGCONT), 0);
+	assert_true(pump_until(10000, reset_accepted, NULL));
+	pump(100);
+	status(&st);
+	assert_int_equal(st.fault, AALR_FAULT_NONE);
+	for (int i = 0; i < N_ARMS; i++)
+		assert_int_equal(st.arms[i].now.torque_on, 0); /* never on by itself */
+	assert_int_equal(WEXITSTATUS(rt_proc_signal_stop(&F.rt, SIGTERM)), 0);
+}
+
 static void sigterm_ends_with_exit_0_heaters_off_and_the_segment_gone(void **state)
 {
 	(void)state;
@@ -825,6 +876,8 @@ int main(void)
 			setup, teardown),
 		cmocka_unit_test_setup_teardown(a_lease_not_renewed_faults_and_turns_the_heaters_off,
 						setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			a_silent_bus_faults_servo_comm_and_drives_the_outputs_safe, setup, teardown),
 		cmocka_unit_test_setup_teardown(
 			sigterm_ends_with_exit_0_heaters_off_and_the_segment_gone, setup, teardown),
 		cmocka_unit_test_setup_teardown(a_second_controller_is_refused_and_the_first_runs_on,
