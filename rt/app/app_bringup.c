@@ -215,6 +215,7 @@ int rtapp_open(struct rtapp *a, const struct rtapp_config *cfg, char *err, size_
 		aalr_fail(err, errlen, ret, "bus: %s", why);
 		goto fail;
 	}
+	memcpy(a->link_warning, info.warning, sizeof(a->link_warning));
 	if (!cfg->link.path) {
 		ret = lock_port(a, info.path, err, errlen);
 		if (ret)

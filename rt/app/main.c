@@ -292,6 +292,8 @@ static int cmd_run(const char *path, bool allow_degraded)
 	ret = rtapp_open(&app, &cfg, err, sizeof(err));
 	if (ret)
 		return aalr_cli_fail("%s", err);
+	if (app.link_warning[0])
+		aalr_cli_warn("%s", app.link_warning);
 	atomic_store(&app.degraded, prep.degraded);
 	ret = rtapp_publish(&app, err, sizeof(err));
 	if (!ret)

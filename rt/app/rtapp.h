@@ -85,6 +85,7 @@ struct rtapp {
 	struct heater *heater[CTRL_MAX_ZONES];
 	struct tsens_reader *reader[CTRL_MAX_ZONES][CTRL_MAX_SENSORS];
 	int port_lock;                    /* fd holding the port's flock, -1 none */
+	char link_warning[320];           /* dxl_link_info's, for main to show; "" none */
 	struct aalr_shm *shm;
 	struct aalr_ring setpoints, telemetry, events;
 	struct aalr_status status;
