@@ -160,6 +160,9 @@ static int teardown(void **state)
 	F.attached = false;
 	rt_proc_cleanup(&F.rt);
 	sim_proc_cleanup(&F.sim);
+	/* a controller killed after a failed assertion leaves its segment */
+	snprintf(cmd, sizeof(cmd), "/dev/shm%s", F.shm);
+	(void)unlink(cmd);
 	snprintf(cmd, sizeof(cmd), "rm -rf %s", F.dir);
 	(void)system(cmd);
 	return 0;
