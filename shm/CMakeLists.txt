@@ -18,6 +18,7 @@ target_link_libraries(aalr_shm PRIVATE aalr_common rt)
 
 # abi: the records and regions of the /aalr segment (aalr_abi.h), the one
 # header the supervisor, the HMI and aalr-rt share.
-add_library(aalr_abi STATIC abi/abi.c)
+# abi_layout.c: the format pinned field by field, compiled by every build (arm64 too).
+add_library(aalr_abi STATIC abi/abi.c abi/abi_layout.c)
 target_include_directories(aalr_abi PUBLIC abi)
 target_link_libraries(aalr_abi PUBLIC aalr_shm PRIVATE aalr_ring aalr_status)

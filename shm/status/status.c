@@ -6,25 +6,13 @@
  */
 #include "aalr_status.h"
 #include "aalr_cpu.h"
+#include "status_layout.h"
 
 #include <errno.h>
 #include <stdalign.h>
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <string.h>
-
-#define STATUS_MAGIC 0x5554415453414141ull /* "AAASTATU" little-endian */
-#define STATUS_VERSION 1u
-
-struct status_shared {
-	uint64_t magic;
-	uint32_t version;
-	uint32_t payload_size;
-	uint64_t footprint;
-	/* Even: stable; odd: a write is in progress; value / 2: writes done. */
-	alignas(64) _Atomic uint64_t seq;
-	alignas(64) _Atomic uint64_t words[];
-};
 
 size_t aalr_status_footprint(uint32_t payload_size)
 {
