@@ -44,6 +44,21 @@ find_package(Threads REQUIRED)
 
 include(CTest)
 
+# A cross build's tests run under CMAKE_CROSSCOMPILING_EMULATOR (qemu-user): ctest
+# prefixes it to the tests that are programs of the build, and $AALR_EMU hands it to
+# the tests that start one themselves (tests/support/aalr_emu.h, the sh tests).
+# What qemu-user cannot run skips with its reason (tests/arm64-skip.txt) through
+# cmake/qemu-test.sh, the emulator ctest sees.
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " AALR_EMU)
+  configure_file(cmake/emulator-env.cmake.in ${CMAKE_BINARY_DIR}/emulator-env.cmake @ONLY)
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+               ${CMAKE_BINARY_DIR}/emulator-env.cmake)
+  set(AALR_QEMU_TEST sh ${PROJECT_SOURCE_DIR}/cmake/qemu-test.sh
+      ${PROJECT_SOURCE_DIR}/tests/arm64-skip.txt)
+  set(CMAKE_CROSSCOMPILING_EMULATOR ${AALR_QEMU_TEST})
+endif()
+
 add_subdirectory(common)
 add_subdirectory(shm)
 add_subdirectory(rt)

@@ -10,14 +10,21 @@ BENCH_ARGS ?=
 CTEST = ctest --output-on-failure --no-tests=error
 
 BUILD_FUZZ ?= build-fuzz
+BUILD_ARM64 ?= build-arm64
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps configure build test demo test-asan test-tsan test-vm fuzz bench bench-jitter clean
+.PHONY: all deps deps-arm64 configure build test demo test-asan test-tsan test-vm fuzz bench bench-jitter \
+        cross-arm64 test-arm64 clean
 
 all: build
 
 deps:
 	@./tools/deps.sh
+
+# The arm64 side: the architecture in dpkg, the cross toolchain, qemu-user and the :arm64
+# -dev packages (tools/debian-packages-arm64.txt; Concurrency Kit unpacked into the tree).
+deps-arm64: deps
+	@./tools/deps-arm64.sh $(BUILD_ARM64)/ck-arm64
 
 configure: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo
@@ -79,5 +86,20 @@ bench-jitter: build
 	$(BUILD)/bin/aalr-jitter -i 1000 -a 1 -p 80 -D 10 --rounds 4 --load cpu \
 	  --verify --json $(BUILD)/jitter.json --histfile $(BUILD)/jitter.hist
 
+# The robot's computer, a Raspberry Pi 5: every program, test and benchmark cross-built
+# for aarch64 (-mcpu=cortex-a76, the same -Werror), in $(BUILD_ARM64).
+cross-arm64: deps-arm64
+	cmake -S . -B $(BUILD_ARM64) -DCMAKE_TOOLCHAIN_FILE=cmake/aarch64-linux-gnu.cmake \
+	  -DCMAKE_BUILD_TYPE=RelWithDebInfo
+	cmake --build $(BUILD_ARM64) -j $(JOBS)
+
+# The whole suite of that tree under qemu-user (qemu-aarch64-static -cpu cortex-a76);
+# what cannot run emulated skips with its reason (README, "arm64").
+test-arm64: cross-arm64
+	cd $(BUILD_ARM64) && { $(CTEST) -j $(JOBS); rc=$$?; \
+	  echo "Skipped under qemu-user (tests/arm64-skip.txt, tests/support/aalr_emu.h):"; \
+	  grep -h '^SKIP under qemu-user' Testing/Temporary/LastTest.log | sort | uniq -c; \
+	  exit $$rc; }
+
 clean:
-	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN) $(BUILD_FUZZ)
+	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN) $(BUILD_FUZZ) $(BUILD_ARM64)

@@ -19,7 +19,13 @@ target_link_libraries(aalr-swimbench PRIVATE model_swim aalr_common m)
 # figures it prints mean nothing; `make bench` measures. Not under TSan:
 # ck_ring synchronises with compiler barriers, which TSan cannot see.
 if(BUILD_TESTING)
-  add_test(NAME ringbench_smoke COMMAND aalr-ringbench --quick --json)
+  if(CMAKE_CROSSCOMPILING)
+    # The thread cases only: under qemu-user the forked peer of the shm cases takes
+    # the segment for stale (tests/support/aalr_emu.h, AALR_EMU_WHY_PROC_STAT).
+    add_test(NAME ringbench_smoke COMMAND aalr-ringbench --quick --json --ipc thread)
+  else()
+    add_test(NAME ringbench_smoke COMMAND aalr-ringbench --quick --json)
+  endif()
   set_tests_properties(ringbench_smoke PROPERTIES TIMEOUT 300 LABELS "bench" RUN_SERIAL TRUE)
   # One second of the task, degraded if need be; the files must come out.
   add_test(NAME jitter_smoke COMMAND aalr-jitter -D 1 --allow-degraded
@@ -30,13 +36,26 @@ if(BUILD_TESTING)
   # expected count is the duration over the period), and --json - is one
   # object on stdout with the report beside it on stderr.
   add_test(NAME jitter_fraction
-           COMMAND sh -c "out=$(\"$0\" -D 1.5 --allow-degraded --json - 2>/dev/null) && echo \"$out\" | grep -q '\"duration_s\": 1.5,' && echo \"$out\" | grep -q '\"expected\": 1500,'"
+           COMMAND sh -c "out=$($AALR_EMU \"$0\" -D 1.5 --allow-degraded --json - 2>/dev/null) && echo \"$out\" | grep -q '\"duration_s\": 1.5,' && echo \"$out\" | grep -q '\"expected\": 1500,'"
            $<TARGET_FILE:aalr-jitter>)
   set_tests_properties(jitter_fraction PROPERTIES TIMEOUT 60 LABELS "bench" RUN_SERIAL TRUE)
-  add_test(NAME dxlbench_smoke COMMAND aalr-dxlbench --cycles 200 --json)
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    # The bench execs its simulator itself, and without binfmt_misc the kernel cannot
+    # run an arm64 one: --sim names a host script that runs it under the emulator
+    # (the default lookup, next to /proc/self/exe, is what only a Pi or binfmt shows).
+    file(GENERATE OUTPUT ${CMAKE_BINARY_DIR}/emu/aalr-dxl-sim
+         CONTENT "#!/bin/sh\nexec ${AALR_EMU} $<TARGET_FILE:aalr-dxl-sim> \"$@\"\n"
+         FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                          WORLD_READ WORLD_EXECUTE)
+    add_test(NAME dxlbench_smoke COMMAND aalr-dxlbench --cycles 200 --json
+             --sim ${CMAKE_BINARY_DIR}/emu/aalr-dxl-sim)
+    set_tests_properties(dxlbench_smoke PROPERTIES SKIP_RETURN_CODE 77)
+  else()
+    add_test(NAME dxlbench_smoke COMMAND aalr-dxlbench --cycles 200 --json)
+  endif()
   set_tests_properties(dxlbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench")
   # Usage errors still exit 2 (failed cycles no longer do without --strict).
-  add_test(NAME dxlbench_bad_cycles COMMAND sh -c "\"$0\" --cycles 20x 2>/dev/null; test $? -eq 2"
+  add_test(NAME dxlbench_bad_cycles COMMAND sh -c "$AALR_EMU \"$0\" --cycles 20x 2>/dev/null; test $? -eq 2"
            $<TARGET_FILE:aalr-dxlbench>)
   set_tests_properties(dxlbench_bad_cycles PROPERTIES TIMEOUT 60 LABELS "bench")
   add_test(NAME swimbench_smoke COMMAND aalr-swimbench --quick --json)

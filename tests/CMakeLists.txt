@@ -21,6 +21,10 @@ function(aalr_add_test name)
   endif()
   set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT}
                        LABELS "${T_LABELS}")
+  if(CMAKE_CROSSCOMPILING)
+    # cmake/qemu-test.sh: listed in tests/arm64-skip.txt.
+    set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
 endfunction()
 
 add_subdirectory(common)
@@ -36,7 +40,13 @@ add_subdirectory(docs)
 # The clang pass: every file of this build with clang's reserved-identifier checks (gcc has
 # none), so a leading underscore cannot come back.
 find_program(AALR_CLANG NAMES clang clang-14)
-if(AALR_CLANG)
+if(CMAKE_CROSSCOMPILING)
+  # The sources are the same as the host build's, which runs this pass; clang's x86
+  # target would refuse the arm64 flags of this tree's compile_commands.json.
+  add_test(NAME clang_reserved_identifiers
+           COMMAND sh -c "echo 'SKIP: clang_reserved_identifiers is a lint of the host build (make test); the arm64 tree has the same sources'; exit 77")
+  set_tests_properties(clang_reserved_identifiers PROPERTIES LABELS "lint" SKIP_RETURN_CODE 77)
+elseif(AALR_CLANG)
   add_test(NAME clang_reserved_identifiers
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DCLANG=${AALR_CLANG}
                    -P ${PROJECT_SOURCE_DIR}/tools/clang-check.cmake)
@@ -47,6 +57,12 @@ else()
 endif()
 
 # `make demo` stays working: the script's three steps, end to end.
-add_test(NAME make_demo COMMAND sh ${CMAKE_SOURCE_DIR}/tools/demo.sh ${CMAKE_BINARY_DIR})
+if(CMAKE_CROSSCOMPILING)
+  add_test(NAME make_demo COMMAND ${AALR_QEMU_TEST} --native make_demo
+           sh ${CMAKE_SOURCE_DIR}/tools/demo.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(make_demo PROPERTIES SKIP_RETURN_CODE 77)
+else()
+  add_test(NAME make_demo COMMAND sh ${CMAKE_SOURCE_DIR}/tools/demo.sh ${CMAKE_BINARY_DIR})
+endif()
 set_tests_properties(make_demo PROPERTIES LABELS "integration" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "cover at 40 degC 19[0-9] s.*model 1180 \\(XW540-T140\\).*= 60\\.029 deg.* 6[01]\\.[0-9][0-9] .*mean speed 4[6-9]\\.[0-9] mm/s.*the paper: 46 mm/s")

@@ -10,16 +10,18 @@ BUILD=${1:-build}
 bin="$BUILD/bin"
 link="${TMPDIR:-/tmp}/aalr-demo-dxl-$$"
 simlog="${TMPDIR:-/tmp}/aalr-demo-sim-$$.log"
-dxl="$bin/aalr-dxl --baud 1000000"
+# $AALR_EMU: the emulator of a cross build tree (ctest sets it; empty natively).
+emu=${AALR_EMU:-}
+dxl="$emu $bin/aalr-dxl --baud 1000000"
 sim_pid=""
 trap '[ -n "$sim_pid" ] && kill "$sim_pid" 2>/dev/null; rm -f "$link" "$simlog"' EXIT INT TERM
 
 echo "== 1. aquatic mode: heat the joints until the gallium has melted (3 VSJs, 12 V string, in air)"
-"$bin/aalr-heat" | tail -1
+$emu "$bin/aalr-heat" | tail -1
 
 echo
 echo "== 2. the servo on the bus (Protocol 2.0 at 1 Mbaud on a pty; the emulated XW540-T140)"
-"$bin/aalr-dxl-sim" --ids 1 --baud 1000000 --link "$link" >"$simlog" &
+$emu "$bin/aalr-dxl-sim" --ids 1 --baud 1000000 --link "$link" >"$simlog" &
 sim_pid=$!
 # Ready when it says it serves (a positive signal, not the link's existence); 20 s at most.
 i=0
@@ -38,6 +40,6 @@ $dxl monitor "$link" 1 --hz 5 --count 10
 
 echo
 echo "== 3. row: 110 deg, 1.0 Hz, Profile Acceleration 100, on the test rail (model)"
-"$bin/aalr-model" point --amplitude 110 --freq 1.0 --accel 100
+$emu "$bin/aalr-model" point --amplitude 110 --freq 1.0 --accel 100
 echo
 echo "(the paper: 46 mm/s at this point; 'aalr-model sweep' prints the whole Fig. 9 grid)"

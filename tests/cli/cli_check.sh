@@ -15,6 +15,7 @@
 #
 # ARGS are split at blanks (no quoting); the word '' stands for an empty
 # argument. Each case runs in an empty scratch directory, bounded by timeout.
+# $AALR_EMU (set by ctest in a cross tree: qemu-user) goes before PROGRAM.
 set -u
 prog=$1
 cases=$2
@@ -33,7 +34,7 @@ fail() {
 run() {
 	rm -rf "$scratch/case"
 	mkdir "$scratch/case"
-	(cd "$scratch/case" && exec timeout -k 5 30 "$prog" "$@") \
+	(cd "$scratch/case" && exec timeout -k 5 30 ${AALR_EMU:-} "$prog" "$@") \
 		>"$scratch/out" 2>"$scratch/err" </dev/null
 	rc=$?
 	n=$((n + 1))

@@ -25,6 +25,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "aalr_emu.h"
+
 /* Generous: a loaded 2-core CI machine with sanitizers. A hang still shows as
  * a failure in seconds, not at ctest's timeout. */
 #define SIM_PROC_READY_MS 20000
@@ -152,7 +154,7 @@ static inline int sim_proc_start(struct sim_proc *s, const char *ids, char *cons
 		if (dup2(out[1], STDOUT_FILENO) < 0)
 			_exit(126);
 		close(out[1]);
-		execv(AALR_DXL_SIM, argv);
+		aalr_emu_execv(AALR_DXL_SIM, argv);
 		_exit(127);
 	}
 	close(out[1]);

@@ -5,6 +5,8 @@
 #
 #	dxlbench_sim.sh AALR-DXLBENCH
 #
+# $AALR_EMU (set by ctest in a cross tree: qemu-user) goes before the bench; the
+# fake simulators are host scripts, which the emulated bench execs natively.
 # Each fake simulator fails at once, so each case takes well under a second.
 set -u
 bench=$1
@@ -15,7 +17,7 @@ fails=0
 # expect RC TEXT SIM: aalr-dxlbench --sim SIM exits RC, one stderr line containing TEXT.
 expect() {
 	want_rc=$1 text=$2 sim=$3
-	timeout -k 5 60 "$bench" --cycles 100 --sim "$sim" >"$dir/out" 2>"$dir/err" </dev/null
+	timeout -k 5 60 ${AALR_EMU:-} "$bench" --cycles 100 --sim "$sim" >"$dir/out" 2>"$dir/err" </dev/null
 	rc=$?
 	msg=$(head -n 1 "$dir/err")
 	if [ "$rc" -ne "$want_rc" ]; then

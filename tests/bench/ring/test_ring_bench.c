@@ -27,6 +27,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_emu.h"
 #include "aalr_reap.h"
 
 #ifndef AALR_RINGBENCH
@@ -70,7 +71,7 @@ static void bench_start(struct bench_proc *p, char *const args[])
 		dup2(fds[1], STDOUT_FILENO);
 		close(fds[0]);
 		close(fds[1]);
-		execv(bench_path(), argv);
+		aalr_emu_execv(bench_path(), argv);
 		_exit(127);
 	}
 	close(fds[1]);
@@ -236,6 +237,8 @@ static void stop_mid_run(void **state, const char *ipc, int sig)
 
 static void sigterm_mid_run_removes_the_segment_and_ends_the_forked_peer(void **state)
 {
+	/* The forked peer attaches the segment its parent created. */
+	AALR_EMU_SKIP(AALR_EMU_WHY_PROC_STAT);
 	stop_mid_run(state, "shm", SIGTERM);
 }
 

@@ -20,7 +20,7 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 1' INT TERM
 mkfifo "$dir/pipe"
-"$bench" --repeat 1 >"$dir/pipe" 2>"$dir/err" </dev/null &
+${AALR_EMU:-} "$bench" --repeat 1 >"$dir/pipe" 2>"$dir/err" </dev/null &
 pid=$!
 exec 3<"$dir/pipe"
 timeout -k 5 120 head -n 2 <&3 >"$dir/lines"

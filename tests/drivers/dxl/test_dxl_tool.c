@@ -23,7 +23,7 @@ static int tool(const char *args)
 	size_t n;
 	int status;
 
-	snprintf(cmd, sizeof(cmd), "%s --baud 1000000 %s 2>&1", AALR_DXL_TOOL, args);
+	snprintf(cmd, sizeof(cmd), "%s %s --baud 1000000 %s 2>&1", aalr_emu(), AALR_DXL_TOOL, args);
 	p = popen(cmd, "r");
 	assert_non_null(p);
 	n = fread(out, 1, sizeof(out) - 1, p);

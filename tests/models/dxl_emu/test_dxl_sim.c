@@ -265,7 +265,7 @@ static int run_refused(const char *link, char *out, size_t cap)
 		close(fds[0]);
 		if (dup2(fds[1], STDOUT_FILENO) < 0 || dup2(fds[1], STDERR_FILENO) < 0)
 			_exit(126);
-		execv(AALR_DXL_SIM, argv);
+		aalr_emu_execv(AALR_DXL_SIM, argv);
 		_exit(127);
 	}
 	close(fds[1]);

@@ -25,6 +25,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_emu.h"
 #include "aalr_nomalloc.h"
 #include "aalr_rt.h"
 
@@ -358,7 +359,7 @@ static int run_child(int which)
 	snprintf(arg, sizeof(arg), "%d", which);
 	pid = fork();
 	if (pid == 0) {
-		execv("/proc/self/exe", argv);
+		aalr_emu_exec_self(argv);
 		_exit(98);
 	}
 	assert_true(pid > 0);

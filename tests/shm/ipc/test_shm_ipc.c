@@ -25,6 +25,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_emu.h"
 #include "aalr_reap.h"
 
 #include "aalr_ring.h"
@@ -290,7 +291,7 @@ static pid_t spawn(char *const argv[])
 	pid_t pid = fork();
 
 	if (pid == 0) {
-		execv("/proc/self/exe", argv);
+		aalr_emu_exec_self(argv);
 		_exit(98);
 	}
 	assert_true(pid > 0);
@@ -319,6 +320,7 @@ static void ten_million_records_cross_processes_in_order(void **state)
 	int status = 0;
 	pid_t pid;
 
+	AALR_EMU_SKIP(AALR_EMU_WHY_PROC_STAT);
 	snprintf(count, sizeof(count), "%llu", RECORDS);
 	aalr_seq_reset(&t, 0);
 	pid = spawn(argv);
@@ -367,6 +369,7 @@ static void read_only_attacher_cannot_write(void **state)
 	size_t size;
 	void *mem = aalr_shm_region(f->shm, REGION_RING, &size);
 
+	AALR_EMU_SKIP(AALR_EMU_WHY_PROC_STAT);
 	assert_int_equal(aalr_ring_attach(&prod, mem, size, AALR_RING_PRODUCER, 0, 0), 0);
 	for (int i = 0; i < 3; i++)
 		assert_int_equal(aalr_ring_push(&prod, &r, sizeof(r)), 0);
@@ -452,6 +455,7 @@ static void a_peer_cannot_truncate_a_sealed_segment_and_the_creator_lives(void *
 	char *argv[] = {"test_shm_ipc", "--child", "sealed-truncate", f->name, f->sock, NULL};
 	int status;
 
+	AALR_EMU_SKIP(AALR_EMU_WHY_PROC_STAT);
 	f->child = spawn(argv);
 	/* Two connections: the peer's attach, then its own fetch of the fd. */
 	for (int i = 0; i < 2; i++) {

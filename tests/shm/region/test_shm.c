@@ -22,6 +22,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_emu.h"
 #include "aalr_reap.h"
 
 #include "aalr_shm.h"
@@ -521,6 +522,7 @@ static void read_only_mapping_faults_on_write(void **state)
 	int status;
 	pid_t pid;
 
+	AALR_EMU_SKIP(AALR_EMU_WHY_PROC_STAT);
 	create_published(f);
 	pid = fork();
 	if (pid == 0) {
@@ -640,6 +642,7 @@ static void sealed_read_only_attacher_faults_on_write(void **state)
 	int status;
 	pid_t pid;
 
+	AALR_EMU_SKIP(AALR_EMU_WHY_PROC_STAT);
 	create_published(f);
 	serve_in_child(f, 1);
 	pid = fork();
