@@ -73,3 +73,5 @@ endif()
 if(AALR_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+
+include(cmake/package.cmake)

@@ -14,7 +14,7 @@ BUILD_ARM64 ?= build-arm64
 FUZZ_SECONDS ?= 60
 
 .PHONY: all deps deps-arm64 configure build test demo test-asan test-tsan test-vm fuzz bench bench-jitter \
-        cross-arm64 test-arm64 clean
+        cross-arm64 test-arm64 package-arm64 clean
 
 all: build
 
@@ -100,6 +100,11 @@ test-arm64: cross-arm64
 	  echo "Skipped under qemu-user (tests/arm64-skip.txt, tests/support/aalr_emu.h):"; \
 	  grep -h '^SKIP under qemu-user' Testing/Temporary/LastTest.log | sort | uniq -c; \
 	  exit $$rc; }
+
+# The Debian package for the Pi (binaries, example configs, the udev rule and systemd
+# units): $(BUILD_ARM64)/aalr_VERSION_arm64.deb, installed with `apt install ./FILE`.
+package-arm64: cross-arm64
+	cd $(BUILD_ARM64) && cpack -G DEB
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN) $(BUILD_FUZZ) $(BUILD_ARM64)

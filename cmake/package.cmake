@@ -1,0 +1,39 @@
+# What `cmake --install` puts on the robot, and the Debian package of it (make
+# package-arm64: cpack -G DEB in the cross tree). The programs go to /usr/bin, the
+# example configurations to /usr/share/aalr/config (examples, not conffiles: copy one
+# to /etc/aalr/ and edit it), the udev rule to /usr/lib/udev/rules.d. There are no
+# systemd units yet (aalr-rt and the supervisor are later issues).
+include(GNUInstallDirs)
+
+install(TARGETS aalr-dxl aalr-dxl-sim aalr-heat aalr-model
+                aalr-dxlbench aalr-jitter aalr-ringbench aalr-swimbench
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES config/aalr.ini config/bench-rig.ini config/sim.ini config/README.md
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/aalr/config)
+install(FILES config/udev/99-aalr.rules DESTINATION lib/udev/rules.d)
+install(FILES README.md docs/rt-setup.md docs/dynamixel.md docs/models.md
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+set(CPACK_PACKAGE_NAME aalr)
+set(CPACK_PACKAGE_VENDOR "aalr")
+set(CPACK_PACKAGE_CONTACT "aalr maintainers <aalr@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "Real-time control stack of the aerial-aquatic locomotion robot")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+# The build's own architecture, not the host's (cpack asks dpkg, which says amd64 on
+# the machine that cross-builds).
+if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+endif()
+# Written by hand: dpkg-shlibdeps would need every arm64 runtime installed on the
+# build host (libck0:arm64 cannot be). readelf -d of the programs: libc, libm,
+# libserialport; adduser for the postinst's groups; aalr-jitter runs cyclictest and
+# stress-ng when asked to.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.36), libserialport0 (>= 0.1.1), adduser")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "rt-tests, stress-ng")
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/tools/debian/postinst)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
+include(CPack)
