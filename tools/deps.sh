@@ -7,10 +7,19 @@ set -eu
 list=${1:-"$(dirname "$0")/debian-packages.txt"}
 pkgs=$(sed -e 's/#.*//' -e 's/[[:space:]]*$//' "$list" | grep -v '^$')
 
+# A name without :ARCH means the native one (or an Architecture: all package): once
+# a foreign architecture has the same package (tools/deps-arm64.sh), dpkg-query
+# answers one line per architecture.
+native=$(dpkg --print-architecture)
 missing=""
 for p in $pkgs; do
-    status=$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null || true)
-    [ "$status" = "installed" ] || missing="$missing $p"
+    case "$p" in
+    *:*) want=${p#*:} ;;
+    *) want=$native ;;
+    esac
+    ok=$(dpkg-query -W -f='${Architecture} ${db:Status-Status}\n' "$p" 2>/dev/null |
+        awk -v a="$want" '($1 == a || $1 == "all") && $2 == "installed"')
+    [ -n "$ok" ] || missing="$missing $p"
 done
 
 if [ -z "$missing" ]; then
