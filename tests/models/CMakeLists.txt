@@ -88,3 +88,16 @@ set_tests_properties(aalr_model_heat_starts_liquid_above_the_melting_point PROPE
 add_test(NAME aalr_model_body_planar_is_wired
   COMMAND sh -c "s() { $AALR_EMU \"$0\" point --amplitude 110 --freq 1 --json \"$@\" | sed 's/.*\"speed_mm_s\":\\([0-9.]*\\),.*/\\1/'; }; r0=$(s); p0=$(s --body planar); r1=$(s --param coulomb_n=1); p1=$(s --body planar --param coulomb_n=1); echo \"rail $r0 planar $p0; with F_c 1 N: rail $r1 planar $p1\"; test -n \"$r0\" && test \"$r0\" = \"$p0\" && test \"$p1\" = \"$p0\" && test \"$r1\" != \"$p1\"" $<TARGET_FILE:aalr-model>)
 set_tests_properties(aalr_model_body_planar_is_wired PROPERTIES LABELS "integration" TIMEOUT 60)
+
+# aalr-sim's plant without a process: heat, water, the loaded servo, the robot's files read back
+# by drivers/heater's and drivers/tsens's own code, the fault commands, the wire's time.
+aalr_add_test(test_sim SOURCES sim/test_sim.c LIBS sim heater tsens dxl_proto m LABELS "unit"
+              NOMALLOC TIMEOUT 120)
+# aalr-sim as a process through the robot's interfaces: the bus on its link, tsens on its sensor
+# files, the heater driver on its value files, its FIFO and its ground truth.
+aalr_add_test(test_sim_proc SOURCES sim/test_sim_proc.c
+              LIBS dxl tsens heater aalr_shm aalr_status sim m LABELS "integration;concurrent"
+              TIMEOUT 120)
+target_compile_definitions(test_sim_proc PRIVATE AALR_SIM="$<TARGET_FILE:aalr-sim>"
+                           AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_sim_proc aalr-sim)
