@@ -5,7 +5,7 @@
 # systemd units yet (aalr-rt and the supervisor are later issues).
 include(GNUInstallDirs)
 
-install(TARGETS aalr-dxl aalr-dxl-sim aalr-heat aalr-model
+install(TARGETS aalr-dxl aalr-dxl-sim aalr-heat aalr-model aalr-sim
                 aalr-dxlbench aalr-jitter aalr-ringbench aalr-swimbench
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES config/aalr.ini config/bench-rig.ini config/sim.ini config/README.md

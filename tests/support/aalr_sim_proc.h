@@ -30,6 +30,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "aalr_emu.h"
+
 #define AALR_SIM_PROC_READY_MS 20000
 #define AALR_SIM_PROC_STOP_MS 5000
 
@@ -165,7 +167,7 @@ static inline int aalr_sim_proc_start(struct aalr_sim_proc *s, const char *prog,
 		if (dup2(out[1], STDOUT_FILENO) < 0)
 			_exit(126);
 		close(out[1]);
-		execv(prog, argv);
+		aalr_emu_execv(prog, argv);
 		_exit(127);
 	}
 	close(out[1]);

@@ -309,7 +309,7 @@ static int run_sim(const char *config, char *const extra[], char *err, size_t le
 		prctl(PR_SET_PDEATHSIG, SIGKILL);
 		dup2(pipefd[1], STDERR_FILENO);
 		close(pipefd[0]);
-		execv(AALR_SIM, argv);
+		aalr_emu_execv(AALR_SIM, argv);
 		_exit(127);
 	}
 	close(pipefd[1]);
