@@ -30,9 +30,9 @@ if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
 endif()
 # Written by hand: dpkg-shlibdeps would need every arm64 runtime installed on the
 # build host (libck0:arm64 cannot be). readelf -d of the programs: libc, libm,
-# libserialport; adduser for the postinst's groups; aalr-jitter runs cyclictest and
-# stress-ng when asked to.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.36), libserialport0 (>= 0.1.1), adduser")
+# libserialport, libinih (aalr-sim); adduser for the postinst's groups; aalr-jitter
+# runs cyclictest and stress-ng when asked to.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.36), libserialport0 (>= 0.1.1), libinih1 (>= 55), adduser")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "rt-tests, stress-ng")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/tools/debian/postinst)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
