@@ -2,10 +2,10 @@
 # package-arm64: cpack -G DEB in the cross tree). The programs go to /usr/bin, the
 # example configurations to /usr/share/aalr/config (examples, not conffiles: copy one
 # to /etc/aalr/ and edit it), the udev rule to /usr/lib/udev/rules.d. There are no
-# systemd units yet (aalr-rt and the supervisor are later issues).
+# systemd units yet (they come with the supervisor, a later issue).
 include(GNUInstallDirs)
 
-install(TARGETS aalr-dxl aalr-dxl-sim aalr-heat aalr-model aalr-sim
+install(TARGETS aalr-dxl aalr-dxl-sim aalr-heat aalr-model aalr-rt aalr-sim
                 aalr-dxlbench aalr-jitter aalr-ringbench aalr-swimbench
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES config/aalr.ini config/bench-rig.ini config/sim.ini config/README.md
