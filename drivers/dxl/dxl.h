@@ -156,6 +156,9 @@ struct dxl_servo_state {
 	uint8_t hw_error;       /* Hardware Error Status as last read */
 	uint64_t tx, rx;        /* instructions addressed to it, statuses from it */
 	uint64_t crc_errors, timeouts, errors;
+	uint64_t late;          /* replies that came after their deadline (split
+				 * reads: recognised and dropped before the next
+				 * request, so the servo is asked again at once) */
 	int64_t last_good_ns;   /* CLOCK_MONOTONIC of its last good status */
 };
 
@@ -229,7 +232,8 @@ int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint
  * is already pending). It never waits on the line: a servo still suspect
  * after a failure (see "Stale replies" above) is left out of the request
  * instead of waited for (its slot answers -EAGAIN at finish; the bus trusts
- * it again once the line has been quiet for the window). Returns how many
+ * it again once its late reply has come, whole and from it, or once the
+ * line has been quiet for the window). Returns how many
  * servos were asked (0: all left out; finish still completes the call).
  * finish: the replies that have come, matched by slot as in
  * dxl_bus_sync_read(); it waits for missing ones until @wait_until_ns at

@@ -556,20 +556,56 @@ int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint
 
 /*
  * The non-waiting form of the suspect rule: a suspect ID is trusted again
- * once the line has been quiet for its window; a stray byte starts the
- * window again. Nothing here waits: what is still suspect is left out of
- * the request instead (its slot answers -EAGAIN).
+ * once the line has been quiet for its window, or as soon as its late reply
+ * has come. A suspect ID has exactly one reply outstanding (nothing is sent
+ * to it while it is suspect: a split read leaves it out, any other
+ * transaction first waits for the quiet line), so a whole status frame from
+ * it, with a good CRC, is that reply and the last word it will say: it is
+ * dropped (counted as late) and the ID asked again at once. Anything else
+ * that arrives (garbage, a broken or partial frame, another ID's status)
+ * starts the window again. Nothing here waits: what is still suspect is
+ * left out of the request instead (its slot answers -EAGAIN).
  */
 static int calm_nowait(struct dxl_bus *b)
 {
 	int64_t now = aalr_mono_ns();
 	int r;
 
-	while ((r = dxl_link_read(b->link, b->pend, sizeof(b->pend), 0)) > 0)
-		b->fail_ns = now;
+	b->parser.have = 0;
+	while ((r = dxl_link_read(b->link, b->pend, sizeof(b->pend), 0)) > 0) {
+		struct dxl_parser_counts before = b->parser.counts;
+		size_t off = 0, used = (size_t)r;
+		bool stray = false;
+
+		while (off < used) {
+			struct dxl_frame f;
+			bool got = false;
+
+			off += dxl_parser_feed(&b->parser, b->pend + off, used - off, &f, &got);
+			if (!got)
+				continue;
+			if (f.inst == DXL_INST_STATUS && suspect(b, &f.id, 1)) {
+				struct dxl_servo_state *st = state(b, f.id);
+
+				b->suspect[f.id / 8] &= (uint8_t)~(1u << (f.id % 8));
+				if (st)
+					st->late++;
+			} else {
+				stray = true;
+			}
+		}
+		if (stray || b->parser.have != 0 || b->parser.counts.crc_errors != before.crc_errors ||
+		    b->parser.counts.resyncs != before.resyncs ||
+		    b->parser.counts.bad_length != before.bad_length)
+			b->fail_ns = now; /* the line is still busy with something */
+	}
+	b->parser.have = 0;
 	if (r != -ETIMEDOUT)
 		return r;
-	if (now >= b->fail_ns + b->quiet_ns) {
+	b->any_suspect = false;
+	for (size_t i = 0; i < sizeof(b->suspect) && !b->any_suspect; i++)
+		b->any_suspect = b->suspect[i] != 0;
+	if (b->any_suspect && now >= b->fail_ns + b->quiet_ns) {
 		memset(b->suspect, 0, sizeof(b->suspect));
 		b->any_suspect = false;
 	}

@@ -132,9 +132,11 @@ static int rounds_until_asked(struct dxl_bus *b, const uint8_t *id, long ms, int
 static void a_finish_that_may_not_wait_takes_only_what_has_come(void **state)
 {
 	static const uint8_t id[1] = {1};
-	/* Every reply 40 ms late: a finish that may not wait cannot have it. */
+	/* Every reply 40 ms late: a finish that may not wait cannot have it.
+	 * A 2 s margin makes the quiet window far longer than the delay, so
+	 * what lets the servo back in is its late reply, not the window. */
 	static char *const slow[] = {"--delay-us", "40000", NULL};
-	struct rig *r = rig_start("1", slow, 5000);
+	struct rig *r = rig_start("1", slow, 2000000);
 	uint8_t out[4] = {0xAA, 0xAA, 0xAA, 0xAA};
 	int res[1] = {1};
 	int64_t t0, spent;
@@ -150,9 +152,12 @@ static void a_finish_that_may_not_wait_takes_only_what_has_come(void **state)
 	print_message("finish without a wait: %lld us\n", (long long)(spent / 1000));
 
 	/* ID 1 failed: the next requests leave it out until its late reply
-	 * has come and the line has been quiet for the window (no wait inside
-	 * begin: the step never sleeps on a suspect servo). */
+	 * has come (no wait inside begin: the step never sleeps on a suspect
+	 * servo), then it is asked again at once. */
 	assert_true(rounds_until_asked(r->bus, id, 5000, res) >= 1);
+	/* What let it back in is its late reply, recognised whole and from it
+	 * (its one outstanding answer), not a guess. */
+	assert_int_equal(dxl_bus_servo(r->bus, 1)->late, 1);
 	/* Asked again: this time the caller waits long enough for it. */
 	assert_int_equal(dxl_bus_sync_read_finish(r->bus, aalr_mono_ns() + 2000000000LL, out, res),
 			 1);
