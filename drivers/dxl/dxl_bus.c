@@ -642,18 +642,10 @@ int dxl_bus_sync_read_begin(struct dxl_bus *b, uint16_t addr, uint16_t len, cons
 	b->p_len = len;
 	b->p_tx = 0;
 	if (b->p_sent > 0) {
-		b->npend = 0;
-		b->parser.have = 0;
-		ret = dxl_link_discard_input(b->link);
-		if (ret < 0)
-			return ret;
+		/* No ID sent is suspect, so send() only flushes and writes. */
 		tx = dxl_build_sync_read(b->tx, sizeof(b->tx), addr, len, b->p_sent_ids, b->p_sent,
 					 false);
-		if (tx < 0)
-			return tx;
-		b->t0_ns = aalr_mono_ns();
-		b->until_ns = due(b, b->t0_ns, (size_t)tx, b->p_sent * status_max(len), b->p_sent);
-		ret = dxl_link_write(b->link, b->tx, (size_t)tx, b->until_ns);
+		ret = send(b, tx, b->p_sent * status_max(len), b->p_sent, b->p_sent_ids, b->p_sent);
 		if (ret < 0)
 			return ret;
 		b->p_tx = tx;
