@@ -89,6 +89,11 @@ static void set_temp(int zone, int32_t temp_mC)
 	assert_int_equal(rename(tmp, path), 0); /* the reader never sees half a file */
 }
 
+/* What a loaded 2-core CI machine needs in [rt] when a test is not about
+ * overruns: the emulator is an ordinary process, and when it is starved the
+ * replies come late for more than three periods in a row. */
+#define LOAD_TOLERANT "overrun_fault_count = 1000\n"
+
 /* The test's robot: two arms (IDs 1 and 2, the second mounted the other
  * way), two file-backed zones; @period_us, and @extra appended (more keys
  * of the last section, [shm], or whole sections). */
@@ -101,7 +106,7 @@ static void write_config(const char *path, uint32_t period_us, const char *zone_
 	sensor_path(s2, sizeof(s2), 2);
 	snprintf(text, sizeof(text),
 		 "[rt]\nperiod_us = %u\npriority = 80\ncpu = -1\nallow_degraded = true\n%s\n"
-		 "[lease]\ntimeout_ms = 500\n\n"
+		 "[lease]\ntimeout_ms = 2000\n\n"
 		 "[bus]\nport = %s\nbaud = 1000000\nservo_timeout_ms = 500\nmargin_us = 20000\nwatchdog_ms = 1000\n\n"
 		 "[arm.1]\nservo_id = 1\nmin_deg = -65\nmax_deg = 65\nzone = 1\n\n"
 		 "[arm.2]\nservo_id = 2\ndirection = -1\nmin_deg = -65\nmax_deg = 65\nzone = 2\n\n"
@@ -110,7 +115,7 @@ static void write_config(const char *path, uint32_t period_us, const char *zone_
 		 "[zone.2]\nbackend = file\nvalue_file = %s\nsensor = ds18b20\nsensor_path = %s\n"
 		 "sensor_period_ms = 100\nstale_ms = 5000\n%s\n"
 		 "[shm]\nname = %s\n",
-		 period_us, rt_extra ? rt_extra : "", F.link, F.heater[0], s1,
+		 period_us, rt_extra ? rt_extra : LOAD_TOLERANT, F.link, F.heater[0], s1,
 		 zone_extra ? zone_extra : "", F.heater[1], s2, zone_extra ? zone_extra : "", F.shm);
 	write_file(path, text);
 }
@@ -240,6 +245,17 @@ static void status(struct aalr_abi_status *st)
 {
 	assert_int_equal(aalr_client_status(&F.cl, st), 0);
 }
+
+/* The state is @want; if not, say which fault and why, and the loop's counts. */
+#define assert_state(st, want)                                                              \
+	do {                                                                                \
+		if ((st).state != (uint32_t)(want))                                         \
+			fail_msg("state %s, want %s; fault %s: %s (cycles %llu, overruns %llu)", \
+				 aalr_abi_state_name((st).state), aalr_abi_state_name(want), \
+				 aalr_abi_fault_name((st).fault), (st).fault_reason,        \
+				 (unsigned long long)(st).cycles,                           \
+				 (unsigned long long)(st).overruns);                        \
+	} while (0)
 
 /* Drain and renew until @done (true) or @ms pass (false). */
 static bool pump_until(long ms, bool (*done)(const void *arg), const void *arg)
@@ -515,11 +531,11 @@ static void torque_on_holds_where_the_arms_are_and_a_stroke_moves_them(void **st
 	start(AALR_CLIENT_SETPOINTS | AALR_CLIENT_EVENTS | AALR_CLIENT_TELEMETRY);
 	assert_true(pump_until(10000, replies_in, NULL));
 	status(&before);
-	assert_int_equal(before.state, AALR_STATE_IDLE);
+	assert_state(before, AALR_STATE_IDLE);
 	torque_on();
 	pump(100);
 	status(&st);
-	assert_int_equal(st.state, AALR_STATE_HOLD);
+	assert_state(st, AALR_STATE_HOLD);
 	for (int i = 0; i < N_ARMS; i++) {
 		/* no jump: held within 1 deg of where it was, goal = present */
 		assert_true(abs(st.arms[i].now.present_mdeg - before.arms[i].now.present_mdeg) <= 1000);
@@ -533,7 +549,7 @@ static void torque_on_holds_where_the_arms_are_and_a_stroke_moves_them(void **st
 			 st.arms[0].now.present_mdeg, st.arms[1].now.present_mdeg);
 	pump(2500);
 	status(&st);
-	assert_int_equal(st.state, AALR_STATE_ROWING);
+	assert_state(st, AALR_STATE_ROWING);
 	assert_int_equal(st.fault, AALR_FAULT_NONE);
 	for (int i = 0; i < N_ARMS; i++) {
 		/* a 60 deg stroke: goals sent across most of it, and the servo
@@ -586,7 +602,7 @@ static void bad_setpoints_are_rejected_naming_the_field_and_nothing_leaves_the_l
 	}
 	pump(200);
 	status(&st);
-	assert_int_equal(st.state, AALR_STATE_HOLD); /* nothing changed */
+	assert_state(st, AALR_STATE_HOLD); /* nothing changed */
 	assert_int_equal(st.fault, AALR_FAULT_NONE);
 	assert_int_equal(st.setpoints_rejected, sizeof(bad) / sizeof(bad[0]));
 	for (int i = 0; i < N_ARMS; i++)
