@@ -84,7 +84,7 @@ static void start(char *const extra[])
 static void open_bus(void)
 {
 	char link[96], err[256];
-	struct dxl_link_config cfg = {.baud = 1000000};
+	struct dxl_link_config cfg = {.baud = 4000000}; /* sim.ini's bus.baud */
 
 	snprintf(link, sizeof(link), "%s/dxl", rig.sim.dir);
 	cfg.path = link;

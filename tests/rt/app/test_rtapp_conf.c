@@ -56,7 +56,7 @@ static void sim_ini_maps_to_four_arms_four_zones_on_the_pty(void **state)
 	assert_int_equal(cfg.margin_us, 2000);
 	assert_false(cfg.blocking);
 	assert_string_equal(cfg.link.path, "/tmp/aalr-sim/dxl");
-	assert_int_equal(cfg.link.baud, 1000000);
+	assert_int_equal(cfg.link.baud, 4000000);
 	assert_int_equal(cfg.ctrl.servo_timeout_ns, 20 * MS);
 	assert_int_equal(cfg.ctrl.lease_timeout_ns, 1000 * MS);
 	assert_int_equal(cfg.ctrl.lease_grace_ns, 5000 * MS);

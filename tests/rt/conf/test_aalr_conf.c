@@ -84,7 +84,7 @@ static void the_three_example_files_load(void **state)
 	assert_int_equal(c.bus.usb_vid, 0x0403);
 	assert_int_equal(c.bus.usb_pid, 0x6014);
 	assert_string_equal(c.bus.port, "");
-	assert_int_equal(c.bus.baud, 1000000);
+	assert_int_equal(c.bus.baud, 4000000);
 	assert_int_equal(c.rt.period_us, 2000);
 	assert_int_equal(c.rt.dma_latency_us, 0);
 	for (unsigned i = 0; i < 4; i++) {
