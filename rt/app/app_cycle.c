@@ -6,8 +6,14 @@
  * outputs: heaters, torque switches, Hardware Error Status reads, one Sync
  * Write, the next Sync Read, the events, one telemetry record and the
  * status block (every cycle: the block is ~600 bytes, a copy).
+ * In split mode a cycle that wants Hardware Error Status sends that read
+ * as its slot's request instead of the status read (the line is half
+ * duplex: one outstanding request a period), so the arms have no news for
+ * one cycle in hw_error_read_every (-ENODATA, not a miss) and the step
+ * never waits on the adapter; in blocking mode the read is one more
+ * transaction inside the step.
  * Nothing here allocates, prints or opens; the bus waits only in blocking
- * mode and for torque switches and error reads (their driver deadlines).
+ * mode and for torque switches (their driver deadlines).
  */
 #include <errno.h>
 #include <string.h>
@@ -51,12 +57,57 @@ static void start_read(struct rtapp *a)
 		all_results(a, ret);
 }
 
+/* Split: the slot's Hardware Error Status read, sent last cycle for the
+ * hw_asked arms (begin's slots in arm order). */
+static void start_hw_read(struct rtapp *a)
+{
+	uint8_t ids[CTRL_MAX_ARMS];
+	size_t n = 0;
+	int ret;
+
+	for (uint32_t i = 0; i < a->cfg->n_arms; i++)
+		if (a->hw_asked[i])
+			ids[n++] = a->cfg->servo_id[i];
+	ret = dxl_bus_sync_read_begin(a->bus, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, ids, n);
+	a->read_pending = ret >= 0;
+	a->read_is_hw = ret >= 0;
+	if (ret < 0)
+		memset(a->hw_asked, 0, sizeof(a->hw_asked));
+}
+
+/* Its replies: each asked arm's byte; every arm's motion slot -ENODATA
+ * (a lost port stays -ENODEV, which the controller must see). */
+static void collect_hw(struct rtapp *a)
+{
+	uint8_t hw[CTRL_MAX_ARMS];
+	int res[CTRL_MAX_ARMS];
+	int ret = dxl_bus_sync_read_finish(a->bus, 1, hw, res);
+	size_t k = 0;
+
+	a->read_pending = a->read_is_hw = false;
+	for (uint32_t i = 0; i < a->cfg->n_arms; i++) {
+		a->results[i] = ret == -ENODEV ? -ENODEV : -ENODATA;
+		if (!a->hw_asked[i])
+			continue;
+		if (ret >= 0 && res[k] == 0) {
+			a->hw_valid[i] = true;
+			a->hw_error[i] = hw[k];
+		} else if (ret >= 0 && res[k] == -ENODEV) {
+			a->results[i] = -ENODEV;
+		}
+		a->hw_asked[i] = false;
+		k++;
+	}
+}
+
 /* This cycle's replies into a->results and a->rx. */
 static void collect(struct rtapp *a)
 {
 	if (a->cfg->blocking)
 		start_read(a);
-	if (a->read_pending) {
+	if (a->read_pending && a->read_is_hw) {
+		collect_hw(a);
+	} else if (a->read_pending) {
 		/* Split: what has come, no wait (1 ns is in the past); blocking:
 		 * the line's own deadline. */
 		int ret = dxl_bus_sync_read_finish(a->bus, a->cfg->blocking ? 0 : 1, a->rx,
@@ -165,7 +216,7 @@ static void carry_out(struct rtapp *a)
 	const struct rtapp_config *cfg = a->cfg;
 	struct ctrl_outputs *o = &a->out;
 	uint8_t ids[CTRL_MAX_ARMS], data[CTRL_MAX_ARMS * 4];
-	size_t n_goals = 0;
+	size_t n_goals = 0, n_hw = 0;
 	bool heater_failed = false;
 	uint32_t torque = 0;
 
@@ -196,7 +247,10 @@ static void carry_out(struct rtapp *a)
 		} else if (o->arm[i].torque == CTRL_TORQUE_OFF) {
 			(void)dxl_bus_torque(a->bus, id, false);
 		}
-		if (o->arm[i].read_hw_error) {
+		if (o->arm[i].read_hw_error && !cfg->blocking) {
+			a->hw_asked[i] = true; /* the next slot's request */
+			n_hw++;
+		} else if (o->arm[i].read_hw_error) {
 			uint8_t hw;
 
 			if (dxl_bus_read(a->bus, id, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, &hw) >= 0) {
@@ -214,7 +268,9 @@ static void carry_out(struct rtapp *a)
 	}
 	if (n_goals)
 		(void)dxl_bus_sync_write(a->bus, DXL_ADDR_GOAL_POSITION, 4, ids, data, n_goals);
-	if (!cfg->blocking)
+	if (!cfg->blocking && n_hw)
+		start_hw_read(a);
+	else if (!cfg->blocking)
 		start_read(a);
 	atomic_store_explicit(&a->torque_arms, torque, memory_order_relaxed);
 }

@@ -94,6 +94,8 @@ struct rtapp {
 	uint8_t rx[CTRL_MAX_ARMS * RTAPP_READ_LEN];
 	int results[CTRL_MAX_ARMS];
 	bool read_pending;
+	bool read_is_hw;                  /* split: the pending slot reads Hardware
+					   * Error Status of the hw_asked arms */
 	bool hw_asked[CTRL_MAX_ARMS], hw_valid[CTRL_MAX_ARMS];
 	uint8_t hw_error[CTRL_MAX_ARMS];
 	bool heater_error[CTRL_MAX_ZONES];

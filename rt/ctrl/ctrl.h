@@ -142,7 +142,8 @@ struct ctrl_config {
 struct ctrl_arm_in {
 	int result;             /* of this cycle's sync read slot: 0, -ETIMEDOUT,
 				 * -EAGAIN (left out), -EIO, -EPROTO, -EREMOTEIO,
-				 * -ENODEV */
+				 * -ENODEV; -ENODATA: not asked this cycle (the
+				 * split slot read Hardware Error Status), no news */
 	uint8_t error;          /* the status error byte (0 and -EREMOTEIO) */
 	int16_t current_raw;    /* Present Current, 2.69 mA */
 	int32_t velocity_raw;   /* Present Velocity, 0.229 rev/min */

@@ -245,26 +245,30 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in)
 		const struct ctrl_arm_in *ai = &in->arm[i];
 		struct ctrl_arm *a = &c->arm[i];
 
-		a->last_result = ai->result;
-		if (ai->result == 0) {
-			a->last_good_ns = c->now_ns;
-			a->current_raw = ai->current_raw;
-			a->velocity_raw = ai->velocity_raw;
-			a->position_raw = ai->position_raw;
-			a->have_position = true;
-		} else {
-			a->comm_errors++;
-		}
-		if (ai->result == 0 || ai->result == -EREMOTEIO) {
-			bool was = a->alert;
+		/* -ENODATA: the slot carried the Hardware Error Status read, so
+		 * no news of this arm's motion, and no miss either. */
+		if (ai->result != -ENODATA) {
+			a->last_result = ai->result;
+			if (ai->result == 0) {
+				a->last_good_ns = c->now_ns;
+				a->current_raw = ai->current_raw;
+				a->velocity_raw = ai->velocity_raw;
+				a->position_raw = ai->position_raw;
+				a->have_position = true;
+			} else {
+				a->comm_errors++;
+			}
+			if (ai->result == 0 || ai->result == -EREMOTEIO) {
+				bool was = a->alert;
 
-			a->error = ai->error;
-			a->alert = (ai->error & DXL_ERR_ALERT) != 0;
-			/* On the Alert's edge only: a read every cycle while it stays
-			 * would cost the bus a transaction per cycle; the periodic
-			 * reads see it after that. */
-			if (a->alert && !was)
-				a->hw_read_wanted = true;
+				a->error = ai->error;
+				a->alert = (ai->error & DXL_ERR_ALERT) != 0;
+				/* On the Alert's edge only: a read every cycle while it stays
+				 * would cost the bus a transaction per cycle; the periodic
+				 * reads see it after that. */
+				if (a->alert && !was)
+					a->hw_read_wanted = true;
+			}
 		}
 		if (ai->hw_error_valid)
 			a->hw_error = ai->hw_error;

@@ -52,7 +52,7 @@ static int write_file(const char *path, const char *text)
 	return fclose(f);
 }
 
-static int setup_mode(const char *mode)
+static int setup_mode_sim(const char *mode, char *const sim_extra[], uint8_t n_place)
 {
 	char cmd[160], path[160], err[320];
 
@@ -87,7 +87,7 @@ static int setup_mode(const char *mode)
 		return -1;
 	}
 	memcpy(F.sim.link, F.link, sizeof(F.sim.link));
-	if (sim_proc_start(&F.sim, "1,2", NULL) != 0 || rt_proc_place_servos(F.link, 2) != 0)
+	if (sim_proc_start(&F.sim, "1,2", sim_extra) != 0 || rt_proc_place_servos(F.link, n_place) != 0)
 		return -1;
 	if (rtapp_open(&F.app, &F.cfg, err, sizeof(err)) != 0 ||
 	    rtapp_publish(&F.app, err, sizeof(err)) != 0) {
@@ -105,6 +105,21 @@ static int setup_mode(const char *mode)
 	}
 	F.attached = true;
 	return 0;
+}
+
+static int setup_mode(const char *mode)
+{
+	return setup_mode_sim(mode, NULL, 2);
+}
+
+/* Servo 2 with the overload bit of Hardware Error Status raised (it
+ * refuses torque, so only servo 1 is placed). */
+static int setup_split_overload(void **state)
+{
+	static char *extra[] = {"--hw-error", "2:0x20", NULL};
+
+	(void)state;
+	return setup_mode_sim("split", extra, 1);
 }
 
 static int setup_split(void **state)
@@ -226,6 +241,48 @@ static void the_blocking_cycle_allocates_nothing(void **state)
 	the_cycle_allocates_nothing();
 }
 
+/* Split mode has one request a period on the line: the periodic Hardware
+ * Error Status read takes the slot instead of the status read, so a servo
+ * hears at most one instruction a cycle (a blocking read inside the step
+ * would be a second one, and a wait of a latency timer). */
+static void the_split_cycle_reads_hardware_error_status_in_its_slot(void **state)
+{
+	const uint32_t n = 400, every = F.app.ctrl.cfg.hw_error_read_every;
+	uint64_t tx0[2], d[2];
+
+	(void)state;
+	cycles(300);
+	assert_true(every > 0 && n / every >= 4);
+	for (int i = 0; i < 2; i++)
+		tx0[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx;
+	cycles(n);
+	for (int i = 0; i < 2; i++) {
+		d[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx - tx0[i];
+		/* each cycle one instruction at most; the other arm's error
+		 * reads (one arm in turn) take its status slot away */
+		if (!(d[i] <= n && d[i] >= n - n / every - 1))
+			fail_msg("ID %d heard %llu instructions in %u cycles", i + 1,
+				 (unsigned long long)d[i], n);
+	}
+	assert_true(d[0] < n || d[1] < n); /* error reads did happen */
+	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
+}
+
+/* ... and a raised bit is seen through it: the Alert of servo 2's status
+ * asks for the read, the slot carries it, the fault names the bit. */
+static void a_hardware_error_is_read_in_the_split_slot_and_latched(void **state)
+{
+	char want[96];
+
+	(void)state;
+	cycles(300);
+	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_SERVO_HW_ERROR);
+	snprintf(want, sizeof(want), "ID 2: hardware error bits 0x20 (%s",
+		 dxl_hw_error_bit_name(5));
+	if (strncmp(ctrl_fault_reason(&F.app.ctrl), want, strlen(want)) != 0)
+		fail_msg("reason '%s', want '%s...'", ctrl_fault_reason(&F.app.ctrl), want);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -233,6 +290,10 @@ int main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(the_blocking_cycle_allocates_nothing, setup_blocking,
 						teardown),
+		cmocka_unit_test_setup_teardown(the_split_cycle_reads_hardware_error_status_in_its_slot,
+						setup_split, teardown),
+		cmocka_unit_test_setup_teardown(a_hardware_error_is_read_in_the_split_slot_and_latched,
+						setup_split_overload, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -29,6 +29,7 @@ struct rig_servo {
 	int32_t pos_raw;
 	bool torque;
 	bool silent;
+	bool nodata;      /* its slot carries another read: -ENODATA */
 	uint8_t hw_bits;
 	bool alert;
 	int32_t min_sent, max_sent; /* every goal sent, over the run */
@@ -120,7 +121,7 @@ static void rig_inputs(void)
 		struct rig_servo *s = &R.servo[i];
 		struct ctrl_arm_in *a = &in->arm[i];
 
-		a->result = R.port_lost ? -ENODEV : s->silent ? -ETIMEDOUT : 0;
+		a->result = R.port_lost ? -ENODEV : s->silent ? -ETIMEDOUT : s->nodata ? -ENODATA : 0;
 		a->error = s->alert ? DXL_ERR_ALERT : 0;
 		a->position_raw = s->pos_raw;
 		a->current_raw = 100;

@@ -471,6 +471,38 @@ static void a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods
 	assert_int_equal(R.servo[0].torque_off_requests, 1);
 }
 
+/* -ENODATA (the split slot read Hardware Error Status instead): no news,
+ * so no miss and the last reply stands; but not a good reply either, so a
+ * servo that gave nothing else for the timeout still latches SERVO_COMM. */
+static void a_slot_without_news_is_no_miss_but_the_timeout_still_runs(void **state)
+{
+	struct aalr_abi_status st;
+	uint32_t errors;
+	int32_t pos;
+
+	(void)state;
+	row_from(2048, &p110);
+	rig_cycles(10);
+	errors = R.c.arm[0].comm_errors;
+	pos = R.c.arm[0].position_raw;
+	R.servo[0].nodata = true;
+	R.servo[0].pos_raw = pos + 500; /* what a read would have said */
+	rig_cycle();
+	assert_int_equal(R.c.arm[0].comm_errors, errors);
+	assert_int_equal(R.c.arm[0].position_raw, pos);
+	ctrl_status(&R.c, &st);
+	assert_true(st.arms[0].now.reply_ok);
+	R.servo[0].nodata = false;
+	rig_cycle();
+	assert_int_equal(R.c.arm[0].comm_errors, errors);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	R.servo[0].nodata = true;
+	for (int k = 0; k < 100 && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++)
+		rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
+	assert_int_equal(R.c.arm[0].comm_errors, errors);
+}
+
 static void an_alert_asks_for_the_hardware_error_and_latches_its_decoded_bits(void **state)
 {
 	const struct aalr_abi_event *e = NULL;
@@ -1102,6 +1134,7 @@ int main(void)
 		T(non_finite_and_out_of_envelope_setpoints_are_refused_and_change_nothing),
 		T(masks_beyond_the_configured_arms_and_zones_are_refused),
 		T(a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods),
+		T(a_slot_without_news_is_no_miss_but_the_timeout_still_runs),
 		T(an_alert_asks_for_the_hardware_error_and_latches_its_decoded_bits),
 		T(a_periodic_read_finds_hardware_error_bits_without_an_alert),
 		T(a_frozen_sensor_latches_stale_and_a_sensor_fault_latches_sensor),
