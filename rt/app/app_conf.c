@@ -169,6 +169,7 @@ int rtapp_config_from_conf(struct rtapp_config *o, const struct aalr_conf *c,
 		.set_latency_timer = c->bus.latency_timer_ms <= 1,
 	};
 	o->return_delay_us = c->bus.return_delay_us;
+	o->latency_timer_ms = c->bus.latency_timer_ms;
 	o->margin_us = c->bus.margin_us;
 	o->watchdog_units = c->bus.watchdog_ms / DXL_BUS_WATCHDOG_MS_PER_UNIT;
 	o->blocking = c->bus.mode == AALR_CONF_BUS_BLOCKING;
@@ -184,4 +185,34 @@ int rtapp_config_from_conf(struct rtapp_config *o, const struct aalr_conf *c,
 		o->use_group = true;
 	}
 	return aalr_fail(err, errlen, 0, "%s", "");
+}
+
+void rtapp_bus_budget(const struct rtapp_config *cfg, struct rtapp_bus_budget *b)
+{
+	uint32_t n = cfg->n_arms;
+
+	b->bytes = (14 + 5 * n) + (14 + n) + n * (11 + RTAPP_READ_LEN);
+	b->wire_ns = cfg->link.baud ? (int64_t)b->bytes * 10 * 1000000000 / cfg->link.baud : 0;
+	b->delay_ns = (int64_t)n * cfg->return_delay_us * 1000;
+	b->latency_ns = (int64_t)cfg->latency_timer_ms * 1000000;
+	b->total_ns = b->wire_ns + b->delay_ns + b->latency_ns;
+}
+
+bool rtapp_bus_budget_warning(const struct rtapp_config *cfg, char *buf, size_t len)
+{
+	struct rtapp_bus_budget b;
+
+	rtapp_bus_budget(cfg, &b);
+	if (len)
+		buf[0] = '\0';
+	if (b.total_ns <= cfg->rt.period_ns)
+		return false;
+	snprintf(buf, len,
+		 "bus: %u servo(s) need %u bytes a cycle, %lld us at %u bit/s + %lld us return delay "
+		 "+ %lld us latency timer = %lld us > rt.period_us %lld: replies will be missed "
+		 "(raise bus.baud or rt.period_us)",
+		 cfg->n_arms, b.bytes, (long long)(b.wire_ns / 1000), cfg->link.baud,
+		 (long long)(b.delay_ns / 1000), (long long)(b.latency_ns / 1000),
+		 (long long)(b.total_ns / 1000), (long long)(cfg->rt.period_ns / 1000));
+	return true;
 }

@@ -175,6 +175,8 @@ static int cmd_check(const char *path)
 		return ret;
 	if (rtapp_config_from_conf(&cfg, &conf, false, err, sizeof(err)) != 0)
 		return aalr_cli_usage("%s: %s", path, err);
+	if (rtapp_bus_budget_warning(&cfg, err, sizeof(err)))
+		aalr_cli_warn("%s", err);
 	if (aalr_conf_print(&conf, stdout) != 0 || aalr_cli_close_out(stdout) != 0)
 		return aalr_cli_fail("stdout: %s", strerror(EIO));
 	return 0;
@@ -277,6 +279,8 @@ static int cmd_run(const char *path, bool allow_degraded)
 		return aalr_cli_usage("%s: %s", path, err);
 	if (cfg.cpu >= 0 && aalr_cli_check_cpu("rt.cpu", cfg.cpu, err, sizeof(err)) != 0)
 		return aalr_cli_usage("%s: %s", path, err);
+	if (rtapp_bus_budget_warning(&cfg, err, sizeof(err)))
+		aalr_cli_warn("%s", err);
 
 	/* Signals to a descriptor, blocked in every thread started below. */
 	sigemptyset(&mask);

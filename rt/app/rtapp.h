@@ -46,6 +46,7 @@ struct rtapp_config {
 	struct aalr_rt_process_config process;
 	struct dxl_link_config link;
 	uint32_t return_delay_us, margin_us;
+	uint32_t latency_timer_ms;        /* [bus] latency_timer_ms */
 	uint32_t watchdog_units;          /* of 20 ms */
 	bool blocking;                    /* [bus] mode = blocking */
 	uint32_t n_arms;                  /* as ctrl.n_arms */
@@ -67,6 +68,24 @@ struct rtapp_config {
  * exist). [init] */
 int rtapp_config_from_conf(struct rtapp_config *out, const struct aalr_conf *c,
 			   bool allow_degraded, char *err, size_t errlen);
+
+/* The bus's share of a period. A cycle puts on the wire one Sync Write of
+ * the goals (14 + 5 n bytes), one Sync Read of the status block (14 + n)
+ * and n status packets (21 each): 136 bytes for four servos. Each byte is
+ * 10 bits; the replies wait the servos' Return Delay Time each and the
+ * adapter's latency timer once. */
+struct rtapp_bus_budget {
+	uint32_t bytes;
+	int64_t wire_ns, delay_ns, latency_ns;
+	int64_t total_ns;                 /* the sum: what a period must hold */
+};
+
+void rtapp_bus_budget(const struct rtapp_config *cfg, struct rtapp_bus_budget *b); /* [any] */
+
+/* A warning for a bus that cannot carry a cycle in the period: true with
+ * the text in @buf ("bus: 4 servo(s) need 136 bytes a cycle, ..."), false
+ * (and "") when it fits. [any] */
+bool rtapp_bus_budget_warning(const struct rtapp_config *cfg, char *buf, size_t len);
 
 /* What the main thread asks of the RT thread (rtapp.cmd). */
 enum rtapp_cmd {

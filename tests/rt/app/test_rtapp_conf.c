@@ -105,9 +105,36 @@ static void zones_are_compacted_and_arms_follow_them(void **state)
 	assert_int_equal(cfg.rt.cpu_mask, 1u << 1); /* the file's default CPU */
 }
 
+/* Four servos at 4 Mbit/s fit a 2 ms period; at 1 Mbit/s the wire and the
+ * latency timer alone are more than it, and aalr-rt says so. */
+static void the_bus_budget_warns_when_a_cycle_does_not_fit_the_period(void **state)
+{
+	struct rtapp_bus_budget b;
+	char why[320];
+
+	(void)state;
+	load("sim.ini");
+	rtapp_bus_budget(&cfg, &b);
+	assert_int_equal(b.bytes, 136);
+	assert_int_equal(b.wire_ns, 340000);
+	assert_int_equal(b.latency_ns, 1 * MS);
+	assert_int_equal(b.total_ns, 1340000);
+	assert_false(rtapp_bus_budget_warning(&cfg, why, sizeof(why)));
+	assert_string_equal(why, "");
+	cfg.link.baud = 1000000;
+	assert_true(rtapp_bus_budget_warning(&cfg, why, sizeof(why)));
+	assert_string_equal(why, "bus: 4 servo(s) need 136 bytes a cycle, 1360 us at 1000000 bit/s "
+				 "+ 0 us return delay + 1000 us latency timer = 2360 us > "
+				 "rt.period_us 2000: replies will be missed (raise bus.baud or "
+				 "rt.period_us)");
+	cfg.rt.period_ns = 2360000; /* exactly full still fits */
+	assert_false(rtapp_bus_budget_warning(&cfg, why, sizeof(why)));
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(the_bus_budget_warns_when_a_cycle_does_not_fit_the_period),
 		cmocka_unit_test(sim_ini_maps_to_four_arms_four_zones_on_the_pty),
 		cmocka_unit_test(aalr_ini_maps_the_heaters_to_gpio_lines),
 		cmocka_unit_test(zones_are_compacted_and_arms_follow_them),
