@@ -31,6 +31,7 @@
 #include <unistd.h>
 
 #include "aalr_emu.h"
+#include "aalr_reap.h"
 
 #define AALR_SIM_PROC_READY_MS 20000
 #define AALR_SIM_PROC_STOP_MS 5000
@@ -46,10 +47,7 @@ struct aalr_sim_proc {
 
 static inline long aalr_sim_proc__ms_since(const struct timespec *t0)
 {
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (long)(t.tv_sec - t0->tv_sec) * 1000 + (t.tv_nsec - t0->tv_nsec) / 1000000;
+	return aalr_ms_since(t0);
 }
 
 /* A fresh directory and sim.ini in it, from @src (config/sim.ini). 0 or -1. */
@@ -127,24 +125,6 @@ static inline int aalr_sim_proc_read_line(struct aalr_sim_proc *s, long ms)
 	return -1;
 }
 
-/* Reap within @ms: the wait status, or -1. */
-static inline int aalr_sim_proc__reap(pid_t pid, long ms)
-{
-	struct timespec t0;
-	int status;
-
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	for (;;) {
-		pid_t r = waitpid(pid, &status, WNOHANG);
-
-		if (r == pid)
-			return status;
-		if ((r < 0 && errno != EINTR) || aalr_sim_proc__ms_since(&t0) >= ms)
-			return -1;
-		usleep(2000);
-	}
-}
-
 /* Start aalr-sim (@prog) on s->config with @extra arguments (NULL-terminated);
  * returns once it says it is ready. 0, or -1 with nothing left running. */
 static inline int aalr_sim_proc_start(struct aalr_sim_proc *s, const char *prog,
@@ -181,7 +161,7 @@ static inline int aalr_sim_proc_start(struct aalr_sim_proc *s, const char *prog,
 	    strncmp(s->line, "aalr-sim: ", 10) == 0 && strstr(s->line, " servo(s) on "))
 		return 0;
 	kill(s->pid, SIGKILL);
-	aalr_sim_proc__reap(s->pid, AALR_SIM_PROC_STOP_MS);
+	aalr_reap_within(s->pid, AALR_SIM_PROC_STOP_MS);
 	s->pid = 0;
 	close(s->out);
 	s->out = -1;
@@ -221,10 +201,10 @@ static inline int aalr_sim_proc_stop(struct aalr_sim_proc *s)
 	if (s->pid <= 0)
 		return -1;
 	kill(s->pid, SIGTERM);
-	status = aalr_sim_proc__reap(s->pid, AALR_SIM_PROC_STOP_MS);
+	status = aalr_reap_within(s->pid, AALR_SIM_PROC_STOP_MS);
 	if (status == -1) {
 		kill(s->pid, SIGKILL);
-		aalr_sim_proc__reap(s->pid, AALR_SIM_PROC_STOP_MS);
+		aalr_reap_within(s->pid, AALR_SIM_PROC_STOP_MS);
 	}
 	s->pid = 0;
 	if (status == -1 || !WIFEXITED(status))

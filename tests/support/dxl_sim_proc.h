@@ -26,6 +26,7 @@
 #include <unistd.h>
 
 #include "aalr_emu.h"
+#include "aalr_reap.h"
 
 /* Generous: a loaded 2-core CI machine with sanitizers. A hang still shows as
  * a failure in seconds, not at ctest's timeout. */
@@ -39,30 +40,7 @@ struct sim_proc {
 
 static inline long sim_proc__ms_since(const struct timespec *t0)
 {
-	struct timespec t;
-
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (long)(t.tv_sec - t0->tv_sec) * 1000 + (t.tv_nsec - t0->tv_nsec) / 1000000;
-}
-
-/* Reap @pid within @ms; its wait status, or -1 if it is still running. */
-static inline int sim_proc__reap(pid_t pid, long ms)
-{
-	struct timespec t0;
-	int status;
-
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	for (;;) {
-		pid_t r = waitpid(pid, &status, WNOHANG);
-
-		if (r == pid)
-			return status;
-		if (r < 0 && errno != EINTR)
-			return -1;
-		if (sim_proc__ms_since(&t0) >= ms)
-			return -1;
-		usleep(2000);
-	}
+	return aalr_ms_since(t0);
 }
 
 /* SIGTERM, a bounded wait, then SIGKILL: never blocks for long. The wait
@@ -75,10 +53,10 @@ static inline int sim_proc__end(struct sim_proc *s)
 	if (s->pid <= 0)
 		return -1;
 	kill(s->pid, SIGTERM);
-	status = sim_proc__reap(s->pid, SIM_PROC_STOP_MS);
+	status = aalr_reap_within(s->pid, SIM_PROC_STOP_MS);
 	if (status == -1) {
 		kill(s->pid, SIGKILL);
-		status = sim_proc__reap(s->pid, SIM_PROC_STOP_MS);
+		status = aalr_reap_within(s->pid, SIM_PROC_STOP_MS);
 		/* a killed simulator leaves its link and lock file behind */
 		unlink(s->link);
 		snprintf(lock, sizeof(lock), "%s.lock", s->link);

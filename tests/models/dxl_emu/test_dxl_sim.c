@@ -233,7 +233,7 @@ static int cleanup_other(void **state)
 {
 	if (other > 0) {
 		kill(other, SIGKILL);
-		(void)sim_proc__reap(other, SIM_PROC_STOP_MS);
+		(void)aalr_reap_within(other, SIM_PROC_STOP_MS);
 		other = 0;
 	}
 	if (made[0]) {
@@ -286,7 +286,7 @@ static int run_refused(const char *link, char *out, size_t cap)
 	close(fds[0]);
 	if (strstr(out, "servo(s) on"))
 		kill(other, SIGTERM); /* it took the link: the failure the test shows */
-	status = sim_proc__reap(other, SIM_PROC_STOP_MS);
+	status = aalr_reap_within(other, SIM_PROC_STOP_MS);
 	if (status == -1)
 		return -1; /* the teardown kills it */
 	other = 0;

@@ -313,7 +313,7 @@ static int run_sim(const char *config, char *const extra[], char *err, size_t le
 		_exit(127);
 	}
 	close(pipefd[1]);
-	status = aalr_sim_proc__reap(pid, WAIT_MS);
+	status = aalr_reap_within(pid, WAIT_MS);
 	if (status == -1) {
 		kill(pid, SIGKILL);
 		waitpid(pid, NULL, 0);

@@ -101,10 +101,10 @@ static inline int rt_proc_run(char *const argv[], const char *out_path, const ch
 	}
 	if (pid < 0)
 		return -1;
-	status = sim_proc__reap(pid, ms);
+	status = aalr_reap_within(pid, ms);
 	if (status == -1) {
 		kill(pid, SIGKILL);
-		(void)sim_proc__reap(pid, 5000);
+		(void)aalr_reap_within(pid, 5000);
 	}
 	return status;
 }
@@ -140,7 +140,7 @@ static inline int rt_proc_start(struct rt_proc *r, char *const argv[])
 	if (rt_proc__await_line(out[0], "aalr-rt: running", RT_PROC_READY_MS) != 0) {
 		close(out[0]);
 		kill(r->pid, SIGKILL);
-		(void)sim_proc__reap(r->pid, 5000);
+		(void)aalr_reap_within(r->pid, 5000);
 		r->pid = 0;
 		return -1;
 	}
@@ -157,10 +157,10 @@ static inline int rt_proc_signal_stop(struct rt_proc *r, int sig)
 	if (r->pid <= 0)
 		return -1;
 	kill(r->pid, sig);
-	status = sim_proc__reap(r->pid, RT_PROC_STOP_MS);
+	status = aalr_reap_within(r->pid, RT_PROC_STOP_MS);
 	if (status == -1) {
 		kill(r->pid, SIGKILL);
-		(void)sim_proc__reap(r->pid, 5000);
+		(void)aalr_reap_within(r->pid, 5000);
 	}
 	r->pid = 0;
 	return status;
@@ -170,7 +170,7 @@ static inline void rt_proc_cleanup(struct rt_proc *r)
 {
 	if (r->pid > 0) {
 		kill(r->pid, SIGKILL);
-		(void)sim_proc__reap(r->pid, 5000);
+		(void)aalr_reap_within(r->pid, 5000);
 		r->pid = 0;
 	}
 }

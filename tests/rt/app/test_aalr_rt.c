@@ -503,6 +503,49 @@ static void a_started_controller_shows_idle_no_fault_and_its_arms(void **state)
 	assert_int_equal(WEXITSTATUS(rt_proc_signal_stop(&F.rt, SIGTERM)), 0);
 }
 
+/* Real-time refused (no CAP_SYS_NICE, an rtprio limit of 0: util-linux's
+ * prlimit and setpriv) and not allowed degraded: one line naming what was
+ * refused and how to grant it, exit 1, no segment, the port free. */
+static void without_real_time_it_refuses_with_one_line_and_leaves_nothing(void **state)
+{
+	char *argv[] = {"/usr/bin/prlimit", "--rtprio=0", "/usr/bin/setpriv",
+			"--bounding-set=-sys_nice", AALR_RT, "--config", F.ini, NULL};
+	char *again[] = {AALR_RT, "--check", F.ini, NULL};
+	char err[160], msg[512], text[4096];
+	FILE *f;
+	size_t n;
+	int ws;
+
+	(void)state;
+	write_config(F.ini, 2000, NULL, NULL);
+	f = fopen(F.ini, "r");
+	assert_non_null(f);
+	n = fread(text, 1, sizeof(text) - 1, f);
+	fclose(f);
+	text[n] = '\0';
+	char *deg = strstr(text, "allow_degraded = true\n"), edited[4200];
+
+	assert_non_null(deg);
+	snprintf(edited, sizeof(edited), "%.*sallow_degraded = false\n%s", (int)(deg - text), text,
+		 deg + strlen("allow_degraded = true\n"));
+	write_file(F.ini, edited);
+	snprintf(err, sizeof(err), "%s/refused.err", F.dir);
+	ws = rt_proc_run(again, NULL, err, 20000); /* the file itself is fine */
+	assert_int_equal(WEXITSTATUS(ws), 0);
+	ws = rt_proc_run(argv, NULL, err, 20000);
+	assert_true(WIFEXITED(ws));
+	assert_int_equal(WEXITSTATUS(ws), 1);
+	read_file(err, msg, sizeof(msg));
+	if (strncmp(msg, "aalr-rt: SCHED_FIFO priority 80 refused (", 41) != 0 ||
+	    !strstr(msg, "allow degraded mode\n"))
+		fail_msg("stderr: '%s'", msg);
+	assert_int_equal(strchr(msg, '\n')[1], '\0'); /* one line */
+	assert_false(segment_exists());
+	/* nothing held: a controller allowed degraded starts on the same port */
+	start(AALR_CLIENT_SETPOINTS | AALR_CLIENT_EVENTS);
+	assert_int_equal(WEXITSTATUS(rt_proc_signal_stop(&F.rt, SIGTERM)), 0);
+}
+
 static void status_says_not_running_when_there_is_no_segment(void **state)
 {
 	char *argv[] = {AALR_RT, "status", "--config", F.ini, NULL};
@@ -886,6 +929,8 @@ int main(void)
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(a_started_controller_shows_idle_no_fault_and_its_arms,
 						setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			without_real_time_it_refuses_with_one_line_and_leaves_nothing, setup, teardown),
 		cmocka_unit_test_setup_teardown(status_says_not_running_when_there_is_no_segment,
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(
