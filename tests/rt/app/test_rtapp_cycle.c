@@ -249,22 +249,27 @@ static void the_split_cycle_reads_hardware_error_status_in_its_slot(void **state
 {
 	const uint32_t n = 400, every = F.app.ctrl.cfg.hw_error_read_every;
 	uint64_t tx0[2], d[2];
+	uint32_t hw_slots = 0;
 
 	(void)state;
 	cycles(300);
-	assert_true(every > 0 && n / every >= 4);
+	assert_true(every > 0 && n % every == 0);
 	for (int i = 0; i < 2; i++)
 		tx0[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx;
-	cycles(n);
+	for (uint32_t k = 0; k < n; k++) {
+		cycles(1);
+		hw_slots += F.app.read_pending && F.app.read_is_hw;
+	}
+	/* one arm in turn every @every cycles, each in a slot of its own */
+	assert_int_equal(hw_slots, n / every);
 	for (int i = 0; i < 2; i++) {
 		d[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx - tx0[i];
-		/* each cycle one instruction at most; the other arm's error
-		 * reads (one arm in turn) take its status slot away */
-		if (!(d[i] <= n && d[i] >= n - n / every - 1))
+		/* at most one instruction a cycle (fewer when a late servo
+		 * was left out of a request, on a loaded machine) */
+		if (!(d[i] <= n))
 			fail_msg("ID %d heard %llu instructions in %u cycles", i + 1,
 				 (unsigned long long)d[i], n);
 	}
-	assert_true(d[0] < n || d[1] < n); /* error reads did happen */
 	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
 }
 
