@@ -18,7 +18,10 @@
 /* The Return Delay Time the servos may still have from before (the
  * factory's 500 us, at most 508): bring-up's deadlines allow for it. */
 #define RTAPP_RDT_UNKNOWN_US 508u
+/* A servo that is there answers one of a few tries; on a loaded machine
+ * (or a settling adapter) the tries go on for up to a second. */
 #define RTAPP_PING_TRIES 3
+#define RTAPP_TRY_NS 1000000000LL
 
 static int64_t mono_ns(void)
 {
@@ -107,6 +110,11 @@ static int write_u(struct rtapp *a, uint8_t id, uint16_t addr, uint16_t size, ui
 
 /* Ping every servo (naming every one missing, or of another model), then
  * torque off and the settings, servo by servo. */
+static bool again(int tries, int64_t t0_ns)
+{
+	return tries < RTAPP_PING_TRIES || mono_ns() - t0_ns < RTAPP_TRY_NS;
+}
+
 static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, const char *port,
 			   char *err, size_t errlen)
 {
@@ -122,7 +130,9 @@ static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, cons
 		/* A few tries: the first packet after the port opened (or after
 		 * the line's rate changed) may be lost to an adapter or servo
 		 * still settling; a servo that is there answers one of them. */
-		for (int tries = 0; tries < RTAPP_PING_TRIES && ret < 0 && ret != -ENODEV; tries++)
+		int64_t t0 = mono_ns();
+
+		for (int tries = 0; again(tries, t0) && ret < 0 && ret != -ENODEV; tries++)
 			ret = dxl_bus_ping(a->bus, cfg->servo_id[i], &model, &fw);
 
 		if (ret == -ENODEV)
@@ -172,11 +182,11 @@ static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, cons
 
 		for (size_t k = 0; k < sizeof(set) / sizeof(set[0]); k++) {
 			int ret = -ETIMEDOUT;
+			int64_t t0 = mono_ns();
 
 			/* Writes are idempotent: a reply lost (a loaded machine, a
 			 * settling adapter) is retried, as the pings are. */
-			for (int tries = 0; tries < RTAPP_PING_TRIES && (ret == -ETIMEDOUT ||
-									 ret == -EIO);
+			for (int tries = 0; again(tries, t0) && (ret == -ETIMEDOUT || ret == -EIO);
 			     tries++)
 				ret = write_u(a, cfg->servo_id[i], set[k].addr, set[k].size,
 					      set[k].value);

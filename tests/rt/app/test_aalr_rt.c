@@ -107,7 +107,7 @@ static void write_config(const char *path, uint32_t period_us, const char *zone_
 	snprintf(text, sizeof(text),
 		 "[rt]\nperiod_us = %u\npriority = 80\ncpu = -1\nallow_degraded = true\n%s\n"
 		 "[lease]\ntimeout_ms = 2000\n\n"
-		 "[bus]\nport = %s\nbaud = 1000000\nservo_timeout_ms = 500\nmargin_us = 20000\nwatchdog_ms = 1000\n\n"
+		 "[bus]\nport = %s\nbaud = 1000000\nservo_timeout_ms = 1000\nmargin_us = 20000\nwatchdog_ms = 1000\n\n"
 		 "[arm.1]\nservo_id = 1\nmin_deg = -65\nmax_deg = 65\nzone = 1\n\n"
 		 "[arm.2]\nservo_id = 2\ndirection = -1\nmin_deg = -65\nmax_deg = 65\nzone = 2\n\n"
 		 "[zone.1]\nbackend = file\nvalue_file = %s\nsensor = ds18b20\nsensor_path = %s\n"
@@ -485,8 +485,9 @@ static void a_started_controller_shows_idle_no_fault_and_its_arms(void **state)
 	assert_true(WIFEXITED(ws));
 	assert_int_equal(WEXITSTATUS(ws), 0);
 	read_file(out, text, sizeof(text));
-	assert_non_null(strstr(text, "{\"mode\":\"idle\",\"fault\":{\"code\":\"none\",\"code_num\":0,"
-				     "\"reason\":\"\"}"));
+	if (!strstr(text, "{\"mode\":\"idle\",\"fault\":{\"code\":\"none\",\"code_num\":0,"
+			  "\"reason\":\"\"}"))
+		fail_msg("status --json: %s", text);
 	assert_non_null(strstr(text, "\"arms\":[{\"servo_id\":1,\"goal_deg\":"));
 	assert_non_null(strstr(text, "},{\"servo_id\":2,\"goal_deg\":"));
 	assert_non_null(strstr(text, "\"heaters\":[{\"zone\":1,\"temp_c\":"));
@@ -795,7 +796,8 @@ static void a_second_controller_is_refused_and_the_first_runs_on(void **state)
 	usleep(100000);
 	status(&b);
 	assert_true(b.cycles > a.cycles);
-	assert_int_equal(b.fault, AALR_FAULT_NONE);
+	if (b.fault != AALR_FAULT_NONE)
+		fail_msg("fault %s: %s", aalr_abi_fault_name(b.fault), b.fault_reason);
 	assert_int_equal(WEXITSTATUS(rt_proc_signal_stop(&F.rt, SIGTERM)), 0);
 }
 
