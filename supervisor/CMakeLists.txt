@@ -1,0 +1,3 @@
+# supervisor: the non-RT half (modes, script, logger, socket, aalr-supervisor).
+# It links shm's ABI and models, never rt/ or drivers/. One line per part.
+add_subdirectory(modes)

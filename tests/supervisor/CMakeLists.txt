@@ -1,0 +1,2 @@
+# supervisor: one line per part.
+add_subdirectory(modes)
