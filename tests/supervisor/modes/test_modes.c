@@ -1053,6 +1053,40 @@ static void a_reset_rt_does_not_answer_times_out_and_a_new_fault_interrupts_it(v
 	assert_true(logged(&h, "FAULT.RESETTING -> FAULT: RT fault lease: lease expired\n"));
 }
 
+static void a_reset_accepted_while_rt_still_reads_the_fault_times_out_saying_so(void **state)
+{
+	struct h h;
+
+	(void)state;
+	setup_h(&h, 1, 1, NULL);
+	to_fault(&h);
+	h.rt.silent = true;
+	assert_int_equal(request(&h, MODES_IN_REQ_RESET), 0);
+	fake_event(&h.rt, AALR_EV_ACCEPTED, 0, last_sp(&h, AALR_SP_FAULT_RESET)->seq, "ok");
+	for (int i = 0; i < 5; i++)
+		cycle(&h, 1 * S); /* the status keeps reading sensor */
+	assert_int_equal(h.m.state, MODES_FAULT);
+	assert_true(logged(&h, "FAULT.RESETTING -> FAULT: no reset within 5 s: RT accepted it but its status still reads sensor\n"));
+}
+
+static void a_clock_going_back_is_taken_as_no_time_passing(void **state)
+{
+	struct h h;
+
+	(void)state;
+	setup_h(&h, 1, 1, NULL);
+	to_to_aquatic(&h);
+	temps(&h, 40.0);
+	cycle(&h, 1 * S);
+	h.rt.now_ns -= 100 * S; /* the dwell must not run backwards or wrap */
+	for (int i = 0; i < 10; i++)
+		cycle(&h, 1 * S);
+	assert_int_equal(h.m.state, MODES_TO_AQUATIC);
+	h.rt.now_ns += 100 * S;
+	cycle(&h, 1 * S);
+	assert_int_equal(h.m.state, MODES_AQUATIC);
+}
+
 static void estop_from_every_state_cuts_torque_and_heat_and_needs_a_reset(void **state)
 {
 	void (*path[])(struct h *) = { status,	    to_cooling, to_probing, to_aerial,
@@ -1243,6 +1277,30 @@ static void after_a_full_melt_5_degc_water_freezes_with_recalescence_and_the_pro
 	assert_int_equal(h.m.state, MODES_AERIAL);
 }
 
+static void rowing_in_5_degc_water_halts_before_the_gallium_nucleates(void **state)
+{
+	struct h h;
+	struct plant p;
+
+	(void)state;
+	setup_h(&h, 1, 1, NULL);
+	plant_start(&h, &p);
+	to_to_aquatic(&h);
+	run_plant(&h, &p, 600, MODES_AQUATIC);
+	assert_int_equal(row(&h, 90, 0.5), 0);
+	p.tm.cfg.ambient_c = 5.0;
+	p.tm.cfg.h_w_m2k = TMODEL_H_ROWING; /* heater still at full power */
+	p.t_s = 0;
+	run_plant(&h, &p, 600, MODES_AQUATIC_HALTED);
+	assert_int_equal(h.m.state, MODES_AQUATIC_HALTED);
+	print_message("5 degC water, rowing, heater on: halted after %.1f s (sensor %.1f degC, gallium %.1f degC, liquid %.2f)\n",
+		      p.t_s, p.tm.sensor_c, p.tm.t_ga, p.tm.phi);
+	assert_true(p.tm.phi == 1.0 && !p.tm.seed); /* caught before it nucleated */
+	assert_true(logged(&h, "AQUATIC -> AQUATIC_HALTED: zone 1 at 14."));
+	assert_true(logged(&h, "near the nucleation point 9.8 degC; rowing stopped at a stroke end\n"));
+	assert_non_null(last_sp(&h, AALR_SP_STOP));
+}
+
 static void a_probe_of_liquid_joints_is_told_apart_from_rigid_ones(void **state)
 {
 	struct tmodel_stiffness liquid, solid;
@@ -1349,12 +1407,15 @@ int main(void)
 		cmocka_unit_test(fault_from_every_state_on_an_rt_fault_event),
 		cmocka_unit_test(fault_leaves_only_when_rt_reads_no_fault_after_the_reset),
 		cmocka_unit_test(a_reset_rt_does_not_answer_times_out_and_a_new_fault_interrupts_it),
+		cmocka_unit_test(a_reset_accepted_while_rt_still_reads_the_fault_times_out_saying_so),
+		cmocka_unit_test(a_clock_going_back_is_taken_as_no_time_passing),
 		cmocka_unit_test(estop_from_every_state_cuts_torque_and_heat_and_needs_a_reset),
 		cmocka_unit_test(an_estop_before_any_status_switches_each_arm_and_zone_apart),
 		cmocka_unit_test(setpoints_carry_consecutive_seqs_and_the_time),
 		cmocka_unit_test(melting_in_air_reaches_aquatic_after_the_dwell),
 		cmocka_unit_test(after_a_full_melt_20_degc_air_leaves_it_supercooled_and_the_timeout_says_so),
 		cmocka_unit_test(after_a_full_melt_5_degc_water_freezes_with_recalescence_and_the_probe_passes),
+		cmocka_unit_test(rowing_in_5_degc_water_halts_before_the_gallium_nucleates),
 		cmocka_unit_test(a_probe_of_liquid_joints_is_told_apart_from_rigid_ones),
 		cmocka_unit_test(feeding_allocates_nothing),
 		cmocka_unit_test(the_table_names_known_states_and_inputs),
