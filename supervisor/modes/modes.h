@@ -18,12 +18,15 @@
  *   AQUATIC      rowing allowed, heating on; a target the heater cannot
  *                reach is normal in water. Refreezing (a zone near the
  *                nucleation point, or a recalescence jump) -> STOP at a
- *                stroke end, AQUATIC_HALTED (no rowing)
+ *                stroke end (when rowing), AQUATIC_HALTED (no rowing;
+ *                mode aerial, or mode aquatic to melt again)
  *   TO_AERIAL    STOPPING (STOP at a stroke end) -> HOMING (torque on if
  *                off, HOME to the centre at the homing speed) -> COOLING
  *                (heater off; every zone frozen for the dwell) ->
  *                PROBING (optional) -> AERIAL
- *   FAULT        from any RT fault; RESETTING after a reset request; left
+ *   FAULT        from any RT fault (its event, or a status that reads one:
+ *                the event may have been dropped) and from the machine's
+ *                own timeouts; RESETTING after a reset request; left
  *                for START only when RT accepted the FAULT_RESET and its
  *                status then reads no fault
  *   ESTOP        from anywhere: torque off and heater off at once; left
@@ -55,6 +58,8 @@
  * machine's either (it cannot tell air from water).
  *
  * One thread owns a struct modes; nothing here locks or allocates.
+ * struct modes is transparent so the program can allocate it statically
+ * and the HMI/tests can read the zones' evidence; only modes_*() write it.
  */
 #ifndef MODES_H
 #define MODES_H

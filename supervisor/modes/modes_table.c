@@ -146,8 +146,8 @@ static bool g_reset_done(const struct modes *m, const struct modes_input *in)
 static bool g_on_way_to_aerial(const struct modes *m, const struct modes_input *in)
 {
 	(void)in;
-	return m->state == MODES_AERIAL || (m->state >= MODES_TO_AERIAL_STOPPING &&
-					    m->state <= MODES_TO_AERIAL_PROBING);
+	return m->state == MODES_START || m->state == MODES_AERIAL ||
+	       (m->state >= MODES_TO_AERIAL_STOPPING && m->state <= MODES_TO_AERIAL_PROBING);
 }
 
 /* ---- helpers of the actions ---- */
@@ -351,10 +351,11 @@ static void a_melt_timeout(struct modes *m, const struct modes_input *in)
 static void a_halt(struct modes *m, const struct modes_input *in)
 {
 	const struct modes_config *c = &m->cfg;
+	struct aalr_abi_setpoint *sp = push_stop_if_rowing(m);
 	bool first = true;
 
 	(void)in;
-	wait_for(m, push_stop_if_rowing(m));
+	wait_for(m, sp);
 	for (uint32_t z = 0; z < m->n_zones; z++) {
 		const struct modes_zone *zn = &m->zone[z];
 
@@ -368,7 +369,7 @@ static void a_halt(struct modes *m, const struct modes_input *in)
 				       first ? "" : "; ", z + 1, zn->temp_c, c->nucleation_c);
 		first = false;
 	}
-	modes__why_add(m, "; rowing stopped at a stroke end");
+	modes__why_add(m, sp ? "; rowing stopped at a stroke end" : "; not rowing: rowing refused");
 }
 
 static void a_row(struct modes *m, const struct modes_input *in)

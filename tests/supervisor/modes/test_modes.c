@@ -498,6 +498,10 @@ static void start_takes_the_way_to_aerial_and_a_restart_is_proved_by_the_probe(v
 
 	(void)state;
 	setup_h(&h, 2, 2, NULL);
+	assert_int_equal(request(&h, MODES_IN_REQ_AERIAL), 0); /* START is on its way */
+	assert_int_equal(request(&h, MODES_IN_REQ_AQUATIC), -EBUSY);
+	assert_true(logged(&h, "refused: req-aquatic in START: from AERIAL or AQUATIC_HALTED only\n"));
+	assert_int_equal(h.rt.n_sp, 0);
 	to_probing(&h);
 	assert_true(logged(&h, "START -> TO_AERIAL.STOPPING: start: the joints' phase is unknown; not rowing\n"));
 	assert_true(logged(&h, "TO_AERIAL.STOPPING -> TO_AERIAL.HOMING: stopped; homing to 0 deg\n"));
@@ -1356,6 +1360,46 @@ static void the_table_names_known_states_and_inputs(void **state)
 	}
 }
 
+/* A state's timeout is armed by every row that enters it, and a state
+ * with a timeout has a row for it. */
+static void every_way_into_a_timed_state_arms_its_timeout(void **state)
+{
+	(void)state;
+	for (uint32_t st = 0; st < MODES_STATE_COUNT; st++) {
+		int32_t tmo = -1;
+		bool has_timeout_row = false;
+
+		for (uint32_t i = 0; i < modes_n_rows(); i++) {
+			const struct modes_row_info *r = modes_row(i);
+
+			if (r->state == st && r->in == MODES_IN_TIMEOUT)
+				has_timeout_row = true;
+			if (r->next != st)
+				continue;
+			if (tmo < 0)
+				tmo = (int32_t)r->timeout;
+			assert_int_equal(r->timeout, tmo);
+		}
+		assert_int_equal(has_timeout_row, tmo > 0);
+	}
+}
+
+static void a_refreezing_zone_with_the_arms_still_halts_without_a_stop(void **state)
+{
+	struct h h;
+	uint32_t n;
+
+	(void)state;
+	setup_h(&h, 1, 1, NULL);
+	to_aquatic(&h);
+	n = h.rt.n_sp;
+	temps(&h, 12.0);
+	cycle(&h, 1 * S);
+	assert_int_equal(h.m.state, MODES_AQUATIC_HALTED);
+	assert_int_equal(h.rt.n_sp, n);
+	assert_true(logged(&h, "AQUATIC -> AQUATIC_HALTED: zone 1 at 12.0 degC, near the nucleation point 9.8 degC; not rowing: rowing refused\n"));
+}
+
 /* Last: every row has fired in the tests above and ended where it says. */
 static void every_row_of_the_table_was_walked(void **state)
 {
@@ -1419,6 +1463,8 @@ int main(void)
 		cmocka_unit_test(a_probe_of_liquid_joints_is_told_apart_from_rigid_ones),
 		cmocka_unit_test(feeding_allocates_nothing),
 		cmocka_unit_test(the_table_names_known_states_and_inputs),
+		cmocka_unit_test(every_way_into_a_timed_state_arms_its_timeout),
+		cmocka_unit_test(a_refreezing_zone_with_the_arms_still_halts_without_a_stop),
 		cmocka_unit_test(every_row_of_the_table_was_walked),
 	};
 
