@@ -53,6 +53,17 @@ struct dxl_link_info {
 	char warning[320];       /* "" or one line to show the operator */
 };
 
+/* The device @cfg names, found but not opened: @cfg->path as given, or the
+ * USB adapter's tty (/dev/ttyUSB0) found by VID:PID (and serial) as
+ * dxl_link_open() finds it, into @path (@cap bytes). For a caller that
+ * locks the device before opening it: an open flushes the line, and with
+ * it the replies another process on the bus waits for. 0, or -EINVAL
+ * (NULL arguments), -ENAMETOOLONG (@cap too small), -ENODEV (no such
+ * adapter), another -errno (the ports cannot be listed), with @err.
+ * [init] */
+int dxl_link_find(const struct dxl_link_config *cfg, char *path, size_t cap, char *err,
+		  size_t errlen);
+
 struct dxl_link;
 
 /*

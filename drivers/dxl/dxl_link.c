@@ -110,6 +110,9 @@ static int find_usb(const struct dxl_link_config *cfg, char *path, size_t cap, c
 			continue;
 		if (cfg->serial && strcmp(cfg->serial, ports[i].serial) != 0)
 			continue;
+		if (strlen(ports[i].name) >= cap)
+			return aalr_fail(err, errlen, -ENAMETOOLONG, "%s: path longer than %zu",
+					 ports[i].name, cap - 1);
 		copy_str(path, cap, ports[i].name);
 		return 0;
 	}
@@ -117,6 +120,20 @@ static int find_usb(const struct dxl_link_config *cfg, char *path, size_t cap, c
 		    "no USB serial adapter %04x:%04x%s%s among %d port(s); plug in the U2D2 "
 		    "or give the port's path",
 		    vid, pid, cfg->serial ? " with serial " : "", cfg->serial ? cfg->serial : "", n);
+}
+
+int dxl_link_find(const struct dxl_link_config *cfg, char *path, size_t cap, char *err,
+		  size_t errlen)
+{
+	if (!cfg || !path || !cap)
+		return aalr_fail(err, errlen, -EINVAL, "dxl_link_find: NULL argument");
+	if (!cfg->path)
+		return find_usb(cfg, path, cap, err, errlen);
+	if (strlen(cfg->path) >= cap)
+		return aalr_fail(err, errlen, -ENAMETOOLONG, "%s: path longer than %zu", cfg->path,
+				 cap - 1);
+	copy_str(path, cap, cfg->path);
+	return aalr_fail(err, errlen, 0, "%s", "");
 }
 
 static int open_pty(struct dxl_link *l, const char *path, uint32_t baud, char *err,

@@ -83,10 +83,9 @@ static int open_segment(struct rtapp *a, const struct rtapp_config *cfg, char *e
  * take every other reply: one flock on the device, for as long as this
  * process runs (the kernel drops it however the process ends).
  */
-static int lock_port(struct rtapp *a, const char *path, char *err, size_t errlen)
+static int lock_port(struct rtapp *a, const char *path, char real[PATH_MAX], char *err,
+		     size_t errlen)
 {
-	char real[PATH_MAX];
-
 	if (!realpath(path, real))
 		return aalr_fail(err, errlen, -errno, "bus.port %s: %s", path, strerror(errno));
 	a->port_lock = open(real, O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
@@ -193,6 +192,7 @@ static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, cons
 
 int rtapp_open(struct rtapp *a, const struct rtapp_config *cfg, char *err, size_t errlen)
 {
+	char port[PATH_MAX], locked[PATH_MAX];
 	struct dxl_link_info info;
 	char why[320];
 	int ret;
@@ -204,23 +204,30 @@ int rtapp_open(struct rtapp *a, const struct rtapp_config *cfg, char *err, size_
 	ret = open_segment(a, cfg, err, errlen);
 	if (ret)
 		goto fail;
-	if (cfg->link.path) {
-		ret = lock_port(a, cfg->link.path, err, errlen);
-		if (ret)
-			goto fail;
+	/* The port is locked before the bus opens it: an open flushes the
+	 * line, which would take the pending replies of an aalr-rt already
+	 * on it (found by USB id, the adapter is looked up first). */
+	ret = dxl_link_find(&cfg->link, port, sizeof(port), why, sizeof(why));
+	if (ret) {
+		aalr_fail(err, errlen, ret, "bus: %s", why);
+		goto fail;
 	}
+	ret = lock_port(a, port, locked, err, errlen);
+	if (ret)
+		goto fail;
 	ret = dxl_bus_open(&a->bus, &cfg->link, &info, why, sizeof(why));
 	if (ret) {
 		a->bus = NULL;
 		aalr_fail(err, errlen, ret, "bus: %s", why);
 		goto fail;
 	}
-	memcpy(a->link_warning, info.warning, sizeof(a->link_warning));
-	if (!cfg->link.path) {
-		ret = lock_port(a, info.path, err, errlen);
-		if (ret)
-			goto fail;
+	if (strcmp(info.path, locked) != 0) {
+		/* the adapter was unplugged and came back between the two */
+		ret = aalr_fail(err, errlen, -EAGAIN, "bus: the adapter moved from %s to %s while "
+				"opening it; start again", locked, info.path);
+		goto fail;
 	}
+	memcpy(a->link_warning, info.warning, sizeof(a->link_warning));
 	ret = bring_up_servos(a, cfg, info.path, err, errlen);
 	if (ret)
 		goto fail;

@@ -179,6 +179,27 @@ static void the_u2d2_is_looked_for_by_its_usb_id(void **state)
 	assert_non_null(strstr(err, "FT1234"));
 }
 
+/* What rtapp locks before it opens anything: the path as configured, or
+ * the adapter looked up by USB id; nothing is opened either way. */
+static void find_gives_the_configured_path_or_the_adapter_by_usb_id(void **state)
+{
+	struct dxl_link_config by_path = {.path = "/dev/aalr-no-such-port", .baud = 1000000};
+	struct dxl_link_config by_usb = {.vid = 0x1d50, .pid = 0x6018, .serial = "AALRNONE",
+					 .baud = 1000000};
+	char path[64] = "x", err[256];
+
+	(void)state;
+	assert_int_equal(dxl_link_find(&by_path, path, sizeof(path), err, sizeof(err)), 0);
+	assert_string_equal(path, "/dev/aalr-no-such-port");
+	assert_string_equal(err, "");
+	assert_int_equal(dxl_link_find(&by_path, path, 8, err, sizeof(err)), -ENAMETOOLONG);
+	assert_int_equal(dxl_link_find(&by_usb, path, sizeof(path), err, sizeof(err)), -ENODEV);
+	assert_non_null(strstr(err, "no USB serial adapter 1d50:6018 with serial AALRNONE"));
+	assert_int_equal(dxl_link_find(NULL, path, sizeof(path), err, sizeof(err)), -EINVAL);
+	assert_int_equal(dxl_link_find(&by_path, NULL, sizeof(path), err, sizeof(err)), -EINVAL);
+	assert_int_equal(dxl_link_find(&by_path, path, 0, err, sizeof(err)), -EINVAL);
+}
+
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
 
 int main(void)
@@ -191,6 +212,7 @@ int main(void)
 		T(bad_rates_and_paths_are_refused_with_a_reason),
 		cmocka_unit_test(listing_ports_works_without_any),
 		cmocka_unit_test(the_u2d2_is_looked_for_by_its_usb_id),
+		cmocka_unit_test(find_gives_the_configured_path_or_the_adapter_by_usb_id),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
