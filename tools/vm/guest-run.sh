@@ -26,7 +26,7 @@ else
 	fail=1
 fi
 
-for t in rt heater dxl; do
+for t in rt heater dxl rtapp; do
 	say "running test_vm_$t"
 	/aalr/bin/test_vm_$t
 	rc=$?

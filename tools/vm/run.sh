@@ -15,7 +15,8 @@ say() { printf 'test-vm: %s\n' "$*" >&2; }
 die() { say "FAIL: $*"; exit 1; }
 
 [ "$(id -u)" = 0 ] || die "needs root (the image is built with debootstrap and chroot); 'make test' runs without"
-for f in tests/vm/test_vm_rt tests/vm/test_vm_heater tests/vm/test_vm_dxl bin/aalr-dxl-sim; do
+for f in tests/vm/test_vm_rt tests/vm/test_vm_heater tests/vm/test_vm_dxl tests/vm/test_vm_rtapp \
+	bin/aalr-rt bin/aalr-dxl-sim; do
 	[ -x "$BUILD/$f" ] || die "$BUILD/$f missing: build first (make build)"
 done
 t0=$(date +%s)
@@ -24,11 +25,13 @@ command -v qemu-system-x86_64 >/dev/null || die "qemu-system-x86_64 not installe
 command -v socat >/dev/null || die "socat not installed"
 say "image ready after $(( $(date +%s) - t0 )) s"
 
-# The payload disk: this build's test programs and the guest's runner.
+# The payload disk: this build's test programs, aalr-rt (test_vm_rtapp runs it as a
+# process) and the guest's runner. Only the payload changes with the build: the cached
+# image holds what they link (guest-packages.txt).
 pl="$VM/payload"
 rm -rf "$pl" "$VM/payload.img"
 mkdir -p "$pl/bin"
-cp "$BUILD"/tests/vm/test_vm_* "$pl/bin/"
+cp "$BUILD"/tests/vm/test_vm_* "$BUILD/bin/aalr-rt" "$pl/bin/"
 install -m 0755 "$here/guest-run.sh" "$pl/guest-run.sh"
 mkfs.ext4 -q -L aalr-payload -d "$pl" "$VM/payload.img" 64M || die "mkfs.ext4 of the payload failed"
 
