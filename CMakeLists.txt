@@ -64,6 +64,7 @@ add_subdirectory(shm)
 add_subdirectory(rt)
 add_subdirectory(drivers)
 add_subdirectory(models)
+add_subdirectory(supervisor)
 add_subdirectory(bench)
 
 if(BUILD_TESTING)
