@@ -344,10 +344,33 @@ static void check_wall(struct sup_script *s)
 	finish(s, SUP_SCRIPT_ABORTED, why);
 }
 
+/* While a call is pending the child only waits for its answer: anything
+ * on the socket is its end (a crash, a kill) or a breach of the protocol.
+ * Without this look a child killed during wait(3600) would be noticed an
+ * hour later. */
+static bool pending_child_alive(struct sup_script *s)
+{
+	struct sup_script__msg extra;
+	ssize_t n = recv(s->fd, &extra, sizeof(extra), MSG_DONTWAIT);
+	char why[SUP_SCRIPT_REASON_LEN];
+
+	if (n < 0 && (errno == EAGAIN || errno == EINTR))
+		return true;
+	if (n <= 0) {
+		child_gone(s);
+		return false;
+	}
+	snprintf(why, sizeof(why), "%s: protocol: a request while one is pending", s->name);
+	finish(s, SUP_SCRIPT_ABORTED, why);
+	return false;
+}
+
 int sup_script_step(struct sup_script *s)
 {
 	while (!s->ended) {
 		if (s->pending) {
+			if (!pending_child_alive(s))
+				break;
 			poll_pending(s);
 			if (s->pending)
 				break;

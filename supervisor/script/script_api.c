@@ -379,7 +379,8 @@ static int l_heat(lua_State *L)
 
 	if (lua_type(L, 1) == LUA_TSTRING && strcmp(lua_tostring(L, 1), "all") == 0) {
 		m.u.heat.zone_mask = (1u << SUP_SCRIPT_MAX_ZONES) - 1;
-	} else if (lua_isinteger(L, 1)) {
+	} else if (lua_type(L, 1) == LUA_TNUMBER && lua_tointegerx(L, 1, NULL) == lua_tonumber(L, 1)) {
+		/* 2 and 2.0 alike; NaN, Inf and 2.5 fall through to the error */
 		lua_Integer z = lua_tointeger(L, 1);
 
 		if (!(z >= 1 && z <= (lua_Integer)SUP_SCRIPT_MAX_ZONES))

@@ -35,7 +35,10 @@
  * marked aborted with that reason.
  *
  * Threads: a struct sup_script belongs to the thread that started it. The
- * host's callbacks run in that thread, inside sup_script_step().
+ * host's callbacks run in that thread, inside sup_script_step(). The child
+ * is forked without exec and runs only Lua and this library: start scripts
+ * from a process whose other threads (if any) hold no lock the child needs
+ * (glibc's malloc is reset across fork; the supervisor has one loop).
  */
 #ifndef SUP_SCRIPT_H
 #define SUP_SCRIPT_H

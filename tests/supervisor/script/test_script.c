@@ -37,7 +37,7 @@ struct fake {
 	bool real_slow;          /* the clock: real time / 10 instead of steps */
 };
 
-static void note(struct fake *f, const char *fmt, ...)
+__attribute__((format(printf, 2, 3))) static void note(struct fake *f, const char *fmt, ...)
 {
 	size_t at = strlen(f->calls);
 	va_list ap;
@@ -387,6 +387,9 @@ static void bad_arguments_raise_script_line_errors_naming_the_argument(void **st
 		 "bad:1: row: accel must be in [0, inf) deg/s^2 (0: constant speed), got -1"},
 		{"heat(5, 40)", "bad:1: heat: zone must be \"all\" or a zone number in [1, 4], got 5"},
 		{"heat('some', 40)", "bad:1: heat: zone must be \"all\" or a zone number in [1, 4], got string"},
+		{"heat(2.5, 40)", "bad:1: heat: zone must be \"all\" or a zone number in [1, 4], got number"},
+		{"heat(0/0, 40)", "bad:1: heat: zone must be \"all\" or a zone number in [1, 4], got number"},
+		{"heat(0, 40)", "bad:1: heat: zone must be \"all\" or a zone number in [1, 4], got 0"},
 		{"heat('all', 0/0)", "bad:1: heat: target_c must be a finite number, got nan"},
 		{"heat('all', 90)", "bad:1: heat: target_c must be in [0, 60] degC (0: off), got 90"},
 		{"wait(-1)", "bad:1: wait: seconds must be in [0, 86400] s, got -1"},
@@ -420,6 +423,15 @@ static void bad_arguments_raise_script_line_errors_naming_the_argument(void **st
 		assert_int_equal(fake.heats, 0);
 		assert_int_equal(fake.trials_n, 0);
 	}
+}
+
+static void a_zone_is_a_whole_number_written_either_way(void **state)
+{
+	struct sup_script_result res;
+
+	(void)state;
+	assert_int_equal(run("z", "heat(3.0, 30)\nheat(4, 0)", NULL, &res), 0);
+	assert_string_equal(fake.calls, "heat:4/30 heat:8/0 ");
 }
 
 static void a_refusal_by_the_robot_is_an_error_the_script_may_catch(void **state)
@@ -634,6 +646,66 @@ static void an_abort_from_outside_calls_on_abort_once(void **state)
 	assert_string_equal(fake.abort_reason, "operator: abort");
 }
 
+/* The test process's only child: the script's process. */
+static pid_t only_child(void)
+{
+	char path[64], buf[256] = "";
+
+	snprintf(path, sizeof(path), "/proc/self/task/%d/children", getpid());
+	FILE *fp = fopen(path, "r");
+
+	if (!fp)
+		return -1;
+	if (!fgets(buf, sizeof(buf), fp))
+		buf[0] = '\0';
+	fclose(fp);
+	return (pid_t)atoi(buf);
+}
+
+static void a_script_process_that_dies_aborts_the_run_once(void **state)
+{
+	struct sup_script_host h = host_of(&fake);
+	struct sup_script *s;
+	char err[256];
+	struct timespec t0;
+	const char *text = "log('up')\nwait(3600)";
+
+	(void)state;
+	fake.step_ns = 0;
+	assert_int_equal(sup_script_start(&s, "die", text, strlen(text), &h, NULL, err, sizeof(err)), 0);
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	while (strstr(fake.calls, "log:up") == NULL && aalr_ms_since(&t0) < 30000) {
+		struct pollfd p = {.fd = sup_script_fd(s), .events = POLLIN};
+
+		poll(&p, 1, 100);
+		sup_script_step(s);
+	}
+	/* the wait(3600) is pending: the next request, on the standing clock */
+	while (sup_script_timeout_ms(s) != 10 && aalr_ms_since(&t0) < 30000) {
+		struct pollfd p = {.fd = sup_script_fd(s), .events = POLLIN};
+
+		poll(&p, 1, 100);
+		sup_script_step(s);
+	}
+	assert_int_equal(sup_script_timeout_ms(s), 10);
+	pid_t child = only_child();
+
+	assert_true(child > 0);
+	assert_int_equal(kill(child, SIGKILL), 0);
+	/* bounded: the socket's end arrives once the kernel has torn it down */
+	while (sup_script_step(s) && aalr_ms_since(&t0) < 30000) {
+		struct pollfd p = {.fd = sup_script_fd(s), .events = POLLIN};
+
+		poll(&p, 1, 100);
+	}
+	assert_int_equal(sup_script_result(s)->state, SUP_SCRIPT_ABORTED);
+	assert_string_equal(sup_script_result(s)->reason,
+			    "die: the script's process died (signal 9) without a result");
+	sup_script_free(s);
+	assert_int_equal(fake.aborts, 1);
+	assert_int_equal(only_child(), 0);
+}
+
 static void freeing_a_running_script_aborts_it_once(void **state)
 {
 	struct sup_script_host h = host_of(&fake);
@@ -772,6 +844,7 @@ int main(void)
 		cmocka_unit_test_setup(the_quick_protocol_parses_and_runs_four_trials_corner_by_corner, setup),
 		cmocka_unit_test_setup(the_full_protocol_runs_1680_trials_in_its_documented_order, setup),
 		cmocka_unit_test_setup(bad_arguments_raise_script_line_errors_naming_the_argument, setup),
+		cmocka_unit_test_setup(a_zone_is_a_whole_number_written_either_way, setup),
 		cmocka_unit_test_setup(a_refusal_by_the_robot_is_an_error_the_script_may_catch, setup),
 		cmocka_unit_test_setup(a_failed_transition_is_a_script_error, setup),
 		cmocka_unit_test_setup(the_sandbox_has_no_os_io_require_debug_or_file_loading, setup),
@@ -786,6 +859,7 @@ int main(void)
 		cmocka_unit_test_setup(syntax_errors_read_script_line, setup),
 		cmocka_unit_test_setup(runtime_errors_read_script_line, setup),
 		cmocka_unit_test_setup(an_abort_from_outside_calls_on_abort_once, setup),
+		cmocka_unit_test_setup(a_script_process_that_dies_aborts_the_run_once, setup),
 		cmocka_unit_test_setup(freeing_a_running_script_aborts_it_once, setup),
 		cmocka_unit_test_setup(a_successful_run_never_calls_on_abort, setup),
 		cmocka_unit_test_setup(the_script_dies_with_its_supervisor, setup),
