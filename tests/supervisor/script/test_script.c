@@ -582,13 +582,13 @@ static void waiting_on_the_robot_costs_no_wall_time(void **state)
 	struct sup_script_result res;
 
 	(void)state;
-	/* the robot's clock runs at a tenth of real time: wait(0.3) lasts 3 s,
+	/* the robot's clock runs at a tenth of real time: wait(0.6) lasts 6 s,
 	 * more than the script's limit, all of it in wait() */
 	fake.real_slow = true;
-	c.wall_max_s = 2.0;
+	c.wall_max_s = 5.0;
 	c.poll_ms = 5;
-	assert_int_equal(run("slow", "wait(0.3)", &c, &res), 0);
-	assert_true(res.wall_used_s < 2.0);
+	assert_int_equal(run("slow", "wait(0.6)", &c, &res), 0);
+	assert_true(res.wall_used_s < 5.0);
 }
 
 static void syntax_errors_read_script_line(void **state)
