@@ -747,6 +747,9 @@ static void the_script_dies_with_its_supervisor(void **state)
 		char err[256];
 
 		close(sv[0]);
+		/* bounded even if the test fails before its kill: SIGALRM ends
+		 * this process, and PR_SET_PDEATHSIG its script */
+		alarm(120);
 		fake.step_ns = 0;
 		if (sup_script_start(&s, "orphan", "log('up')\nwait(1)", 17, &h, NULL, err, sizeof(err)))
 			_exit(2);
