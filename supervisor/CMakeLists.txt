@@ -1,3 +1,4 @@
 # supervisor: the non-RT half (modes, script, logger, socket, aalr-supervisor).
 # It links shm's ABI and models, never rt/ or drivers/. One line per part.
 add_subdirectory(modes)
+add_subdirectory(script)

@@ -1,2 +1,3 @@
 # supervisor: one line per part.
 add_subdirectory(modes)
+add_subdirectory(script)
