@@ -4,9 +4,15 @@ add_executable(aalr-ringbench ring/ring_bench.c)
 target_link_libraries(aalr-ringbench PRIVATE aalr_common aalr_ring aalr_shm PkgConfig::CK
                       Threads::Threads rt m)
 
+# --workload servo-sim runs aalr-rt's cycle (the library aalr-rt links) against the
+# aalr-sim beside it.
 add_executable(aalr-jitter jitter/jitter.c jitter/jitter_args.c jitter/jitter_verify.c
-               jitter/jitter_report.c jitter/jitter_ext.c)
-target_link_libraries(aalr-jitter PRIVATE aalr_rt aalr_common m)
+               jitter/jitter_report.c jitter/jitter_ext.c jitter/jitter_servo.c)
+target_link_libraries(aalr-jitter PRIVATE aalr_rtapp aalr_rt aalr_common m)
+target_include_directories(aalr-jitter PRIVATE ${PROJECT_SOURCE_DIR}/models/sim)
+target_compile_definitions(aalr-jitter PRIVATE
+                           JX_SERVO_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.ini")
+add_dependencies(aalr-jitter aalr-sim)
 
 add_executable(aalr-dxlbench dxl/dxl_bench.c)
 target_link_libraries(aalr-dxlbench PRIVATE dxl aalr_common)

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "aalr_cli.h"
+#include "aalr_abi.h"
 #include "jitter.h"
 
 /* ---- workloads: what the RT step does ---- */
@@ -57,7 +58,9 @@ static const struct aalr_cli_doc doc = {
 	.summary = "loop timing of the aalr RT task, measured as cyclictest measures it",
 	.usage = "[OPTIONS]",
 	.options =
-	"  -i, --interval-us N   period, us, 10 .. 1000000 (default 1000)\n"
+	"  -i, --interval-us N   period, us, 10 .. 1000000 (default 1000); servo-sim: the\n"
+	"                        controller's period, rt.period_us's 250 .. 20000 (default:\n"
+	"                        the config's)\n"
 	"  -D, --duration T      per run, 1 s .. 7 d: N seconds, or Ns, Nm, Nh, Nd as\n"
 	"                        cyclictest; fractions honoured to 1 ms (default 10)\n"
 	"  -p, --priority P      SCHED_FIFO priority, 1 .. 98 (default 80)\n"
@@ -71,7 +74,14 @@ static const struct aalr_cli_doc doc = {
 	"                        none)\n"
 	"      --allow-degraded  run without SCHED_FIFO/memlock (reports say so; default off)\n"
 	"      --workload W      what the RT step does: none | cpu-us:N (N us busy, less\n"
-	"                        than the period) | servo-sim (not built yet) (default none)\n"
+	"                        than the period) | servo-sim: aalr-rt's own cycle against\n"
+	"                        an aalr-sim started for the run (default none)\n"
+	"      --config FILE     servo-sim: the robot's INI file (default config/sim.ini of\n"
+	"                        the source tree); its rt.period_us is the period unless -i\n"
+	"                        is given\n"
+	"      --bus-mode M      servo-sim: split | blocking (default: the config's bus.mode)\n"
+	"      --set S.K=V       servo-sim: key K of section S in the private copy, e.g.\n"
+	"                        bus.baud=1000000 (checked as the file is; up to 16)\n"
 	"      --compare-cyclictest  run rt-tests' cyclictest with the same settings\n"
 	"                        before each aalr run (default off)\n"
 	"      --rounds N        interleaved rounds (cyclictest, aalr, ...), 1 .. 64\n"
@@ -84,7 +94,9 @@ static const struct aalr_cli_doc doc = {
 	.example =
 	"  aalr-jitter -i 1000 -a 1 -p 80 -D 10 --rounds 4 --load cpu --verify \\\n"
 	"      --json jitter.json --histfile jitter.hist\n"
-	"  aalr-jitter -D 2.5 --allow-degraded --json - | jq .runs\n",
+	"  aalr-jitter -D 2.5 --allow-degraded --json - | jq .runs\n"
+	"  aalr-jitter --workload servo-sim -a 1 -D 10 --bus-mode blocking --set bus.baud=1000000\n"
+	"      --set rt.period_us=4000 --json servo.json\n",
 	.notes =
 	"Output: one line per run on stdout (samples/expected, min, avg, p50 ... p99.99,\n"
 	"max in us of wake-up lateness against the absolute release; the step's\n"
@@ -93,7 +105,22 @@ static const struct aalr_cli_doc doc = {
 	"steal 0 is not attributed by it). --json writes one JSON object (not JSON\n"
 	"Lines) at the end; when --json or --histfile is -, that file is stdout and the\n"
 	"report goes to stderr. Progress is shown on stderr when it is a terminal.\n"
-	"Needs root for SCHED_FIFO and mlockall unless --allow-degraded.\n",
+	"Needs root for SCHED_FIFO and mlockall unless --allow-degraded.\n"
+	"servo-sim: aalr-sim (next to this program) runs on a private copy of --config\n"
+	"(fresh /tmp/aalr-jitter-* directory, own segment names; removed at the end) at\n"
+	"FIFO priority -p minus 10; the controller (aalr-rt's rtapp_cycle) runs in the task\n"
+	"with -i, -p, -a and -h as for the bare one (rt.cpu and rt.priority of the file are\n"
+	"not used). This process is its supervisor and logger: lease renewed, torque on, a\n"
+	"60 deg / 1 Hz stroke, every zone held at 28 degC, telemetry drained. The window\n"
+	"measured starts once it rows. Each round runs the bare task (\"aalr\", same\n"
+	"period) and then \"servo-sim\"; a servo-sim line adds: bus mode and baud, bytes\n"
+	"per cycle on the wire (aalr-sim's counters) against one Sync Read + Sync Write\n"
+	"(136 B for 4 servos) and that as wire time, replies missed (the arms'\n"
+	"comm_errors), telemetry records and gaps, the telemetry push + setpoint pop on\n"
+	"the controller's rings (ns, p50/p99, one clock read included), the controller's\n"
+	"state and fault. A controller that faulted is reported on stderr and exits 1.\n"
+	"bench/jitter/find_rate.sh steps the period down per baud to the fastest loop\n"
+	"with no reply missed.\n",
 	.no_short_help = true, /* -h is the histogram, as in cyclictest */
 };
 
@@ -133,11 +160,17 @@ static int check_opts(const struct jitter_opts *o, const char *cpu_flag)
 		return aalr_cli_usage("--workload cpu-us:%lld with --interval-us %lld: the step's "
 				      "busy time must be shorter than the period",
 				      (long long)o->work_us, (long long)o->interval_us);
-	if (o->workload == WORK_SERVO_SIM)
-		/* The hook: the servo-loop step against the simulator joins here
-		 * when the servo loop and aalr-sim land. */
-		return aalr_cli_usage("--workload servo-sim: needs the servo loop and the "
-				      "simulator, which are not built yet");
+	if (o->workload != WORK_SERVO_SIM) {
+		const char *only = o->config ? "--config" : o->bus_mode != JX_BUS_CONFIG ? "--bus-mode"
+							  : o->n_sets ? "--set" : NULL;
+
+		if (only)
+			return aalr_cli_usage("%s without --workload servo-sim: it configures the "
+					      "servo-sim workload only", only);
+	}
+	for (unsigned i = 0; i < o->n_sets; i++)
+		if (o->interval_set && !strncmp(o->sets[i], "rt.period_us=", 13))
+			return aalr_cli_usage("-i with --set %s: say the period once", o->sets[i]);
 	if (o->json && o->histfile && strcmp(o->json, "-") == 0 && strcmp(o->histfile, "-") == 0)
 		return aalr_cli_usage("--json - with --histfile -: only one of them can be stdout");
 	return 0;
@@ -161,6 +194,9 @@ static int parse(int argc, char **argv, struct jitter_opts *o, bool *go)
 		{"rounds", required_argument, NULL, 'R'},
 		{"load", required_argument, NULL, 'L'},
 		{"verify", no_argument, NULL, 'V'},
+		{"config", required_argument, NULL, 'c'},
+		{"bus-mode", required_argument, NULL, 'B'},
+		{"set", required_argument, NULL, 'S'},
 		{"help", no_argument, NULL, 'H'},
 		{"version", no_argument, NULL, 'v'},
 		{NULL, 0, NULL, 0},
@@ -181,7 +217,27 @@ static int parse(int argc, char **argv, struct jitter_opts *o, bool *go)
 			if (aalr_cli_parse_i64(typed(argv, "-i", "--interval-us"), optarg, 10, 1000000,
 					       &o->interval_us, err, sizeof(err)))
 				return aalr_cli_usage("%s", err);
+			o->interval_set = true;
 			break;
+		case 'c': o->config = optarg; break;
+		case 'B':
+			if (!strcmp(optarg, "split"))
+				o->bus_mode = JX_BUS_SPLIT;
+			else if (!strcmp(optarg, "blocking"))
+				o->bus_mode = JX_BUS_BLOCKING;
+			else
+				return aalr_cli_usage("--bus-mode %s: want split or blocking", optarg);
+			break;
+		case 'S': {
+			const char *dot = strchr(optarg, '.'), *eq = strchr(optarg, '=');
+
+			if (!dot || !eq || dot == optarg || eq < dot + 2 || strchr(optarg, '\n'))
+				return aalr_cli_usage("--set %s: want section.key=value", optarg);
+			if (o->n_sets == JX_MAX_SETS)
+				return aalr_cli_usage("--set %s: at most %d of them", optarg, JX_MAX_SETS);
+			o->sets[o->n_sets++] = optarg;
+			break;
+		}
 		case 'D':
 			if (jx_parse_duration_ms(typed(argv, "-D", "--duration"), optarg,
 						 &o->duration_ms, err, sizeof(err)))
@@ -282,6 +338,7 @@ static int run_aalr(const struct jitter_opts *o, struct jitter_run *run,
 	cfg.dma_latency_hold = true; /* as cyclictest does by default */
 	cfg.hist_bins = o->hist_us;
 	cfg.overrun_fault_limit = UINT32_MAX;
+	/* servo-sim's bare run ("aalr") is the empty step */
 	ret = aalr_rt_task_start(&t, &cfg, o->workload == WORK_CPU ? step_cpu : step_none, &w,
 				 rep, err, sizeof(err));
 	if (ret < 0) {
@@ -404,10 +461,15 @@ static void discard_outputs(struct outputs *out)
 
 /* The measured runs, in order: per round cyclictest (with --compare) then
  * aalr. 0 with *@n runs done (fewer on an interrupt), or -errno. */
-static int run_rounds(FILE *report, const struct jitter_opts *o, struct jitter_run *runs,
-		      unsigned *n, struct aalr_rt_report *rep)
+static unsigned runs_per_round(const struct jitter_opts *o)
 {
-	unsigned per_round = o->compare ? 2 : 1;
+	return (o->compare ? 2u : 1u) + (o->workload == WORK_SERVO_SIM ? 1u : 0u);
+}
+
+static int run_rounds(FILE *report, const struct jitter_opts *o, struct jitter_run *runs,
+		      unsigned *n, struct aalr_rt_report *rep, struct jx_servo_env *env)
+{
+	unsigned per_round = runs_per_round(o);
 	struct progress p = {.rounds = o->rounds, .duration_ms = o->duration_ms,
 			     .show = (int64_t)o->rounds * per_round * o->duration_ms > 2000};
 	int ret = 0;
@@ -417,8 +479,10 @@ static int run_rounds(FILE *report, const struct jitter_opts *o, struct jitter_r
 		for (unsigned k = 0; k < per_round && ret == 0 && !interrupted; k++) {
 			struct jitter_run *run = &runs[*n];
 			bool ct = o->compare && k == 0;
+			bool servo = o->workload == WORK_SERVO_SIM && k == per_round - 1;
 
-			*run = (struct jitter_run){.impl = ct ? "cyclictest" : "aalr", .round = r + 1,
+			*run = (struct jitter_run){.impl = ct ? "cyclictest" : servo ? "servo-sim" : "aalr",
+						   .round = r + 1,
 						   .expected = (uint64_t)(o->duration_ms * 1000 /
 									  o->interval_us)};
 			p.impl = run->impl;
@@ -429,11 +493,15 @@ static int run_rounds(FILE *report, const struct jitter_opts *o, struct jitter_r
 				(void)aalr_cli_fail("cannot allocate the histograms (%u us)", o->hist_us);
 				break;
 			}
-			ret = ct ? jx_cyclictest(o, run, tick, &p) : run_aalr(o, run, rep, tick, &p);
+			ret = ct ? jx_cyclictest(o, run, tick, &p)
+			    : servo ? jx_servo_run(o, env, run, rep, tick, &p)
+				    : run_aalr(o, run, rep, tick, &p);
 			if (ret < 0)
 				break;
 			(*n)++;
 			jx_print_run(report, run, rep);
+			if (servo)
+				jx_print_servo(report, run);
 		}
 	}
 	aalr_cli_progress_end();
@@ -482,6 +550,8 @@ int main(int argc, char **argv)
 	struct outputs out;
 	struct jitter_run *runs;
 	struct jx_verdict v = {0};
+	struct jx_servo_env *env = NULL;
+	char err[512];
 	unsigned n = 0, count;
 	FILE *report;
 	pid_t load = 0;
@@ -492,11 +562,25 @@ int main(int argc, char **argv)
 	ret = parse(argc, argv, &o, &go);
 	if (!go)
 		return ret;
-	count = o.rounds * (o.compare ? 2 : 1);
+	if (o.workload == WORK_SERVO_SIM) {
+		/* The config and the overrides are usage: refused before any
+		 * output file exists. */
+		ret = jx_servo_prepare(&o, &env, err, sizeof(err));
+		if (ret == -ENOEXEC)
+			return aalr_cli_fail("%s", err);
+		if (ret)
+			return aalr_cli_usage("%s", err);
+	}
+	count = o.rounds * runs_per_round(&o);
 	runs = calloc(count, sizeof(*runs));
-	if (!runs)
+	if (!runs) {
+		if (env)
+			jx_servo_cleanup(env);
 		return aalr_cli_fail("cannot allocate %u runs", count);
+	}
 	if ((ret = open_outputs(&out, &o)) != 0) {
+		if (env)
+			jx_servo_cleanup(env);
 		free(runs);
 		return ret;
 	}
@@ -507,6 +591,8 @@ int main(int argc, char **argv)
 	if (setup_process(&o) < 0 || probe(&o, &rep) < 0) {
 		discard_outputs(&out);
 		free_runs(runs, count);
+		if (env)
+			jx_servo_cleanup(env);
 		return 1;
 	}
 	jx_print_context(report, &rep, &o);
@@ -515,12 +601,16 @@ int main(int argc, char **argv)
 		if (load < 0) {
 			discard_outputs(&out);
 			free_runs(runs, count);
+			if (env)
+				jx_servo_cleanup(env);
 			return aalr_cli_fail("cannot start stress-ng: %s", strerror(-load));
 		}
 		sleep(1); /* let the load spin up */
 	}
-	ret = run_rounds(report, &o, runs, &n, &rep);
+	ret = run_rounds(report, &o, runs, &n, &rep, env);
 	jx_load_stop(load);
+	if (env)
+		jx_servo_cleanup(env);
 	if (ret < 0) {
 		discard_outputs(&out);
 		free_runs(runs, count);
@@ -530,7 +620,18 @@ int main(int argc, char **argv)
 		jx_verify(runs, n, &v);
 		jx_print_compare(report, &v, o.verify);
 	}
+	if (o.workload == WORK_SERVO_SIM)
+		jx_print_servo_compare(report, runs, n, o.compare);
 	ret = finish_outputs(&out, &o, &rep, runs, n, &v);
+	for (unsigned i = 0; i < n && ret == 0; i++)
+		if (runs[i].servo.fault)
+			ret = aalr_cli_fail("servo-sim round %u: THE CONTROLLER FAULTED: %s (%s); its "
+					    "figures are not the rowing loop's", runs[i].round,
+					    aalr_abi_fault_name(runs[i].servo.fault),
+					    runs[i].servo.fault_reason);
+		else if (!strcmp(runs[i].impl, "servo-sim") && !runs[i].servo.valid &&
+			 !interrupted)
+			ret = aalr_cli_fail("servo-sim round %u: nothing measured", runs[i].round);
 	free_runs(runs, count);
 	if (ret != 0)
 		return ret;

@@ -11,6 +11,8 @@
 
 #include "aalr_rt.h"
 
+#define JX_MAX_SETS 16
+
 struct jitter_opts {
 	int64_t interval_us;
 	int64_t duration_ms;        /* per run, whole ms (-D 2.5 is 2500) */
@@ -26,6 +28,34 @@ struct jitter_opts {
 	enum { WORK_NONE, WORK_CPU, WORK_SERVO_SIM } workload;
 	int64_t work_us;
 	enum { LOAD_NONE, LOAD_CPU, LOAD_MIXED } load;
+	/* --workload servo-sim */
+	const char *config;         /* --config; default JX_SERVO_CONFIG */
+	bool interval_set;          /* -i given: it overrides rt.period_us */
+	enum { JX_BUS_CONFIG, JX_BUS_SPLIT, JX_BUS_BLOCKING } bus_mode;
+	const char *sets[JX_MAX_SETS]; /* --set section.key=value */
+	unsigned n_sets;
+	/* what it made, for the report (gone at the end) */
+	char servo_dir[64], servo_shm[64], servo_truth[64];
+};
+
+/* What a servo-sim run measured beside the task's histograms. */
+struct jx_servo_figs {
+	bool valid;                 /* a rowing window was measured */
+	uint32_t n_arms, baud, latency_timer_ms;
+	bool blocking, wire_pacing, have_truth;
+	int64_t period_us;
+	uint64_t cycles;            /* in the window */
+	uint64_t bus_bytes;         /* both ways on the wire, the sim's counters */
+	double bytes_per_cycle, phys_bytes; /* measured; one Sync Read + Sync Write */
+	double wire_us_per_cycle, phys_us;  /* the same at the baud's 10 bits a byte */
+	uint64_t missed_replies;    /* the arms' comm_errors in the window */
+	uint64_t sim_late_steps;
+	uint64_t tel_before, telemetry, telemetry_gaps, telemetry_drops;
+	double ring_p50_ns, ring_p99_ns, clock_p50_ns; /* telemetry push + setpoint pop */
+	double ring_cold_p50_ns, ring_cold_p99_ns;      /* the same on untouched ring pages */
+	uint32_t fault;             /* enum aalr_abi_fault at the end; 0 none */
+	char fault_reason[128];
+	char state[16];
 };
 
 /* One measured run of one implementation. */
@@ -38,6 +68,7 @@ struct jitter_run {
 	uint64_t overruns, skipped; /* aalr only */
 	double steal_ms;            /* on the measured CPU during the run */
 	double avg_us;
+	struct jx_servo_figs servo; /* impl "servo-sim" only */
 };
 
 /* ---- jitter_args.c: what the command line says ---- */
@@ -136,5 +167,50 @@ int jx_write_histfile(FILE *f, const struct aalr_rt_hist_snap *snap, double avg_
 /* Read a cyclictest --histfile (one thread) into @snap (bins set by the
  * caller, counts allocated by it); avg in *@avg_us. 0 or -EINVAL. */
 int jx_read_histfile(const char *path, struct aalr_rt_hist_snap *snap, double *avg_us);
+
+/* ---- jitter_servo.c: --workload servo-sim ---- */
+
+#ifndef JX_SERVO_CONFIG
+#define JX_SERVO_CONFIG "config/sim.ini"
+#endif
+/* The supervisor's part while measuring: a 60 deg / 1 Hz stroke, every
+ * zone held at 28 degC (below the gallium's 29.8, so the heaters cycle). */
+#define JX_SERVO_AMPLITUDE_DEG 60.0
+#define JX_SERVO_FREQ_HZ 1.0
+#define JX_SERVO_TARGET_C 28.0
+
+struct jx_servo_env;
+
+/* Load --config (strictly), make the private directory and the private
+ * copy (paths, segment names, -i, --bus-mode, --set), load it again and
+ * derive the controller's config into *@env (one per process); -i not given takes rt.period_us into
+ * @o->interval_us. 0, or -errno with the reason (a usage error: nothing
+ * is left behind). [init] */
+int jx_servo_prepare(struct jitter_opts *o, struct jx_servo_env **env, char *err,
+		     size_t errlen);
+
+/* One measured run: aalr-sim started and awaited, the controller opened,
+ * its cycle as the task's step, torque on and rowing, then @o's duration
+ * measured; everything stopped again. 0 (a controller fault is in
+ * run->servo.fault) or -errno (message printed). [init] */
+int jx_servo_run(const struct jitter_opts *o, struct jx_servo_env *env, struct jitter_run *run,
+		 struct aalr_rt_report *rep, jx_tick_fn tick, void *arg);
+
+/* A servo-sim run's own line(s), after jx_print_run()'s. */
+void jx_print_servo(FILE *out, const struct jitter_run *r);
+
+/* servo-sim's medians beside the bare task's (and cyclictest's with
+ * @compare), against --verify's budgets (reported, not judged). */
+void jx_print_servo_compare(FILE *out, const struct jitter_run *runs, unsigned n, bool compare);
+
+/* The run's "servo_sim" member for its JSON object (", \"servo_sim\": {...}"). */
+void jx_json_servo(FILE *f, const struct jitter_run *r);
+
+/* Remove the private directory and any segment left by a killed run. */
+void jx_servo_cleanup(struct jx_servo_env *env);
+
+/* The median over @n runs of @impl's wake latency at quantile @q, us;
+ * NaN without such a run (jitter_verify.c). */
+double jx_median_q_us(const struct jitter_run *runs, unsigned n, const char *impl, double q);
 
 #endif /* AALR_JITTER_H */

@@ -94,6 +94,8 @@ static void json_run(FILE *f, const struct jitter_run *r, bool last)
 			us(aalr_rt_hist_quantile_ns(&r->step, 0.5)),
 			us(aalr_rt_hist_quantile_ns(&r->step, 0.99)), us(r->step.max_ns), r->overruns,
 			r->skipped);
+	if (strcmp(r->impl, "servo-sim") == 0)
+		jx_json_servo(f, r);
 	fprintf(f, "}%s\n", last ? "" : ",");
 }
 
@@ -121,6 +123,13 @@ void jx_write_json(FILE *f, const struct jitter_opts *o, const struct aalr_rt_re
 	fprintf(f, "  \"memory_locked\": %s, \"degraded\": %s,\n", rep->memory_locked ? "true" : "false",
 		rep->degraded ? "true" : "false");
 	json_string(f, "degraded_reason", rep->degraded_reason, true);
+	if (o->workload == WORK_SERVO_SIM) {
+		json_string(f, "workload", "servo-sim", true);
+		json_string(f, "config", o->config, true);
+		json_string(f, "private_dir", o->servo_dir, true);
+		json_string(f, "shm", o->servo_shm, true);
+		json_string(f, "truth_shm", o->servo_truth, true);
+	}
 	if (o->verify) {
 		json_string(f, "verdict", v->pass ? "PASS" : "FAIL", true);
 		json_string(f, "verdict_failed", v->why, true);

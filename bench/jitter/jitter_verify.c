@@ -14,7 +14,7 @@ static int cmp_double(const void *a, const void *b)
 	return x < y ? -1 : x > y;
 }
 
-static double median_q_us(const struct jitter_run *runs, unsigned n, const char *impl, double q)
+double jx_median_q_us(const struct jitter_run *runs, unsigned n, const char *impl, double q)
 {
 	double v[64];
 	unsigned k = 0;
@@ -47,10 +47,10 @@ static void judge_ratio(struct jx_verdict *v, const char *what, double a, double
 void jx_verify(const struct jitter_run *runs, unsigned n, struct jx_verdict *v)
 {
 	*v = (struct jx_verdict){
-		.a99_us = median_q_us(runs, n, "aalr", 0.99),
-		.c99_us = median_q_us(runs, n, "cyclictest", 0.99),
-		.a999_us = median_q_us(runs, n, "aalr", 0.999),
-		.c999_us = median_q_us(runs, n, "cyclictest", 0.999),
+		.a99_us = jx_median_q_us(runs, n, "aalr", 0.99),
+		.c99_us = jx_median_q_us(runs, n, "cyclictest", 0.99),
+		.a999_us = jx_median_q_us(runs, n, "aalr", 0.999),
+		.c999_us = jx_median_q_us(runs, n, "cyclictest", 0.999),
 	};
 	for (unsigned i = 0; i < n; i++) {
 		if (strcmp(runs[i].impl, "aalr") != 0)
