@@ -82,9 +82,14 @@ test-vm: build
 
 # Loop-timing verification: 1 kHz on CPU 1, stress-ng on both cores,
 # cyclictest and aalr interleaved in 4 rounds of 10 s, PASS/FAIL on medians.
+# Then the controller's own cycle (aalr-rt's, against aalr-sim, config/sim.ini's
+# period and bus) in 3 rounds beside the bare task and cyclictest under the same
+# load: reported, not judged (the verdict is the first run's).
 bench-jitter: build
 	$(BUILD)/bin/aalr-jitter -i 1000 -a 1 -p 80 -D 10 --rounds 4 --load cpu \
 	  --verify --json $(BUILD)/jitter.json --histfile $(BUILD)/jitter.hist
+	$(BUILD)/bin/aalr-jitter --workload servo-sim -a 1 -p 80 -D 10 --rounds 3 --load cpu \
+	  --compare-cyclictest --json $(BUILD)/jitter-servo.json
 
 # The robot's computer, a Raspberry Pi 5: every program, test and benchmark cross-built
 # for aarch64 (-mcpu=cortex-a76, the same -Werror), in $(BUILD_ARM64).

@@ -35,6 +35,8 @@
 #define SIM_READY_MS 20000
 #define SIM_STOP_MS 5000
 #define SCRIPT_MS 10000       /* torque on, then rowing: each within this */
+#define TORQUE_MS 3000        /* one arm's torque on, before it is asked again */
+#define TRIES 3               /* bring-up and each arm's torque on */
 #define SERVICE_MS 10         /* lease and drains while the script waits */
 #define RING_PAIRS 20000u     /* the push + pop micro-benchmark */
 
@@ -400,8 +402,10 @@ static int sim_start(struct sim_child *s, const struct jx_servo_env *env, int pr
 	}
 	s->pid = fork();
 	if (s->pid == 0) {
-		/* Gone with us, whatever ends us. */
-		if (prctl(PR_SET_PDEATHSIG, SIGTERM) != 0 || getppid() != parent)
+		/* Gone with us, whatever ends us; but a ^C at the terminal is
+		 * ours alone, so that the controller stops before its plant. */
+		if (prctl(PR_SET_PDEATHSIG, SIGTERM) != 0 || getppid() != parent ||
+		    setpgid(0, 0) != 0)
 			_exit(125);
 		if (dup2(out[1], STDOUT_FILENO) < 0)
 			_exit(126);
@@ -471,12 +475,12 @@ static bool servo_tick(void *arg, int64_t elapsed_ms)
 	return x->tick ? x->tick(x->arg, elapsed_ms) : true;
 }
 
-static bool all_torque(const struct aalr_abi_status *st)
+static uint32_t want_arm; /* arm_torque()'s arm */
+
+static bool arm_torque(const struct aalr_abi_status *st)
 {
-	for (uint32_t i = 0; i < st->n_arms && i < AALR_ABI_MAX_ARMS; i++)
-		if (!st->arms[i].now.torque_on)
-			return false;
-	return st->n_arms > 0;
+	return want_arm < st->n_arms && want_arm < AALR_ABI_MAX_ARMS &&
+	       st->arms[want_arm].now.torque_on;
 }
 
 static bool rowing(const struct aalr_abi_status *st)
@@ -484,11 +488,11 @@ static bool rowing(const struct aalr_abi_status *st)
 	return st->state == AALR_STATE_ROWING;
 }
 
-/* Serve until @done or a fault, within SCRIPT_MS: 0, -ECANCELED (a fault
- * or an interrupt), -ETIMEDOUT. */
-static int await(struct servo_ctx *x, bool (*done)(const struct aalr_abi_status *))
+/* Serve until @done or a fault, within @ms: 0, -ECANCELED (a fault or an
+ * interrupt), -ETIMEDOUT. */
+static int await(struct servo_ctx *x, bool (*done)(const struct aalr_abi_status *), int ms)
 {
-	int64_t until = now_ns() + (int64_t)SCRIPT_MS * 1000000;
+	int64_t until = now_ns() + (int64_t)ms * 1000000;
 	struct aalr_abi_status st;
 
 	for (;;) {
@@ -511,18 +515,31 @@ static int await(struct servo_ctx *x, bool (*done)(const struct aalr_abi_status 
 static int script(struct servo_ctx *x, uint32_t n_arms, uint32_t n_zones, char *err,
 		  size_t errlen)
 {
-	struct aalr_abi_setpoint sp = {.kind = AALR_SP_TORQUE, .on = 1,
-				       .arm_mask = (1u << n_arms) - 1};
-	int ret;
+	struct aalr_abi_setpoint sp;
+	int ret = 0;
 
 	(void)aalr_client_renew_lease(&x->cl);
 	x->last_renew_ns = now_ns();
-	if (aalr_client_push(&x->cl, &sp) < 0)
-		return -EAGAIN;
-	ret = await(x, all_torque);
+	/* Arm by arm: each switch is two blocking transactions inside the
+	 * step (the write, then where it holds), a latency timer each; four
+	 * in one step overran it by ~4 periods and, with sim.ini's 20 ms servo
+	 * timeout, latched SERVO_COMM about one start in three. */
+	/* A switch whose reply came late is refused, torque left off (the
+	 * no-jump rule): asked again, as a supervisor would. */
+	for (uint32_t i = 0; i < n_arms && ret == 0; i++) {
+		want_arm = i;
+		ret = -ETIMEDOUT;
+		for (int k = 0; k < TRIES && ret == -ETIMEDOUT; k++) {
+			sp = (struct aalr_abi_setpoint){.kind = AALR_SP_TORQUE, .on = 1,
+							.arm_mask = 1u << i};
+			if (aalr_client_push(&x->cl, &sp) < 0)
+				return -EAGAIN;
+			ret = await(x, arm_torque, TORQUE_MS);
+		}
+	}
 	if (ret == -ETIMEDOUT) {
-		snprintf(err, errlen, "servo-sim: torque not on for every arm within %d s",
-			 SCRIPT_MS / 1000);
+		snprintf(err, errlen, "servo-sim: torque not on for arm %u, asked %d times, %d s "
+			 "each", want_arm + 1, TRIES, TORQUE_MS / 1000);
 		return ret;
 	}
 	if (ret)
@@ -539,7 +556,7 @@ static int script(struct servo_ctx *x, uint32_t n_arms, uint32_t n_zones, char *
 					.freq_hz = JX_SERVO_FREQ_HZ};
 	if (aalr_client_push(&x->cl, &sp) < 0)
 		return -EAGAIN;
-	ret = await(x, rowing);
+	ret = await(x, rowing, SCRIPT_MS);
 	if (ret == -ETIMEDOUT)
 		snprintf(err, errlen, "servo-sim: not rowing within %d s of the ROW setpoint",
 			 SCRIPT_MS / 1000);
@@ -756,7 +773,17 @@ int jx_servo_run(const struct jitter_opts *o, struct jx_servo_env *env, struct j
 		goto out;
 	if (attach_truth(&truth_shm, &truth, env->truth_shm) != 0)
 		truth_shm = NULL; /* the bytes are then not reported */
-	ret = rtapp_open(&app, &env->cfg, err, sizeof(err));
+	/* A starved simulator can miss bring-up's deadlines (a ping, a
+	 * setting's reply): tried again, and said. */
+	for (int k = 1; (ret = rtapp_open(&app, &env->cfg, err, sizeof(err))) != 0 && k < TRIES;
+	     k++) {
+		aalr_cli_progress_end();
+		aalr_cli_warn("servo-sim: the controller's bring-up failed (%s); again (%d/%d)", err,
+			      k + 1, TRIES);
+		if (tick && !tick(arg, 0))
+			break;
+		sleep_ms(200);
+	}
 	if (ret)
 		goto out;
 	app_open = true;
