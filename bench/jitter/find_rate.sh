@@ -37,7 +37,7 @@ field() {
 	sed -n "s/.*\"impl\": \"servo-sim\".*\"$1\": \([-0-9.a-z]*\).*/\1/p" "$2" | head -n 1
 }
 
-printf '%-8s %-9s %-7s %-9s %-8s %-8s %-10s %-9s %-9s %s\n' baud period_us rate_hz cycles missed missed_% B/cycle wire_us step_p99 fault
+printf '%-8s %-9s %-7s %-9s %-8s %-8s %-8s %-8s %-9s %-9s %s\n' baud period_us rate_hz cycles missed missed_% B/cycle wire_us budget_us step_p99 fault
 for baud in $bauds; do
 	best0=none best1=none bad=0
 	for p in $periods; do
@@ -56,10 +56,11 @@ for baud in $bauds; do
 		bpc=$(field bytes_per_cycle "$tmp/j.json")
 		wire=$(field wire_us_per_cycle "$tmp/j.json")
 		s99=$(field step_p99_us "$tmp/j.json")
+		budget=$(field budget_us_per_cycle "$tmp/j.json")
 		fault=$(sed -n 's/.*"fault": {"code": "\([a-z-]*\)".*/\1/p' "$tmp/j.json" | head -n 1)
 		pct=$(awk -v m="$miss" -v c="$cyc" -v n="$n" 'BEGIN { printf "%.2f", c > 0 ? 100 * m / (c * n) : 100 }')
 		rate=$((1000000 / p))
-		printf '%-8s %-9s %-7s %-9s %-8s %-8s %-10s %-9s %-9s %s\n' "$baud" "$p" "$rate" "$cyc" "$miss" "$pct" "$bpc" "$wire" "$s99" "$fault"
+		printf '%-8s %-9s %-7s %-9s %-8s %-8s %-8s %-8s %-9s %-9s %s\n' "$baud" "$p" "$rate" "$cyc" "$miss" "$pct" "$bpc" "$wire" "$budget" "$s99" "$fault"
 		if [ "$fault" = none ] && [ "$miss" = 0 ]; then best0=$rate; fi
 		if [ "$fault" = none ] && awk -v x="$pct" 'BEGIN { exit !(x < 1) }'; then best1=$rate; fi
 		if awk -v x="$pct" 'BEGIN { exit !(x >= 50) }' || [ "$fault" != none ]; then

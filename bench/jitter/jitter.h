@@ -48,6 +48,7 @@ struct jx_servo_figs {
 	uint64_t bus_bytes;         /* both ways on the wire, the sim's counters */
 	double bytes_per_cycle, phys_bytes; /* measured; one Sync Read + Sync Write */
 	double wire_us_per_cycle, phys_us;  /* the same at the baud's 10 bits a byte */
+	double budget_us;           /* phys_us + return delays + latency timer (rtapp.h) */
 	uint64_t missed_replies;    /* the arms' comm_errors in the window */
 	uint64_t sim_late_steps;
 	uint64_t tel_before, telemetry, telemetry_gaps, telemetry_drops;

@@ -298,6 +298,8 @@ int jx_servo_prepare(struct jitter_opts *o, struct jx_servo_env **out, char *err
 	env->cfg.rt.dma_latency_hold = true;
 	env->cfg.rt.allow_degraded = o->allow_degraded;
 	env->cfg.rt.overrun_fault_limit = UINT32_MAX; /* the controller judges its own */
+	if (rtapp_bus_budget_warning(&env->cfg, why, sizeof(why)))
+		aalr_cli_warn("%s", why); /* as aalr-rt says it; measured all the same */
 	snprintf(o->servo_dir, sizeof(o->servo_dir), "%.63s", env->dir);
 	snprintf(o->servo_shm, sizeof(o->servo_shm), "%.63s", env->shm_name);
 	snprintf(o->servo_truth, sizeof(o->servo_truth), "%.63s", env->truth_shm);
@@ -704,17 +706,10 @@ static int attach_truth(struct aalr_shm **shm, struct aalr_status *st, const cha
 	return 0;
 }
 
-/* Bytes one cycle puts on the wire: a Sync Read of RTAPP_READ_LEN bytes
- * from @n servos (instruction 14 + n, each status 11 + len) and a Sync
- * Write of 4 (14 + 5 n); no byte stuffing. 136 for four servos. */
-static double cycle_bytes(uint32_t n)
-{
-	return (14.0 + n) + n * (11.0 + RTAPP_READ_LEN) + (14.0 + 5.0 * n);
-}
-
 static void figures(struct jx_servo_figs *f, const struct jx_servo_env *env,
 		    const struct snaps *a, const struct snaps *b, bool have_truth)
 {
+	struct rtapp_bus_budget bb;
 	uint64_t missed = 0;
 
 	f->cycles = b->counts.cycles - a->counts.cycles;
@@ -727,8 +722,11 @@ static void figures(struct jx_servo_figs *f, const struct jx_servo_env *env,
 	for (uint32_t i = 0; i < env->cfg.n_arms && i < AALR_ABI_MAX_ARMS; i++)
 		missed += b->st.arms[i].comm_errors - a->st.arms[i].comm_errors;
 	f->missed_replies = missed;
-	f->phys_bytes = cycle_bytes(env->cfg.n_arms);
-	f->phys_us = f->phys_bytes * 10.0 / (double)env->baud * 1e6;
+	/* The physical figure as aalr-rt states it at start (rtapp.h). */
+	rtapp_bus_budget(&env->cfg, &bb);
+	f->phys_bytes = bb.bytes;
+	f->phys_us = (double)bb.wire_ns / 1000.0;
+	f->budget_us = (double)bb.total_ns / 1000.0;
 	f->have_truth = have_truth;
 	if (have_truth && f->cycles) {
 		f->bus_bytes = (b->truth.bus_rx_bytes - a->truth.bus_rx_bytes) +
@@ -895,8 +893,9 @@ void jx_print_servo(FILE *out, const struct jitter_run *r)
 				"Write: %.0f B = %.0f us, x%.2f)", f->bytes_per_cycle,
 				f->wire_us_per_cycle, f->phys_bytes, f->phys_us,
 				f->bytes_per_cycle / f->phys_bytes);
-		fprintf(out, "; replies missed %" PRIu64 "; plant late steps %" PRIu64 "\n",
-			f->missed_replies, f->sim_late_steps);
+		fprintf(out, "; with return delays and the latency timer %.0f us of the %" PRId64
+			" us period; replies missed %" PRIu64 "; plant late steps %" PRIu64 "\n",
+			f->budget_us, f->period_us, f->missed_replies, f->sim_late_steps);
 		fprintf(out, "  servo-sim: telemetry %" PRIu64 " records drained, %" PRIu64
 			" gaps, %" PRIu64 " dropped; telemetry push + setpoint pop p50/p99 %.0f/%.0f ns, "
 			"on ring pages not touched yet %.0f/%.0f ns (one clock read %.0f ns included)\n",
@@ -958,13 +957,14 @@ void jx_json_servo(FILE *f, const struct jitter_run *r)
 		fprintf(f, ", \"bus_bytes\": null, \"bytes_per_cycle\": null, "
 			"\"wire_us_per_cycle\": null");
 	fprintf(f, ", \"physical_bytes_per_cycle\": %.0f, \"physical_us_per_cycle\": %.1f, "
+		"\"budget_us_per_cycle\": %.1f, "
 		"\"missed_replies\": %" PRIu64 ", \"sim_late_steps\": %" PRIu64
 		", \"telemetry_records\": %" PRIu64 ", \"telemetry_gaps\": %" PRIu64
 		", \"telemetry_drops\": %" PRIu64 ", \"ring_pair_p50_ns\": %.0f, "
 		"\"ring_pair_p99_ns\": %.0f, \"ring_pair_cold_p50_ns\": %.0f, "
 		"\"ring_pair_cold_p99_ns\": %.0f, \"clock_read_ns\": %.0f, \"state\": \"%s\", "
 		"\"fault\": {\"code\": \"%s\", \"code_num\": %" PRIu32 ", \"reason\": \"",
-		s->phys_bytes, s->phys_us, s->missed_replies, s->sim_late_steps, s->telemetry,
+		s->phys_bytes, s->phys_us, s->budget_us, s->missed_replies, s->sim_late_steps, s->telemetry,
 		s->telemetry_gaps, s->telemetry_drops, s->ring_p50_ns, s->ring_p99_ns,
 		s->ring_cold_p50_ns, s->ring_cold_p99_ns, s->clock_p50_ns,
 		s->state, aalr_abi_fault_name(s->fault), s->fault);
