@@ -80,11 +80,13 @@ static void relocate(char *out, size_t cap, const char *v, const char *from, con
 		snprintf(out, cap, "%s%s", to, v);
 }
 
-/* The value of --set @s for @section.@key, or NULL. */
+/* The value of the last --set for @section.@key, or NULL; each one for it
+ * marked in @used. */
 static const char *set_value(const struct jitter_opts *o, const char *section, const char *key,
 			     bool *used)
 {
 	size_t sl = strlen(section), kl = strlen(key);
+	const char *v = NULL;
 
 	for (unsigned i = 0; i < o->n_sets; i++) {
 		const char *s = o->sets[i];
@@ -92,10 +94,10 @@ static const char *set_value(const struct jitter_opts *o, const char *section, c
 		if (strncmp(s, section, sl) == 0 && s[sl] == '.' && strncmp(s + sl + 1, key, kl) == 0 &&
 		    s[sl + 1 + kl] == '=') {
 			used[i] = true;
-			return s + sl + 2 + kl;
+			v = s + sl + 2 + kl;
 		}
 	}
-	return NULL;
+	return v;
 }
 
 /* The effective config of @c as text, rewritten for the private run:
@@ -222,6 +224,18 @@ int jx_servo_prepare(struct jitter_opts *o, struct jx_servo_env **out, char *err
 		snprintf(err, errlen, "--config %s", why);
 		return ret;
 	}
+	/* The plant is aalr-sim: a bus on its pty and heaters it can read. */
+	if (user.bus.usb_vid || user.bus.usb_pid) {
+		snprintf(err, errlen, "--config %s: bus.usb finds a USB adapter; servo-sim needs "
+			 "bus.port on aalr-sim's link (as config/sim.ini)", o->config);
+		return -EINVAL;
+	}
+	for (unsigned z = 0; z < AALR_CONF_MAX_ZONES; z++)
+		if (user.zones[z].present && user.zones[z].backend != AALR_CONF_HEATER_FILE) {
+			snprintf(err, errlen, "--config %s: zone.%u.backend is not file; servo-sim "
+				 "needs heaters aalr-sim can read (as config/sim.ini)", o->config, z + 1);
+			return -EINVAL;
+		}
 	ret = find_sim(env->sim, sizeof(env->sim));
 	if (ret) {
 		snprintf(err, errlen, "--workload servo-sim: no aalr-sim next to this program (%s: %s)",

@@ -17,6 +17,14 @@ fail() {
 	exit 1
 }
 
+# The robot's own config has no plant to drive: refused, exit 2, before anything.
+src=$(cd "$(dirname "$0")/../../.." && pwd)
+${AALR_EMU:-} "$prog" --workload servo-sim --config "$src/config/aalr.ini" >"$out/report" 2>"$out/err"
+rc=$?
+[ "$rc" -eq 2 ] || fail "--config aalr.ini: exit $rc, want 2"
+grep -q "^aalr-jitter: --config .*aalr.ini: bus.usb finds a USB adapter" "$out/err" ||
+	fail "--config aalr.ini: not the reason wanted"
+
 timeout -k 10 100 ${AALR_EMU:-} "$prog" --workload servo-sim -D 2 --allow-degraded \
 	--set bus.servo_timeout_ms=500 --set rt.overrun_fault_count=1000 \
 	--set lease.timeout_ms=2000 --json "$out/j.json" >"$out/report" 2>"$out/err"
@@ -46,8 +54,7 @@ case "$dir" in /tmp/aalr-jitter-??????) ;; *) fail "json: private_dir '$dir'" ;;
 [ -e "/dev/shm/$shm" ] && fail "segment /$shm is still there"
 [ -e "/dev/shm/$truth" ] && fail "segment /$truth is still there"
 for p in /proc/[0-9]*; do
-	if tr '\0' ' ' <"$p/cmdline" 2>/dev/null | grep -q "$dir"; then
-		fail "a process on $dir is still running: $(tr '\0' ' ' <"$p/cmdline")"
-	fi
+	c=$( { tr '\0' ' ' <"$p/cmdline"; } 2>/dev/null)
+	case "$c" in *"$dir"*) fail "a process on $dir is still running: $c" ;; esac
 done
 echo "servo-sim smoke: exit 0, report and JSON complete, $dir and its segments gone"
