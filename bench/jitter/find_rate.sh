@@ -58,7 +58,7 @@ for baud in $bauds; do
 		s99=$(field step_p99_us "$tmp/j.json")
 		budget=$(field budget_us_per_cycle "$tmp/j.json")
 		fault=$(sed -n 's/.*"fault": {"code": "\([a-z-]*\)".*/\1/p' "$tmp/j.json" | head -n 1)
-		pct=$(awk -v m="$miss" -v c="$cyc" -v n="$n" 'BEGIN { printf "%.2f", c > 0 ? 100 * m / (c * n) : 100 }')
+		pct=$(awk -v m="$miss" -v c="$cyc" -v n="$n" 'BEGIN { printf "%.2f", (c > 0 && n > 0) ? 100 * m / (c * n) : 100 }')
 		rate=$((1000000 / p))
 		printf '%-8s %-9s %-7s %-9s %-8s %-8s %-8s %-8s %-9s %-9s %s\n' "$baud" "$p" "$rate" "$cyc" "$miss" "$pct" "$bpc" "$wire" "$budget" "$s99" "$fault"
 		if [ "$fault" = none ] && [ "$miss" = 0 ]; then best0=$rate; fi

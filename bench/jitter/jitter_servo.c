@@ -120,7 +120,7 @@ static int rewrite(const struct aalr_conf *c, const struct jitter_opts *o, struc
 	snprintf(period, sizeof(period), "%lld", (long long)o->interval_us);
 	snprintf(mode, sizeof(mode), "%s", o->bus_mode == JX_BUS_BLOCKING ? "blocking" : "split");
 	for (char *line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
-		char key[64], val[AALR_CONF_PATH_SIZE + 64], buf[AALR_CONF_PATH_SIZE + 128];
+		char key[64], val[AALR_CONF_PATH_SIZE + 64];
 		const char *eq = strstr(line, " = "), *set;
 		const char *sec_kind = section;
 
@@ -160,8 +160,7 @@ static int rewrite(const struct aalr_conf *c, const struct jitter_opts *o, struc
 		set = set_value(o, section, key, used);
 		if (set)
 			snprintf(val, sizeof(val), "%s", set);
-		snprintf(buf, sizeof(buf), "%s = %s", key, val);
-		fprintf(out, "%s\n", buf);
+		fprintf(out, "%s = %s\n", key, val);
 	}
 	free(text);
 	for (unsigned i = 0; i < o->n_sets; i++)
