@@ -84,12 +84,18 @@ test-vm: build
 # cyclictest and aalr interleaved in 4 rounds of 10 s, PASS/FAIL on medians.
 # Then the controller's own cycle (aalr-rt's, against aalr-sim, config/sim.ini's
 # period and bus) in 3 rounds beside the bare task and cyclictest under the same
-# load: reported, not judged (the verdict is the first run's).
+# load: reported, not judged (the verdict is the first run's). Under stress-ng on
+# the 2-core VM sim.ini's 20 ms servo timeout latched SERVO_COMM in every round
+# (about 15 % of replies missed the split slot), so the servo timeout, overrun
+# count and lease are relaxed here to keep the rowing loop measured; the missed
+# replies are in the report. (Not bus.margin_us: 20 ms there tripled the split
+# loop's missed replies.)
 bench-jitter: build
 	$(BUILD)/bin/aalr-jitter -i 1000 -a 1 -p 80 -D 10 --rounds 4 --load cpu \
 	  --verify --json $(BUILD)/jitter.json --histfile $(BUILD)/jitter.hist
 	$(BUILD)/bin/aalr-jitter --workload servo-sim -a 1 -p 80 -D 10 --rounds 3 --load cpu \
-	  --compare-cyclictest --json $(BUILD)/jitter-servo.json
+	  --compare-cyclictest --set bus.servo_timeout_ms=500 --set rt.overrun_fault_count=1000 \
+	  --set lease.timeout_ms=2000 --json $(BUILD)/jitter-servo.json
 
 # The robot's computer, a Raspberry Pi 5: every program, test and benchmark cross-built
 # for aarch64 (-mcpu=cortex-a76, the same -Werror), in $(BUILD_ARM64).

@@ -36,7 +36,8 @@
 #define SIM_STOP_MS 5000
 #define SCRIPT_MS 10000       /* torque on, then rowing: each within this */
 #define TORQUE_MS 3000        /* one arm's torque on, before it is asked again */
-#define TRIES 3               /* bring-up and each arm's torque on */
+#define TRIES 3               /* bring-up */
+#define TORQUE_TRIES 5        /* each arm's torque on */
 #define SERVICE_MS 10         /* lease and drains while the script waits */
 #define RING_PAIRS 20000u     /* the push + pop micro-benchmark */
 
@@ -544,7 +545,7 @@ static int script(struct servo_ctx *x, uint32_t n_arms, uint32_t n_zones, char *
 	for (uint32_t i = 0; i < n_arms && ret == 0; i++) {
 		want_arm = i;
 		ret = -ETIMEDOUT;
-		for (int k = 0; k < TRIES && ret == -ETIMEDOUT; k++) {
+		for (int k = 0; k < TORQUE_TRIES && ret == -ETIMEDOUT; k++) {
 			sp = (struct aalr_abi_setpoint){.kind = AALR_SP_TORQUE, .on = 1,
 							.arm_mask = 1u << i};
 			if (aalr_client_push(&x->cl, &sp) < 0)
@@ -554,7 +555,7 @@ static int script(struct servo_ctx *x, uint32_t n_arms, uint32_t n_zones, char *
 	}
 	if (ret == -ETIMEDOUT) {
 		snprintf(err, errlen, "servo-sim: torque not on for arm %u, asked %d times, %d s "
-			 "each", want_arm + 1, TRIES, TORQUE_MS / 1000);
+			 "each", want_arm + 1, TORQUE_TRIES, TORQUE_MS / 1000);
 		return ret;
 	}
 	if (ret)
@@ -931,15 +932,24 @@ static double ratio(double a, double b)
 
 void jx_print_servo_compare(FILE *out, const struct jitter_run *runs, unsigned n, bool compare)
 {
-	double s99 = jx_median_q_us(runs, n, "servo-sim", 0.99);
-	double s999 = jx_median_q_us(runs, n, "servo-sim", 0.999);
+	/* The servo-sim runs that measured a rowing window, and no other:
+	 * a run that faulted before it has no samples, not a latency of 0. */
+	static struct jitter_run ok[64];
+	unsigned k = 0;
+
+	for (unsigned i = 0; i < n && k < 64; i++)
+		if (strcmp(runs[i].impl, "servo-sim") == 0 && runs[i].servo.valid &&
+		    runs[i].wake.samples)
+			ok[k++] = runs[i];
+	double s99 = jx_median_q_us(ok, k, "servo-sim", 0.99);
+	double s999 = jx_median_q_us(ok, k, "servo-sim", 0.999);
 	double b99 = jx_median_q_us(runs, n, "aalr", 0.99);
 	double b999 = jx_median_q_us(runs, n, "aalr", 0.999);
 	double c99 = jx_median_q_us(runs, n, "cyclictest", 0.99);
 	double c999 = jx_median_q_us(runs, n, "cyclictest", 0.999);
 
-	fprintf(out, "\nservo-sim medians over the rounds  servo-sim   bare aalr   ratio%s\n",
-		compare ? "   cyclictest   ratio  budget" : "");
+	fprintf(out, "\nservo-sim medians over %u of %u rounds  servo-sim   bare aalr   ratio%s\n", k,
+		n ? runs[n - 1].round : 0, compare ? "   cyclictest   ratio  budget" : "");
 	fprintf(out, "  p99 wake latency (us)      %8.1f    %8.1f   %5.2f", s99, b99,
 		ratio(s99, b99));
 	if (compare)
