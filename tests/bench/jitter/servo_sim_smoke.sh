@@ -35,7 +35,7 @@ rc=$?
 for line in '^aalr  *round 1 ' '^servo-sim  *round 1 .*step p50/p99/max' \
 	'servo-sim: split bus at 4000000 bit/s' 'B/cycle on the wire' 'replies missed [0-9]' \
 	'telemetry [0-9]* records drained' 'telemetry push + setpoint pop p50/p99' \
-	'controller state rowing, no fault' '^servo-sim medians over the rounds'; do
+	'controller state rowing, no fault' '^servo-sim medians over [0-9]* of [0-9]* rounds'; do
 	grep -q "$line" "$out/report" || fail "report: no line matching '$line'"
 done
 for key in '"workload": "servo-sim"' '"impl": "servo-sim"' '"impl": "aalr"' '"step_p99_us": ' \
