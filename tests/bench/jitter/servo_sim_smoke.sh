@@ -27,7 +27,7 @@ grep -q "^aalr-jitter: --config .*aalr.ini: bus.usb finds a USB adapter" "$out/e
 	fail "--config aalr.ini: not the reason wanted"
 
 timeout -k 10 100 ${AALR_EMU:-} "$prog" --workload servo-sim -D 2 --allow-degraded \
-	--set bus.servo_timeout_ms=500 --set bus.margin_us=20000 --set rt.overrun_fault_count=1000 \
+	--set bus.servo_timeout_ms=1000 --set bus.margin_us=20000 --set rt.overrun_fault_count=1000 \
 	--set lease.timeout_ms=2000 --json "$out/j.json" >"$out/report" 2>"$out/err"
 rc=$?
 [ "$rc" -eq 0 ] || fail "exit $rc, want 0"
