@@ -32,6 +32,13 @@ set_tests_properties(test_ring_bench PROPERTIES RUN_SERIAL TRUE)
 # aalr-jitter --workload servo-sim for 2 s: exit 0, the report's fields, and
 # its aalr-sim, segments and private directory gone afterwards. Alone, as the
 # other aalr-jitter runs (a SCHED_FIFO task on a 2-core machine).
-add_test(NAME jitter_servo_sim_smoke
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/jitter/servo_sim_smoke.sh $<TARGET_FILE:aalr-jitter>)
+if(CMAKE_CROSSCOMPILING)
+  add_test(NAME jitter_servo_sim_smoke
+           COMMAND ${AALR_QEMU_TEST} --native jitter_servo_sim_smoke
+                   sh ${CMAKE_CURRENT_SOURCE_DIR}/jitter/servo_sim_smoke.sh $<TARGET_FILE:aalr-jitter>)
+  set_tests_properties(jitter_servo_sim_smoke PROPERTIES SKIP_RETURN_CODE 77)
+else()
+  add_test(NAME jitter_servo_sim_smoke
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/jitter/servo_sim_smoke.sh $<TARGET_FILE:aalr-jitter>)
+endif()
 set_tests_properties(jitter_servo_sim_smoke PROPERTIES TIMEOUT 120 LABELS "bench" RUN_SERIAL TRUE)
