@@ -20,6 +20,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
+#include <stdbool.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -89,6 +90,73 @@ static inline int aalr_sim_proc_config(struct aalr_sim_proc *s, const char *src)
 		p = hit + strlen(from);
 	}
 	return fclose(out) == 0 ? 0 : -1;
+}
+
+/*
+ * Set @key = @value in section [@section] of s->config: the key's line
+ * replaced when the section has it, else added at the section's end (the
+ * loader refuses a duplicate, so a test's override must replace). For a
+ * test's own variations of sim.ini, aalr-rt's and aalr-sim's alike. 0, or -1
+ * (no such section, a file error).
+ */
+static inline int aalr_sim_proc_set(struct aalr_sim_proc *s, const char *section,
+				    const char *key, const char *value)
+{
+	char text[16384], out[16384], want[64], line[512];
+	size_t n, o = 0, klen = strlen(key);
+	bool in = false, done = false, seen = false;
+	FILE *f = fopen(s->config, "r");
+	char *p;
+
+	if (!f)
+		return -1;
+	n = fread(text, 1, sizeof(text) - 1, f);
+	fclose(f);
+	text[n] = '\0';
+	snprintf(want, sizeof(want), "[%s]", section);
+	snprintf(line, sizeof(line), "%s = %s\n", key, value);
+	for (p = text; *p && o < sizeof(out) - sizeof(line);) {
+		char *e = strchr(p, '\n');
+		size_t len = e ? (size_t)(e - p + 1) : strlen(p);
+		const char *q = p + strspn(p, " \t");
+
+		if (*q == '[') {
+			if (in && !done) {
+				memcpy(out + o, line, strlen(line));
+				o += strlen(line);
+				done = true;
+			}
+			in = strncmp(q, want, strlen(want)) == 0;
+			seen = seen || in;
+		} else if (in && !done && strncmp(q, key, klen) == 0 &&
+			   (q[klen] == ' ' || q[klen] == '\t' || q[klen] == '=')) {
+			memcpy(out + o, line, strlen(line));
+			o += strlen(line);
+			done = true;
+			p += len;
+			continue;
+		}
+		memcpy(out + o, p, len);
+		o += len;
+		p += len;
+	}
+	if (in && !done && o < sizeof(out) - sizeof(line)) {
+		if (o && out[o - 1] != '\n')
+			out[o++] = '\n';
+		memcpy(out + o, line, strlen(line));
+		o += strlen(line);
+		done = true;
+	}
+	if (!seen || !done)
+		return -1;
+	f = fopen(s->config, "w");
+	if (!f)
+		return -1;
+	if (fwrite(out, 1, o, f) != o) {
+		fclose(f);
+		return -1;
+	}
+	return fclose(f) == 0 ? 0 : -1;
 }
 
 /* Read one line from its stdout within @ms into s->line; 0, or -1 (timeout,

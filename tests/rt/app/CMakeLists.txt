@@ -15,3 +15,17 @@ add_dependencies(test_rtapp_cycle aalr-dxl-sim)
 # The configuration file to every module's config.
 aalr_add_test(test_rtapp_conf SOURCES test_rtapp_conf.c LIBS aalr_rtapp LABELS "unit")
 target_compile_definitions(test_rtapp_conf PRIVATE AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+# aalr-rt driving aalr-sim: both processes on one copy of config/sim.ini, the plant's truth
+# read from the sim's segment, faults through its FIFO; the system's behaviour end to end.
+aalr_add_test(test_rt_sim SOURCES test_rt_sim.c
+              LIBS aalr_client aalr_shm aalr_status dxl model_xw540 model_thermal m
+              LABELS "integration" TIMEOUT 300)
+target_compile_definitions(test_rt_sim PRIVATE AALR_RT="$<TARGET_FILE:aalr-rt>"
+                           AALR_SIM="$<TARGET_FILE:aalr-sim>"
+                           AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>"
+                           AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_dependencies(test_rt_sim aalr-rt aalr-sim aalr-dxl-sim)
+target_include_directories(test_rt_sim PRIVATE ${PROJECT_SOURCE_DIR}/models/sim) # sim_truth.h
+# The joints' melt under the PID (about two minutes of plant time): its own ctest.
+add_test(NAME test_rt_sim_heat COMMAND test_rt_sim heat)
+set_tests_properties(test_rt_sim_heat PROPERTIES TIMEOUT 400 LABELS "integration")
