@@ -132,7 +132,8 @@ void sim_plant_truth(const struct sim_plant *p, struct sim_truth *out);
 /* A run-time fault command, one FIFO line:
  *	servo-silent ID on|off       the servo hears but never answers
  *	hw-error ID BITS             raise Hardware Error Status BITS (1..0xff)
- *	sensor-frozen ZONE on|off    the sensor file stops being rewritten
+ *	sensor-frozen ZONE on|off    the sensor stops answering: a read of its file
+ *	                             hangs, as on a hung 1-Wire bus
  *	sensor-detached ZONE on|off  the sensor reads the ambient
  *	sensor-crc ZONE on|off       the sensor file says crc=.. NO
  *	heater-disconnected ZONE on|off  the heater does not heat
@@ -199,6 +200,18 @@ int32_t sim_w1_mC(double temp_c);
  * directory, then rename): readers see the old file or the new one. 0 or
  * -errno. [init: file I/O, aalr-sim's main thread] */
 int sim_w1_write(const struct sim_zone_config *zc, double temp_c, bool crc_bad);
+
+/*
+ * A frozen sensor: zone @zc's sensor file replaced (rename) by a FIFO that
+ * nobody writes, so a reader's open() blocks, as a read of w1_slave never
+ * returns while the 1-Wire bus hangs. A regular file that is merely not
+ * rewritten would not do: on the robot every read of w1_slave is a fresh
+ * conversion, so the reader could not tell it from a steady temperature.
+ * sim_w1_release() lets a reader blocked on it go (it reads end of file);
+ * sim_w1_write() then puts a regular file back. 0 or -errno. [init]
+ */
+int sim_w1_hang(const struct sim_zone_config *zc);
+void sim_w1_release(const struct sim_zone_config *zc);
 
 /*
  * The wire: a pty moves bytes at memory speed, a 1 Mbaud line at 10 us a

@@ -33,6 +33,7 @@ struct sim_app {
 	char dir_lock_path[SIM_PATH_SIZE + 16], link_lock_path[SIM_PATH_SIZE + 8];
 	bool link_made;
 	bool sensor_made[SIM_MAX_ZONES];
+	bool sensor_hung[SIM_MAX_ZONES]; /* its file is sim_w1_hang()'s FIFO */
 	struct aalr_shm *shm;
 	struct aalr_status truth;
 	struct sim_heater_in heat[SIM_MAX_ZONES];

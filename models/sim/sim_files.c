@@ -180,3 +180,30 @@ int sim_w1_write(const struct sim_zone_config *zc, double temp_c, bool crc_bad)
 		unlink(tmp);
 	return ret;
 }
+
+int sim_w1_hang(const struct sim_zone_config *zc)
+{
+	char tmp[SIM_PATH_SIZE + 8];
+
+	snprintf(tmp, sizeof(tmp), "%s.tmp", zc->sensor_path);
+	unlink(tmp);
+	if (mkfifo(tmp, 0644) != 0)
+		return -errno;
+	if (rename(tmp, zc->sensor_path) != 0) {
+		int ret = -errno;
+
+		unlink(tmp);
+		return ret;
+	}
+	return 0;
+}
+
+void sim_w1_release(const struct sim_zone_config *zc)
+{
+	/* A reader blocked in open() is let through by a writer's open; with
+	 * none there this fails with ENXIO, which is as good. */
+	int fd = open(zc->sensor_path, O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+
+	if (fd >= 0)
+		close(fd);
+}

@@ -258,8 +258,20 @@ int sim_app__write_sensors(struct sim_app *a)
 		faults = sim_plant_zone_faults(a->plant, z);
 		c = sim_plant_sensor_c(a->plant, z);
 		pthread_mutex_unlock(&a->lock);
-		if (faults & SIM_FAULT_SENSOR_FROZEN)
+		if (faults & SIM_FAULT_SENSOR_FROZEN) {
+			if (!a->sensor_hung[z] && a->sensor_made[z]) {
+				ret = sim_w1_hang(&a->cfg.zone[z]);
+				if (ret == 0)
+					a->sensor_hung[z] = true;
+				else if (!first)
+					first = ret;
+			}
 			continue;
+		}
+		if (a->sensor_hung[z]) {
+			sim_w1_release(&a->cfg.zone[z]);
+			a->sensor_hung[z] = false;
+		}
 		ret = sim_w1_write(&a->cfg.zone[z], c, faults & SIM_FAULT_SENSOR_CRC);
 		if (ret == 0) {
 			a->sensor_made[z] = true;

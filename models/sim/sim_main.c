@@ -567,6 +567,8 @@ static void teardown(struct sim_app *a)
 		unlink(a->cfg.link);
 	for (unsigned z = 0; z < a->cfg.n_zones; z++) {
 		sim_heater_in_close(&a->heat[z]);
+		if (a->sensor_hung[z])
+			sim_w1_release(&a->cfg.zone[z]); /* nobody left blocked on it */
 		if (a->sensor_made[z])
 			unlink(a->cfg.zone[z].sensor_path);
 	}

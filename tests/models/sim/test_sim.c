@@ -566,6 +566,56 @@ static void stepping_never_allocates(void **state)
 	sim_plant_free(p);
 }
 
+/*
+ * sensor-frozen: the file becomes a FIFO nobody writes, so a reader hangs
+ * in open() as on a hung 1-Wire bus, and tsens's reader sees no fresh
+ * sample (its read outlives read_timeout_ms: TSENS_SENSOR_TIMEOUT, the age
+ * growing). Before, the file was only no longer rewritten: every read
+ * still gave a good sample, and aalr-rt never saw the sensor stop.
+ * Released and written again, it is a regular file that reads back.
+ */
+static void a_frozen_sensor_file_hangs_its_reader_until_released(void **state)
+{
+	char root[] = "/tmp/sim-w1f-XXXXXX", dir[96], cmd[128];
+	struct sim_zone_config zc = {0};
+	struct tsens_config tc = {.kind = TSENS_DS18B20, .w1_id = "28-000000000001",
+				  .min_mC = -55000, .max_mC = 125000, .read_timeout_ms = 200};
+	struct tsens_reader *r = NULL;
+	enum tsens_status st = TSENS_OK;
+	int64_t age_ns = 0;
+	int32_t mC = 0;
+	struct stat sb;
+
+	(void)state;
+	assert_non_null(mkdtemp(root));
+	tc.root = root;
+	snprintf(dir, sizeof(dir), "%s/bus/w1/devices/28-000000000001", root);
+	snprintf(cmd, sizeof(cmd), "mkdir -p %s", dir);
+	assert_int_equal(system(cmd), 0);
+	snprintf(zc.sensor_path, sizeof(zc.sensor_path), "%s/w1_slave", dir);
+	assert_int_equal(sim_w1_write(&zc, 25.0, false), 0);
+	assert_int_equal(sim_w1_hang(&zc), 0);
+	assert_int_equal(stat(zc.sensor_path, &sb), 0);
+	assert_true(S_ISFIFO(sb.st_mode));
+	assert_int_equal(tsens_reader_start(&r, &tc, 100, NULL, 0), 0);
+	for (int i = 0; i < 1000 && st != TSENS_SENSOR_TIMEOUT; i++) { /* 10 s at most */
+		usleep(10000);
+		st = tsens_latest(r, &mC, &age_ns);
+	}
+	assert_int_equal(st, TSENS_SENSOR_TIMEOUT);
+	assert_int_equal(mC, TSENS_NO_TEMP_MC); /* no sample ever came */
+	assert_true(age_ns == INT64_MAX);
+	sim_w1_release(&zc); /* the blocked reader goes: its thread can end */
+	tsens_reader_stop(r);
+	assert_int_equal(sim_w1_write(&zc, 26.0, false), 0);
+	assert_int_equal(stat(zc.sensor_path, &sb), 0);
+	assert_true(S_ISREG(sb.st_mode));
+	assert_int_equal(tsens_read(&tc, &mC), TSENS_OK);
+	assert_int_equal(mC, 26000);
+	snprintf(cmd, sizeof(cmd), "rm -rf %s", root);
+	assert_int_equal(system(cmd), 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -576,6 +626,7 @@ int main(void)
 		cmocka_unit_test(a_dead_writers_heater_file_counts_as_off),
 		cmocka_unit_test(a_replaced_heater_file_is_read_again),
 		cmocka_unit_test(the_w1_slave_file_reads_back_through_tsens),
+		cmocka_unit_test(a_frozen_sensor_file_hangs_its_reader_until_released),
 		cmocka_unit_test(fault_commands_are_parsed_strictly),
 		cmocka_unit_test(commands_act_on_the_plant_or_change_nothing),
 		cmocka_unit_test(the_wire_takes_ten_bits_a_byte_and_the_latency_timer),
