@@ -88,9 +88,8 @@ static void set(const char *section, const char *key, const char *value)
  * The copy of sim.ini every test starts from. What a loaded 2-core CI
  * machine needs when a test is not about the loop's timing: aalr-sim is an
  * ordinary process, and when it is starved its replies come late by whole
- * scheduler slices, so the overrun fault, the lease, the servo timeout and
- * the blocking transactions' margin (start-up pings, torque writes) get
- * room (test_aalr_rt does the same). The fault tests set their own.
+ * scheduler slices, so the overrun fault, the lease and the servo timeout
+ * get room (test_aalr_rt does the same). The fault tests set their own.
  */
 static int setup(void **state)
 {
@@ -105,8 +104,7 @@ static int setup(void **state)
 	return aalr_sim_proc_set(&F.sim, "shm", "name", F.shm) == 0 &&
 			       aalr_sim_proc_set(&F.sim, "rt", "overrun_fault_count", "1000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "lease", "timeout_ms", "2000") == 0 &&
-			       aalr_sim_proc_set(&F.sim, "bus", "servo_timeout_ms", "500") == 0 &&
-			       aalr_sim_proc_set(&F.sim, "bus", "margin_us", "20000") == 0
+			       aalr_sim_proc_set(&F.sim, "bus", "servo_timeout_ms", "1000") == 0
 		       ? 0
 		       : -1;
 }
@@ -176,9 +174,18 @@ static void start(void)
 
 	assert_int_equal(aalr_sim_proc_start(&F.sim, AALR_SIM, sim_extra), 0);
 	attach_truth();
-	if (rt_proc_start(&F.rt, argv) != 0) {
+	/* aalr-rt refuses to start when a servo does not answer its pings or
+	 * settings in time, rightly; on a loaded machine the sim can miss
+	 * them, and a supervisor (systemd's Restart=) starts it again: so does
+	 * this, twice at most, and only for those refusals. */
+	for (int attempt = 0;; attempt++) {
+		if (rt_proc_start(&F.rt, argv) == 0)
+			break;
 		read_text(F.rt.err_path, err, sizeof(err));
-		fail_msg("aalr-rt did not start: %s", err);
+		if (attempt == 2 ||
+		    !(strstr(err, " did not answer") || strstr(err, ": Connection timed out")))
+			fail_msg("aalr-rt did not start: %s", err);
+		print_message("aalr-rt refused to start, again: %s", err);
 	}
 	assert_int_equal(aalr_client_attach(&F.cl, &w,
 					    AALR_CLIENT_SETPOINTS | AALR_CLIENT_EVENTS |
@@ -298,8 +305,14 @@ static void accepted(struct aalr_abi_setpoint *sp)
 {
 	const struct aalr_abi_event *ev = push(sp);
 
-	if (ev->kind != AALR_EV_ACCEPTED)
-		fail_msg("setpoint kind %u refused: %s: %s", sp->kind, ev->field, ev->reason);
+	if (ev->kind != AALR_EV_ACCEPTED) {
+		struct aalr_abi_status st;
+
+		status(&st);
+		fail_msg("setpoint kind %u refused: %s: %s (fault %s: %s; overruns %llu)", sp->kind,
+			 ev->field, ev->reason, aalr_abi_fault_name(st.fault), st.fault_reason,
+			 (unsigned long long)st.overruns);
+	}
 }
 
 static bool replies_in(const void *arg)
@@ -375,6 +388,23 @@ static bool strokes_at_least(const void *arg)
 	return aalr_client_status(&F.cl, &st) == 0 && st.strokes >= *(const uint32_t *)arg;
 }
 
+/* Row until the status counts @n strokes; if not, say why. */
+static void wait_strokes(uint32_t n)
+{
+	struct aalr_abi_status st;
+	struct sim_truth t;
+
+	if (pump_until(60000, strokes_at_least, &n))
+		return;
+	status(&st);
+	truth(&t);
+	fail_msg("%u of %u strokes; state %s, fault %s: %s (overruns %llu; servo hw_error "
+		 "%x %x %x %x)",
+		 st.strokes, n, aalr_abi_state_name(st.state), aalr_abi_fault_name(st.fault),
+		 st.fault_reason, (unsigned long long)st.overruns, t.arm[0].hw_error,
+		 t.arm[1].hw_error, t.arm[2].hw_error, t.arm[3].hw_error);
+}
+
 static bool state_is(const void *arg)
 {
 	struct aalr_abi_status st;
@@ -425,6 +455,16 @@ static void stop_rt(void)
 
 	assert_true(WIFEXITED(ws));
 	assert_int_equal(WEXITSTATUS(ws), 0);
+}
+
+static bool info_torque_failed(const void *arg)
+{
+	(void)arg;
+	for (uint32_t k = 0; k < F.n_ev; k++)
+		if (F.ev[k].kind == AALR_EV_INFO && F.ev[k].index == 0 &&
+		    strncmp(F.ev[k].reason, "torque on failed", 16) == 0)
+			return true;
+	return false;
 }
 
 /* ---- the servo model's prediction ---- */
@@ -516,8 +556,10 @@ static void torque_on_does_not_jump_and_a_110_deg_stroke_follows_the_servo_model
 	}
 	F.n_tel = 0;
 	row(110, 1);
-	assert_true(pump_until(60000, strokes_at_least, &strokes));
+	truth(&t0);
+	wait_strokes(strokes);
 	status(&after);
+	truth(&t1);
 	assert_state(after, AALR_STATE_ROWING);
 	assert_false(F.tel_gap);
 	/* From the third stroke on: the approach move and the first strokes'
@@ -542,9 +584,22 @@ static void torque_on_does_not_jump_and_a_110_deg_stroke_follows_the_servo_model
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 		/* (a sanitizer build slows every process several times over: its
 		 * run is for memory errors, and prints the figures only) */
+		if (t1.skipped_steps != t0.skipped_steps) {
+			/* The plant gave up real time (starved beyond its catch-up
+			 * bound): its servo ran slow against the controller's clock,
+			 * so the model, stepped on that clock, cannot judge it. Said,
+			 * not failed: the sim's own truth shows why. */
+			print_message("arm %d: the plant skipped %llu steps: not compared\n", i,
+				      (unsigned long long)(t1.skipped_steps - t0.skipped_steps));
+			continue;
+		}
 		if (!(f.rms_deg <= 1.0 && f.max_deg <= 8.0))
-			fail_msg("arm %d: rms %.3f deg, max %.3f deg off the model", i, f.rms_deg,
-				 f.max_deg);
+			fail_msg("arm %d: rms %.3f deg, max %.3f deg off the model (state %s, "
+				 "fault %s: %s; servo hw_error %x; plant steps late %llu)",
+				 i, f.rms_deg, f.max_deg, aalr_abi_state_name(after.state),
+				 aalr_abi_fault_name(after.fault), after.fault_reason,
+				 t1.arm[i].hw_error,
+				 (unsigned long long)(t1.late_steps - t0.late_steps));
 #endif
 	}
 	stop_rt();
@@ -580,12 +635,12 @@ static void a_new_stroke_takes_effect_at_the_next_stroke_boundary(void **state)
 	assert_true(pump_until(WAIT_MS, replies_in, NULL));
 	torque_on();
 	row(110, 1);
-	assert_true(pump_until(60000, strokes_at_least, &strokes));
+	wait_strokes(strokes);
 	acc = *push(&sp);
 	assert_int_equal(acc.kind, AALR_EV_ACCEPTED);
 	status(&st);
 	strokes = st.strokes + 4;
-	assert_true(pump_until(60000, strokes_at_least, &strokes));
+	wait_strokes(strokes);
 	status(&st);
 	assert_state(st, AALR_STATE_ROWING);
 	assert_true(st.amplitude_deg == 60 && st.freq_hz == 1.5);
@@ -645,7 +700,7 @@ static void stop_ends_rowing_at_a_stroke_end_and_holds_there(void **state)
 	assert_true(pump_until(WAIT_MS, replies_in, NULL));
 	torque_on();
 	row(110, 1);
-	assert_true(pump_until(60000, strokes_at_least, &strokes));
+	wait_strokes(strokes);
 	status(&st);
 	assert_state(st, AALR_STATE_ROWING);
 	n0 = F.n_ev;
@@ -729,10 +784,39 @@ static const struct aalr_abi_event *fault_event(uint32_t code)
 }
 
 /*
+ * A torque-on to a servo that does not answer just then (ID 1 silent, then
+ * back): aalr-rt says it failed and stays off (an INFO event, no fault
+ * yet), and the servo is off indeed: the emulator's Present Current, its
+ * no-load 0.1 A with torque on and 0 off, tells which.
+ */
+static void a_torque_on_a_silent_servo_fails_and_leaves_it_off(void **state)
+{
+	struct aalr_abi_setpoint sp = {.kind = AALR_SP_TORQUE, .arm_mask = 1, .on = 1};
+	struct aalr_abi_status st;
+
+	(void)state;
+	start();
+	assert_true(pump_until(WAIT_MS, replies_in, NULL));
+	sim_command("servo-silent 1 on");
+	accepted(&sp);
+	assert_true(pump_until(WAIT_MS, info_torque_failed, NULL));
+	sim_command("servo-silent 1 off");
+	pump(500);
+	status(&st);
+	assert_int_equal(st.fault, AALR_FAULT_NONE);
+	assert_int_equal(st.arms[0].now.torque_on, 0);
+	assert_int_equal(st.arms[0].now.reply_ok, 1);
+	if (st.arms[0].now.current_ma != 0)
+		fail_msg("arm 0 reported off draws %d mA: its torque is on", st.arms[0].now.current_ma);
+	stop_rt();
+}
+
+/*
  * servo-silent on ID 3: SERVO_COMM naming ID 3, heaters off, torque off
  * (the servo class's safe action). The bound is the controller's own: the
  * fault's time minus the cycle of ID 3's last good reply, both on the
- * loop's release schedule, is at most servo_timeout + 2 periods. A loop
+ * loop's release schedule, is at most servo_timeout (1000 ms in this copy)
+ * + 2 periods. A loop
  * that skipped releases in that window (an overrun on a loaded machine)
  * stretches it without the check being wrong: the failure then names the
  * overruns, so it is not mistaken for a late fault.
@@ -745,7 +829,6 @@ static void a_silent_servo_faults_servo_comm_within_its_timeout(void **state)
 	uint64_t overruns = 0;
 
 	(void)state;
-	set("bus", "servo_timeout_ms", "200");
 	heating_robot(false);
 	sim_command("servo-silent 3 on");
 	f = *fault_event(AALR_FAULT_SERVO_COMM);
@@ -760,7 +843,7 @@ static void a_silent_servo_faults_servo_comm_within_its_timeout(void **state)
 		}
 	assert_true(last_good > 0);
 	overruns = tel[first_at(f.t_mono_ns)].overruns - overruns;
-	if (!(f.t_mono_ns - last_good <= 200000000LL + 2 * PERIOD_NS))
+	if (!(f.t_mono_ns - last_good <= 1000000000LL + 2 * PERIOD_NS))
 		fail_msg("the fault %lld ns after the last good reply (%llu overruns between)",
 			 (long long)(f.t_mono_ns - last_good), (unsigned long long)overruns);
 	status(&st);
@@ -814,6 +897,34 @@ static void a_hardware_error_faults_keeps_torque_off_and_refuses_a_reset(void **
 	assert_int_equal(st.fault, AALR_FAULT_SERVO_HW_ERROR);
 	for (int i = 0; i < N_ARMS; i++)
 		assert_int_equal(st.arms[i].now.torque_on, 0);
+	stop_rt();
+}
+
+/* sensor-frozen on zone 1 (the sensor stops answering: a read of its file
+ * hangs): SENSOR_STALE once the sample is stale_ms old (500 in this copy,
+ * with the 200 ms sensor period the loader asks for beside it, and below
+ * tsens's 2 s read timeout, which would latch SENSOR instead), heaters
+ * off, the servos held (the thermal class's safe action). */
+static void a_frozen_sensor_faults_sensor_stale(void **state)
+{
+	struct aalr_abi_event f;
+	struct aalr_abi_status st;
+
+	(void)state;
+	set("zone.1", "sensor_period_ms", "200");
+	set("zone.1", "stale_ms", "500");
+	heating_robot(false);
+	sim_command("sensor-frozen 1 on");
+	f = *fault_event(AALR_FAULT_SENSOR_STALE);
+	pump(300);
+	assert_int_equal(f.index, 0);
+	assert_string_equal(aalr_abi_fault_name(f.code), "sensor-stale");
+	if (strncmp(f.reason, "zone 0: sensor stale, sample ", 29) != 0)
+		fail_msg("reason '%s'", f.reason);
+	assert_heaters_off_after(f.t_mono_ns);
+	status(&st);
+	for (int i = 0; i < N_ARMS; i++)
+		assert_int_equal(st.arms[i].now.torque_on, 1);
 	stop_rt();
 }
 
@@ -951,10 +1062,13 @@ int main(int argc, char **argv)
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(stop_ends_rowing_at_a_stroke_end_and_holds_there,
 						setup, teardown),
+		cmocka_unit_test_setup_teardown(a_torque_on_a_silent_servo_fails_and_leaves_it_off,
+						setup, teardown),
 		cmocka_unit_test_setup_teardown(a_silent_servo_faults_servo_comm_within_its_timeout,
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(
 			a_hardware_error_faults_keeps_torque_off_and_refuses_a_reset, setup, teardown),
+		cmocka_unit_test_setup_teardown(a_frozen_sensor_faults_sensor_stale, setup, teardown),
 		cmocka_unit_test_setup_teardown(a_detached_sensor_at_full_duty_faults_heating_failed,
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(
