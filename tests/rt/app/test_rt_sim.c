@@ -493,6 +493,13 @@ static void stop_rt(void)
 	assert_int_equal(WEXITSTATUS(ws), 0);
 }
 
+static bool arm0_replied(const void *arg)
+{
+	struct aalr_abi_status *st = (struct aalr_abi_status *)(uintptr_t)arg;
+
+	return aalr_client_status(&F.cl, st) == 0 && st->arms[0].now.reply_ok;
+}
+
 static bool info_torque_failed(const void *arg)
 {
 	(void)arg;
@@ -638,7 +645,10 @@ static void torque_on_does_not_jump_and_a_110_deg_stroke_follows_the_servo_model
 	 * start are behind. */
 	while (first < F.n_tel && tel[first].strokes < 3)
 		first++;
-	assert_true(F.n_tel - first >= 1500);
+	/* nine half strokes: 4.5 s of the loop's schedule (a loaded machine's
+	 * skipped releases make fewer records of it) */
+	assert_true(first < F.n_tel);
+	assert_true(tel[F.n_tel - 1].t_mono_ns - tel[first].t_mono_ns >= 4000000000LL);
 	for (int i = 0; i < N_ARMS; i++) {
 		struct fit f = model_fit(i, first, F.n_tel, PERIOD_NS);
 
@@ -667,6 +677,7 @@ static void torque_on_does_not_jump_and_a_110_deg_stroke_follows_the_servo_model
 				      (unsigned long long)(t1.skipped_steps - t0.skipped_steps));
 			continue;
 		}
+		assert_true(f.n >= 500); /* of some 2250 cycles */
 		if (!(f.rms_deg <= 1.0 && f.max_deg <= 8.0) && getenv("FIT_DUMP")) {
 			FILE *d = fopen(getenv("FIT_DUMP"), "w");
 
@@ -899,10 +910,9 @@ static void a_torque_on_a_silent_servo_fails_and_leaves_it_off(void **state)
 	assert_true(pump_until(WAIT_MS, info_torque_failed, NULL));
 	sim_command("servo-silent 1 off");
 	pump(500);
-	status(&st);
+	assert_true(pump_until(WAIT_MS, arm0_replied, &st)); /* its present current fresh */
 	assert_int_equal(st.fault, AALR_FAULT_NONE);
 	assert_int_equal(st.arms[0].now.torque_on, 0);
-	assert_int_equal(st.arms[0].now.reply_ok, 1);
 	if (st.arms[0].now.current_ma != 0)
 		fail_msg("arm 0 reported off draws %d mA: its torque is on", st.arms[0].now.current_ma);
 	stop_rt();
