@@ -580,8 +580,9 @@ static void skip_if_watchdog_froze(int arm, uint32_t from, uint32_t to)
 	for (uint32_t k = from + 1; k < to; k++) {
 		const struct aalr_abi_arm_sample *a = &tel[k].arms[arm];
 
-		if (!(a->reply_ok && a->torque_on &&
-		      abs(a->present_mdeg - tel[start].arms[arm].present_mdeg) <= 100)) {
+		if (!a->reply_ok)
+			continue; /* a missed reply says nothing either way */
+		if (!(a->torque_on && abs(a->present_mdeg - tel[start].arms[arm].present_mdeg) <= 100)) {
 			run = 0;
 			start = k;
 			continue;
@@ -668,13 +669,17 @@ static void torque_on_does_not_jump_and_a_110_deg_stroke_follows_the_servo_model
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 		/* (a sanitizer build slows every process several times over: its
 		 * run is for memory errors, and prints the figures only) */
-		if (t1.skipped_steps != t0.skipped_steps) {
-			/* The plant gave up real time (starved beyond its catch-up
-			 * bound): its servo ran slow against the controller's clock,
-			 * so the model, stepped on that clock, cannot judge it. Said,
-			 * not failed: the sim's own truth shows why. */
-			print_message("arm %d: the plant skipped %llu steps: not compared\n", i,
-				      (unsigned long long)(t1.skipped_steps - t0.skipped_steps));
+		if (t1.skipped_steps != t0.skipped_steps || t1.late_steps - t0.late_steps >= 10) {
+			/* The plant did not keep real time (it gave periods up, or
+			 * ran ten or more of its 1 ms steps a period late: then its
+			 * servo lags the controller's clock by that much, 2.2 deg
+			 * per 10 ms at the stroke's speed), so the model, stepped on
+			 * the controller's clock, cannot judge it. Said, not failed:
+			 * the sim's own truth shows why. */
+			print_message("arm %d: the plant skipped %llu steps and ran %llu late: not "
+				      "compared\n",
+				      i, (unsigned long long)(t1.skipped_steps - t0.skipped_steps),
+				      (unsigned long long)(t1.late_steps - t0.late_steps));
 			continue;
 		}
 		assert_true(f.n >= 500); /* of some 2250 cycles */
