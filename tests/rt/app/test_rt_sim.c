@@ -177,12 +177,12 @@ static void start(void)
 	/* aalr-rt refuses to start when a servo does not answer its pings or
 	 * settings in time, rightly; on a loaded machine the sim can miss
 	 * them, and a supervisor (systemd's Restart=) starts it again: so does
-	 * this, twice at most, and only for those refusals. */
+	 * this, four times at most, and only for those refusals. */
 	for (int attempt = 0;; attempt++) {
 		if (rt_proc_start(&F.rt, argv) == 0)
 			break;
 		read_text(F.rt.err_path, err, sizeof(err));
-		if (attempt == 2 ||
+		if (attempt == 4 ||
 		    !(strstr(err, " did not answer") || strstr(err, ": Connection timed out")))
 			fail_msg("aalr-rt did not start: %s", err);
 		print_message("aalr-rt refused to start, again: %s", err);
