@@ -669,31 +669,21 @@ static void torque_on_does_not_jump_and_a_110_deg_stroke_follows_the_servo_model
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 		/* (a sanitizer build slows every process several times over: its
 		 * run is for memory errors, and prints the figures only) */
-		if (t1.skipped_steps != t0.skipped_steps || t1.late_steps - t0.late_steps >= 10) {
+		if (!(f.rms_deg <= 1.0 && f.max_deg <= 8.0) &&
+		    (t1.skipped_steps != t0.skipped_steps || t1.late_steps - t0.late_steps >= 10)) {
 			/* The plant did not keep real time (it gave periods up, or
 			 * ran ten or more of its 1 ms steps a period late: then its
 			 * servo lags the controller's clock by that much, 2.2 deg
 			 * per 10 ms at the stroke's speed), so the model, stepped on
-			 * the controller's clock, cannot judge it. Said, not failed:
-			 * the sim's own truth shows why. */
-			print_message("arm %d: the plant skipped %llu steps and ran %llu late: not "
-				      "compared\n",
+			 * the controller's clock, cannot judge it: a miss is then
+			 * said, not failed (the sim's own truth shows why). */
+			print_message("arm %d: off the model, but the plant skipped %llu steps and "
+				      "ran %llu late: not judged\n",
 				      i, (unsigned long long)(t1.skipped_steps - t0.skipped_steps),
 				      (unsigned long long)(t1.late_steps - t0.late_steps));
 			continue;
 		}
 		assert_true(f.n >= 500); /* of some 2250 cycles */
-		if (!(f.rms_deg <= 1.0 && f.max_deg <= 8.0) && getenv("FIT_DUMP")) {
-			FILE *d = fopen(getenv("FIT_DUMP"), "w");
-
-			for (uint32_t k = first; d && k < F.n_tel; k++)
-				fprintf(d, "%lld %d %d %d %d %llu\n", (long long)tel[k].t_mono_ns,
-					tel[k].arms[i].goal_mdeg, tel[k].arms[i].present_mdeg,
-					tel[k].arms[i].reply_ok, tel[k].arms[i].torque_on,
-					(unsigned long long)tel[k].overruns);
-			if (d)
-				fclose(d);
-		}
 		if (!(f.rms_deg <= 1.0 && f.max_deg <= 8.0))
 			fail_msg("arm %d: rms %.3f deg, max %.3f deg off the model (state %s, "
 				 "fault %s: %s; servo hw_error %x; plant steps late %llu)",
