@@ -18,7 +18,10 @@
 /* The Return Delay Time the servos may still have from before (the
  * factory's 500 us, at most 508): bring-up's deadlines allow for it. */
 #define RTAPP_RDT_UNKNOWN_US 508u
+/* A servo that is there answers one of a few tries; on a loaded machine
+ * (or a settling adapter) the tries go on for up to a second. */
 #define RTAPP_PING_TRIES 3
+#define RTAPP_TRY_NS 1000000000LL
 
 static int64_t mono_ns(void)
 {
@@ -83,10 +86,9 @@ static int open_segment(struct rtapp *a, const struct rtapp_config *cfg, char *e
  * take every other reply: one flock on the device, for as long as this
  * process runs (the kernel drops it however the process ends).
  */
-static int lock_port(struct rtapp *a, const char *path, char *err, size_t errlen)
+static int lock_port(struct rtapp *a, const char *path, char real[PATH_MAX], char *err,
+		     size_t errlen)
 {
-	char real[PATH_MAX];
-
 	if (!realpath(path, real))
 		return aalr_fail(err, errlen, -errno, "bus.port %s: %s", path, strerror(errno));
 	a->port_lock = open(real, O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
@@ -107,6 +109,11 @@ static int write_u(struct rtapp *a, uint8_t id, uint16_t addr, uint16_t size, ui
 
 /* Ping every servo (naming every one missing, or of another model), then
  * torque off and the settings, servo by servo. */
+static bool again(int tries, int64_t t0_ns)
+{
+	return tries < RTAPP_PING_TRIES || mono_ns() - t0_ns < RTAPP_TRY_NS;
+}
+
 static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, const char *port,
 			   char *err, size_t errlen)
 {
@@ -122,7 +129,9 @@ static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, cons
 		/* A few tries: the first packet after the port opened (or after
 		 * the line's rate changed) may be lost to an adapter or servo
 		 * still settling; a servo that is there answers one of them. */
-		for (int tries = 0; tries < RTAPP_PING_TRIES && ret < 0 && ret != -ENODEV; tries++)
+		int64_t t0 = mono_ns();
+
+		for (int tries = 0; again(tries, t0) && ret < 0 && ret != -ENODEV; tries++)
 			ret = dxl_bus_ping(a->bus, cfg->servo_id[i], &model, &fw);
 
 		if (ret == -ENODEV)
@@ -172,11 +181,11 @@ static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, cons
 
 		for (size_t k = 0; k < sizeof(set) / sizeof(set[0]); k++) {
 			int ret = -ETIMEDOUT;
+			int64_t t0 = mono_ns();
 
 			/* Writes are idempotent: a reply lost (a loaded machine, a
 			 * settling adapter) is retried, as the pings are. */
-			for (int tries = 0; tries < RTAPP_PING_TRIES && (ret == -ETIMEDOUT ||
-									 ret == -EIO);
+			for (int tries = 0; again(tries, t0) && (ret == -ETIMEDOUT || ret == -EIO);
 			     tries++)
 				ret = write_u(a, cfg->servo_id[i], set[k].addr, set[k].size,
 					      set[k].value);
@@ -193,6 +202,7 @@ static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, cons
 
 int rtapp_open(struct rtapp *a, const struct rtapp_config *cfg, char *err, size_t errlen)
 {
+	char port[PATH_MAX], locked[PATH_MAX];
 	struct dxl_link_info info;
 	char why[320];
 	int ret;
@@ -204,23 +214,30 @@ int rtapp_open(struct rtapp *a, const struct rtapp_config *cfg, char *err, size_
 	ret = open_segment(a, cfg, err, errlen);
 	if (ret)
 		goto fail;
-	if (cfg->link.path) {
-		ret = lock_port(a, cfg->link.path, err, errlen);
-		if (ret)
-			goto fail;
+	/* The port is locked before the bus opens it: an open flushes the
+	 * line, which would take the pending replies of an aalr-rt already
+	 * on it (found by USB id, the adapter is looked up first). */
+	ret = dxl_link_find(&cfg->link, port, sizeof(port), why, sizeof(why));
+	if (ret) {
+		aalr_fail(err, errlen, ret, "bus: %s", why);
+		goto fail;
 	}
+	ret = lock_port(a, port, locked, err, errlen);
+	if (ret)
+		goto fail;
 	ret = dxl_bus_open(&a->bus, &cfg->link, &info, why, sizeof(why));
 	if (ret) {
 		a->bus = NULL;
 		aalr_fail(err, errlen, ret, "bus: %s", why);
 		goto fail;
 	}
-	memcpy(a->link_warning, info.warning, sizeof(a->link_warning));
-	if (!cfg->link.path) {
-		ret = lock_port(a, info.path, err, errlen);
-		if (ret)
-			goto fail;
+	if (strcmp(info.path, locked) != 0) {
+		/* the adapter was unplugged and came back between the two */
+		ret = aalr_fail(err, errlen, -EAGAIN, "bus: the adapter moved from %s to %s while "
+				"opening it; start again", locked, info.path);
+		goto fail;
 	}
+	memcpy(a->link_warning, info.warning, sizeof(a->link_warning));
 	ret = bring_up_servos(a, cfg, info.path, err, errlen);
 	if (ret)
 		goto fail;
