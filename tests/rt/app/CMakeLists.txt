@@ -28,4 +28,4 @@ add_dependencies(test_rt_sim aalr-rt aalr-sim aalr-dxl-sim)
 target_include_directories(test_rt_sim PRIVATE ${PROJECT_SOURCE_DIR}/models/sim) # sim_truth.h
 # The joints' melt under the PID (about two minutes of plant time): its own ctest.
 add_test(NAME test_rt_sim_heat COMMAND test_rt_sim heat)
-set_tests_properties(test_rt_sim_heat PROPERTIES TIMEOUT 400 LABELS "integration")
+set_tests_properties(test_rt_sim_heat PROPERTIES TIMEOUT 400 LABELS "integration" SKIP_RETURN_CODE 77)
