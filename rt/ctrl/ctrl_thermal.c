@@ -59,7 +59,7 @@ static void tsafe_reason(const struct ctrl *c, uint32_t z, char *buf, size_t len
 
 	ctrl__fmt_init(&f, buf, len);
 	ctrl__fmt_s(&f, "zone ");
-	ctrl__fmt_u(&f, z);
+	ctrl__fmt_u(&f, z + 1); /* as the status and the supervisor count them */
 	switch (s->fault) {
 	case TSAFE_MIN_TEMP:
 	case TSAFE_MAX_TEMP:
@@ -132,9 +132,9 @@ static void sensor_faults(struct ctrl *c, uint32_t z)
 			continue;
 		ctrl__fmt_init(&f, why, sizeof(why));
 		ctrl__fmt_s(&f, "zone ");
-		ctrl__fmt_u(&f, z);
+		ctrl__fmt_u(&f, z + 1);
 		ctrl__fmt_s(&f, ": sensor ");
-		ctrl__fmt_u(&f, k);
+		ctrl__fmt_u(&f, k + 1);
 		ctrl__fmt_s(&f, " latched a fault: ");
 		ctrl__fmt_s(&f, tsens_status_name((enum tsens_status)zn->s[k].status));
 		ctrl__latch(c, AALR_FAULT_SENSOR, (int32_t)z, why);
@@ -165,7 +165,7 @@ static void pid_period(struct ctrl *c, uint32_t z)
 
 		ctrl__fmt_init(&f, why, sizeof(why));
 		ctrl__fmt_s(&f, "zone ");
-		ctrl__fmt_u(&f, z);
+		ctrl__fmt_u(&f, z + 1);
 		ctrl__fmt_s(&f, ": at full power below the target, no longer rising");
 		ctrl__event(c, AALR_EV_UNREACHABLE, 0, 0, (int32_t)z, 0, "", why);
 	}

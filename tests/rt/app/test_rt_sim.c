@@ -1025,7 +1025,7 @@ static void a_frozen_sensor_faults_sensor_stale(void **state)
 	pump(300);
 	assert_int_equal(f.index, 0);
 	assert_string_equal(aalr_abi_fault_name(f.code), "sensor-stale");
-	if (strncmp(f.reason, "zone 0: sensor stale, sample ", 29) != 0)
+	if (strncmp(f.reason, "zone 1: sensor stale, sample ", 29) != 0)
 		fail_msg("reason '%s'", f.reason);
 	assert_heaters_off_after(f.t_mono_ns);
 	status(&st);

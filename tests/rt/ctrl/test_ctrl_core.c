@@ -575,7 +575,7 @@ static void a_frozen_sensor_latches_stale_and_a_sensor_fault_latches_sensor(void
 	/* Stale after 3 s, seen at the next 100 ms PID period. */
 	assert_true(k * 2 >= 3000 && k * 2 <= 3100 + 2);
 	assert_false(R.out.heater_on[0]);
-	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 0: sensor stale", 20), 0);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 1: sensor stale", 20), 0);
 
 	rig_config(&R.cfg);
 	assert_int_equal(rig_start(), 0);
@@ -585,7 +585,7 @@ static void a_frozen_sensor_latches_stale_and_a_sensor_fault_latches_sensor(void
 	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SENSOR);
 	assert_false(R.out.heater_on[0]);
 	assert_int_equal(R.c.zone[0].fault, AALR_FAULT_SENSOR);
-	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 0: sensor 0 latched a fault: ", 34), 0);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 1: sensor 1 latched a fault: ", 34), 0);
 	/* Stale follows (no good sample any more): posted, the zone keeps its first. */
 	R.sensor_frozen[0] = true;
 	rig_cycles(2000);
@@ -727,7 +727,7 @@ static void a_detached_sensor_reading_ambient_at_full_duty_latches_heating_faile
 	assert_true(was_on);
 	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_HEATING_FAILED);
 	assert_false(R.out.heater_on[0]);
-	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 0: heating failed: ", 24), 0);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "zone 1: heating failed: ", 24), 0);
 }
 
 static void an_expired_lease_stops_at_the_stroke_end_then_holds(void **state)
@@ -859,7 +859,7 @@ static void reset_after_max_temp_waits_for_the_hysteresis(void **state)
 	R.temp_c[0] = 61; /* max_c 60 */
 	rig_cycles(60);
 	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_MAX_TEMP);
-	assert_string_equal(ctrl_fault_reason(&R.c), "zone 0: above max_c, 61.0 degC against 60.0 degC");
+	assert_string_equal(ctrl_fault_reason(&R.c), "zone 1: above max_c, 61.0 degC against 60.0 degC");
 	R.temp_c[0] = 57; /* inside, but not below max_c - reset_hyst_c = 55 */
 	rig_cycles(60);
 	sp = rig_sp(AALR_SP_FAULT_RESET);
