@@ -107,12 +107,13 @@ static int write_u(struct rtapp *a, uint8_t id, uint16_t addr, uint16_t size, ui
 	return dxl_bus_write(a->bus, id, addr, b, size);
 }
 
-/* Ping every servo (naming every one missing, or of another model), then
- * torque off and the settings, servo by servo. */
 static bool again(int tries, int64_t t0_ns)
 {
 	return tries < RTAPP_PING_TRIES || mono_ns() - t0_ns < RTAPP_TRY_NS;
 }
+
+/* Ping every servo (naming every one missing, or of another model), then
+ * torque off and the settings, servo by servo. */
 
 static int bring_up_servos(struct rtapp *a, const struct rtapp_config *cfg, const char *port,
 			   char *err, size_t errlen)

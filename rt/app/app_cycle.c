@@ -57,9 +57,10 @@ static void start_read(struct rtapp *a)
 		all_results(a, ret);
 }
 
-/* Split: the slot's Hardware Error Status read, sent last cycle for the
- * hw_asked arms (begin's slots in arm order). */
-static void start_hw_read(struct rtapp *a)
+/* Split: the slot's request for the next cycle — the Hardware Error Status
+ * read of the hw_asked arms (begin's slots in arm order) if any, else the
+ * status read. */
+static void start_slot(struct rtapp *a)
 {
 	uint8_t ids[CTRL_MAX_ARMS];
 	size_t n = 0;
@@ -68,6 +69,10 @@ static void start_hw_read(struct rtapp *a)
 	for (uint32_t i = 0; i < a->cfg->n_arms; i++)
 		if (a->hw_asked[i])
 			ids[n++] = a->cfg->servo_id[i];
+	if (n == 0) {
+		start_read(a);
+		return;
+	}
 	ret = dxl_bus_sync_read_begin(a->bus, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, ids, n);
 	a->read_pending = ret >= 0;
 	a->read_is_hw = ret >= 0;
@@ -216,7 +221,7 @@ static void carry_out(struct rtapp *a)
 	const struct rtapp_config *cfg = a->cfg;
 	struct ctrl_outputs *o = &a->out;
 	uint8_t ids[CTRL_MAX_ARMS], data[CTRL_MAX_ARMS * 4];
-	size_t n_goals = 0, n_hw = 0;
+	size_t n_goals = 0;
 	bool heater_failed = false;
 	uint32_t torque = 0;
 
@@ -249,7 +254,6 @@ static void carry_out(struct rtapp *a)
 		}
 		if (o->arm[i].read_hw_error && !cfg->blocking) {
 			a->hw_asked[i] = true; /* the next slot's request */
-			n_hw++;
 		} else if (o->arm[i].read_hw_error) {
 			uint8_t hw;
 
@@ -268,10 +272,8 @@ static void carry_out(struct rtapp *a)
 	}
 	if (n_goals)
 		(void)dxl_bus_sync_write(a->bus, DXL_ADDR_GOAL_POSITION, 4, ids, data, n_goals);
-	if (!cfg->blocking && n_hw)
-		start_hw_read(a);
-	else if (!cfg->blocking)
-		start_read(a);
+	if (!cfg->blocking)
+		start_slot(a);
 	atomic_store_explicit(&a->torque_arms, torque, memory_order_relaxed);
 }
 
