@@ -5,10 +5,12 @@
 #define AALR_REAP_H
 
 #include <errno.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
 
 /* Milliseconds of CLOCK_MONOTONIC since @t0. */
 static inline long aalr_ms_since(const struct timespec *t0)
@@ -36,6 +38,43 @@ static inline int aalr_reap_within(pid_t pid, long ms)
 			return -1;
 		nanosleep(&tick, NULL);
 	}
+}
+
+/* One line of a child's output from @fd within @ms (newline stripped):
+ * 0, or -1 on EOF (it exited), an error, the bound, or a line that does
+ * not fit @len. Byte by byte, so nothing after the line is consumed. */
+static inline int aalr_read_line(int fd, char *line, size_t len, long ms)
+{
+	struct timespec t0;
+	size_t n = 0;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	while (n + 1 < len) {
+		long left = ms - aalr_ms_since(&t0);
+		struct pollfd p = {.fd = fd, .events = POLLIN};
+		ssize_t r;
+
+		if (left <= 0)
+			return -1;
+		if (poll(&p, 1, (int)left) < 0 && errno != EINTR)
+			return -1;
+		if (!(p.revents & (POLLIN | POLLHUP)))
+			continue;
+		r = read(fd, line + n, 1);
+		if (r == 0)
+			return -1;
+		if (r < 0) {
+			if (errno == EINTR || errno == EAGAIN)
+				continue;
+			return -1;
+		}
+		if (line[n] == '\n') {
+			line[n] = '\0';
+			return 0;
+		}
+		n++;
+	}
+	return -1;
 }
 
 /* Wait for @pid up to @timeout_ms, then SIGKILL and reap it. The wait

@@ -161,36 +161,7 @@ static inline int aalr_sim_proc_set(struct aalr_sim_proc *s, const char *section
  * end of file). */
 static inline int aalr_sim_proc_read_line(struct aalr_sim_proc *s, long ms)
 {
-	struct timespec t0;
-	size_t n = 0;
-
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	while (n < sizeof(s->line) - 1) {
-		long left = ms - aalr_sim_proc__ms_since(&t0);
-		struct pollfd p = {.fd = s->out, .events = POLLIN};
-		ssize_t r;
-
-		if (left <= 0)
-			return -1;
-		if (poll(&p, 1, (int)left) < 0 && errno != EINTR)
-			return -1;
-		if (!(p.revents & (POLLIN | POLLHUP)))
-			continue;
-		r = read(s->out, s->line + n, 1);
-		if (r == 0)
-			return -1;
-		if (r < 0) {
-			if (errno == EINTR || errno == EAGAIN)
-				continue;
-			return -1;
-		}
-		if (s->line[n] == '\n') {
-			s->line[n] = '\0';
-			return 0;
-		}
-		n++;
-	}
-	return -1;
+	return aalr_read_line(s->out, s->line, sizeof(s->line), ms);
 }
 
 /* Start aalr-sim (@prog) on s->config with @extra arguments (NULL-terminated);

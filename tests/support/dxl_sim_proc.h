@@ -73,37 +73,10 @@ static inline int sim_proc__await_ready(int fd)
 {
 	static const char want[] = "aalr-dxl-sim: ";
 	char line[256];
-	size_t n = 0;
-	struct timespec t0;
 
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	while (n < sizeof(line) - 1) {
-		long left = SIM_PROC_READY_MS - sim_proc__ms_since(&t0);
-		struct pollfd p = {.fd = fd, .events = POLLIN};
-		ssize_t r;
-
-		if (left <= 0)
-			return -1;
-		if (poll(&p, 1, (int)left) < 0 && errno != EINTR)
-			return -1;
-		if (!(p.revents & (POLLIN | POLLHUP)))
-			continue;
-		r = read(fd, line + n, 1);
-		if (r == 0)
-			return -1; /* it exited before serving */
-		if (r < 0) {
-			if (errno == EINTR || errno == EAGAIN)
-				continue;
-			return -1;
-		}
-		if (line[n] == '\n') {
-			line[n] = '\0';
-			return strncmp(line, want, sizeof(want) - 1) == 0 &&
-			       strstr(line, " servo(s) on ") ? 0 : -1;
-		}
-		n++;
-	}
-	return -1;
+	if (aalr_read_line(fd, line, sizeof(line), SIM_PROC_READY_MS) != 0)
+		return -1; /* it exited, or said nothing, before serving */
+	return strncmp(line, want, sizeof(want) - 1) == 0 && strstr(line, " servo(s) on ") ? 0 : -1;
 }
 
 /* Start the simulator with IDs @ids and @extra arguments (NULL-terminated);

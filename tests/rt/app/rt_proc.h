@@ -46,37 +46,16 @@ static inline long rt_proc__ms_since(const struct timespec *t0)
 static inline int rt_proc__await_line(int fd, const char *want, long ms)
 {
 	char line[512];
-	size_t n = 0;
 	struct timespec t0;
 
 	clock_gettime(CLOCK_MONOTONIC, &t0);
 	for (;;) {
 		long left = ms - rt_proc__ms_since(&t0);
-		struct pollfd p = {.fd = fd, .events = POLLIN};
-		ssize_t r;
 
-		if (left <= 0)
+		if (left <= 0 || aalr_read_line(fd, line, sizeof(line), left) != 0)
 			return -1;
-		if (poll(&p, 1, (int)left) < 0 && errno != EINTR)
-			return -1;
-		if (!(p.revents & (POLLIN | POLLHUP)))
-			continue;
-		r = read(fd, line + n, 1);
-		if (r == 0)
-			return -1;
-		if (r < 0) {
-			if (errno == EINTR || errno == EAGAIN)
-				continue;
-			return -1;
-		}
-		if (line[n] == '\n' || n == sizeof(line) - 2) {
-			line[n] = '\0';
-			if (!strncmp(line, want, strlen(want)))
-				return 0;
-			n = 0;
-			continue;
-		}
-		n++;
+		if (!strncmp(line, want, strlen(want)))
+			return 0;
 	}
 }
 
