@@ -13,3 +13,11 @@ add_library(aalr_common STATIC aalr_err.c aalr_tty.c aalr_tty_baud.c aalr_cli.c 
             ${AALR_VERSION_C})
 add_dependencies(aalr_common aalr_version_gen)
 target_include_directories(aalr_common PUBLIC .)
+
+# conf/: the one INI file aalr-rt, aalr-sim and aalr-supervisor read (Debian's libinih),
+# strict, into plain values (aalr_conf.h); each program turns its sections into its own
+# configs. In common/ because the supervisor may include neither rt/ nor drivers/.
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET GLOBAL inih)
+add_library(aalr_conf STATIC conf/conf.c conf/conf_keys.c conf/conf_check.c)
+target_include_directories(aalr_conf PUBLIC conf)
+target_link_libraries(aalr_conf PRIVATE aalr_common PkgConfig::INIH)

@@ -3,7 +3,6 @@
 #          pure and OS-free, [rt], no library beyond libm. The controller runs them; the
 #          plant models and the supervisor may too. Nothing in rt/ links models/.
 #   task/  the periodic SCHED_FIFO task and the process setup before it.
-#   conf/  the configuration file (aalr_conf.h): plain values, no rt/ctl, no drivers.
 add_library(aalr_ctl STATIC ctl/stroke.c ctl/tpid.c ctl/tsafe.c ctl/tobserve.c ctl/tautotune.c
             ctl/envelope.c)
 target_include_directories(aalr_ctl PUBLIC ctl)
@@ -20,13 +19,6 @@ add_library(aalr_rt STATIC
   task/rt_os_${AALR_RT_BACKEND}.c)
 target_include_directories(aalr_rt PUBLIC task)
 target_link_libraries(aalr_rt PUBLIC Threads::Threads PRIVATE aalr_common)
-
-# conf/: the INI file aalr-rt and aalr-sim read (Debian's libinih), strict, into plain
-# values; the programs turn them into the rt task, driver and control-law configs.
-pkg_check_modules(INIH REQUIRED IMPORTED_TARGET GLOBAL inih)
-add_library(aalr_conf STATIC conf/conf.c conf/conf_keys.c conf/conf_check.c)
-target_include_directories(aalr_conf PUBLIC conf)
-target_link_libraries(aalr_conf PRIVATE aalr_common PkgConfig::INIH)
 
 # ctrl/  the controller's step as a pure core (no I/O): aalr-rt gathers a cycle's
 #        inputs, calls it, and carries out its outputs. It links no plant model; it

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* aalr-sim's own: its struct sim_config from the INI file's (rt/conf), so the
+/* aalr-sim's own: its struct sim_config from the INI file's (common/conf), so the
  * plant library does not know the file format. For sim_main.c only. */
 #ifndef SIM_CONF_H
 #define SIM_CONF_H

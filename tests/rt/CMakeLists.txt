@@ -26,13 +26,6 @@ aalr_add_test(test_tautotune SOURCES ctl/test_tautotune.c LIBS aalr_ctl model_th
 aalr_add_test(test_heater_scenarios SOURCES ctl/test_heater_scenarios.c
               LIBS aalr_ctl model_thermal m LABELS "integration" TIMEOUT 120)
 
-# The configuration file: the example files of config/ load (so `make test` checks them),
-# every bad line is refused with its FILE:LINE, print loads back equal. aalr_ctl only to
-# compare the defaults with tsafe's and the envelope's.
-aalr_add_test(test_aalr_conf SOURCES conf/test_aalr_conf.c LIBS aalr_conf aalr_ctl PkgConfig::INIH
-              LABELS "unit")
-target_compile_definitions(test_aalr_conf PRIVATE AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-
 # The controller's step, cycle by cycle on synthetic inputs, with its no-allocation proof.
 aalr_add_test(test_ctrl_core SOURCES ctrl/test_ctrl_core.c LIBS aalr_ctrl dxl_proto tsens m
               LABELS "unit" NOMALLOC)

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* For rt/conf's own files only: the key table and the parse state. */
+/* For common/conf's own files only: the key table and the parse state. */
 #ifndef CONF_INTERNAL_H
 #define CONF_INTERNAL_H
 
