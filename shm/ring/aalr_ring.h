@@ -173,6 +173,29 @@ static inline int aalr_ring_pop(struct aalr_ring *r, void *out, uint32_t size);
 int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max, uint32_t size);
 
 /*
+ * Peek and release: a consumer that must not lose a record across its own
+ * death (the logger: a record leaves the ring only once its bytes are in
+ * the kernel's page cache) copies records out without freeing their slots,
+ * then releases them when they are safe. A consumer that dies in between
+ * leaves them in the ring, and the next one to attach reads them again.
+ *
+ * Copy up to @max records into @out (room for @max records of @size bytes),
+ * starting @skip records after the oldest unreleased one (the ones the
+ * caller has peeked and not yet released), without releasing any.
+ * Returns the number copied (0 when none lies beyond @skip), -EINVAL (@size
+ * is not the record size, or @skip is more than the ring holds), -EBADMSG
+ * or -EPERM as aalr_ring_pop_n(). [rt]
+ */
+int aalr_ring_peek_n(struct aalr_ring *r, uint32_t skip, void *out, uint32_t max, uint32_t size);
+
+/*
+ * Free the @n oldest records (normally ones peeked already) with one index
+ * publication, as if they had been popped. Returns 0, -EINVAL (@n is more
+ * than the ring holds: nothing released), -EBADMSG or -EPERM. [rt]
+ */
+int aalr_ring_release(struct aalr_ring *r, uint32_t n);
+
+/*
  * Records waiting, as seen now (0 .. capacity), or -EBADMSG when the
  * indices are inconsistent (not counted). The producer and the consumer
  * use their private index and the other side's shared one; an observer

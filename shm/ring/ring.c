@@ -328,6 +328,54 @@ int aalr_ring_pop_n(struct aalr_ring *r, void *out, uint32_t max, uint32_t size)
 	return (int)k;
 }
 
+/* Records ready beyond our head, refreshing the tail only when the cached
+ * view holds fewer than @want. */
+static int cons_ready(struct aalr_ring *r, uint32_t want)
+{
+	uint32_t ready = r->cached - aalr_ring__own(r);
+
+	if (ready >= want)
+		return (int)ready;
+	return cons_refresh(r);
+}
+
+int aalr_ring_peek_n(struct aalr_ring *r, uint32_t skip, void *out, uint32_t max, uint32_t size)
+{
+	int ready;
+	uint32_t k;
+
+	if (unlikely(r->role != AALR_RING_CONSUMER))
+		return -EPERM;
+	if (unlikely(size != r->record_size))
+		return -EINVAL;
+	ready = cons_ready(r, skip + max < skip ? UINT32_MAX : skip + max);
+	if (ready < 0)
+		return ready;
+	if ((uint32_t)ready < skip)
+		return -EINVAL;
+	k = (uint32_t)ready - skip;
+	if (k > max)
+		k = max;
+	if (k)
+		copy_run(r, aalr_ring__own(r) + skip, k, out, false);
+	return (int)k;
+}
+
+int aalr_ring_release(struct aalr_ring *r, uint32_t n)
+{
+	int ready;
+
+	if (unlikely(r->role != AALR_RING_CONSUMER))
+		return -EPERM;
+	ready = cons_ready(r, n);
+	if (ready < 0)
+		return ready;
+	if ((uint32_t)ready < n)
+		return -EINVAL;
+	cons_publish(r, aalr_ring__own(r) + n);
+	return 0;
+}
+
 int aalr_ring_count(const struct aalr_ring *r)
 {
 	const struct ring_shared *s = r->shared;

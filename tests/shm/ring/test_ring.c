@@ -791,6 +791,88 @@ static void a_tail_that_goes_back_is_refused_and_counted(void **state)
 	guarded_drop(g);
 }
 
+static void peek_copies_without_releasing_and_release_frees_the_slots(void **state)
+{
+	struct fixture *f = make(4, sizeof(struct rec), UINT32_MAX - 1);
+	struct rec in[4] = {{1, 10}, {2, 20}, {3, 30}, {4, 40}}, out[4], one;
+
+	(void)state;
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 4, sizeof(in[0])), 4);
+	assert_int_equal(aalr_ring_peek_n(&f->cons, 0, out, 2, sizeof(out[0])), 2);
+	assert_int_equal(out[0].seq, 1);
+	assert_int_equal(out[1].seq, 2);
+	/* Nothing freed: the ring is still full, and the same records come again. */
+	assert_int_equal(aalr_ring_count(&f->cons), 4);
+	assert_int_equal(aalr_ring_push(&f->prod, &in[0], sizeof(in[0])), -EAGAIN);
+	assert_int_equal(aalr_ring_peek_n(&f->cons, 2, out, 4, sizeof(out[0])), 2);
+	assert_int_equal(out[0].seq, 3);
+	assert_int_equal(out[1].seq, 4);
+	assert_int_equal(aalr_ring_peek_n(&f->cons, 4, out, 4, sizeof(out[0])), 0);
+	assert_int_equal(aalr_ring_release(&f->cons, 3), 0);
+	assert_int_equal(aalr_ring_count(&f->cons), 1);
+	/* The freed slots take new records across the index wrap. */
+	assert_int_equal(aalr_ring_push(&f->prod, &(struct rec){5, 50}, sizeof(one)), 0);
+	assert_int_equal(aalr_ring_pop(&f->cons, &one, sizeof(one)), 0);
+	assert_int_equal(one.seq, 4);
+	assert_int_equal(aalr_ring_peek_n(&f->cons, 0, &one, 1, sizeof(one)), 1);
+	assert_int_equal(one.seq, 5);
+	drop(f);
+}
+
+static void release_and_peek_refuse_more_than_the_ring_holds(void **state)
+{
+	struct fixture *f = make(8, sizeof(struct rec), 0);
+	struct rec in[2] = {{1, 10}, {2, 20}}, out[2];
+
+	(void)state;
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 2, sizeof(in[0])), 2);
+	assert_int_equal(aalr_ring_release(&f->cons, 3), -EINVAL);
+	assert_int_equal(aalr_ring_count(&f->cons), 2);
+	assert_int_equal(aalr_ring_peek_n(&f->cons, 3, out, 1, sizeof(out[0])), -EINVAL);
+	assert_int_equal(aalr_ring_peek_n(&f->cons, UINT32_MAX, out, 2, sizeof(out[0])), -EINVAL);
+	assert_int_equal(aalr_ring_peek_n(&f->cons, 0, out, 2, 8), -EINVAL);
+	assert_int_equal(aalr_ring_peek_n(&f->prod, 0, out, 2, sizeof(out[0])), -EPERM);
+	assert_int_equal(aalr_ring_release(&f->prod, 1), -EPERM);
+	assert_int_equal(aalr_ring_release(&f->cons, 0), 0);
+	assert_int_equal(aalr_ring_release(&f->cons, 2), 0);
+	assert_int_equal(aalr_ring_count(&f->cons), 0);
+	drop(f);
+}
+
+static void a_consumer_that_dies_before_release_leaves_the_records_for_the_next(void **state)
+{
+	struct fixture *f = make(8, sizeof(struct rec), 0);
+	struct rec in[3] = {{1, 10}, {2, 20}, {3, 30}}, out[3];
+	struct aalr_ring next;
+
+	(void)state;
+	assert_int_equal(aalr_ring_push_n(&f->prod, in, 3, sizeof(in[0])), 3);
+	assert_int_equal(aalr_ring_peek_n(&f->cons, 0, out, 3, sizeof(out[0])), 3);
+	assert_int_equal(aalr_ring_release(&f->cons, 1), 0);
+	/* f->cons is gone without releasing 2 and 3: a new handle starts at 2. */
+	assert_int_equal(aalr_ring_attach(&next, f->mem, f->size, AALR_RING_CONSUMER,
+					  sizeof(struct rec), 8), 0);
+	assert_int_equal(aalr_ring_pop_n(&next, out, 3, sizeof(out[0])), 2);
+	assert_int_equal(out[0].seq, 2);
+	assert_int_equal(out[1].seq, 3);
+	drop(f);
+}
+
+static void a_hostile_tail_makes_peek_and_release_refuse_and_count(void **state)
+{
+	struct fixture *f = make(8, sizeof(struct rec), 0);
+	struct rec out[2];
+	struct aalr_ring_stats st;
+
+	(void)state;
+	atomic_store(&shared(f)->tail, 9); /* more than a capacity ahead */
+	assert_int_equal(aalr_ring_peek_n(&f->cons, 0, out, 2, sizeof(out[0])), -EBADMSG);
+	assert_int_equal(aalr_ring_release(&f->cons, 1), -EBADMSG);
+	aalr_ring_stats(&f->cons, &st);
+	assert_int_equal(st.corrupt_cons, 2);
+	drop(f);
+}
+
 static void push_and_pop_never_allocate(void **state)
 {
 	struct fixture *f = make(64, 64, 0);
@@ -806,6 +888,9 @@ static void push_and_pop_never_allocate(void **state)
 		(void)aalr_ring_pop_n(&f->cons, batch, 8, sizeof(rec));
 		(void)aalr_ring_space(&f->prod);
 		(void)aalr_ring_count(&f->cons);
+		(void)aalr_ring_push_n(&f->prod, batch, 8, sizeof(rec));
+		(void)aalr_ring_peek_n(&f->cons, 4, batch, 4, sizeof(rec));
+		(void)aalr_ring_release(&f->cons, 8);
 	}
 	assert_int_equal(aalr_nomalloc_end(), 0);
 	drop(f);
@@ -833,6 +918,10 @@ int main(void)
 		cmocka_unit_test(a_hostile_own_tail_cannot_make_push_n_write_past_the_slots),
 		cmocka_unit_test(a_hostile_own_head_delivers_nothing_and_the_producer_counts_it),
 		cmocka_unit_test(a_tail_that_goes_back_is_refused_and_counted),
+		cmocka_unit_test(peek_copies_without_releasing_and_release_frees_the_slots),
+		cmocka_unit_test(release_and_peek_refuse_more_than_the_ring_holds),
+		cmocka_unit_test(a_consumer_that_dies_before_release_leaves_the_records_for_the_next),
+		cmocka_unit_test(a_hostile_tail_makes_peek_and_release_refuse_and_count),
 		cmocka_unit_test(push_and_pop_never_allocate),
 	};
 

@@ -71,8 +71,30 @@ static void *producer(void *arg)
 	return NULL;
 }
 
+/* The logger's way: peek a batch, release it later, in two steps. */
+static int peek_then_release(struct aalr_ring *cons, struct rec *out, uint32_t *held)
+{
+	int n = aalr_ring_peek_n(cons, *held, out, 16, sizeof(out[0]));
+
+	if (n < 0)
+		return n;
+	*held += (uint32_t)n;
+	/* Release all but the last few peeked: their slots stay ours meanwhile,
+	 * and the producer must not overwrite them. */
+	if (*held > 8) {
+		assert_int_equal(aalr_ring_release(cons, *held - 8), 0);
+		*held = 8;
+	}
+	if (n == 0 && *held) {
+		assert_int_equal(aalr_ring_release(cons, *held), 0);
+		*held = 0;
+	}
+	return n;
+}
+
 static void run_stream(int lossless, int batch, uint32_t capacity)
 {
+	uint32_t held = 0;
 	struct shared_run run = {0};
 	struct aalr_ring_config cfg = {capacity, sizeof(struct rec), 0};
 	struct aalr_ring cons;
@@ -92,7 +114,8 @@ static void run_stream(int lossless, int batch, uint32_t capacity)
 	aalr_seq_reset(&t, 0);
 	assert_int_equal(pthread_create(&th, NULL, producer, &run), 0);
 	for (;;) {
-		int n = batch ? aalr_ring_pop_n(&cons, out, 16, sizeof(out[0]))
+		int n = batch == 2 ? peek_then_release(&cons, out, &held)
+			: batch ? aalr_ring_pop_n(&cons, out, 16, sizeof(out[0]))
 			      : (aalr_ring_pop(&cons, out, sizeof(out[0])) == 0 ? 1 : 0);
 
 		assert_true(n >= 0);
@@ -100,7 +123,7 @@ static void run_stream(int lossless, int batch, uint32_t capacity)
 			assert_int_equal(out[i].check, check_of(out[i].seq));
 			assert_true(aalr_seq_observe(&t, out[i].seq, NULL) >= 0);
 		}
-		if (n == 0) {
+		if (n == 0 && held == 0) {
 			/* Empty after the producer finished: everything is in. */
 			if (last_pass)
 				break;
@@ -139,6 +162,18 @@ static void lossless_batches_arrive_in_order(void **state)
 	run_stream(1, 1, 64);
 }
 
+static void lossless_peeks_and_releases_arrive_in_order_and_intact(void **state)
+{
+	(void)state;
+	run_stream(1, 2, 32);
+}
+
+static void lossy_peeks_and_releases_lose_exactly_the_drops(void **state)
+{
+	(void)state;
+	run_stream(0, 2, 32);
+}
+
 static void lossy_stream_loses_exactly_the_drops(void **state)
 {
 	(void)state;
@@ -156,6 +191,8 @@ int main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(lossless_single_records_arrive_in_order),
 		cmocka_unit_test(lossless_batches_arrive_in_order),
+		cmocka_unit_test(lossless_peeks_and_releases_arrive_in_order_and_intact),
+		cmocka_unit_test(lossy_peeks_and_releases_lose_exactly_the_drops),
 		cmocka_unit_test(lossy_stream_loses_exactly_the_drops),
 		cmocka_unit_test(lossy_batches_lose_exactly_the_drops),
 	};
