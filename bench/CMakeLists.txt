@@ -18,6 +18,10 @@ add_executable(aalr-dxlbench dxl/dxl_bench.c)
 target_link_libraries(aalr-dxlbench PRIVATE dxl aalr_common)
 add_dependencies(aalr-dxlbench aalr-dxl-sim)
 
+# The run logger's drain rate, io_uring against pwrite, through a POSIX shm ring.
+add_executable(aalr-logbench log/log_bench.c)
+target_link_libraries(aalr-logbench PRIVATE sup_logger aalr_ring aalr_common Threads::Threads rt)
+
 add_executable(aalr-swimbench swim/swim_bench.c)
 target_link_libraries(aalr-swimbench PRIVATE model_swim aalr_common m)
 
@@ -64,6 +68,13 @@ if(BUILD_TESTING)
   add_test(NAME dxlbench_bad_cycles COMMAND sh -c "$AALR_EMU \"$0\" --cycles 20x 2>/dev/null; test $? -eq 2"
            $<TARGET_FILE:aalr-dxlbench>)
   set_tests_properties(dxlbench_bad_cycles PROPERTIES TIMEOUT 60 LABELS "bench")
+  # Every record written on both backends (a loss exits 1); the figures mean nothing.
+  add_test(NAME logbench_smoke COMMAND aalr-logbench --quick --json)
+  set_tests_properties(logbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench"
+    PASS_REGULAR_EXPRESSION "\"backend\":\"io_uring\",\"records\":20000,.*\"backend\":\"pwrite\",\"records\":20000,")
+  add_test(NAME logbench_bad_records COMMAND sh -c "$AALR_EMU \"$0\" --records 5x 2>/dev/null; test $? -eq 2"
+           $<TARGET_FILE:aalr-logbench>)
+  set_tests_properties(logbench_bad_records PROPERTIES TIMEOUT 60 LABELS "bench")
   add_test(NAME swimbench_smoke COMMAND aalr-swimbench --quick --json)
   set_tests_properties(swimbench_smoke PROPERTIES TIMEOUT 300 LABELS "bench"
     PASS_REGULAR_EXPRESSION "\"runs\":336,.*\"offset_deg\":0,\"accel_reg\":0,\"amplitude_deg\":120,\"freq_hz\":1.0,")
