@@ -688,6 +688,7 @@ int sup_log_open(struct sup_log **out, const struct sup_log_config *cfg,
 	if (ret < 0)
 		goto err_free;
 	note[0] = '\0';
+	(void)sup_log__mark_dead(l);
 	aalr_seq_reset_any(&l->seq);
 	if (cfg->rt.instance && sup_log__resume_point(l, &last, note, sizeof(note)) == 0 && last) {
 		l->skip_through = l->resumed_after = last;

@@ -105,6 +105,9 @@ size_t sup_log__note_line(char *p, size_t cap, int64_t t_mono_ns, const char *te
 int sup_log__meta_write(struct sup_log *l, bool closed, const char *status, const char *reason);
 /* The previous folder's meta.json says the same RT run: its last seq
  * (logger_resume.c). 0 and *@last_seq, or -errno (no resume). */
+/* latest's folder still says "open": its logger died; mark it aborted.
+ * 0, or -errno (nothing to mark). */
+int sup_log__mark_dead(struct sup_log *l);
 int sup_log__resume_point(struct sup_log *l, uint64_t *last_seq, char *note, size_t notelen);
 
 #endif /* SUP_LOGGER_INTERNAL_H */

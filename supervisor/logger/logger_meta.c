@@ -50,14 +50,17 @@ static json_t *rt_report(const struct sup_log *l)
 
 static json_t *telemetry(const struct sup_log *l)
 {
-	return json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:i, s:i}",
+	struct aalr_ring_stats rs;
+
+	aalr_ring_stats(l->ring, &rs);
+	return json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:i, s:i, s:I}",
 			 "seq_first", (json_int_t)l->seq_first, "seq_last", (json_int_t)l->seq_last,
 			 "records_written", (json_int_t)l->written, "records_lost",
 			 (json_int_t)l->lost, "gaps", (json_int_t)(l->seq.gaps - l->gaps_base),
 			 "gap_records", (json_int_t)(l->seq.lost - l->gap_records_base), "stale", (json_int_t)l->stale,
 			 "resumed_after_seq", (json_int_t)l->resumed_after, "lines_lost",
 			 (json_int_t)l->lines_lost, "arms", (int)l->cfg.n_arms, "zones",
-			 (int)l->cfg.n_zones);
+			 (int)l->cfg.n_zones, "ring_drops", (json_int_t)rs.drops);
 }
 
 static json_t *build(const struct sup_log *l, bool closed, const char *status,

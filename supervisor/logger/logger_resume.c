@@ -74,19 +74,57 @@ static int last_row(int fd, uint64_t *seq)
 	return 0;
 }
 
-int sup_log__resume_point(struct sup_log *l, uint64_t *last_seq, char *note, size_t notelen)
+/* latest's folder name, when it is one of ours. */
+static int latest(const struct sup_log *l, char *target, size_t cap)
 {
-	char link[PATH_MAX + 16], target[PATH_MAX], dir[2 * PATH_MAX + 16], path[3 * PATH_MAX];
+	char link[PATH_MAX + 16];
 	ssize_t n;
-	int fd, ret;
 
 	snprintf(link, sizeof(link), "%s/latest", l->runs_dir);
-	n = readlink(link, target, sizeof(target) - 1);
+	n = readlink(link, target, cap - 1);
 	if (n <= 0)
 		return -ENOENT;
 	target[n] = '\0';
-	if (strchr(target, '/'))
-		return -EINVAL; /* not one of ours */
+	return strchr(target, '/') || target[0] == '.' ? -EINVAL : 0;
+}
+
+int sup_log__mark_dead(struct sup_log *l)
+{
+	char target[PATH_MAX], path[2 * PATH_MAX + 32], tmp[2 * PATH_MAX + 32];
+	json_t *meta;
+	const char *status;
+	int ret = latest(l, target, sizeof(target));
+
+	if (ret < 0)
+		return ret;
+	snprintf(path, sizeof(path), "%s/%s/meta.json", l->runs_dir, target);
+	snprintf(tmp, sizeof(tmp), "%s/%s/.meta.json.tmp", l->runs_dir, target);
+	meta = json_load_file(path, 0, NULL);
+	if (!meta)
+		return -ENOENT;
+	status = json_string_value(json_object_get(meta, "status"));
+	ret = -EALREADY;
+	if (status && strcmp(status, "open") == 0) {
+		json_object_set_new(meta, "status", json_string("aborted"));
+		json_object_set_new(meta, "reason",
+				    json_string("the logger died with the folder open (found by "
+						"the next one)"));
+		ret = json_dump_file(meta, tmp, JSON_INDENT(2) | JSON_ENSURE_ASCII) == 0 &&
+				      rename(tmp, path) == 0
+			      ? 0
+			      : -EIO;
+	}
+	json_decref(meta);
+	return ret;
+}
+
+int sup_log__resume_point(struct sup_log *l, uint64_t *last_seq, char *note, size_t notelen)
+{
+	char target[PATH_MAX], dir[2 * PATH_MAX + 16], path[3 * PATH_MAX];
+	int fd, ret = latest(l, target, sizeof(target));
+
+	if (ret < 0)
+		return ret;
 	snprintf(dir, sizeof(dir), "%s/%s", l->runs_dir, target);
 	ret = same_rt_run(dir, l->cfg.rt.instance);
 	if (ret < 0)

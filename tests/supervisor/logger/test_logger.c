@@ -445,6 +445,7 @@ static void meta_json_reads_back_with_the_run_facts(void **state)
 	assert_int_equal(meta_int(m, "telemetry", "records_written"), 5);
 	assert_int_equal(meta_int(m, "telemetry", "records_lost"), 0);
 	assert_int_equal(meta_int(m, "telemetry", "gaps"), 0);
+	assert_int_equal(meta_int(m, "telemetry", "ring_drops"), 0);
 	assert_true(meta_int(m, "end", "mono_ns") >= meta_int(m, "start", "mono_ns"));
 	const char *utc = json_string_value(json_object_get(json_object_get(m, "start"), "utc"));
 	assert_non_null(utc);
@@ -1049,7 +1050,7 @@ static void kill_9_mid_run_and_restarted_loggers_log_every_record_exactly_once(v
 	struct fx *f = *state;
 	uint8_t *seen = calloc(KILL_TOTAL, 1);
 	char names[KILL_RUNS + 2][256], dir[1024];
-	uint64_t bad = 0, missing = 0, twice = 0, resumed = 0;
+	uint64_t bad = 0, missing = 0, twice = 0, resumed = 0, aborted = 0, closed = 0;
 	struct aalr_ring_stats rs;
 	pid_t pid;
 	int status, n;
@@ -1088,6 +1089,9 @@ static void kill_9_mid_run_and_restarted_loggers_log_every_record_exactly_once(v
 		count_rows(dir, seen, KILL_TOTAL, &bad);
 		m = meta_of(dir);
 		resumed += meta_int(m, "telemetry", "resumed_after_seq") > 0;
+		/* A killed logger's folder is found open by the next and marked. */
+		aborted += strcmp(json_string_value(json_object_get(m, "status")), "aborted") == 0;
+		closed += strcmp(json_string_value(json_object_get(m, "status")), "closed") == 0;
 		json_decref(m);
 	}
 	for (uint64_t s = 0; s < KILL_TOTAL; s++) {
@@ -1099,6 +1103,8 @@ static void kill_9_mid_run_and_restarted_loggers_log_every_record_exactly_once(v
 	assert_int_equal(bad, 0);
 	assert_int_equal(missing, 0);
 	assert_int_equal(twice, 0);
+	assert_int_equal(aborted, KILL_RUNS - 1);
+	assert_int_equal(closed, 1);
 	free(seen);
 }
 
