@@ -3,7 +3,7 @@
 # shm for the records and the ring; script's header for the trial record only.
 pkg_check_modules(URING REQUIRED IMPORTED_TARGET liburing)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
-add_library(sup_logger STATIC logger.c logger_fmt.c logger_meta.c logger_resume.c
+add_library(sup_logger STATIC logger.c logger_run.c logger_fmt.c logger_meta.c logger_resume.c
             logger_uring.c logger_pwrite.c)
 target_include_directories(sup_logger PUBLIC .
                            PRIVATE ${PROJECT_SOURCE_DIR}/supervisor/script)

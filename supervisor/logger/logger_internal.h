@@ -85,6 +85,17 @@ struct sup_log {
 	struct aalr_abi_telemetry peek[SUP_LOG__PEEK];
 };
 
+extern const char *const sup_log__file_names[SUP_LOG__NFILES];
+
+/* The fill buffer of @f with @need bytes free (a full one queued first);
+ * NULL when no buffer is free. */
+struct sup_log__buf *sup_log__room(struct sup_log *l, struct sup_log__file_state *f, size_t need);
+void sup_log__buf_put(struct sup_log *l, int b);
+/* A buffer that will not be written: its records counted lost, released. */
+void sup_log__drop_buffer(struct sup_log *l, enum sup_log__file which, int b);
+/* Logging stops for good with @err (an errno) as the reason. */
+void sup_log__stop(struct sup_log *l, enum sup_log__file which, int err);
+
 /* A write or fsync came back with @res (bytes, or -errno). */
 void sup_log__complete(struct sup_log *l, unsigned tag, int res);
 

@@ -127,8 +127,12 @@ struct sup_log_status {
 };
 
 /*
- * Open the session folder and start draining @telemetry (a consumer handle:
- * the logger is its one consumer from now on; it must outlive the logger).
+ * Open the session folder and start draining @telemetry (a consumer handle,
+ * e.g. &client.telemetry of an aalr_client attached with
+ * AALR_CLIENT_TELEMETRY: the logger is its one consumer from now on, and it
+ * must outlive the logger). One logger per runs directory: a folder that
+ * latest points at and whose meta.json still says "open" is taken for a
+ * dead logger's and marked "aborted".
  * Returns 0 and *@out (free with sup_log_close()), or, with @err:
  * -EINVAL (a bad cfg field), -EEXIST (no free folder name), -ENOSPC,
  * -EROFS, -EACCES, ... (the runs directory or a file could not be made),
