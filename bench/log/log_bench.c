@@ -8,7 +8,10 @@
  * dropping; the main thread runs the logger as the supervisor will, from
  * an epoll loop (its fd, and a 1 ms bound for the ring, which has no fd).
  * Timed from the first record pushed to the last one written (in the page
- * cache: the logger's release point), then the close (fdatasync) apart.
+ * cache: the logger's release point), then the close (fdatasync) apart;
+ * with the logger thread's own CPU time. --rate-hz paces the producer at
+ * RT's rate instead, for the logger's CPU share (and, with aalr-jitter
+ * beside it, its effect on RT's wake latency).
  * The goal is 10x the RT rate: 5000 records/s at 500 Hz.
  */
 #include <errno.h>
@@ -40,12 +43,14 @@
 struct producer {
 	struct aalr_ring ring;
 	uint64_t n;
+	double rate_hz;   /* 0: as fast as the ring has room */
+	int64_t t0_ns;
 	int ret;
 };
 
 struct result {
 	const char *backend;
-	double drain_s, close_s;
+	double drain_s, close_s, cpu_s; /* cpu_s: the logger thread's own */
 	uint64_t records, bytes, lost;
 };
 
@@ -82,6 +87,15 @@ static void *produce(void *arg)
 	while (seq <= p->n) {
 		int space = aalr_ring_space(&p->ring);
 		uint32_t k = space < 64 ? (uint32_t)(space > 0 ? space : 0) : 64;
+
+		if (p->rate_hz > 0) {
+			/* RT's pace: record @seq is due at t0 + seq / rate. */
+			int64_t due = p->t0_ns + (int64_t)((double)seq * 1e9 / p->rate_hz);
+			struct timespec ts = {due / 1000000000, due % 1000000000};
+
+			clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
+			k = k ? 1 : 0;
+		}
 
 		if (space < 0) {
 			p->ret = space;
@@ -137,12 +151,21 @@ static void *ring_shm(size_t *size)
 	return mem;
 }
 
-static int run_one(enum sup_log_backend be, const char *runs, uint64_t n, uint32_t arms,
-		   uint32_t zones, struct result *r)
+static double thread_cpu_s(void)
 {
+	struct timespec t;
+
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+	return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
+}
+
+static int run_one(enum sup_log_backend be, const char *runs, uint64_t n, double rate_hz,
+		   uint32_t arms, uint32_t zones, struct result *r)
+{
+	double cpu0;
 	struct sup_log_config c = {.runs_dir = runs, .name = "logbench", .n_arms = arms,
 				   .n_zones = zones, .backend = be, .rt = {.cpu = -1}};
-	struct producer p = {.n = n};
+	struct producer p = {.n = n, .rate_hz = rate_hz};
 	struct aalr_ring cons;
 	struct sup_log_status st;
 	struct sup_log *l;
@@ -172,6 +195,8 @@ static int run_one(enum sup_log_backend be, const char *runs, uint64_t n, uint32
 		goto out;
 	}
 	t0 = aalr_mono_ns();
+	p.t0_ns = t0;
+	cpu0 = thread_cpu_s();
 	if (pthread_create(&th, NULL, produce, &p) != 0) {
 		ret = aalr_cli_fail("pthread_create failed");
 		goto out;
@@ -186,9 +211,12 @@ static int run_one(enum sup_log_backend be, const char *runs, uint64_t n, uint32
 		sup_log_status(l, &st);
 		if (st.records_written + st.records_lost >= n || st.state != SUP_LOG_LOGGING)
 			break;
-		(void)epoll_wait(ep, &got, 1, 1);
+		/* Flat out, 1 ms: the ring fills faster than any fd says. Paced, a
+		 * 100 Hz tick, as a supervisor's loop would have. */
+		(void)epoll_wait(ep, &got, 1, rate_hz > 0 ? 10 : 1);
 	}
 	t1 = aalr_mono_ns();
+	r->cpu_s = thread_cpu_s() - cpu0;
 	pthread_join(th, NULL);
 	if (!ret && p.ret)
 		ret = aalr_cli_fail("producer: %s", strerror(-p.ret));
@@ -213,11 +241,14 @@ out:
 static const struct aalr_cli_doc doc = {
 	.summary = "how fast supervisor/logger drains RT's telemetry ring to disk, io_uring vs "
 		   "pwrite",
-	.usage = "[--records N] [--backend B] [--arms N] [--zones N] [--dir PATH] [--quick] "
-		 "[--json]",
+	.usage = "[--records N] [--rate-hz F] [--backend B] [--arms N] [--zones N] [--dir PATH] "
+		 "[--quick] [--json]",
 	.options = "      --records N     telemetry records per backend (count, in [1000, "
 		   "100000000];\n"
 		   "                      default 200000, 20000 with --quick)\n"
+		   "      --rate-hz F     push at RT's pace, records/s (in [1, 1000000]), to see the\n"
+		   "                      logger's CPU share at that rate (default: as fast as the\n"
+		   "                      ring has room, the drain rate)\n"
 		   "      --backend B     io_uring, pwrite or both (default both)\n"
 		   "      --arms N        arms in each row (in [1, 4]; default 4)\n"
 		   "      --zones N       zones in each row (in [0, 4]; default 4)\n"
@@ -228,7 +259,8 @@ static const struct aalr_cli_doc doc = {
 		   "      --json          one JSON object on stdout instead of the text (default: "
 		   "text)\n",
 	.example = "  aalr-logbench\n"
-		   "  aalr-logbench --backend pwrite --records 1000000 --dir /var/tmp/runs\n",
+		   "  aalr-logbench --backend pwrite --records 1000000 --dir /var/tmp/runs\n"
+		   "  aalr-logbench --rate-hz 500 --records 10000 --backend io_uring\n",
 	.notes = "A producer thread fills a POSIX shm ring (32768 records of 208 bytes) as fast "
 		 "as it has room;\n"
 		 "the logger drains it from an epoll loop. drain: first record pushed to last "
@@ -242,10 +274,11 @@ static void print_text(const struct result *r)
 {
 	double rate = (double)r->records / r->drain_s;
 
-	printf("  %-8s %9" PRIu64 " records in %.3f s: %.0f records/s, %.1f MB/s (%.0fx the "
-	       "goal), close %.3f s\n",
+	printf("  %-8s %9" PRIu64 " records in %.3f s: %.0f records/s, %.1f MB/s (%.1fx the "
+	       "goal), logger CPU %.3f s (%.2f us/record, %.1f%%), close %.3f s\n",
 	       r->backend, r->records, r->drain_s, rate, (double)r->bytes / r->drain_s / 1e6,
-	       rate / GOAL_RECORDS_S, r->close_s);
+	       rate / GOAL_RECORDS_S, r->cpu_s, r->cpu_s * 1e6 / (double)r->records,
+	       100.0 * r->cpu_s / r->drain_s, r->close_s);
 }
 
 static void print_json(const struct result *r, int n, uint64_t records, uint32_t arms,
@@ -256,11 +289,11 @@ static void print_json(const struct result *r, int n, uint64_t records, uint32_t
 	       records, arms, zones, GOAL_RECORDS_S);
 	for (int i = 0; i < n; i++)
 		printf("%s{\"backend\":\"%s\",\"records\":%" PRIu64 ",\"bytes\":%" PRIu64
-		       ",\"drain_s\":%.6f,\"records_s\":%.0f,\"mb_s\":%.2f,\"close_s\":%.6f,"
-		       "\"lost\":%" PRIu64 "}",
+		       ",\"drain_s\":%.6f,\"records_s\":%.0f,\"mb_s\":%.2f,\"cpu_s\":%.6f,"
+		       "\"close_s\":%.6f,\"lost\":%" PRIu64 "}",
 		       i ? "," : "", r[i].backend, r[i].records, r[i].bytes, r[i].drain_s,
 		       (double)r[i].records / r[i].drain_s,
-		       (double)r[i].bytes / r[i].drain_s / 1e6, r[i].close_s, r[i].lost);
+		       (double)r[i].bytes / r[i].drain_s / 1e6, r[i].cpu_s, r[i].close_s, r[i].lost);
 	printf("]}\n");
 }
 
@@ -268,6 +301,7 @@ int main(int argc, char **argv)
 {
 	static const struct option lo[] = {
 		{"records", required_argument, NULL, 'n'}, {"backend", required_argument, NULL, 'b'},
+		{"rate-hz", required_argument, NULL, 'r'},
 		{"arms", required_argument, NULL, 'a'},    {"zones", required_argument, NULL, 'z'},
 		{"dir", required_argument, NULL, 'd'},     {"quick", no_argument, NULL, 'q'},
 		{"json", no_argument, NULL, 'j'},          {"help", no_argument, NULL, 'h'},
@@ -277,6 +311,7 @@ int main(int argc, char **argv)
 	struct result res[2];
 	uint64_t records = 0, v;
 	uint32_t arms = 4, zones = 4;
+	double rate_hz = 0;
 	int nbe = 2, ch, ret = 0;
 	bool json = false, quick = false;
 	const char *dir = NULL;
@@ -288,6 +323,11 @@ int main(int argc, char **argv)
 		case 'n':
 			if (aalr_cli_parse_u64("--records", optarg, 1000, 100000000, &records, err,
 					       sizeof(err)))
+				return aalr_cli_usage("%s", err);
+			break;
+		case 'r':
+			if (aalr_cli_parse_double("--rate-hz", optarg, 1, 1000000, &rate_hz, err,
+						  sizeof(err)))
 				return aalr_cli_usage("%s", err);
 			break;
 		case 'b':
@@ -333,10 +373,10 @@ int main(int argc, char **argv)
 			return aalr_cli_fail("%s: %s", tmp, strerror(errno));
 	}
 	if (!json)
-		printf("aalr-logbench: %" PRIu64 " records of %u arms, %u zones per backend\n",
-		       records, arms, zones);
+		printf("aalr-logbench: %" PRIu64 " records of %u arms, %u zones per backend, %s\n",
+		       records, arms, zones, rate_hz > 0 ? "paced" : "as fast as the ring has room");
 	for (int i = 0; i < nbe && !ret; i++) {
-		ret = run_one(bes[i], dir ? dir : tmp, records, arms, zones, &res[i]);
+		ret = run_one(bes[i], dir ? dir : tmp, records, rate_hz, arms, zones, &res[i]);
 		if (!ret && res[i].lost)
 			ret = aalr_cli_fail("%s: %" PRIu64 " records lost", res[i].backend,
 					    res[i].lost);
