@@ -50,9 +50,15 @@
  * record counted in records_lost, so RT's drop counter does not climb
  * because of us and the robot is unaffected.
  *
+ * The caller learns of it from sup_log_status() (state changes once, from
+ * LOGGING to STOPPED, and stays there until the next folder opens).
+ *
  * Threads: one handle, one thread. [init] calls may block on file-system
  * metadata (mkdir, open, meta.json) and wait for writes in flight; the
- * [loop] calls never wait for the disk: they only copy, format and submit.
+ * [loop] calls never wait for the disk: they only copy, format and submit
+ * (with pwrite the submission is the copy into the page cache, which the
+ * kernel's dirty-page throttling can stall; io_uring hands such a write to
+ * its own workers instead).
  */
 #ifndef SUP_LOGGER_H
 #define SUP_LOGGER_H
