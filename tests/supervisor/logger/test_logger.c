@@ -23,7 +23,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <linux/audit.h>
+#include <linux/filter.h>
+#include <linux/seccomp.h>
 #include <sys/mount.h>
+#include <sys/prctl.h>
+#include <sys/syscall.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -66,8 +71,18 @@ static int setup(void **state)
 	assert_non_null(mkdtemp(f->root));
 	snprintf(f->runs, sizeof(f->runs), "%s/runs", f->root);
 	f->size = aalr_ring_footprint(CAPACITY, TEL_SIZE);
-	/* Shared, so a forked logger drains the same ring the test fills. */
-	f->mem = mmap(NULL, f->size, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+	/* POSIX shared memory, as RT's ring lives in: a forked logger drains
+	 * the same ring the test fills. Unlinked at once; the mapping stays. */
+	char name[64];
+	int fd;
+
+	snprintf(name, sizeof(name), "/aalr-logtest-%d", (int)getpid());
+	fd = shm_open(name, O_CREAT | O_EXCL | O_RDWR | O_CLOEXEC, 0600);
+	assert_true(fd >= 0);
+	shm_unlink(name);
+	assert_int_equal(ftruncate(fd, (off_t)f->size), 0);
+	f->mem = mmap(NULL, f->size, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+	close(fd);
 	assert_true(f->mem != MAP_FAILED);
 	assert_int_equal(aalr_ring_init(f->mem, f->size, &cfg), 0);
 	assert_int_equal(aalr_ring_attach(&f->prod, f->mem, f->size, AALR_RING_PRODUCER,
@@ -932,6 +947,66 @@ static void a_read_only_runs_directory_is_refused_with_erofs_and_a_reason(void *
 	run_in_child(read_only_body, *state, SUP_LOG_BACKEND_URING);
 }
 
+/* As a container's seccomp profile does: io_uring_setup fails with EPERM. */
+static void refuse_io_uring(void)
+{
+	struct sock_filter prog[] = {
+		BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(struct seccomp_data, nr)),
+		BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_io_uring_setup, 0, 1),
+		BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ERRNO | (EPERM & SECCOMP_RET_DATA)),
+		BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW),
+	};
+	struct sock_fprog fp = {sizeof(prog) / sizeof(prog[0]), prog};
+
+	if (prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) < 0 ||
+	    prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, &fp) < 0) {
+		fprintf(stderr, "child: no seccomp here: %s\n", strerror(errno));
+		_exit(77);
+	}
+}
+
+static void refused_uring_body(struct fx *f, enum sup_log_backend be)
+{
+	struct sup_log_config c = config(f, SUP_LOG_BACKEND_URING);
+	struct sup_log_status st;
+	struct sup_log *l = NULL;
+	char err[160], dir[1024];
+	uint64_t first, last;
+	json_t *m;
+
+	(void)be;
+	refuse_io_uring();
+	CHILD_CHECK(sup_log_open(&l, &c, &f->cons, err, sizeof(err)) == -EPROTONOSUPPORT);
+	CHILD_CHECK(strcmp(err, "logger: io_uring_queue_init: Operation not permitted") == 0);
+	CHILD_CHECK(l == NULL);
+	c.backend = SUP_LOG_BACKEND_AUTO;
+	CHILD_CHECK(sup_log_open(&l, &c, &f->cons, err, sizeof(err)) == 0);
+	sup_log_status(l, &st);
+	CHILD_CHECK(strcmp(st.backend, "pwrite") == 0);
+	snprintf(dir, sizeof(dir), "%s", st.dir);
+	for (uint64_t s = 1; s <= 100; s++) {
+		struct aalr_abi_telemetry t = rec_of(s);
+
+		CHILD_CHECK(aalr_ring_push(&f->prod, &t, TEL_SIZE) == 0);
+	}
+	for (int i = 0; i < 1000 && (aalr_ring_count(&f->prod) > 0 || st.in_flight); i++) {
+		CHILD_CHECK(sup_log_service(l) >= 0);
+		sup_log_status(l, &st);
+	}
+	sup_log_close(l);
+	CHILD_CHECK(rows_in(dir, &first, &last) == 100);
+	m = meta_of(dir);
+	CHILD_CHECK(strcmp(json_string_value(json_object_get(m, "backend")), "pwrite") == 0);
+	CHILD_CHECK(strcmp(json_string_value(json_object_get(m, "backend_note")),
+			   "io_uring_queue_init: Operation not permitted") == 0);
+	json_decref(m);
+}
+
+static void a_refused_io_uring_falls_back_to_pwrite_and_says_why(void **state)
+{
+	run_in_child(refused_uring_body, *state, SUP_LOG_BACKEND_AUTO);
+}
+
 /* ---- kill -9 and restart -------------------------------------------------- */
 
 #define KILL_TOTAL 20000u
@@ -1128,6 +1203,7 @@ int main(void)
 		T(a_script_run_gets_its_own_folder_and_its_own_span),
 		T(enospc_stops_logging_counts_every_loss_and_keeps_draining),
 		T(a_read_only_runs_directory_is_refused_with_erofs_and_a_reason),
+		T(a_refused_io_uring_falls_back_to_pwrite_and_says_why),
 		T(kill_9_mid_run_and_restarted_loggers_log_every_record_exactly_once),
 #undef T
 	};
