@@ -30,7 +30,7 @@ static int buf_get(struct sup_log *l)
 	if (!l->n_free)
 		return -1;
 	b = l->free_bufs[--l->n_free];
-	l->bufs[b].len = l->bufs[b].done = l->bufs[b].nrec = 0;
+	l->bufs[b].len = l->bufs[b].done = l->bufs[b].nrec = l->bufs[b].nrows = 0;
 	l->bufs[b].last_seq = 0;
 	return b;
 }
@@ -81,7 +81,7 @@ static void release(struct sup_log *l, uint32_t n)
 void sup_log__drop_buffer(struct sup_log *l, enum sup_log__file which, int b)
 {
 	if (which == SUP_LOG__TEL) {
-		l->lost += l->bufs[b].nrec;
+		l->lost += l->bufs[b].nrows;
 		release(l, l->bufs[b].nrec);
 	} else if (l->bufs[b].len) {
 		l->lines_lost++;
@@ -160,7 +160,7 @@ static void buf_written(struct sup_log *l, enum sup_log__file which, int b)
 	f->off += bf->len;
 	f->unsynced += bf->len;
 	if (which == SUP_LOG__TEL) {
-		l->written += bf->nrec;
+		l->written += bf->nrows;
 		release(l, bf->nrec);
 	}
 	sup_log__buf_put(l, b);
@@ -229,6 +229,7 @@ static bool take(struct sup_log *l, const struct aalr_abi_telemetry *t)
 	l->seq_last = t->seq;
 	b->len += (uint32_t)sup_log__tel_row(b->mem + b->len, SUP_LOG__ROW_MAX, t,
 					    l->cfg.n_arms, l->cfg.n_zones);
+	b->nrows++;
 	b->last_seq = t->seq;
 	return true;
 }

@@ -24,6 +24,7 @@ struct sup_log__buf {
 	uint32_t len;      /* bytes filled */
 	uint32_t done;     /* bytes written (a short write resumes here) */
 	uint32_t nrec;     /* telemetry records it covers (released when written) */
+	uint32_t nrows;    /* of them, the ones with a row (not skipped or stale) */
 	uint64_t last_seq; /* the seq of its last row, 0 none */
 };
 

@@ -516,7 +516,7 @@ static void a_record_older_than_expected_is_counted_stale_and_not_written(void *
 	settle(l, f);
 	sup_log_status(l, &st);
 	assert_int_equal(st.stale, 2);
-	assert_int_equal(st.records_written, 4); /* taken from the ring: 4 */
+	assert_int_equal(st.records_written, 2); /* rows: 5 and 6 */
 	snprintf(dir, sizeof(dir), "%s", st.dir);
 	sup_log_close(l);
 	csv = slurp(dir, "telemetry.csv");
@@ -800,6 +800,105 @@ static void a_script_run_gets_its_own_folder_and_its_own_span(void **state)
 	m = meta_of(dir);
 	assert_string_equal(json_string_value(json_object_get(m, "kind")), "session");
 	json_decref(m);
+}
+
+/* What a logger killed mid-write leaves: rows 1..5 whole, row 6 torn,
+ * meta.json still "open"; records 4..8 still in the ring (4 and 5 written
+ * but never released). Returns the folder's name in @name. */
+static void a_killed_logger_left(struct fx *f, int64_t instance, char *name, size_t cap)
+{
+	struct sup_log_config c = config(f, SUP_LOG_BACKEND_PWRITE);
+	struct sup_log *l;
+	struct sup_log_status st;
+	char err[160], path[2048];
+	json_t *m;
+	FILE *fp;
+
+	c.rt.instance = instance;
+	assert_int_equal(sup_log_open(&l, &c, &f->cons, err, sizeof(err)), 0);
+	for (uint64_t s = 1; s <= 5; s++)
+		push(f, s);
+	settle(l, f);
+	sup_log_status(l, &st);
+	snprintf(name, cap, "%s", strrchr(st.dir, '/') + 1);
+	snprintf(path, sizeof(path), "%s", st.dir);
+	sup_log_close(l);
+	strcat(path, "/telemetry.csv");
+	fp = fopen(path, "a");
+	assert_non_null(fp);
+	fputs("6,0.012000000,0,0,row", fp);
+	fclose(fp);
+	snprintf(path, sizeof(path), "%s/%s", f->runs, name);
+	m = meta_of(path);
+	json_object_set_new(m, "status", json_string("open"));
+	strcat(path, "/meta.json");
+	assert_int_equal(json_dump_file(m, path, 0), 0);
+	json_decref(m);
+	for (uint64_t s = 4; s <= 8; s++)
+		push(f, s);
+}
+
+static void a_restart_in_the_same_rt_run_cuts_the_torn_row_and_skips_what_was_written(void **state)
+{
+	struct fx *f = *state;
+	struct sup_log_config c = config(f, SUP_LOG_BACKEND_URING);
+	struct sup_log *l;
+	struct sup_log_status st;
+	char err[160], prev[256], dir[1024], pdir[1024], want[512], *text;
+	uint64_t first, last;
+	json_t *m;
+
+	a_killed_logger_left(f, 7, prev, sizeof(prev));
+	c.rt.instance = 7;
+	assert_int_equal(sup_log_open(&l, &c, &f->cons, err, sizeof(err)), 0);
+	settle(l, f);
+	sup_log_status(l, &st);
+	assert_int_equal(st.resumed_after_seq, 5);
+	assert_int_equal(st.records_written, 3);
+	assert_int_equal(st.gaps, 0);
+	snprintf(dir, sizeof(dir), "%s", st.dir);
+	sup_log_close(l);
+	assert_int_equal(rows_in(dir, &first, &last), 3);
+	assert_int_equal(first, 6);
+	assert_int_equal(last, 8);
+	snprintf(pdir, sizeof(pdir), "%s/%s", f->runs, prev);
+	/* The torn row is gone: the old file ends with row 5 and a newline. */
+	assert_int_equal(rows_in(pdir, &first, &last), 5);
+	text = slurp(pdir, "telemetry.csv");
+	assert_int_equal(text[strlen(text) - 1], '\n');
+	free(text);
+	m = meta_of(pdir);
+	assert_string_equal(json_string_value(json_object_get(m, "status")), "aborted");
+	json_decref(m);
+	m = meta_of(dir);
+	assert_int_equal(meta_int(m, "telemetry", "resumed_after_seq"), 5);
+	json_decref(m);
+	text = slurp(dir, "events.log");
+	snprintf(want, sizeof(want), " sup logger: resumed after seq 5 of %s\n", prev);
+	assert_non_null(strstr(text, want));
+	free(text);
+}
+
+static void a_restart_under_another_rt_run_logs_everything_in_the_ring(void **state)
+{
+	struct fx *f = *state;
+	struct sup_log_config c = config(f, SUP_LOG_BACKEND_PWRITE);
+	struct sup_log *l;
+	struct sup_log_status st;
+	char err[160], prev[256], dir[1024];
+	uint64_t first, last;
+
+	a_killed_logger_left(f, 7, prev, sizeof(prev));
+	c.rt.instance = 8; /* RT restarted: its seq numbers start again */
+	assert_int_equal(sup_log_open(&l, &c, &f->cons, err, sizeof(err)), 0);
+	settle(l, f);
+	sup_log_status(l, &st);
+	assert_int_equal(st.resumed_after_seq, 0);
+	snprintf(dir, sizeof(dir), "%s", st.dir);
+	sup_log_close(l);
+	assert_int_equal(rows_in(dir, &first, &last), 5);
+	assert_int_equal(first, 4);
+	assert_int_equal(last, 8);
 }
 
 /* ---- failing file systems (a private mount namespace, in a child) -------- */
@@ -1201,6 +1300,8 @@ int main(void)
 		T(a_run_past_the_sync_point_keeps_every_row_in_order),
 		T(the_env_selects_the_pwrite_fallback_and_meta_json_says_so),
 		T(a_script_run_gets_its_own_folder_and_its_own_span),
+		T(a_restart_in_the_same_rt_run_cuts_the_torn_row_and_skips_what_was_written),
+		T(a_restart_under_another_rt_run_logs_everything_in_the_ring),
 		T(enospc_stops_logging_counts_every_loss_and_keeps_draining),
 		T(a_read_only_runs_directory_is_refused_with_erofs_and_a_reason),
 		T(a_refused_io_uring_falls_back_to_pwrite_and_says_why),
