@@ -243,6 +243,58 @@ struct aalr_conf_sim {
 	char link[AALR_CONF_PATH_SIZE]; /* link: the pty's symlink; default "/tmp/aalr-sim/dxl" */
 };
 
+/* [supervisor]: read by aalr-supervisor only (aalr-rt and aalr-sim accept the
+ * section and ignore it). The mode machine's keys are struct modes_config's
+ * fields (supervisor/modes/modes.h) with its defaults and ranges; the
+ * cross-checks between them are modes_config_check()'s, run by the
+ * supervisor. */
+enum aalr_conf_abort_heat {
+	AALR_CONF_ABORT_HEAT_HOLD = 0, /* "hold": the targets as they were */
+	AALR_CONF_ABORT_HEAT_OFF = 1,  /* "off": every zone off */
+};
+
+struct aalr_conf_supervisor {
+	char socket[108];             /* socket: the control socket, absolute; default
+				       * "/run/aalr/supervisor.sock" */
+	char socket_group[32];        /* socket_group: its group (mode 0660); "" none */
+	char runs_dir[AALR_CONF_PATH_SIZE]; /* runs_dir: run folders, relative to the
+					     * working directory or absolute; default "runs" */
+	char name[AALR_CONF_NAME_SIZE]; /* name: the session's run folder name; default
+					 * "session" */
+	char truth_shm[AALR_CONF_NAME_SIZE]; /* truth_shm: aalr-sim's ground truth segment
+					      * (absent: no truth speeds); default "/aalr-sim" */
+	double tick_hz;               /* tick_hz: the loop's rate, 1 .. 1000, at least 4
+				       * ticks per lease timeout; default 100 */
+	enum aalr_conf_abort_heat abort_heat; /* abort_heat: hold | off; default off */
+	/* the mode machine (struct modes_config) */
+	double melt_c;                /* 20 .. 40; default 29.76 */
+	double aquatic_target_c;      /* 20 .. 80; default 40 */
+	double melted_margin_k;       /* 0.1 .. 20; default 2 */
+	double melted_dwell_s;        /* 0 .. 3600; default 10 */
+	double to_aquatic_timeout_s;  /* 1 .. 86400; default 600 */
+	double nucleation_c;          /* -40 .. 40; default 9.76 */
+	double refreeze_margin_k;     /* 0 .. 40; default 5 */
+	double recal_undercool_k;     /* 0.5 .. 60; default 5 */
+	double recal_rise_k;          /* 0.2 .. 40; default 3 */
+	double freeze_drop_k;         /* 0 .. 40; default 2 */
+	double freeze_below_c;        /* -40 .. 40; default 26 */
+	double frozen_dwell_s;        /* 0 .. 3600; default 10 */
+	double stop_timeout_s;        /* 0.1 .. 3600; default 15 */
+	double home_timeout_s;        /* 0.1 .. 3600; default 60 */
+	double home_centre_deg;       /* -180 .. 180; default 0 */
+	double freeze_timeout_s;      /* 1 .. 86400; default 900 */
+	bool probe_on;                /* the stiffness probe before AERIAL; default true */
+	double probe_rigid_nm_rad;    /* 1e-6 .. 100; default 0.03 */
+	double probe_timeout_s;       /* 0.1 .. 3600; default 60 */
+	double reset_timeout_s;       /* 0.1 .. 600; default 5 */
+	/* the stiffness probe (supervisor/probe) */
+	double probe_deflection_deg;  /* 0.5 .. 30; default 5 */
+	double probe_settle_s;        /* 0 .. 60; default 0.5 */
+	double probe_measure_s;       /* 0.01 .. 60; default 0.5 */
+	double probe_kt_nm_a;         /* the servo's torque per ampere, 0.01 .. 10;
+				       * default 1.408 (the XW540's) */
+};
+
 struct aalr_conf {
 	struct aalr_conf_rt rt;
 	struct aalr_conf_lease lease;
@@ -252,6 +304,7 @@ struct aalr_conf {
 	struct aalr_conf_zone zones[AALR_CONF_MAX_ZONES]; /* [zone.N] is zones[N - 1] */
 	struct aalr_conf_shm shm;
 	struct aalr_conf_sim sim;
+	struct aalr_conf_supervisor supervisor;
 	unsigned n_arms, n_zones;     /* how many are present */
 };
 

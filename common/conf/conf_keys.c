@@ -17,13 +17,15 @@ static const char *const sensors[] = {"ds18b20", "ntc", NULL};
 static const char *const transports[] = {"posix", "sealed", NULL};
 static const char *const media[] = {"air", "water", "rowing", NULL};
 static const char *const bodies[] = {"rail", "held", "planar", NULL};
+static const char *const abort_heats[] = {"hold", "off", NULL};
 
 /* The enums are stored through an int (conf__set); their values are the
  * word lists' indices. */
 _Static_assert(sizeof(enum aalr_conf_bus_mode) == sizeof(int), "enum size");
 _Static_assert(AALR_CONF_BUS_BLOCKING == 1 && AALR_CONF_HEATER_FILE == 1 &&
 	       AALR_CONF_SENSOR_NTC == 1 && AALR_CONF_SHM_SEALED == 1 &&
-	       AALR_CONF_MEDIUM_ROWING == 2 && AALR_CONF_BODY_PLANAR == 2, "word indices");
+	       AALR_CONF_MEDIUM_ROWING == 2 && AALR_CONF_BODY_PLANAR == 2 &&
+	       AALR_CONF_ABORT_HEAT_OFF == 1, "word indices");
 
 #define FIELD(S, f) offsetof(struct S, f), sizeof(((struct S *)0)->f)
 #define NUM(sec, S, name, f, type, lo, hi, step, when, flags) \
@@ -136,12 +138,44 @@ const struct conf_key conf__keys[] = {
 	U32(SIM, aalr_conf_sim, latency_timer_ms, 0, 255),
 	STR(SIM, aalr_conf_sim, "state_dir", state_dir, CONF_ALWAYS, CONF_ABSPATH),
 	STR(SIM, aalr_conf_sim, "link", link, CONF_ALWAYS, CONF_ABSPATH),
+
+	STR(SUPERVISOR, aalr_conf_supervisor, "socket", socket, CONF_ALWAYS, CONF_ABSPATH),
+	STR(SUPERVISOR, aalr_conf_supervisor, "socket_group", socket_group, CONF_ALWAYS, CONF_GROUP),
+	STR(SUPERVISOR, aalr_conf_supervisor, "runs_dir", runs_dir, CONF_ALWAYS, 0),
+	STR(SUPERVISOR, aalr_conf_supervisor, "name", name, CONF_ALWAYS, 0),
+	STR(SUPERVISOR, aalr_conf_supervisor, "truth_shm", truth_shm, CONF_ALWAYS, CONF_SHMNAME),
+	DBL(SUPERVISOR, aalr_conf_supervisor, tick_hz, 1, 1000),
+	ENUM(SUPERVISOR, aalr_conf_supervisor, abort_heat, abort_heats, 0),
+	DBL(SUPERVISOR, aalr_conf_supervisor, melt_c, 20, 40),
+	DBL(SUPERVISOR, aalr_conf_supervisor, aquatic_target_c, 20, 80),
+	DBL(SUPERVISOR, aalr_conf_supervisor, melted_margin_k, 0.1, 20),
+	DBL(SUPERVISOR, aalr_conf_supervisor, melted_dwell_s, 0, 3600),
+	DBL(SUPERVISOR, aalr_conf_supervisor, to_aquatic_timeout_s, 1, 86400),
+	DBL(SUPERVISOR, aalr_conf_supervisor, nucleation_c, -40, 40),
+	DBL(SUPERVISOR, aalr_conf_supervisor, refreeze_margin_k, 0, 40),
+	DBL(SUPERVISOR, aalr_conf_supervisor, recal_undercool_k, 0.5, 60),
+	DBL(SUPERVISOR, aalr_conf_supervisor, recal_rise_k, 0.2, 40),
+	DBL(SUPERVISOR, aalr_conf_supervisor, freeze_drop_k, 0, 40),
+	DBL(SUPERVISOR, aalr_conf_supervisor, freeze_below_c, -40, 40),
+	DBL(SUPERVISOR, aalr_conf_supervisor, frozen_dwell_s, 0, 3600),
+	DBL(SUPERVISOR, aalr_conf_supervisor, stop_timeout_s, 0.1, 3600),
+	DBL(SUPERVISOR, aalr_conf_supervisor, home_timeout_s, 0.1, 3600),
+	DBL(SUPERVISOR, aalr_conf_supervisor, home_centre_deg, -180, 180),
+	DBL(SUPERVISOR, aalr_conf_supervisor, freeze_timeout_s, 1, 86400),
+	BOOL(SUPERVISOR, aalr_conf_supervisor, probe_on),
+	DBL(SUPERVISOR, aalr_conf_supervisor, probe_rigid_nm_rad, 1e-6, 100),
+	DBL(SUPERVISOR, aalr_conf_supervisor, probe_timeout_s, 0.1, 3600),
+	DBL(SUPERVISOR, aalr_conf_supervisor, reset_timeout_s, 0.1, 600),
+	DBL(SUPERVISOR, aalr_conf_supervisor, probe_deflection_deg, 0.5, 30),
+	DBL(SUPERVISOR, aalr_conf_supervisor, probe_settle_s, 0, 60),
+	DBL(SUPERVISOR, aalr_conf_supervisor, probe_measure_s, 0.01, 60),
+	DBL(SUPERVISOR, aalr_conf_supervisor, probe_kt_nm_a, 0.01, 10),
 };
 const size_t conf__n_keys = sizeof(conf__keys) / sizeof(conf__keys[0]);
 _Static_assert(sizeof(conf__keys) / sizeof(conf__keys[0]) <= CONF_MAX_KEYS, "key_seen");
 
 static const char *const sec_names[CONF_SEC_COUNT] = {
-	"rt", "lease", "bus", "arm", "envelope", "zone", "shm", "sim",
+	"rt", "lease", "bus", "arm", "envelope", "zone", "shm", "sim", "supervisor",
 };
 
 const char *conf__sec_name(enum conf_sec sec)
@@ -154,12 +188,13 @@ bool conf__indexed(enum conf_sec sec)
 	return sec == CONF_SEC_ARM || sec == CONF_SEC_ZONE;
 }
 
-/* rt, lease, bus, arm.1..4, envelope, zone.1..4, shm, sim */
+/* rt, lease, bus, arm.1..4, envelope, zone.1..4, shm, sim, supervisor */
 unsigned conf__instance(enum conf_sec sec, unsigned idx)
 {
 	static const unsigned base[CONF_SEC_COUNT] = {0, 1, 2, 3, 3 + AALR_CONF_MAX_ARMS,
 		4 + AALR_CONF_MAX_ARMS, 4 + AALR_CONF_MAX_ARMS + AALR_CONF_MAX_ZONES,
-		5 + AALR_CONF_MAX_ARMS + AALR_CONF_MAX_ZONES};
+		5 + AALR_CONF_MAX_ARMS + AALR_CONF_MAX_ZONES,
+		6 + AALR_CONF_MAX_ARMS + AALR_CONF_MAX_ZONES};
 
 	return base[sec] + (conf__indexed(sec) ? idx : 0);
 }
@@ -177,6 +212,7 @@ const void *conf__cfield(const struct aalr_conf *c, const struct conf_key *k, un
 	case CONF_SEC_ZONE: base = (const char *)&c->zones[idx]; break;
 	case CONF_SEC_SHM: base = (const char *)&c->shm; break;
 	case CONF_SEC_SIM: base = (const char *)&c->sim; break;
+	case CONF_SEC_SUPERVISOR: base = (const char *)&c->supervisor; break;
 	case CONF_SEC_COUNT: break;
 	}
 	return base + k->off;
@@ -254,6 +290,42 @@ int conf__fail(struct conf_parse *p, int line, const char *fmt, ...)
 	return p->ret;
 }
 
+/* struct modes_config's defaults (supervisor/modes), which this layer may
+ * not link: test_sup_app compares the two. */
+static void supervisor_default(struct aalr_conf_supervisor *s)
+{
+	snprintf(s->socket, sizeof(s->socket), "/run/aalr/supervisor.sock");
+	snprintf(s->runs_dir, sizeof(s->runs_dir), "runs");
+	snprintf(s->name, sizeof(s->name), "session");
+	snprintf(s->truth_shm, sizeof(s->truth_shm), "/aalr-sim");
+	s->tick_hz = 100;
+	s->abort_heat = AALR_CONF_ABORT_HEAT_OFF;
+	s->melt_c = 29.76;
+	s->aquatic_target_c = 40;
+	s->melted_margin_k = 2;
+	s->melted_dwell_s = 10;
+	s->to_aquatic_timeout_s = 600;
+	s->nucleation_c = 29.76 - 20.0;
+	s->refreeze_margin_k = 5;
+	s->recal_undercool_k = 5;
+	s->recal_rise_k = 3;
+	s->freeze_drop_k = 2;
+	s->freeze_below_c = 26;
+	s->frozen_dwell_s = 10;
+	s->stop_timeout_s = 15;
+	s->home_timeout_s = 60;
+	s->home_centre_deg = 0;
+	s->freeze_timeout_s = 900;
+	s->probe_on = true;
+	s->probe_rigid_nm_rad = 0.03;
+	s->probe_timeout_s = 60;
+	s->reset_timeout_s = 5;
+	s->probe_deflection_deg = 5;
+	s->probe_settle_s = 0.5;
+	s->probe_measure_s = 0.5;
+	s->probe_kt_nm_a = 1.408;
+}
+
 void aalr_conf_default(struct aalr_conf *c)
 {
 	memset(c, 0, sizeof(*c));
@@ -322,6 +394,7 @@ void aalr_conf_default(struct aalr_conf *c)
 	c->sim.latency_timer_ms = 1;
 	snprintf(c->sim.state_dir, sizeof(c->sim.state_dir), "/tmp/aalr-sim");
 	snprintf(c->sim.link, sizeof(c->sim.link), "/tmp/aalr-sim/dxl");
+	supervisor_default(&c->supervisor);
 }
 
 /* ---- values ---- */
