@@ -505,3 +505,8 @@ uint32_t modes_n_rows(void)
 {
 	return modes__n_rows;
 }
+
+uint64_t modes_take_seq(struct modes *m)
+{
+	return m->next_seq++;
+}

@@ -241,6 +241,12 @@ int modes_rt_event(struct modes *m, const struct aalr_abi_event *ev, int64_t now
 		   struct modes_out *out);
 int modes_request(struct modes *m, enum modes_in kind, int64_t now_ns, struct modes_out *out);
 
+/* The next setpoint seq, for a setpoint the program sends beside the
+ * machine (a script's HEAT, the stiffness probe's steps): the machine
+ * numbers the setpoint ring, and RT's ACCEPTED/REJECTED name a setpoint by
+ * its seq, so every setpoint takes its seq here. [any] */
+uint64_t modes_take_seq(struct modes *m);
+
 /* "START", "AERIAL", "TO_AQUATIC", ..., "TO_AERIAL.COOLING", "ESTOP"; "?"
  * out of range. [any] */
 const char *modes_state_name(uint32_t state);

@@ -1418,10 +1418,26 @@ static void every_row_of_the_table_was_walked(void **state)
 	assert_int_equal(missed, 0);
 }
 
+/* A setpoint the program sends beside the machine takes the ring's next
+ * seq, and the machine's own setpoints carry on after it. */
+static void a_seq_taken_beside_the_machine_is_not_used_again(void **state)
+{
+	struct h h;
+	uint64_t taken;
+
+	(void)state;
+	setup_h(&h, 2, 2, NULL);
+	taken = modes_take_seq(&h.m);
+	assert_true(taken == 1);
+	assert_true(modes_take_seq(&h.m) == 2);
+	assert_true(h.m.next_seq == 3);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(the_defaults_pass_the_check),
+		cmocka_unit_test(a_seq_taken_beside_the_machine_is_not_used_again),
 		cmocka_unit_test(every_parameter_refuses_nan_inf_and_out_of_range_naming_itself),
 		cmocka_unit_test(inconsistent_parameters_are_refused_with_the_reason),
 		cmocka_unit_test(null_and_unknown_inputs_are_einval),
