@@ -10,7 +10,6 @@
 
 #include <lauxlib.h>
 
-#include "stroke.h"
 
 /* The API's state, an upvalue of every function. */
 struct api {
@@ -151,8 +150,8 @@ static void fields_read(lua_State *L, const char *fn, struct field *f, size_t nf
 static void row_ranges(lua_State *L, const char *fn, const struct sup_script_row *r)
 {
 	api_range(L, fn, "amplitude", r->amplitude_deg,
-		  r->amplitude_deg > 0 && r->amplitude_deg <= STROKE_MAX_AMPLITUDE_DEG, "(0, 180] deg");
-	api_range(L, fn, "freq", r->freq_hz, r->freq_hz > 0 && r->freq_hz <= STROKE_MAX_FREQ_HZ,
+		  r->amplitude_deg > 0 && r->amplitude_deg <= SUP_SCRIPT_MAX_AMPLITUDE_DEG, "(0, 180] deg");
+	api_range(L, fn, "freq", r->freq_hz, r->freq_hz > 0 && r->freq_hz <= SUP_SCRIPT_MAX_FREQ_HZ,
 		  "(0, 5] Hz");
 	api_range(L, fn, "accel", r->accel_dps2, r->accel_dps2 >= 0, "[0, inf) deg/s^2 (0: constant speed)");
 	api_range(L, fn, "offset", r->offset_deg, r->offset_deg > -180 && r->offset_deg < 180,

@@ -4,22 +4,26 @@
 #include "script_internal.h"
 
 #include <errno.h>
+#include <math.h>
 
-#include "stroke.h"
-
+/* The ranges only: the robot's envelope is the host's to check (row
+ * returns its refusal at once), and RT's own plan check names a stroke it
+ * refuses in its REJECTED event. */
 int sup_script__row_check(const struct sup_script_row *r, const char **why)
 {
-	struct stroke_params p = {
-		.amplitude_deg = r->amplitude_deg,
-		.freq_hz = r->freq_hz,
-		.accel_dps2 = r->accel_dps2,
-		.offset_deg = r->offset_deg,
-		.centre_deg = 0.0,
-	};
-	struct stroke_plan plan;
+	const char *w = NULL;
 
-	/* The RT side's own plan is the authority on what a stroke can be. */
-	return stroke_plan(&p, &plan, why);
+	if (!(r->amplitude_deg > 0 && r->amplitude_deg <= SUP_SCRIPT_MAX_AMPLITUDE_DEG))
+		w = "amplitude_deg must be in (0, 180]";
+	else if (!(r->freq_hz > 0 && r->freq_hz <= SUP_SCRIPT_MAX_FREQ_HZ))
+		w = "freq_hz must be in (0, 5]";
+	else if (!(r->accel_dps2 >= 0 && r->accel_dps2 < INFINITY))
+		w = "accel_dps2 must be in [0, inf) (0: constant speed)";
+	else if (!(r->offset_deg > -180 && r->offset_deg < 180))
+		w = "offset_deg must be in (-180, 180)";
+	if (w && why)
+		*why = w;
+	return w ? -EINVAL : 0;
 }
 
 int sup_script__wait_check(double s, const char **why)

@@ -63,7 +63,14 @@ enum sup_script_mode {
 	SUP_SCRIPT_AQUATIC = 1,
 };
 
-/* row{}: the stroke (rt/ctl/stroke.h's meaning and ranges, centre 0). */
+/* The widest stroke any plan takes (rt/ctl/stroke.h's, which this layer
+ * may not include); the robot's envelope is narrower and its host checks
+ * that (aalr-supervisor: the config's [envelope]). */
+#define SUP_SCRIPT_MAX_AMPLITUDE_DEG 180.0
+#define SUP_SCRIPT_MAX_FREQ_HZ 5.0
+
+/* row{}: the stroke (rt/ctl/stroke.h's meaning, centre 0; the ranges
+ * above). */
 struct sup_script_row {
 	double amplitude_deg; /* peak to peak */
 	double freq_hz;
