@@ -1,0 +1,146 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * sup_app: the parts of aalr-supervisor (issue 15), a library so tests can
+ * drive them. One thread, one epoll loop: a timerfd tick, the script's
+ * socket and a signalfd. Each tick renews the RT lease, feeds the status
+ * and every event to the mode machine (supervisor/modes), pushes what it
+ * hands back, drains the telemetry ring into one batch (the trial
+ * accumulators, the plant model's prediction and one sink hook, with
+ * exact gap accounting) and steps the script.
+ *
+ * The supervisor attaches /aalr through shm/client only (no rt/, no
+ * drivers/): the setpoint ring's producer, the event and the telemetry
+ * rings' consumer, the lease's renewer.
+ *
+ * Output (stdout, one line each, flushed per line): the readiness line
+ * "aalr-supervisor: ready: shm NAME, lease renewed, pid P" once attached and
+ * the lease renewed; "UTC mode: <the machine's line>" for every transition
+ * and refusal; "UTC script: ..." for mark(), log() and the run's end;
+ * "UTC trial: ..." for each trial (key=value pairs, see sup_app_trial_line()).
+ *
+ * Not thread-safe: everything belongs to the thread that opened it.
+ */
+#ifndef SUP_APP_H
+#define SUP_APP_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "aalr_abi.h"
+#include "aalr_conf.h"
+#include "modes.h"
+#include "sup_script.h"
+
+/* Profile Acceleration's unit in deg/s^2 (214.577 rev/min^2, the XW540's
+ * control table; rt/ctl/stroke.h's STROKE_ACCEL_REG_DPS2, which the
+ * supervisor may not include): RT runs accel_dps2 = accel_reg x this. */
+#define SUP_APP_ACCEL_REG_DPS2 21.4577
+
+/* The trials' history: prefix sums for this many telemetry records (262 s
+ * at 500 Hz); a trial that reaches further back gets NaN means. */
+#define SUP_APP_HISTORY 131072u
+
+/* The telemetry of one drain, handed to the sink. */
+#define SUP_APP_BATCH 1024u
+
+/* The sink hook (the logger, later): @n records in seq order; @lost the
+ * records missing before them (0 none). Must not block. */
+typedef void (*sup_app_sink_fn)(void *ctx, const struct aalr_abi_telemetry *rec, uint32_t n,
+				uint64_t lost);
+
+/* What the config and the command line decide. */
+struct sup_app_config {
+	struct aalr_conf conf;       /* the INI file, loaded */
+	struct modes_config modes;   /* from conf.supervisor */
+	struct sup_script_config script;
+	const char *name;            /* --name (NULL: conf.supervisor.name) */
+	bool exit_after_run;         /* stop the loop when the script ends */
+};
+
+/*
+ * [init] @out from the loaded @conf: the mode machine's fields, the
+ * script's heat_max_c (the zones' lowest target_max_c). 0, or -EINVAL with
+ * the reason: modes_config_check()'s, a tick that does not renew the lease
+ * at least 4 times per lease.timeout_ms, probe_on = true (supervisor/probe
+ * is not in this build).
+ */
+int sup_app_config_from(struct sup_app_config *out, const struct aalr_conf *conf, char *err,
+			size_t errlen);
+
+/* A trial's prefix sums, per telemetry record. */
+struct sup_app_acc {
+	uint64_t seq;                /* the record's; 0 empty */
+	double n;
+	double truth_sum, truth_n;   /* m/s */
+	double pred_sum, pred_n;     /* m/s */
+	double temp_sum[AALR_ABI_MAX_ZONES], temp_n[AALR_ABI_MAX_ZONES]; /* degC */
+};
+
+struct sup_app;
+
+/*
+ * [init] Attach /aalr (conf.shm) with every supervisor role, the sim's
+ * truth segment when it is there, start the mode machine, the timerfd and
+ * the epoll set; block SIGTERM and SIGINT into a signalfd. 0, or -errno
+ * with one line in @err: "aalr-rt is not running (no segment /aalr)",
+ * "... layout version ..." (aalr_client_attach()'s), -EINVAL (config).
+ * @out is freed with sup_app_close().
+ */
+int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *err,
+		 size_t errlen);
+
+/* [init] The sink for the telemetry batches (NULL none). */
+void sup_app_set_sink(struct sup_app *a, sup_app_sink_fn fn, void *ctx);
+
+/* [init] The first tick (the lease renewed, the status and the events
+ * fed to the machine), then the readiness line. Once; sup_app_loop() calls
+ * it when nobody did. */
+void sup_app_ready(struct sup_app *a);
+
+/* [init] Start script @path (read whole, at most 1 MiB) now. 0, or -errno
+ * with the reason (a script already runs: -EBUSY). */
+int sup_app_run_script(struct sup_app *a, const char *path, char *err, size_t errlen);
+
+/*
+ * [init] The loop, until SIGTERM/SIGINT (a running script is aborted into
+ * the script-abort safe state first) or, with exit_after_run, the script's
+ * end. Returns 0, 1
+ * when exit_after_run and the script was aborted, or -errno (epoll).
+ */
+int sup_app_loop(struct sup_app *a);
+
+/* [init] Detach and free. NULL ok. */
+void sup_app_close(struct sup_app *a);
+
+/* [any] Counters, for tests and the final line. */
+struct sup_app_counts {
+	uint64_t ticks, renewals, statuses, events, setpoints, setpoints_lost;
+	uint64_t telemetry, telemetry_lost, telemetry_gaps, telemetry_stale;
+	uint64_t trials;
+};
+void sup_app_counts(const struct sup_app *a, struct sup_app_counts *out);
+
+/* ---- the pure parts, exported for the unit test ---- */
+
+/*
+ * [any] The script's stroke as a ROW: accel_reg = accel_dps2 / the unit,
+ * rounded to the nearest register value, and checked against @env (the
+ * config's [envelope]): 0, or -EINVAL with *@why: a value not finite or
+ * beyond the envelope, an accel above 0 that rounds to register 0 (it
+ * would be constant speed) or above max_accel_reg.
+ */
+int sup_app_row_params(const struct sup_script_row *r, const struct aalr_conf_envelope *env,
+		       struct modes_row_params *out, const char **why);
+
+/* [any] Means over the records (first, last] from the history @h
+ * (SUP_APP_HISTORY slots, slot = seq % SUP_APP_HISTORY): fills @t's host
+ * fields (NaN where nothing was measured). 0, or -ERANGE (a bound not in
+ * the history: every mean NaN). */
+int sup_app_trial_means(const struct sup_app_acc *h, uint32_t n_zones, struct sup_script_trial *t);
+
+/* [any] One trial as one line (no newline) into @buf. */
+void sup_app_trial_line(const struct sup_script_trial *t, char *buf, size_t len);
+
+#endif /* SUP_APP_H */

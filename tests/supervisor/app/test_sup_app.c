@@ -1,0 +1,271 @@
+/* SPDX-License-Identifier: MIT */
+/* sup_app's pure parts: the config, the script's stroke as the ABI means
+ * it, a trial's means over the telemetry history, the trial line. */
+#include <errno.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "aalr_conf.h"
+#include "modes.h"
+#include "sup_app.h"
+
+static void conf_default(struct aalr_conf *c)
+{
+	aalr_conf_default(c);
+	c->supervisor.probe_on = false;
+}
+
+static void the_config_defaults_are_the_mode_machines_defaults(void **state)
+{
+	struct aalr_conf c;
+	struct modes_config want;
+	struct sup_app_config cfg;
+	char err[256] = "";
+
+	(void)state;
+	conf_default(&c);
+	modes_config_default(&want);
+	want.probe_on = 0;
+	assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), 0);
+	assert_memory_equal(&cfg.modes, &want, sizeof(want));
+	/* and aalr_conf_default() has the probe on, as modes_config_default() */
+	aalr_conf_default(&c);
+	assert_true(c.supervisor.probe_on);
+}
+
+static void probe_on_is_refused_while_the_probe_is_not_in_the_build(void **state)
+{
+	struct aalr_conf c;
+	struct sup_app_config cfg;
+	char err[256] = "";
+
+	(void)state;
+	aalr_conf_default(&c);
+	assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), -EINVAL);
+	assert_string_equal(err, "supervisor.probe_on: the stiffness probe (supervisor/probe) is "
+				 "not in this build: set probe_on = false");
+}
+
+static void a_tick_that_renews_the_lease_fewer_than_4_times_is_refused(void **state)
+{
+	struct aalr_conf c;
+	struct sup_app_config cfg;
+	char err[256] = "";
+
+	(void)state;
+	conf_default(&c);
+	c.lease.timeout_ms = 2000;
+	c.supervisor.tick_hz = 1.9;
+	assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), -EINVAL);
+	assert_string_equal(err, "supervisor.tick_hz: 1.9 Hz renews the lease fewer than 4 times in "
+				 "lease.timeout_ms 2000");
+	c.supervisor.tick_hz = 2;
+	assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), 0);
+}
+
+static void a_mode_machine_number_nan_or_inf_is_refused_by_name(void **state)
+{
+	static const double bad[] = {NAN, INFINITY, -INFINITY};
+	struct aalr_conf c;
+	struct sup_app_config cfg;
+	char err[256];
+
+	(void)state;
+	for (size_t i = 0; i < 3; i++) {
+		conf_default(&c);
+		c.supervisor.freeze_timeout_s = bad[i];
+		err[0] = '\0';
+		assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), -EINVAL);
+		assert_non_null(strstr(err, "supervisor: modes.freeze_timeout_s: "));
+	}
+}
+
+static void heat_max_is_the_lowest_zone_target_max(void **state)
+{
+	struct aalr_conf c;
+	struct sup_app_config cfg;
+	char err[256] = "";
+
+	(void)state;
+	conf_default(&c);
+	c.zones[0].present = c.zones[1].present = true;
+	c.zones[0].target_max_c = 50;
+	c.zones[1].target_max_c = 45;
+	assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), 0);
+	assert_true(cfg.script.heat_max_c == 45);
+}
+
+static struct aalr_conf_envelope env(void)
+{
+	struct aalr_conf c;
+
+	aalr_conf_default(&c);
+	return c.envelope; /* 120 deg, 2 Hz, reg 100, 40 deg */
+}
+
+static void accel_becomes_the_nearest_register_value(void **state)
+{
+	struct aalr_conf_envelope e = env();
+	struct sup_script_row r = {.amplitude_deg = 110, .freq_hz = 1, .accel_dps2 = 2145.77,
+				   .offset_deg = -20};
+	struct modes_row_params p;
+	const char *why = NULL;
+
+	(void)state;
+	assert_int_equal(sup_app_row_params(&r, &e, &p, &why), 0);
+	assert_int_equal(p.accel_reg, 100);
+	assert_true(p.amplitude_deg == 110 && p.freq_hz == 1 && p.offset_deg == -20 &&
+		    p.centre_deg == 0);
+	r.accel_dps2 = 0;
+	assert_int_equal(sup_app_row_params(&r, &e, &p, &why), 0);
+	assert_int_equal(p.accel_reg, 0);
+	r.accel_dps2 = 32.2; /* 1.5 units */
+	assert_int_equal(sup_app_row_params(&r, &e, &p, &why), 0);
+	assert_int_equal(p.accel_reg, 2);
+}
+
+static void an_accel_that_rounds_to_constant_speed_is_refused(void **state)
+{
+	struct aalr_conf_envelope e = env();
+	struct sup_script_row r = {.amplitude_deg = 60, .freq_hz = 0.5, .accel_dps2 = 10};
+	struct modes_row_params p = {.accel_reg = 77};
+	const char *why = NULL;
+
+	(void)state;
+	assert_int_equal(sup_app_row_params(&r, &e, &p, &why), -EINVAL);
+	assert_string_equal(why, "accel below half of one register unit (10.7 deg/s^2): use 0 for "
+				 "constant speed");
+	assert_int_equal(p.accel_reg, 77);
+}
+
+static void a_stroke_beyond_the_envelope_or_not_finite_is_refused(void **state)
+{
+	static const double bad[] = {NAN, INFINITY, -INFINITY};
+	struct aalr_conf_envelope e = env();
+	const struct sup_script_row ok = {.amplitude_deg = 60, .freq_hz = 0.5, .offset_deg = 10};
+	struct modes_row_params p;
+	const char *why;
+
+	(void)state;
+	for (int field = 0; field < 4; field++) {
+		for (size_t i = 0; i < 4; i++) {
+			struct sup_script_row r = ok;
+			double v = i < 3 ? bad[i] : (double[]){121, 2.01, 2146.6, -40.5}[field];
+
+			if (field == 0)
+				r.amplitude_deg = v;
+			else if (field == 1)
+				r.freq_hz = v;
+			else if (field == 2)
+				r.accel_dps2 = v;
+			else
+				r.offset_deg = v;
+			why = NULL;
+			assert_int_equal(sup_app_row_params(&r, &e, &p, &why), -EINVAL);
+			assert_non_null(strstr(why, (const char *[]){"amplitude", "freq", "accel",
+								      "offset"}[field]));
+		}
+	}
+}
+
+/* History: records 1 .. 40, each with truth 0.1 m/s, prediction 0.2 m/s
+ * from record 21 on (none before), zone 1 at 30 + seq/10 degC. */
+static struct sup_app_acc *history(void)
+{
+	struct sup_app_acc *h = calloc(SUP_APP_HISTORY, sizeof(*h));
+	struct sup_app_acc s = {0};
+
+	assert_non_null(h);
+	for (uint64_t seq = 1; seq <= 40; seq++) {
+		s.seq = seq;
+		s.n += 1;
+		s.truth_sum += 0.1;
+		s.truth_n += 1;
+		if (seq > 20) {
+			s.pred_sum += 0.2;
+			s.pred_n += 1;
+		}
+		s.temp_sum[0] += 30 + seq / 10.0;
+		s.temp_n[0] += 1;
+		h[seq % SUP_APP_HISTORY] = s;
+	}
+	return h;
+}
+
+static void a_trials_means_are_over_its_own_records(void **state)
+{
+	struct sup_app_acc *h = history();
+	struct sup_script_trial t = {.seq_first = 10, .seq_last = 30};
+
+	(void)state;
+	assert_int_equal(sup_app_trial_means(h, 1, &t), 0);
+	assert_float_equal(t.speed_truth_mm_s, 100.0, 1e-9);
+	/* records 11 .. 30: prediction on 21 .. 30 only */
+	assert_float_equal(t.speed_pred_mm_s, 200.0, 1e-9);
+	assert_int_equal(t.n_zones, 1);
+	assert_float_equal(t.temp_c[0], 30 + 2.05, 1e-9); /* mean of 1.1 .. 3.0 */
+	t = (struct sup_script_trial){.seq_first = 2, .seq_last = 15};
+	assert_int_equal(sup_app_trial_means(h, 1, &t), 0);
+	assert_true(isnan(t.speed_pred_mm_s)); /* no prediction in the span */
+	free(h);
+}
+
+static void a_trial_outside_the_history_gets_nan_and_erange(void **state)
+{
+	struct sup_app_acc *h = history();
+	struct sup_script_trial t = {.seq_first = 30, .seq_last = 50};
+
+	(void)state;
+	assert_int_equal(sup_app_trial_means(h, 1, &t), -ERANGE);
+	assert_true(isnan(t.speed_truth_mm_s) && isnan(t.speed_pred_mm_s) && isnan(t.temp_c[0]));
+	t = (struct sup_script_trial){.seq_first = 20, .seq_last = 20};
+	assert_int_equal(sup_app_trial_means(h, 1, &t), -ERANGE);
+	t = (struct sup_script_trial){.seq_first = 0, .seq_last = 20};
+	assert_int_equal(sup_app_trial_means(h, 1, &t), -ERANGE);
+	free(h);
+}
+
+static void a_trial_is_one_line_of_key_value_pairs(void **state)
+{
+	struct sup_script_trial t = {
+		.index = 3, .label = "a60f0.5",
+		.p = {.amplitude_deg = 60, .freq_hz = 0.5, .accel_dps2 = 0, .offset_deg = 10},
+		.settle_s = 2, .measure_s = 3, .seq_first = 100, .seq_last = 1600,
+		.speed_truth_mm_s = 12.3456, .speed_pred_mm_s = NAN, .n_zones = 2,
+		.temp_c = {40.126, 39.5}, .faults = 1,
+	};
+	char line[512];
+
+	(void)state;
+	sup_app_trial_line(&t, line, sizeof(line));
+	assert_string_equal(line, "trial 3 label=a60f0.5 amplitude_deg=60 freq_hz=0.5 "
+				  "accel_dps2=0 offset_deg=10 settle_s=2 measure_s=3 seq=100..1600 "
+				  "speed_truth_mm_s=12.346 speed_pred_mm_s=nan faults=1 "
+				  "temp_c=40.13,39.50");
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(the_config_defaults_are_the_mode_machines_defaults),
+		cmocka_unit_test(probe_on_is_refused_while_the_probe_is_not_in_the_build),
+		cmocka_unit_test(a_tick_that_renews_the_lease_fewer_than_4_times_is_refused),
+		cmocka_unit_test(a_mode_machine_number_nan_or_inf_is_refused_by_name),
+		cmocka_unit_test(heat_max_is_the_lowest_zone_target_max),
+		cmocka_unit_test(accel_becomes_the_nearest_register_value),
+		cmocka_unit_test(an_accel_that_rounds_to_constant_speed_is_refused),
+		cmocka_unit_test(a_stroke_beyond_the_envelope_or_not_finite_is_refused),
+		cmocka_unit_test(a_trials_means_are_over_its_own_records),
+		cmocka_unit_test(a_trial_outside_the_history_gets_nan_and_erange),
+		cmocka_unit_test(a_trial_is_one_line_of_key_value_pairs),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
