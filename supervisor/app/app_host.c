@@ -165,10 +165,14 @@ static int h_trial(void *ctx, struct sup_script_trial *t)
 
 void sup_app__abort_safe(struct sup_app *a, const char *reason)
 {
+	bool off = a->cfg.conf.supervisor.abort_heat == AALR_CONF_ABORT_HEAT_OFF;
+
 	sup_app__say("script", "aborted: %s", reason);
+	sup_app__say("script", "safe state: stop at a stroke end, %s",
+		     off ? "every zone off" : "heat held");
 	/* STOP is the machine's at a stroke end; refused (-EBUSY) where nothing rows */
 	(void)request(a, MODES_IN_REQ_STOP);
-	if (a->cfg.conf.supervisor.abort_heat == AALR_CONF_ABORT_HEAT_OFF && a->cfg.conf.n_zones)
+	if (off && a->cfg.conf.n_zones)
 		(void)heat(a, (1u << a->cfg.conf.n_zones) - 1u, 0);
 }
 

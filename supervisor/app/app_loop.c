@@ -326,6 +326,7 @@ static void on_signal(struct sup_app *a)
 			(void)sup_script_abort(a->script, "the supervisor was stopped");
 			script_end(a);
 		}
+		a->exit_code = 0; /* a stop asked for, not a failed run */
 		a->stop = true;
 	}
 }
