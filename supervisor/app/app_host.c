@@ -3,9 +3,9 @@
  * machine for mode/row/stop, setpoints beside it for heat, the status and
  * the telemetry history for sample and trial. Every callback returns at
  * once; the loop carries the rest. */
-#include <ctype.h>
 #include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "aalr_time.h"
@@ -105,18 +105,34 @@ static int h_probe_poll(void *ctx, double *k_nm_rad, bool *rigid)
 	return -ENOTSUP;
 }
 
+/* sample().mode: the machine's states in sup_script_sample's 15 characters. */
+static const char *const mode_names[MODES_STATE_COUNT] = {
+	[MODES_START] = "start",
+	[MODES_AERIAL] = "aerial",
+	[MODES_TO_AQUATIC] = "to_aquatic",
+	[MODES_AQUATIC] = "aquatic",
+	[MODES_AQUATIC_HALTED] = "aquatic_halted",
+	[MODES_TO_AERIAL_STOPPING] = "to_aerial_stop",
+	[MODES_TO_AERIAL_HOMING] = "to_aerial_home",
+	[MODES_TO_AERIAL_COOLING] = "to_aerial_cool",
+	[MODES_TO_AERIAL_PROBING] = "to_aerial_probe",
+	[MODES_FAULT] = "fault",
+	[MODES_FAULT_RESETTING] = "fault_reset",
+	[MODES_ESTOP] = "estop",
+};
+_Static_assert(sizeof("to_aerial_probe") <= sizeof(((struct sup_script_sample *)0)->mode),
+	       "mode names fit");
+
 static int h_sample(void *ctx, struct sup_script_sample *out)
 {
 	struct sup_app *a = ctx;
 	const struct aalr_abi_status *st = &a->st;
-	const char *name = modes_state_name(a->m.state);
-	size_t i;
 
 	memset(out, 0, sizeof(*out));
 	out->t_ns = aalr_mono_ns();
 	out->seq = a->last_tel_seq;
-	for (i = 0; name[i] && i + 1 < sizeof(out->mode); i++)
-		out->mode[i] = name[i] == '.' ? '_' : (char)tolower((unsigned char)name[i]);
+	snprintf(out->mode, sizeof(out->mode), "%s",
+		 a->m.state < MODES_STATE_COUNT ? mode_names[a->m.state] : "?");
 	out->angle_deg = out->speed_mm_s = NAN;
 	if (!a->have_status)
 		return 0;

@@ -18,6 +18,10 @@
  * and refusal; "UTC script: ..." for mark(), log() and the run's end;
  * "UTC trial: ..." for each trial (key=value pairs, see sup_app_trial_line()).
  *
+ * A script's sample().mode names the machine's state: start, aerial,
+ * to_aquatic, aquatic, aquatic_halted, to_aerial_stop, to_aerial_home,
+ * to_aerial_cool, to_aerial_probe, fault, fault_reset, estop.
+ *
  * Not thread-safe: everything belongs to the thread that opened it.
  */
 #ifndef SUP_APP_H

@@ -272,6 +272,12 @@ static void start_sup(const char *run)
 	}
 }
 
+static void await_line(const char *want)
+{
+	if (sup_await(&F.sup, want, WAIT_MS) != 0)
+		fail_msg("no line '%s' from aalr-supervisor:\n%s", want, F.sup.log);
+}
+
 static void write_script(const char *text)
 {
 	FILE *f = fopen(F.script, "w");
@@ -329,16 +335,34 @@ static void it_keeps_the_lease_and_stops_cleanly_on_sigterm(void **state)
 	assert_non_null(strstr(F.sup.log, "supervisor: signal Terminated: stopping"));
 }
 
+/* Heaters on (a script heats once the machine has switched them off on
+ * its way to AERIAL), then kill -9: RT latches LEASE and the heaters go off. */
 static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fault(void **state)
 {
 	struct aalr_abi_status st;
 	struct sim_truth t;
 	struct timespec t0;
+	uint32_t heating;
 	int rc;
 
 	(void)state;
+	write_script("while sample().mode ~= 'to_aerial_cool' do wait(0.05) end\n"
+		     "heat('all', 40)\n"
+		     "mark('heating')\n"
+		     "wait(600)\n");
 	start_plant_and_rt();
-	start_sup(NULL);
+	start_sup(F.script);
+	await_line("script: mark heating");
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do {
+		usleep(10000);
+		truth(&t);
+		heating = 0;
+		for (uint32_t z = 0; z < t.n_zones; z++)
+			heating += t.zone[z].heater_on;
+	} while (heating == 0 && aalr_ms_since(&t0) < WAIT_MS);
+	if (heating == 0)
+		fail_msg("no zone heats:\n%s", F.sup.log);
 	kill(F.sup.pid, SIGKILL);
 	rc = sup_reap(&F.sup, WAIT_MS);
 	assert_true(rc != -1 && WIFSIGNALED(rc));
@@ -349,17 +373,25 @@ static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fa
 		status(&st);
 	} while (st.fault != AALR_FAULT_LEASE && aalr_ms_since(&t0) < WAIT_MS);
 	assert_int_equal(st.fault, AALR_FAULT_LEASE);
-	/* the outputs safe: no zone heats (sim truth) */
-	truth(&t);
-	for (uint32_t z = 0; z < t.n_zones; z++)
-		assert_int_equal(t.zone[z].heater_on, 0);
-	/* a new supervisor reads the latched fault and enters FAULT */
+	/* the outputs safe: no zone heats (sim truth, a step after RT's fault) */
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do {
+		usleep(10000);
+		truth(&t);
+		heating = 0;
+		for (uint32_t z = 0; z < t.n_zones; z++)
+			heating += t.zone[z].heater_on;
+	} while (heating != 0 && aalr_ms_since(&t0) < WAIT_MS);
+	assert_int_equal(heating, 0);
+	/* a new supervisor reads the latched fault, enters FAULT, and runs no script */
 	start_sup(NULL);
 	assert_non_null(strstr(F.sup.log, "mode: START -> FAULT: RT reads fault lease latched"));
 	kill(F.sup.pid, SIGTERM);
 	rc = sup_reap(&F.sup, WAIT_MS);
+	sup_read_rest(&F.sup);
 	assert_true(rc != -1 && WIFEXITED(rc));
 	assert_int_equal(WEXITSTATUS(rc), 0);
+	assert_null(strstr(F.sup.log, "script: "));
 }
 
 /*
@@ -402,7 +434,7 @@ static void sigterm_aborts_a_running_script_and_exits_0(void **state)
 	write_script("mark('waiting')\nwait(600)\n");
 	start_plant_and_rt();
 	start_sup(F.script);
-	assert_int_equal(sup_await(&F.sup, "script: mark waiting", WAIT_MS), 0);
+	await_line("script: mark waiting");
 	kill(F.sup.pid, SIGTERM);
 	rc = sup_reap(&F.sup, WAIT_MS);
 	sup_read_rest(&F.sup);
