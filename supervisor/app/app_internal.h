@@ -39,9 +39,7 @@ struct sup_app {
 	struct sup_app_acc *hist;  /* SUP_APP_HISTORY */
 	struct sup_app_acc sum;    /* the running sums */
 	/* the plant model, driven by the measured angles */
-	struct swim swim;
-	bool swim_on;
-	int64_t swim_t_ns;
+	struct sup_app_model model;
 	/* fault events' times, for the trials */
 	int64_t fault_t[SUP_APP__FAULT_TIMES];
 	uint32_t n_fault_t;
@@ -59,7 +57,6 @@ int sup_app__push_own(struct sup_app *a, struct aalr_abi_setpoint *sp);
 
 /* app_trial.c */
 void sup_app__drain(struct sup_app *a);
-void sup_app__model_reset(struct sup_app *a);
 uint32_t sup_app__faults_between(const struct sup_app *a, int64_t t0, int64_t t1);
 
 /* app_host.c */

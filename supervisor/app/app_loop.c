@@ -219,7 +219,7 @@ int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *e
 		goto err_free;
 	attach_truth(a);
 	aalr_seq_reset_any(&a->seq);
-	sup_app__model_reset(a);
+	sup_app_model_init(&a->model, &a->cfg.conf);
 	rc = setup_fds(a, err, errlen);
 	if (rc)
 		goto err_free;

@@ -18,60 +18,60 @@
 #define MODEL_GAP_NS 100000000LL
 #define MODEL_DT_NS 1000000LL
 
-void sup_app__model_reset(struct sup_app *a)
+void sup_app_model_init(struct sup_app_model *m, const struct aalr_conf *c)
 {
-	const struct aalr_conf *c = &a->cfg.conf;
-	struct swim_config sc;
 	const char *why = NULL;
 
-	swim_config_default(&sc);
-	sc.four_arms = true;
-	sc.body = c->sim.body == AALR_CONF_BODY_PLANAR ? SWIM_PLANAR
-		  : c->sim.body == AALR_CONF_BODY_HELD  ? SWIM_HELD : SWIM_RAIL;
-	a->swim_on = c->n_arms == SWIM_MAX_ARMS && swim_init(&a->swim, &sc, &why) == 0;
-	a->swim_t_ns = 0;
+	memset(m, 0, sizeof(*m));
+	swim_config_default(&m->sc);
+	m->sc.four_arms = true;
+	m->sc.body = c->sim.body == AALR_CONF_BODY_PLANAR ? SWIM_PLANAR
+		     : c->sim.body == AALR_CONF_BODY_HELD  ? SWIM_HELD : SWIM_RAIL;
+	for (unsigned i = 0; i < AALR_ABI_MAX_ARMS; i++) {
+		m->direction[i] = c->arms[i].direction;
+		m->zero_offset_deg[i] = c->arms[i].zero_offset_deg;
+	}
+	m->on = c->n_arms == SWIM_MAX_ARMS && swim_init(&m->swim, &m->sc, &why) == 0;
 }
 
 /* Arm @i's stroke angle and rate from its servo's present position. */
-static struct swim_servo_motion motion(const struct aalr_conf_arm *arm,
+static struct swim_servo_motion motion(const struct sup_app_model *m, unsigned i,
 				       const struct aalr_abi_arm_sample *s)
 {
 	return (struct swim_servo_motion){
-		.pos_deg = arm->direction * (s->present_mdeg / 1000.0 - arm->zero_offset_deg),
-		.vel_dps = arm->direction * s->velocity_mdeg_s / 1000.0,
+		.pos_deg = m->direction[i] * (s->present_mdeg / 1000.0 - m->zero_offset_deg[i]),
+		.vel_dps = m->direction[i] * s->velocity_mdeg_s / 1000.0,
 	};
 }
 
-/* The plant model through one record: the water on the arms as the servos
- * measured them, 1 ms steps up to the record's time. NaN when it cannot
- * (not four arms, a reply missing). */
-static double model_step(struct sup_app *a, const struct aalr_abi_telemetry *t)
+double sup_app_model_step(struct sup_app_model *m, const struct aalr_abi_telemetry *t)
 {
-	struct swim_servo_motion m[SWIM_MAX_ARMS];
+	struct swim_servo_motion mo[SWIM_MAX_ARMS];
+	const char *why = NULL;
 	int64_t dt;
 
-	if (!a->swim_on)
+	if (!m->on)
 		return NAN;
 	for (unsigned i = 0; i < SWIM_MAX_ARMS; i++) {
 		if (!t->arms[i].reply_ok)
 			return NAN;
-		m[i] = motion(&a->cfg.conf.arms[i], &t->arms[i]);
+		mo[i] = motion(m, i, &t->arms[i]);
 	}
-	dt = t->t_mono_ns - a->swim_t_ns;
-	if (a->swim_t_ns == 0 || !(dt > 0 && dt <= MODEL_GAP_NS)) {
-		sup_app__model_reset(a);
-		a->swim_t_ns = t->t_mono_ns;
+	dt = t->t_mono_ns - m->t_ns;
+	if (m->t_ns == 0 || !(dt > 0 && dt <= MODEL_GAP_NS)) {
+		(void)swim_init(&m->swim, &m->sc, &why); /* from rest: checked in init */
+		m->t_ns = t->t_mono_ns;
 		return NAN;
 	}
-	for (; a->swim_t_ns + MODEL_DT_NS <= t->t_mono_ns; a->swim_t_ns += MODEL_DT_NS)
-		swim_couple_step(&a->swim, m);
-	return swim_speed_mps(&a->swim);
+	for (; m->t_ns + MODEL_DT_NS <= t->t_mono_ns; m->t_ns += MODEL_DT_NS)
+		swim_couple_step(&m->swim, mo);
+	return swim_speed_mps(&m->swim);
 }
 
 static void account(struct sup_app *a, const struct aalr_abi_telemetry *t)
 {
 	struct sup_app_acc *s = &a->sum;
-	double pred = model_step(a, t);
+	double pred = sup_app_model_step(&a->model, t);
 
 	s->seq = t->seq;
 	s->n += 1;

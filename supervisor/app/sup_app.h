@@ -36,6 +36,7 @@
 #include "aalr_conf.h"
 #include "modes.h"
 #include "sup_script.h"
+#include "swim.h"
 
 /* Profile Acceleration's unit in deg/s^2 (214.577 rev/min^2, the XW540's
  * control table; rt/ctl/stroke.h's STROKE_ACCEL_REG_DPS2, which the
@@ -137,6 +138,30 @@ void sup_app_counts(const struct sup_app *a, struct sup_app_counts *out);
  */
 int sup_app_row_params(const struct sup_script_row *r, const struct aalr_conf_envelope *env,
 		       struct modes_row_params *out, const char **why);
+
+/* The plant model driven by the measured servo angles (models/swim as
+ * aalr-sim couples it to its emulated servos): each record's present
+ * positions and velocities, converted to stroke angles by the arms'
+ * direction and zero offset, are the arms' motion for the 1 ms steps up to
+ * the record's time; the water and the body do the rest. In water (the
+ * model's default medium) on the config's [sim] body, with liquid joints. */
+struct sup_app_model {
+	struct swim swim;
+	bool on;                     /* four arms: the model runs */
+	int64_t t_ns;                /* the model's time, the last record's clock; 0 none */
+	int32_t direction[AALR_ABI_MAX_ARMS];
+	double zero_offset_deg[AALR_ABI_MAX_ARMS];
+	struct swim_config sc;
+};
+
+/* [init] Set @m up for @c's arms (four, else it never runs). */
+void sup_app_model_init(struct sup_app_model *m, const struct aalr_conf *c);
+
+/* [any] One telemetry record: the body's predicted speed after it, m/s,
+ * or NaN (a reply missing in the record, the model not running, or the
+ * first record after a gap of more than 100 ms: the model starts again
+ * from rest there). */
+double sup_app_model_step(struct sup_app_model *m, const struct aalr_abi_telemetry *t);
 
 /* [any] Means over the records (first, last] from the history @h
  * (SUP_APP_HISTORY slots, slot = seq % SUP_APP_HISTORY): fills @t's host

@@ -251,6 +251,96 @@ static void a_trial_is_one_line_of_key_value_pairs(void **state)
 				  "temp_c=40.13,39.50");
 }
 
+/* sim.ini's four arms: directions 1, -1, 1, -1 at zero 180 deg. */
+static void four_arms(struct aalr_conf *c)
+{
+	conf_default(c);
+	c->n_arms = 4;
+	for (int i = 0; i < 4; i++) {
+		c->arms[i].present = true;
+		c->arms[i].direction = i % 2 ? -1 : 1;
+		c->arms[i].zero_offset_deg = 180;
+	}
+}
+
+/* A record at @t_s of a rowing trace: the stroke angle 30 cos(2 pi 0.8 t)
+ * deg on every arm, as the servos would report it. */
+static void rowing_record(struct aalr_abi_telemetry *r, uint64_t seq, double t_s)
+{
+	const double w = 2 * M_PI * 0.8;
+
+	memset(r, 0, sizeof(*r));
+	r->seq = seq;
+	r->t_mono_ns = (int64_t)llround(t_s * 1e9) + 1000000000LL;
+	for (int i = 0; i < 4; i++) {
+		int dir = i % 2 ? -1 : 1;
+		double th = 30 * cos(w * t_s), om = -30 * w * sin(w * t_s);
+
+		r->arms[i].present_mdeg = (int32_t)lround((180 + dir * th) * 1000);
+		r->arms[i].velocity_mdeg_s = (int32_t)lround(dir * om * 1000);
+		r->arms[i].reply_ok = 1;
+	}
+}
+
+static void the_model_predicts_a_finite_speed_from_a_measured_rowing_trace(void **state)
+{
+	struct aalr_conf c;
+	struct sup_app_model *m = calloc(1, sizeof(*m));
+	struct aalr_abi_telemetry r;
+	double v, sum = 0;
+	int n = 0;
+
+	(void)state;
+	assert_non_null(m);
+	four_arms(&c);
+	sup_app_model_init(m, &c);
+	assert_true(m->on);
+	/* the first record starts the model: nothing to say yet */
+	rowing_record(&r, 1, 0);
+	assert_true(isnan(sup_app_model_step(m, &r)));
+	for (uint64_t k = 1; k <= 5000; k++) { /* 10 s at 500 Hz */
+		rowing_record(&r, k + 1, k * 0.002);
+		v = sup_app_model_step(m, &r);
+		assert_true(isfinite(v));
+		if (k > 2500) {
+			sum += v;
+			n++;
+		}
+	}
+	assert_true(fabs(sum / n) > 1e-4); /* the body moves */
+	free(m);
+}
+
+static void the_model_says_nan_for_a_missing_reply_and_restarts_after_a_gap(void **state)
+{
+	struct aalr_conf c;
+	struct sup_app_model *m = calloc(1, sizeof(*m));
+	struct aalr_abi_telemetry r;
+
+	(void)state;
+	assert_non_null(m);
+	four_arms(&c);
+	sup_app_model_init(m, &c);
+	rowing_record(&r, 1, 0);
+	(void)sup_app_model_step(m, &r);
+	rowing_record(&r, 2, 0.002);
+	assert_true(isfinite(sup_app_model_step(m, &r)));
+	rowing_record(&r, 3, 0.004);
+	r.arms[2].reply_ok = 0;
+	assert_true(isnan(sup_app_model_step(m, &r)));
+	rowing_record(&r, 100, 0.5); /* 0.496 s later: from rest again */
+	assert_true(isnan(sup_app_model_step(m, &r)));
+	assert_true(m->swim.steps == 0);
+	rowing_record(&r, 101, 0.502);
+	assert_true(isfinite(sup_app_model_step(m, &r)));
+	/* three arms: no model */
+	c.n_arms = 3;
+	sup_app_model_init(m, &c);
+	assert_false(m->on);
+	assert_true(isnan(sup_app_model_step(m, &r)));
+	free(m);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -265,6 +355,8 @@ int main(void)
 		cmocka_unit_test(a_trials_means_are_over_its_own_records),
 		cmocka_unit_test(a_trial_outside_the_history_gets_nan_and_erange),
 		cmocka_unit_test(a_trial_is_one_line_of_key_value_pairs),
+		cmocka_unit_test(the_model_predicts_a_finite_speed_from_a_measured_rowing_trace),
+		cmocka_unit_test(the_model_says_nan_for_a_missing_reply_and_restarts_after_a_gap),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -272,10 +272,31 @@ static void start_sup(const char *run)
 	}
 }
 
+/* What RT says, for a failure's message. */
+static void rt_says(char *buf, size_t len)
+{
+	struct aalr_abi_status st;
+
+	buf[0] = '\0';
+	if (F.attached && aalr_client_status(&F.cl, &st) == 0)
+		snprintf(buf, len,
+			 "RT: state %u fault %u (%s) torque %u%u%u%u applied %llu rejected %llu "
+			 "last seq %llu lease age %u ms",
+			 st.state, st.fault, st.fault_reason, st.arms[0].now.torque_on,
+			 st.arms[1].now.torque_on, st.arms[2].now.torque_on, st.arms[3].now.torque_on,
+			 (unsigned long long)st.setpoints_applied,
+			 (unsigned long long)st.setpoints_rejected,
+			 (unsigned long long)st.last_setpoint_seq, st.lease_age_ms);
+}
+
 static void await_line(const char *want)
 {
-	if (sup_await(&F.sup, want, WAIT_MS) != 0)
-		fail_msg("no line '%s' from aalr-supervisor:\n%s", want, F.sup.log);
+	char rt[512];
+
+	if (sup_await(&F.sup, want, WAIT_MS) != 0) {
+		rt_says(rt, sizeof(rt));
+		fail_msg("no line '%s' from aalr-supervisor:\n%s%s", want, F.sup.log, rt);
+	}
 }
 
 static void write_script(const char *text)
