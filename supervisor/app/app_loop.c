@@ -368,6 +368,13 @@ int sup_app_loop(struct sup_app *a)
 			}
 		}
 	}
+	sup_app__say("supervisor",
+		     "stopped: %" PRIu64 " tick(s), %" PRIu64 " lease renewal(s), telemetry %" PRIu64
+		     " received, %" PRIu64 " lost in %" PRIu64 " gap(s), %" PRIu64
+		     " stale; %" PRIu64 " setpoint(s) pushed, %" PRIu64 " not; %" PRIu64 " trial(s)",
+		     a->counts.ticks, a->counts.renewals, a->counts.telemetry,
+		     a->counts.telemetry_lost, a->counts.telemetry_gaps, a->counts.telemetry_stale,
+		     a->counts.setpoints, a->counts.setpoints_lost, a->counts.trials);
 	return a->exit_code;
 }
 

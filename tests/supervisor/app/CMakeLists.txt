@@ -1,5 +1,5 @@
 # aalr-supervisor's parts (sup_app) without processes.
-aalr_add_test(test_sup_app SOURCES test_sup_app.c LIBS sup_app aalr_conf LABELS "unit")
+aalr_add_test(test_sup_app SOURCES test_sup_app.c LIBS sup_app aalr_conf LABELS "unit" NOMALLOC)
 # aalr-supervisor as a process against aalr-rt driving aalr-sim (test_rt_sim's fixture):
 # the refusal without RT, the lease, kill -9 and a restart, scripts' refusals, SIGTERM.
 aalr_add_test(test_sup_proc SOURCES test_sup_proc.c

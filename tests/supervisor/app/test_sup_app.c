@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "aalr_conf.h"
+#include "aalr_nomalloc.h"
 #include "modes.h"
 #include "sup_app.h"
 
@@ -341,6 +342,38 @@ static void the_model_says_nan_for_a_missing_reply_and_restarts_after_a_gap(void
 	free(m);
 }
 
+/* What runs every tick and in a script's call allocates nothing. */
+static void the_per_record_and_per_call_parts_allocate_nothing(void **state)
+{
+	struct aalr_conf c;
+	struct sup_app_model *m = calloc(1, sizeof(*m));
+	struct sup_app_acc *h = history();
+	struct aalr_abi_telemetry r;
+	struct aalr_conf_envelope e = env();
+	const struct sup_script_row row = {.amplitude_deg = 60, .freq_hz = 0.5, .accel_dps2 = 500};
+	struct modes_row_params p;
+	struct sup_script_trial t = {.seq_first = 10, .seq_last = 30, .n_zones = 1};
+	const char *why;
+	char line[512];
+
+	(void)state;
+	assert_non_null(m);
+	four_arms(&c);
+	sup_app_model_init(m, &c);
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (uint64_t k = 0; k < 1000; k++) {
+		rowing_record(&r, k + 1, k * 0.002);
+		(void)sup_app_model_step(m, &r);
+	}
+	(void)sup_app_row_params(&row, &e, &p, &why);
+	(void)sup_app_trial_means(h, 1, &t);
+	sup_app_trial_line(&t, line, sizeof(line));
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	free(h);
+	free(m);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -357,6 +390,7 @@ int main(void)
 		cmocka_unit_test(a_trial_is_one_line_of_key_value_pairs),
 		cmocka_unit_test(the_model_predicts_a_finite_speed_from_a_measured_rowing_trace),
 		cmocka_unit_test(the_model_says_nan_for_a_missing_reply_and_restarts_after_a_gap),
+		cmocka_unit_test(the_per_record_and_per_call_parts_allocate_nothing),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -354,6 +354,8 @@ static void it_keeps_the_lease_and_stops_cleanly_on_sigterm(void **state)
 	assert_int_equal(WEXITSTATUS(rc), 0);
 	sup_read_rest(&F.sup);
 	assert_non_null(strstr(F.sup.log, "supervisor: signal Terminated: stopping"));
+	/* RT's ring holds 65 s: nothing of this run is lost */
+	assert_non_null(strstr(F.sup.log, " lost in 0 gap(s), 0 stale; "));
 }
 
 /* Heaters on (a script heats once the machine has switched them off on
