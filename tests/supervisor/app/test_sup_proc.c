@@ -358,8 +358,11 @@ static void it_keeps_the_lease_and_stops_cleanly_on_sigterm(void **state)
 	assert_non_null(strstr(F.sup.log, " lost in 0 gap(s), 0 stale; "));
 }
 
-/* Heaters on (a script heats once the machine has switched them off on
- * its way to AERIAL), then kill -9: RT latches LEASE and the heaters go off. */
+/* Heaters on (a script heats every 0.2 s, over the machine's heater off
+ * on its way to AERIAL), then kill -9: RT latches LEASE and the heaters go
+ * off. The script does not wait for a state: on a loaded machine a servo
+ * reply lost in TORQUE on leaves that arm off (aalr-rt does not retry) and
+ * the machine in TO_AERIAL.HOMING until its timeout. */
 static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fault(void **state)
 {
 	struct aalr_abi_status st;
@@ -369,10 +372,11 @@ static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fa
 	int rc;
 
 	(void)state;
-	write_script("while sample().mode ~= 'to_aerial_cool' do wait(0.05) end\n"
-		     "heat('all', 40)\n"
-		     "mark('heating')\n"
-		     "wait(600)\n");
+	write_script("while true do\n"
+		     "  heat('all', 40)\n"
+		     "  mark('heating')\n"
+		     "  wait(0.2)\n"
+		     "end\n");
 	start_plant_and_rt();
 	start_sup(F.script);
 	await_line("script: mark heating");
