@@ -2,3 +2,4 @@
 add_subdirectory(modes)
 add_subdirectory(script)
 add_subdirectory(logger)
+add_subdirectory(app)
