@@ -218,6 +218,8 @@ static bool take(struct sup_log *l, const struct aalr_abi_telemetry *t)
 		return false;
 	b->nrec++;
 	l->held++;
+	if (l->observer)
+		l->observer(l->observer_ctx, t);
 	if (t->seq <= l->skip_through)
 		return true; /* the previous logger wrote it */
 	if (aalr_seq_observe(&l->seq, t->seq, NULL) < 0) {
@@ -262,6 +264,8 @@ static int drain_stopped(struct sup_log *l)
 		return 0;
 	while ((n = aalr_ring_pop_n(l->ring, l->peek, SUP_LOG__PEEK, sizeof(l->peek[0]))) > 0) {
 		for (int i = 0; i < n; i++) {
+			if (l->observer)
+				l->observer(l->observer_ctx, &l->peek[i]);
 			if (l->peek[i].seq <= l->skip_through)
 				continue;
 			if (aalr_seq_observe(&l->seq, l->peek[i].seq, NULL) < 0)
@@ -332,6 +336,12 @@ int sup_log_trial(struct sup_log *l, const struct sup_script_trial *t)
 
 	return line(l, SUP_LOG__TRI, text, sup_log__trial_row(text, sizeof(text), t,
 							      l->cfg.n_zones));
+}
+
+void sup_log_set_observer(struct sup_log *l, sup_log_observer_fn fn, void *ctx)
+{
+	l->observer = fn;
+	l->observer_ctx = ctx;
 }
 
 void sup_log_status(const struct sup_log *l, struct sup_log_status *st)

@@ -84,6 +84,8 @@ struct sup_log {
 	enum sup_log_state state;
 	char reason[SUP_LOG_REASON_LEN];
 	struct aalr_abi_telemetry peek[SUP_LOG__PEEK];
+	sup_log_observer_fn observer;
+	void *observer_ctx;
 };
 
 extern const char *const sup_log__file_names[SUP_LOG__NFILES];

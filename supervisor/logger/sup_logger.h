@@ -204,6 +204,19 @@ int sup_log_begin_run(struct sup_log *l, const char *name, const char *script_te
 int sup_log_end_run(struct sup_log *l, const char *status, const char *reason,
 		    char *err, size_t errlen);
 
+/*
+ * The observer: @fn(@ctx, rec) for every telemetry record the logger takes
+ * from the ring, exactly once each and in ring order, whatever becomes of
+ * it (written, skipped on resume, stale, or counted lost once stopped):
+ * the logger is the ring's one consumer, so whoever else needs the
+ * telemetry (the supervisor's trial accumulators) sees it here. Called
+ * from sup_log_service(), sup_log_begin_run(), sup_log_end_run() and
+ * sup_log_close(), before the record's row is written; it must not block
+ * or call back into the logger. NULL @fn: none. [init]
+ */
+typedef void (*sup_log_observer_fn)(void *ctx, const struct aalr_abi_telemetry *rec);
+void sup_log_set_observer(struct sup_log *l, sup_log_observer_fn fn, void *ctx);
+
 /* A snapshot of the counters of the current folder. [any] */
 void sup_log_status(const struct sup_log *l, struct sup_log_status *st);
 

@@ -942,6 +942,65 @@ static void run_in_child(void (*body)(struct fx *, enum sup_log_backend), struct
 	assert_int_equal(WEXITSTATUS(status), 0);
 }
 
+/* The observer: what the logger takes, seen once each, in order. */
+struct seen {
+	uint32_t count[16384];
+	uint64_t last, out_of_order;
+};
+
+static void observe(void *ctx, const struct aalr_abi_telemetry *rec)
+{
+	struct seen *s = ctx;
+
+	if (rec->seq < sizeof(s->count) / sizeof(s->count[0]))
+		s->count[rec->seq]++;
+	if (rec->seq <= s->last)
+		s->out_of_order++;
+	s->last = rec->seq;
+}
+
+static void the_observer_sees_every_record_once_in_ring_order_on(struct fx *f,
+								 enum sup_log_backend be)
+{
+	struct sup_log_config c = config(f, be);
+	struct sup_log *l;
+	static struct seen seen;
+	char err[160];
+
+	memset(&seen, 0, sizeof(seen));
+	c.n_arms = 4;
+	c.n_zones = 4;
+	assert_int_equal(sup_log_open(&l, &c, &f->cons, err, sizeof(err)), 0);
+	sup_log_set_observer(l, observe, &seen);
+	/* A full ring: the buffers run out first, so records are peeked again
+	 * after their first look and must not be seen twice. */
+	for (uint64_t s = 1; s <= CAPACITY; s++)
+		push(f, s);
+	assert_true(sup_log_service(l) < (int)CAPACITY);
+	settle(l, f);
+	/* begin_run drains the old span itself; close drains the last. */
+	for (uint64_t s = CAPACITY + 1; s <= CAPACITY + 100; s++)
+		push(f, s);
+	assert_int_equal(sup_log_begin_run(l, "obs", "wait(1)", err, sizeof(err)), 0);
+	for (uint64_t s = CAPACITY + 101; s <= CAPACITY + 200; s++)
+		push(f, s);
+	sup_log_close(l);
+	for (uint64_t s = 1; s <= CAPACITY + 200; s++)
+		if (seen.count[s] != 1)
+			fail_msg("backend %d: seq %" PRIu64 " seen %u times", (int)be, s,
+				 seen.count[s]);
+	assert_int_equal(seen.count[0], 0);
+	assert_int_equal(seen.count[CAPACITY + 201], 0);
+	assert_int_equal(seen.out_of_order, 0);
+	assert_int_equal(aalr_ring_count(&f->prod), 0);
+}
+
+static void the_observer_sees_every_record_once_in_ring_order(void **state)
+{
+	for (size_t i = 0; i < sizeof(backends) / sizeof(backends[0]); i++)
+		the_observer_sees_every_record_once_in_ring_order_on(*state, backends[i]);
+}
+
 static void enospc_body(struct fx *f, enum sup_log_backend be)
 {
 	char mnt[128], err[160];
@@ -965,6 +1024,10 @@ static void enospc_body(struct fx *f, enum sup_log_backend be)
 	c.n_arms = 4;
 	c.n_zones = 4;
 	CHILD_CHECK(sup_log_open(&l, &c, &f->cons, err, sizeof(err)) == 0);
+	/* Stopped, the records it only counts are still observed. */
+	static struct seen seen;
+	memset(&seen, 0, sizeof(seen));
+	sup_log_set_observer(l, observe, &seen);
 	/* ~600 bytes a row: 256 KiB fill within 1000 records; push 5000 more. */
 	for (int round = 0; round < 200; round++) {
 		for (int i = 0; i < 50; i++) {
@@ -996,6 +1059,9 @@ static void enospc_body(struct fx *f, enum sup_log_backend be)
 	CHILD_CHECK(st.records_written + st.records_lost == s);
 	CHILD_CHECK(st.records_lost > 0);
 	CHILD_CHECK(st.seq_last == s);
+	CHILD_CHECK(s < sizeof(seen.count) / sizeof(seen.count[0]) && seen.out_of_order == 0);
+	for (uint64_t k = 1; k <= s; k++)
+		CHILD_CHECK(seen.count[k] == 1);
 	aalr_ring_stats(&f->prod, &rs);
 	CHILD_CHECK(rs.drops == 0);
 	CHILD_CHECK(sup_log_note(l, 1, "after") == -EPIPE);
@@ -1302,6 +1368,7 @@ int main(void)
 		T(a_script_run_gets_its_own_folder_and_its_own_span),
 		T(a_restart_in_the_same_rt_run_cuts_the_torn_row_and_skips_what_was_written),
 		T(a_restart_under_another_rt_run_logs_everything_in_the_ring),
+		T(the_observer_sees_every_record_once_in_ring_order),
 		T(enospc_stops_logging_counts_every_loss_and_keeps_draining),
 		T(a_read_only_runs_directory_is_refused_with_erofs_and_a_reason),
 		T(a_refused_io_uring_falls_back_to_pwrite_and_says_why),
