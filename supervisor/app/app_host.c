@@ -57,7 +57,7 @@ static int h_row(void *ctx, const struct sup_script_row *r)
 	int rc;
 
 	if (sup_app_row_params(r, &a->cfg.conf.envelope, &in.row, &why) != 0) {
-		sup_app__say("script", "row refused: %s", why);
+		sup_app__say(a, "script", "row refused: %s", why);
 		return -EINVAL;
 	}
 	rc = modes_feed(&a->m, &in, &a->out);
@@ -152,15 +152,17 @@ static int h_sample(void *ctx, struct sup_script_sample *out)
 
 static int h_mark(void *ctx, const char *label)
 {
-	(void)ctx;
-	sup_app__say("script", "mark %s", label);
+	struct sup_app *a = ctx;
+
+	sup_app__say(a, "script", "mark %s", label);
 	return 0;
 }
 
 static int h_log(void *ctx, const char *text)
 {
-	(void)ctx;
-	sup_app__say("script", "log %s", text);
+	struct sup_app *a = ctx;
+
+	sup_app__say(a, "script", "log %s", text);
 	return 0;
 }
 
@@ -174,7 +176,9 @@ static int h_trial(void *ctx, struct sup_script_trial *t)
 	(void)sup_app_trial_means(a->hist, a->cfg.conf.n_zones, t);
 	t->faults = sup_app__faults_between(a, t->start_ns, t->end_ns);
 	sup_app_trial_line(t, line, sizeof(line));
-	sup_app__say("trial", "%s", line);
+	sup_app__say(a, "trial", "%s", line);
+	if (a->log)
+		(void)sup_log_trial(a->log, t); /* no room: counted in lines_lost */
 	a->counts.trials++;
 	return 0;
 }
@@ -183,8 +187,8 @@ void sup_app__abort_safe(struct sup_app *a, const char *reason)
 {
 	bool off = a->cfg.conf.supervisor.abort_heat == AALR_CONF_ABORT_HEAT_OFF;
 
-	sup_app__say("script", "aborted: %s", reason);
-	sup_app__say("script", "safe state: stop at a stroke end, %s",
+	sup_app__say(a, "script", "aborted: %s", reason);
+	sup_app__say(a, "script", "safe state: stop at a stroke end, %s",
 		     off ? "every zone off" : "heat held");
 	/* STOP is the machine's at a stroke end; refused (-EBUSY) where nothing rows */
 	(void)request(a, MODES_IN_REQ_STOP);

@@ -8,6 +8,7 @@
 #include "aalr_status.h"
 #include "sim_truth.h"
 #include "sup_app.h"
+#include "sup_logger.h"
 #include "swim.h"
 
 #define SUP_APP__FAULT_TIMES 64u
@@ -32,10 +33,13 @@ struct sup_app {
 	double truth_speed_mps;  /* the last read; NaN none */
 	/* telemetry */
 	struct aalr_seq seq;
-	struct aalr_abi_telemetry batch[SUP_APP_BATCH];
+	struct aalr_abi_telemetry rec;  /* one popped when there is no logger */
 	uint64_t last_tel_seq;
-	sup_app_sink_fn sink;
-	void *sink_ctx;
+	/* the run log (NULL: none, the loop drains the ring itself) */
+	struct sup_log *log;
+	bool log_said_stop;        /* its stop printed, for this folder */
+	uint64_t log_written_base, log_lost_base; /* closed folders' counts */
+	uint64_t log_lines_base;
 	struct sup_app_acc *hist;  /* SUP_APP_HISTORY */
 	struct sup_app_acc sum;    /* the running sums */
 	/* the plant model, driven by the measured angles */
@@ -51,12 +55,20 @@ struct sup_app {
 };
 
 /* app_loop.c */
-void sup_app__say(const char *what, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* One line on stdout, and as a note in the run log when there is one. */
+void sup_app__say(struct sup_app *a, const char *what, const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
 void sup_app__handle_out(struct sup_app *a);
 int sup_app__push_own(struct sup_app *a, struct aalr_abi_setpoint *sp);
 
 /* app_trial.c */
+/* Service the run log (or pop the ring without one): every record once
+ * through sup_app__take(). */
 void sup_app__drain(struct sup_app *a);
+/* One telemetry record: the gap accounting, the trials' sums, the model. */
+void sup_app__take(void *ctx, const struct aalr_abi_telemetry *t);
+/* Before a folder switch: its counts into the totals. */
+void sup_app__log_fold(struct sup_app *a);
 uint32_t sup_app__faults_between(const struct sup_app *a, int64_t t0, int64_t t1);
 
 /* app_host.c */

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* aalr-supervisor's loop: one epoll set (the tick, the script's socket,
- * the signals), one thread. */
+ * the run log's completions, the signals), one thread. */
 #include <errno.h>
 #include <fcntl.h>
 #include <inttypes.h>
@@ -13,6 +13,7 @@
 #include <sys/epoll.h>
 #include <sys/signalfd.h>
 #include <sys/timerfd.h>
+#include <sys/utsname.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -22,24 +23,30 @@
 
 #define SCRIPT_MAX_BYTES (1024 * 1024)
 
-enum { TAG_TICK = 1, TAG_SIGNAL = 2, TAG_SCRIPT = 3 };
+enum { TAG_TICK = 1, TAG_SIGNAL = 2, TAG_SCRIPT = 3, TAG_LOG = 4 };
 
-void sup_app__say(const char *what, const char *fmt, ...)
+void sup_app__say(struct sup_app *a, const char *what, const char *fmt, ...)
 {
 	struct timespec ts;
 	struct tm tm;
-	char when[32];
+	char when[32], text[1024];
+	size_t n;
 	va_list ap;
 
 	clock_gettime(CLOCK_REALTIME, &ts);
 	gmtime_r(&ts.tv_sec, &tm);
 	strftime(when, sizeof(when), "%Y-%m-%dT%H:%M:%S", &tm);
-	printf("%s.%03ldZ %s: ", when, ts.tv_nsec / 1000000, what);
+	n = (size_t)snprintf(text, sizeof(text), "%s: ", what);
 	va_start(ap, fmt);
-	vprintf(fmt, ap);
+	if (n < sizeof(text))
+		(void)vsnprintf(text + n, sizeof(text) - n, fmt, ap);
 	va_end(ap);
-	putchar('\n');
+	printf("%s.%03ldZ %s\n", when, ts.tv_nsec / 1000000, text);
 	fflush(stdout);
+	/* the line is printed in any case; a note the log has no room for is
+	 * counted there (lines_lost) */
+	if (a && a->log)
+		(void)sup_log_note(a->log, aalr_mono_ns(), text);
 }
 
 /* The client numbers what it pushes; the machine numbers the ring (its
@@ -53,7 +60,7 @@ static int push(struct sup_app *a, struct aalr_abi_setpoint *sp)
 	r = aalr_client_push(&a->cl, sp);
 	if (r != (int64_t)seq) {
 		a->counts.setpoints_lost++;
-		sup_app__say("rt", "setpoint %" PRIu64 " (kind %" PRIu32 ") not pushed: %s", seq,
+		sup_app__say(a, "rt", "setpoint %" PRIu64 " (kind %" PRIu32 ") not pushed: %s", seq,
 			     sp->kind, strerror(r < 0 ? (int)-r : EPROTO));
 		return r < 0 ? (int)r : -EPROTO;
 	}
@@ -74,11 +81,11 @@ void sup_app__handle_out(struct sup_app *a)
 	for (uint32_t i = 0; i < o->n_setpoints; i++)
 		(void)push(a, &o->sp[i]);
 	for (uint32_t i = 0; i < o->n_logs; i++)
-		sup_app__say("mode", "%s", o->log[i]);
+		sup_app__say(a, "mode", "%s", o->log[i]);
 	if (o->logs_dropped)
-		sup_app__say("mode", "%" PRIu32 " more line(s) dropped", o->logs_dropped);
+		sup_app__say(a, "mode", "%" PRIu32 " more line(s) dropped", o->logs_dropped);
 	if (o->probe_wanted)
-		sup_app__say("mode", "the stiffness probe is not in this build: none runs");
+		sup_app__say(a, "mode", "the stiffness probe is not in this build: none runs");
 	o->n_setpoints = o->n_logs = o->logs_dropped = 0;
 	o->probe_wanted = false;
 }
@@ -88,7 +95,7 @@ static void note_event(struct sup_app *a, const struct aalr_abi_event *ev)
 	if (ev->kind == AALR_EV_FAULT)
 		a->fault_t[a->n_fault_t++ % SUP_APP__FAULT_TIMES] = ev->t_mono_ns;
 	if (ev->kind == AALR_EV_REJECTED)
-		sup_app__say("rt", "setpoint %" PRIu64 " refused: %.24s: %.96s", ev->ref_seq,
+		sup_app__say(a, "rt", "setpoint %" PRIu64 " refused: %.24s: %.96s", ev->ref_seq,
 			     ev->field, ev->reason);
 }
 
@@ -113,6 +120,8 @@ static void tick(struct sup_app *a)
 		a->counts.events++;
 		note_event(a, &ev);
 		(void)modes_rt_event(&a->m, &ev, aalr_mono_ns(), &a->out);
+		if (a->log)
+			(void)sup_log_event(a->log, &ev); /* no room: counted in lines_lost */
 		sup_app__handle_out(a);
 	}
 	sup_app__drain(a);
@@ -194,6 +203,69 @@ static int setup_fds(struct sup_app *a, char *err, size_t errlen)
 	return 0;
 }
 
+/* The preemption model as this machine's kernel says it (RT runs on the
+ * same kernel; its own report is not in the status block). */
+static const char *preemption(const struct utsname *u)
+{
+	char rt[4] = "";
+	FILE *f = fopen("/sys/kernel/realtime", "r");
+
+	if (f) {
+		if (!fgets(rt, sizeof(rt), f))
+			rt[0] = '\0';
+		fclose(f);
+	}
+	if (rt[0] == '1' || strstr(u->version, "PREEMPT_RT"))
+		return "PREEMPT_RT";
+	if (strstr(u->version, "PREEMPT_DYNAMIC"))
+		return "PREEMPT_DYNAMIC";
+	return strstr(u->version, "PREEMPT") ? "PREEMPT" : "none or voluntary";
+}
+
+/* The run log: RT's facts from its status block (the first one is written
+ * before anyone can attach, so a reader only waits out a torn read). */
+static void open_log(struct sup_app *a)
+{
+	const struct aalr_conf *c = &a->cfg.conf;
+	struct aalr_abi_status st;
+	struct utsname u;
+	char err[256];
+	int rc = -EAGAIN;
+
+	for (int i = 0; i < 1000 && rc == -EAGAIN; i++)
+		rc = aalr_client_status(&a->cl, &st);
+	if (rc != 0)
+		memset(&st, 0, sizeof(st));
+	if (uname(&u) != 0)
+		memset(&u, 0, sizeof(u));
+	const struct sup_log_config lc = {
+		.runs_dir = c->supervisor.runs_dir[0] ? c->supervisor.runs_dir : NULL,
+		.name = a->cfg.name && a->cfg.name[0] ? a->cfg.name : NULL,
+		.n_arms = c->n_arms,
+		.n_zones = c->n_zones,
+		.config_text = a->cfg.config_text,
+		.backend = SUP_LOG_BACKEND_AUTO,
+		.rt = {
+			.policy = NULL, /* not in the status block */
+			.cpu = -1,
+			.kernel = u.release[0] ? u.release : NULL,
+			.preemption = preemption(&u),
+			.degraded = st.degraded != 0,
+			.period_ns = st.period_ns,
+			.instance = st.started_mono_ns,
+		},
+	};
+
+	rc = sup_log_open(&a->log, &lc, &a->cl.telemetry, err, sizeof(err));
+	if (rc) {
+		a->log = NULL;
+		a->counts.log_stops++;
+		sup_app__say(a, "log", "not opened: %s; running without a run log", err);
+		return;
+	}
+	sup_log_set_observer(a->log, sup_app__take, a);
+}
+
 int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *err,
 		 size_t errlen)
 {
@@ -223,17 +295,18 @@ int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *e
 	rc = setup_fds(a, err, errlen);
 	if (rc)
 		goto err_free;
+	if (!cfg->no_log) {
+		open_log(a);
+		if (a->log && watch(a, sup_log_fd(a->log), TAG_LOG) != 0) {
+			rc = aalr_fail(err, errlen, -errno, "epoll: %s", strerror(errno));
+			goto err_free;
+		}
+	}
 	*out = a;
 	return 0;
 err_free:
 	sup_app_close(a);
 	return rc;
-}
-
-void sup_app_set_sink(struct sup_app *a, sup_app_sink_fn fn, void *ctx)
-{
-	a->sink = fn;
-	a->sink_ctx = ctx;
 }
 
 static int read_script(const char *path, char **text, size_t *len, char *err, size_t errlen)
@@ -258,9 +331,24 @@ static int read_script(const char *path, char **text, size_t *len, char *err, si
 								      : "read error");
 	}
 	fclose(f);
+	buf[n] = '\0'; /* the run log keeps it as a string */
 	*text = buf;
 	*len = n;
 	return 0;
+}
+
+/* The script's own folder; one that cannot open leaves the logger
+ * stopped (said once by the drain), the run goes on. */
+static void begin_run(struct sup_app *a, const char *name, const char *text)
+{
+	char err[256];
+
+	if (!a->log)
+		return;
+	sup_app__drain(a);
+	sup_app__log_fold(a);
+	if (sup_log_begin_run(a->log, name, text, err, sizeof(err)) != 0)
+		sup_app__say(a, "log", "the run's folder: %s", err);
 }
 
 int sup_app_run_script(struct sup_app *a, const char *path, char *err, size_t errlen)
@@ -279,16 +367,19 @@ int sup_app_run_script(struct sup_app *a, const char *path, char *err, size_t er
 	sup_app__host(a, &h);
 	rc = sup_script_start(&a->script, basename(name), text, len, &h, &a->cfg.script, err,
 			      errlen);
-	free(text);
-	if (rc)
+	if (rc) {
+		free(text);
 		return rc;
+	}
+	begin_run(a, basename(name), text);
+	free(text);
 	rc = watch(a, sup_script_fd(a->script), TAG_SCRIPT);
 	if (rc) {
 		sup_script_free(a->script);
 		a->script = NULL;
 		return aalr_fail(err, errlen, rc, "epoll: %s", strerror(-rc));
 	}
-	sup_app__say("script", "started %s", path);
+	sup_app__say(a, "script", "started %s", path);
 	return 0;
 }
 
@@ -296,10 +387,18 @@ static void script_end(struct sup_app *a)
 {
 	const struct sup_script_result *r = sup_script_result(a->script);
 	bool aborted = r->state == SUP_SCRIPT_ABORTED;
+	char err[256];
 
-	sup_app__say("script", "%s: %" PRIu32 " trial(s), %" PRIu32 " request(s)%s%s",
+	sup_app__say(a, "script", "%s: %" PRIu32 " trial(s), %" PRIu32 " request(s)%s%s",
 		     aborted ? "aborted" : "done", r->trials, r->requests, aborted ? ": " : "",
 		     aborted ? r->reason : "");
+	if (a->log) {
+		sup_app__drain(a); /* the run's last records into its folder */
+		sup_app__log_fold(a);
+		if (sup_log_end_run(a->log, aborted ? "aborted" : "ok", aborted ? r->reason : NULL,
+				    err, sizeof(err)) != 0)
+			sup_app__say(a, "log", "the run's end: %s", err);
+	}
 	(void)epoll_ctl(a->epfd, EPOLL_CTL_DEL, sup_script_fd(a->script), NULL);
 	sup_script_free(a->script);
 	a->script = NULL;
@@ -321,7 +420,7 @@ static void on_signal(struct sup_app *a)
 	struct signalfd_siginfo si;
 
 	while (read(a->sfd, &si, sizeof(si)) == (ssize_t)sizeof(si)) {
-		sup_app__say("supervisor", "signal %s: stopping", strsignal((int)si.ssi_signo));
+		sup_app__say(a, "supervisor", "signal %s: stopping", strsignal((int)si.ssi_signo));
 		if (a->script) {
 			(void)sup_script_abort(a->script, "the supervisor was stopped");
 			script_end(a);
@@ -364,17 +463,22 @@ int sup_app_loop(struct sup_app *a)
 				}
 				break;
 			case TAG_SCRIPT: script_step(a); break;
+			case TAG_LOG: sup_app__drain(a); break;
 			case TAG_SIGNAL: on_signal(a); break;
 			}
 		}
 	}
-	sup_app__say("supervisor",
+	sup_app__say(a, "supervisor",
 		     "stopped: %" PRIu64 " tick(s), %" PRIu64 " lease renewal(s), telemetry %" PRIu64
 		     " received, %" PRIu64 " lost in %" PRIu64 " gap(s), %" PRIu64
-		     " stale; %" PRIu64 " setpoint(s) pushed, %" PRIu64 " not; %" PRIu64 " trial(s)",
+		     " stale; %" PRIu64 " setpoint(s) pushed, %" PRIu64 " not; %" PRIu64
+		     " trial(s); log %s: %" PRIu64 " row(s) written, %" PRIu64 " lost, %" PRIu64
+		     " line(s) lost",
 		     a->counts.ticks, a->counts.renewals, a->counts.telemetry,
 		     a->counts.telemetry_lost, a->counts.telemetry_gaps, a->counts.telemetry_stale,
-		     a->counts.setpoints, a->counts.setpoints_lost, a->counts.trials);
+		     a->counts.setpoints, a->counts.setpoints_lost, a->counts.trials,
+		     a->log ? "on" : "off", a->counts.log_written, a->counts.log_lost,
+		     a->counts.log_lines_lost);
 	return a->exit_code;
 }
 
@@ -388,6 +492,9 @@ void sup_app_close(struct sup_app *a)
 	if (!a)
 		return;
 	sup_script_free(a->script);
+	/* before the detach: it drains the ring, and hands records to us */
+	sup_log_close(a->log);
+	a->log = NULL;
 	if (a->epfd >= 0)
 		close(a->epfd);
 	if (a->tfd >= 0)

@@ -103,31 +103,60 @@ static void read_truth(struct sup_app *a)
 		a->truth_speed_mps = t.body_speed_mps;
 }
 
+void sup_app__take(void *ctx, const struct aalr_abi_telemetry *t)
+{
+	struct sup_app *a = ctx;
+
+	if (aalr_seq_observe(&a->seq, t->seq, NULL) < 0)
+		return; /* stale: counted in seq.stale */
+	account(a, t);
+	a->last_tel_seq = t->seq;
+}
+
+/* The logger's stop, said once per folder; its counts over every folder. */
+static void log_check(struct sup_app *a)
+{
+	struct sup_log_status st;
+
+	sup_log_status(a->log, &st);
+	if (st.state == SUP_LOG_LOGGING) {
+		a->log_said_stop = false;
+	} else if (!a->log_said_stop) {
+		a->log_said_stop = true;
+		a->counts.log_stops++;
+		sup_app__say(a, "log", "stopped: %s; telemetry counted, not written, from now on; "
+				       "RT and the robot are unaffected", st.reason);
+	}
+	a->counts.log_written = a->log_written_base + st.records_written;
+	a->counts.log_lost = a->log_lost_base + st.records_lost;
+	a->counts.log_lines_lost = a->log_lines_base + st.lines_lost;
+}
+
+void sup_app__log_fold(struct sup_app *a)
+{
+	struct sup_log_status st;
+
+	if (!a->log)
+		return;
+	sup_log_status(a->log, &st);
+	a->log_written_base += st.records_written;
+	a->log_lost_base += st.records_lost;
+	a->log_lines_base += st.lines_lost;
+}
+
 void sup_app__drain(struct sup_app *a)
 {
 	read_truth(a);
-	for (uint32_t round = 0; round < AALR_ABI_TELEMETRY_CAPACITY / SUP_APP_BATCH; round++) {
-		uint32_t n = 0;
-		uint64_t lost = 0;
-
-		while (n < SUP_APP_BATCH && aalr_client_pop_telemetry(&a->cl, &a->batch[n]) == 0) {
-			struct aalr_seq_gap gap;
-			int r = aalr_seq_observe(&a->seq, a->batch[n].seq, &gap);
-
-			if (r < 0)
-				continue; /* stale: counted in seq.stale */
-			if (r == 1)
-				lost += gap.count;
-			account(a, &a->batch[n]);
-			a->last_tel_seq = a->batch[n].seq;
-			n++;
-		}
-		if (n == 0)
-			break;
-		if (a->sink)
-			a->sink(a->sink_ctx, a->batch, n, lost);
-		if (n < SUP_APP_BATCH)
-			break;
+	if (a->log) {
+		/* ~64 records a call while buffers are free: a few calls empty
+		 * a tick's worth; what stays waits for the next tick */
+		for (int i = 0; i < 64 && sup_log_service(a->log) > 0; i++)
+			;
+		log_check(a);
+	} else {
+		for (uint32_t n = 0; n < AALR_ABI_TELEMETRY_CAPACITY &&
+				     aalr_client_pop_telemetry(&a->cl, &a->rec) == 0; n++)
+			sup_app__take(a, &a->rec);
 	}
 	a->counts.telemetry = a->seq.received;
 	a->counts.telemetry_lost = a->seq.lost;

@@ -11,6 +11,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "aalr_cli.h"
@@ -33,12 +34,34 @@ static const struct aalr_cli_doc doc = {
 	"Running: \"aalr-supervisor: ready: shm NAME, lease renewed, pid P\" on stdout once it\n"
 	"has attached aalr-rt's segment and renewed the lease (wait for it); then one line per\n"
 	"mode transition, script mark/log and trial, each starting with the UTC time.\n"
+	"Run log: supervisor.runs_dir (default runs/) gets a folder <UTC>-NAME for the\n"
+	"session and one per script run (telemetry.csv, events.log, trials.csv, meta.json);\n"
+	"a restart after kill -9 resumes without losing or repeating a telemetry row.\n"
+	"AALR_LOG_BACKEND=pwrite: the pwrite(2) writer instead of io_uring.\n"
 	"At start a fault latched in RT puts the mode machine in FAULT; a script that ran when\n"
 	"a previous supervisor died is never resumed. SIGTERM/SIGINT: a running script is\n"
 	"aborted (stop at a stroke end, heat per supervisor.abort_heat), then exit 0.\n"
 	"Exit status: 0 done, 1 could not start or the script was aborted, 2 usage or\n"
 	"configuration refused.\n",
 };
+
+/* The config's text for meta.json (aalr_conf_load() read it already; a
+ * file that changed in between is the one the run log then records).
+ * NULL when unreadable: meta.json says null. At most 1 MiB. */
+static char *config_text(const char *path)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf = f ? malloc(1024 * 1024 + 1) : NULL;
+	size_t n = 0;
+
+	if (buf) {
+		n = fread(buf, 1, 1024 * 1024, f);
+		buf[n] = '\0';
+	}
+	if (f)
+		fclose(f);
+	return buf;
+}
 
 struct opts {
 	const char *config, *name, *run;
@@ -88,7 +111,7 @@ int main(int argc, char **argv)
 	static struct sup_app_config cfg;
 	struct opts o = {0};
 	struct sup_app *a;
-	char err[512];
+	char err[512], *text;
 	int rc;
 
 	aalr_cli_begin(argv[0]);
@@ -102,15 +125,21 @@ int main(int argc, char **argv)
 		return aalr_cli_usage("%s: %s", o.config, err);
 	cfg.name = o.name ? o.name : conf.supervisor.name;
 	cfg.exit_after_run = o.exit_after_run;
-	if (sup_app_open(&a, &cfg, err, sizeof(err)) != 0)
+	text = config_text(o.config);
+	cfg.config_text = text;
+	if (sup_app_open(&a, &cfg, err, sizeof(err)) != 0) {
+		free(text);
 		return aalr_cli_fail("%s", err);
+	}
 	sup_app_ready(a);
 	if (o.run && sup_app_run_script(a, o.run, err, sizeof(err)) != 0) {
 		sup_app_close(a);
+		free(text);
 		return aalr_cli_fail("%s", err);
 	}
 	rc = sup_app_loop(a);
 	sup_app_close(a);
+	free(text);
 	if (rc < 0)
 		return aalr_cli_fail("the loop: %s", strerror(-rc));
 	return rc;

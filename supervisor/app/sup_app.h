@@ -4,9 +4,20 @@
  * drive them. One thread, one epoll loop: a timerfd tick, the script's
  * socket and a signalfd. Each tick renews the RT lease, feeds the status
  * and every event to the mode machine (supervisor/modes), pushes what it
- * hands back, drains the telemetry ring into one batch (the trial
- * accumulators, the plant model's prediction and one sink hook, with
- * exact gap accounting) and steps the script.
+ * hands back, services the run log (supervisor/logger: the telemetry
+ * ring's one consumer, which hands each record it takes to the trial
+ * accumulators and the plant model's prediction, with exact gap
+ * accounting) and steps the script.
+ *
+ * The run log: sup_app_open() opens it in cfg.conf.supervisor.runs_dir
+ * with the session's name, the config's text and what RT's status block
+ * says (instance = started_mono_ns, so a restarted supervisor resumes the
+ * dead one's folder without loss); every RT event goes to events.log after
+ * the mode machine has it, every line printed also as a note, each trial
+ * to trials.csv, and each script run gets its own folder (status "ok", or
+ * "aborted" with the reason). A logger that cannot open or that stops
+ * (ENOSPC, EROFS) is said once on stdout ("log: ..."); the supervisor goes
+ * on, draining the ring itself or through the stopped logger, counting.
  *
  * The supervisor attaches /aalr through shm/client only (no rt/, no
  * drivers/): the setpoint ring's producer, the event and the telemetry
@@ -47,13 +58,6 @@
  * at 500 Hz); a trial that reaches further back gets NaN means. */
 #define SUP_APP_HISTORY 131072u
 
-/* The telemetry of one drain, handed to the sink. */
-#define SUP_APP_BATCH 1024u
-
-/* The sink hook (the logger, later): @n records in seq order; @lost the
- * records missing before them (0 none). Must not block. */
-typedef void (*sup_app_sink_fn)(void *ctx, const struct aalr_abi_telemetry *rec, uint32_t n,
-				uint64_t lost);
 
 /* What the config and the command line decide. */
 struct sup_app_config {
@@ -61,6 +65,8 @@ struct sup_app_config {
 	struct modes_config modes;   /* from conf.supervisor */
 	struct sup_script_config script;
 	const char *name;            /* --name (NULL: conf.supervisor.name) */
+	const char *config_text;     /* the INI's text, for meta.json (NULL none) */
+	bool no_log;                 /* no run log: the loop drains the ring itself */
 	bool exit_after_run;         /* stop the loop when the script ends */
 };
 
@@ -96,9 +102,6 @@ struct sup_app;
 int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *err,
 		 size_t errlen);
 
-/* [init] The sink for the telemetry batches (NULL none). */
-void sup_app_set_sink(struct sup_app *a, sup_app_sink_fn fn, void *ctx);
-
 /* [init] The first tick (the lease renewed, the status and the events
  * fed to the machine), then the readiness line. Once; sup_app_loop() calls
  * it when nobody did. */
@@ -124,6 +127,8 @@ struct sup_app_counts {
 	uint64_t ticks, renewals, statuses, events, setpoints, setpoints_lost;
 	uint64_t telemetry, telemetry_lost, telemetry_gaps, telemetry_stale;
 	uint64_t trials;
+	uint64_t log_written, log_lost; /* telemetry rows, over every folder */
+	uint64_t log_lines_lost, log_stops;
 };
 void sup_app_counts(const struct sup_app *a, struct sup_app_counts *out);
 

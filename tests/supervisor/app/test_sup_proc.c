@@ -4,10 +4,12 @@
  * real processes on one per-test copy of config/sim.ini, as
  * tests/rt/app/test_rt_sim.c runs the two): the refusal without aalr-rt,
  * the lease it keeps, kill -9 and a restart, the script's refusals and
- * SIGTERM. The test reads RT's status read-only and the plant's truth from
+ * SIGTERM, and the run log it writes (runs_dir in the test's folder). The test reads RT's status read-only and the plant's truth from
  * the sim's segment; every wait is for a line or a state, bounded, in RT's
  * terms where it judges time.
  */
+#include <dirent.h>
+#include <inttypes.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -15,6 +17,8 @@
 #include <stdint.h>
 
 #include <cmocka.h>
+#include <sys/mount.h>
+#include <jansson.h>
 
 #include "aalr_client.h"
 #include "aalr_shm.h"
@@ -43,6 +47,9 @@ struct fx {
 	struct aalr_status truth;
 	char shm[64];
 	char script[160];
+	char runs[160];
+	char small[160];   /* a small tmpfs, mounted: unmounted at teardown */
+	bool mounted;
 };
 
 static struct fx F;
@@ -151,12 +158,14 @@ static int setup(void **state)
 	snprintf(F.rt.err_path, sizeof(F.rt.err_path), "%s/rt.err", F.sim.dir);
 	snprintf(F.sup.err_path, sizeof(F.sup.err_path), "%s/sup.err", F.sim.dir);
 	snprintf(F.script, sizeof(F.script), "%s/e2e.lua", F.sim.dir);
+	snprintf(F.runs, sizeof(F.runs), "%s/runs", F.sim.dir);
 	set("shm", "name", F.shm);
 	set("rt", "overrun_fault_count", "1000");
 	set("lease", "timeout_ms", "2000");
 	set("bus", "servo_timeout_ms", "1000");
 	set("sim", "initial_c", "28");
 	set("supervisor", "truth_shm", F.sim.truth_shm);
+	set("supervisor", "runs_dir", F.runs);
 	return 0;
 }
 
@@ -166,6 +175,9 @@ static int teardown(void **state)
 
 	(void)state;
 	sup_cleanup(&F.sup);
+	if (F.mounted)
+		(void)umount2(F.small, MNT_DETACH);
+	F.mounted = false;
 	if (F.attached)
 		aalr_client_close(&F.cl);
 	F.attached = false;
@@ -308,6 +320,155 @@ static void write_script(const char *text)
 	assert_int_equal(fclose(f), 0);
 }
 
+/* ---- the run log ---- */
+
+#define MAX_FOLDERS 8
+#define SEQ_SPAN (1u << 21) /* 70 min at 500 Hz: more than any test runs */
+
+static json_t *meta(const char *folder);
+static json_int_t meta_int(json_t *m, const char *obj, const char *key);
+
+/* The run folders under F.runs, oldest first by meta.json's start (names
+ * made in one second sort by name, not by age); "latest" is the symlink. */
+static int folders(char names[MAX_FOLDERS][128])
+{
+	DIR *d = opendir(F.runs);
+	struct dirent *e;
+	json_int_t start[MAX_FOLDERS];
+	int n = 0;
+
+	if (!d)
+		return 0;
+	while ((e = readdir(d)) && n < MAX_FOLDERS)
+		if (e->d_name[0] != '.' && strcmp(e->d_name, "latest") != 0)
+			snprintf(names[n++], 128, "%.127s", e->d_name);
+	closedir(d);
+	for (int i = 0; i < n; i++) {
+		json_t *m = meta(names[i]);
+
+		start[i] = meta_int(m, "start", "mono_ns");
+		json_decref(m);
+	}
+	for (int i = 1; i < n; i++) /* insertion sort: a handful */
+		for (int j = i; j > 0 && start[j] < start[j - 1]; j--) {
+			char t[128];
+			json_int_t ts = start[j];
+
+			memcpy(t, names[j], sizeof(t));
+			memcpy(names[j], names[j - 1], sizeof(t));
+			memcpy(names[j - 1], t, sizeof(t));
+			start[j] = start[j - 1];
+			start[j - 1] = ts;
+		}
+	return n;
+}
+
+static char *slurp(const char *folder, const char *file)
+{
+	char path[400];
+	FILE *f;
+	char *buf;
+	long n;
+
+	snprintf(path, sizeof(path), "%s/%s/%s", F.runs, folder, file);
+	f = fopen(path, "rb");
+	if (!f)
+		fail_msg("%s: %s", path, strerror(errno));
+	assert_int_equal(fseek(f, 0, SEEK_END), 0);
+	n = ftell(f);
+	rewind(f);
+	buf = malloc((size_t)n + 1);
+	assert_non_null(buf);
+	assert_int_equal(fread(buf, 1, (size_t)n, f), (size_t)n);
+	buf[n] = '\0';
+	fclose(f);
+	return buf;
+}
+
+/* telemetry.csv's rows: each seq counted in @seen (SEQ_SPAN), the row
+ * count back, its first and last seq; the header checked. */
+static uint64_t tel_rows(const char *folder, uint8_t *seen, uint64_t *first, uint64_t *last)
+{
+	char *csv = slurp(folder, "telemetry.csv"), *p = csv, *save = NULL, *line;
+	uint64_t rows = 0;
+
+	*first = *last = 0;
+	assert_true(strncmp(csv, "seq,t_mono_s,", strlen("seq,t_mono_s,")) == 0);
+	line = strtok_r(p, "\n", &save); /* the header */
+	while ((line = strtok_r(NULL, "\n", &save))) {
+		char *end;
+		uint64_t s = strtoull(line, &end, 10);
+
+		if (!(s > 0 && s < SEQ_SPAN && *end == ','))
+			fail_msg("%s: a bad row: %.80s", folder, line);
+		if (seen[s] < 255)
+			seen[s]++;
+		if (!*first)
+			*first = s;
+		*last = s;
+		rows++;
+	}
+	free(csv);
+	return rows;
+}
+
+static json_t *meta(const char *folder)
+{
+	char *text = slurp(folder, "meta.json");
+	json_error_t je;
+	json_t *m = json_loads(text, 0, &je);
+
+	if (!m)
+		fail_msg("%s/meta.json: %s at line %d", folder, je.text, je.line);
+	free(text);
+	return m;
+}
+
+static json_int_t meta_int(json_t *m, const char *obj, const char *key)
+{
+	json_t *v = json_object_get(obj ? json_object_get(m, obj) : m, key);
+
+	if (!json_is_integer(v))
+		fail_msg("meta.json: %s.%s is not an integer", obj ? obj : "", key);
+	return json_integer_value(v);
+}
+
+static const char *meta_str(json_t *m, const char *key)
+{
+	json_t *v = json_object_get(m, key);
+
+	return json_is_string(v) ? json_string_value(v) : "(not a string)";
+}
+
+/* RT's own clock, @cycles past now (RT judges time, not the test). */
+static void rt_cycles(uint64_t cycles)
+{
+	struct aalr_abi_status st;
+	struct timespec t0;
+	uint64_t from;
+
+	status(&st);
+	from = st.cycles;
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do {
+		usleep(20000);
+		status(&st);
+	} while (st.cycles - from < cycles && aalr_ms_since(&t0) < 2 * WAIT_MS);
+	assert_true(st.cycles - from >= cycles);
+}
+
+static void sup_stop(void)
+{
+	int rc;
+
+	kill(F.sup.pid, SIGTERM);
+	rc = sup_reap(&F.sup, WAIT_MS);
+	sup_read_rest(&F.sup);
+	assert_true(rc != -1 && WIFEXITED(rc));
+	assert_int_equal(WEXITSTATUS(rc), 0);
+	sup_cleanup(&F.sup);
+}
+
 /* ---- tests ---- */
 
 static void it_refuses_in_one_line_when_aalr_rt_is_not_running(void **state)
@@ -428,6 +589,32 @@ static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fa
  * AERIAL, and mode("aquatic") is refused in TO_AERIAL: the script fails at
  * its line, in the script-abort safe state, and the run ends aborted (exit 1).
  */
+/* The script's run got its own folder between two session ones, with its
+ * end in meta.json and its lines in events.log. */
+static void script_folder_says(const char *status, const char *reason)
+{
+	char names[MAX_FOLDERS][128], *events;
+	int n = folders(names), k = -1;
+	json_t *m, *r;
+
+	for (int i = 0; i < n; i++)
+		if (strstr(names[i], "-e2e.lua"))
+			k = i;
+	if (!(n == 3 && k == 1))
+		fail_msg("want session, e2e.lua, session: %d folder(s), the script's at %d", n, k);
+	m = meta(names[1]);
+	assert_string_equal(meta_str(m, "status"), status);
+	assert_string_equal(meta_str(m, "kind"), "script");
+	r = json_object_get(m, "reason");
+	if (!(json_is_string(r) && strstr(json_string_value(r), reason)))
+		fail_msg("reason: want '%s'", reason);
+	json_decref(m);
+	events = slurp(names[1], "events.log");
+	if (!strstr(events, " sup script: aborted: "))
+		fail_msg("no abort in events.log:\n%s", events);
+	free(events);
+}
+
 static void a_script_asking_aquatic_on_the_way_to_aerial_is_refused_at_its_line(void **state)
 {
 	int rc;
@@ -451,6 +638,8 @@ static void a_script_asking_aquatic_on_the_way_to_aerial_is_refused_at_its_line(
 	assert_non_null(strstr(F.sup.log, "script: safe state: stop at a stroke end, every zone "
 					  "off\n"));
 	assert_null(strstr(F.sup.log, "trial: "));
+	script_folder_says("aborted", "e2e.lua:2: mode: the transition to aquatic failed: Device or "
+				      "resource busy");
 }
 
 static void sigterm_aborts_a_running_script_and_exits_0(void **state)
@@ -473,6 +662,145 @@ static void sigterm_aborts_a_running_script_and_exits_0(void **state)
 					  "was stopped\n"));
 	assert_non_null(strstr(F.sup.log, "script: safe state: stop at a stroke end, every zone "
 					  "off\n"));
+	script_folder_says("aborted", "the supervisor was stopped");
+}
+
+static void the_session_folder_holds_every_cycle_the_transitions_and_a_parsable_meta_json(
+	void **state)
+{
+	char names[MAX_FOLDERS][128], want[96];
+	uint8_t *seen = calloc(SEQ_SPAN, 1);
+	struct aalr_abi_status st;
+	uint64_t rows, first, last;
+	char *events;
+	json_t *m;
+
+	(void)state;
+	assert_non_null(seen);
+	start_plant_and_rt();
+	start_sup(NULL);
+	status(&st);
+	rt_cycles(1000);
+	sup_stop();
+	assert_int_equal(folders(names), 1);
+	snprintf(want, sizeof(want), "-%s", "session");
+	assert_non_null(strstr(names[0], want));
+	assert_int_equal(strlen(names[0]), strlen("20261216T230000Z-session"));
+	rows = tel_rows(names[0], seen, &first, &last);
+	/* one row per RT cycle, consecutive: every seq between once */
+	assert_true(rows > 1000);
+	assert_int_equal(last - first + 1, rows);
+	for (uint64_t s = first; s <= last; s++)
+		if (seen[s] != 1)
+			fail_msg("seq %" PRIu64 " in %u rows", s, seen[s]);
+	events = slurp(names[0], "events.log");
+	if (!strstr(events, " sup mode: START -> "))
+		fail_msg("no transition in events.log:\n%s", events);
+	free(events);
+	m = meta(names[0]);
+	assert_true(strcmp(meta_str(m, "backend"), "io_uring") == 0 ||
+		    strcmp(meta_str(m, "backend"), "pwrite") == 0);
+	assert_string_equal(meta_str(m, "status"), "closed");
+	assert_int_equal(meta_int(m, "telemetry", "records_lost"), 0);
+	assert_int_equal(meta_int(m, "telemetry", "gaps"), 0);
+	assert_int_equal(meta_int(m, "telemetry", "records_written"), (json_int_t)rows);
+	assert_int_equal(meta_int(m, "telemetry", "seq_first"), (json_int_t)first);
+	assert_int_equal(meta_int(m, "telemetry", "seq_last"), (json_int_t)last);
+	assert_int_equal(meta_int(m, "rt", "instance"), st.started_mono_ns);
+	assert_int_equal(meta_int(m, "rt", "period_ns"), st.period_ns);
+	json_decref(m);
+	assert_non_null(strstr(F.sup.log, " lost in 0 gap(s), 0 stale; "));
+	assert_non_null(strstr(F.sup.log, "; log on: "));
+	free(seen);
+}
+
+/* kill -9 mid-run and a restart: the dead one's folder and the new one
+ * together hold every seq exactly once (the new logger resumes after the
+ * last whole row the dead one wrote, in the same RT run). */
+static void a_kill_9_and_a_restart_log_every_seq_exactly_once_over_both_folders(void **state)
+{
+	char names[MAX_FOLDERS][128];
+	uint8_t *seen = calloc(SEQ_SPAN, 1);
+	uint64_t first[2], last[2], rows = 0, lo, hi;
+	int rc, n;
+	json_t *m;
+
+	(void)state;
+	assert_non_null(seen);
+	start_plant_and_rt();
+	start_sup(NULL);
+	rt_cycles(500);
+	kill(F.sup.pid, SIGKILL);
+	rc = sup_reap(&F.sup, WAIT_MS);
+	assert_true(rc != -1 && WIFSIGNALED(rc));
+	sup_cleanup(&F.sup);
+	start_sup(NULL);
+	rt_cycles(500);
+	sup_stop();
+	n = folders(names);
+	assert_int_equal(n, 2);
+	for (int i = 0; i < 2; i++)
+		rows += tel_rows(names[i], seen, &first[i], &last[i]);
+	lo = first[0];
+	hi = last[1];
+	assert_true(lo > 0 && hi > lo);
+	assert_int_equal(hi - lo + 1, rows);
+	for (uint64_t s = lo; s <= hi; s++)
+		if (seen[s] != 1)
+			fail_msg("seq %" PRIu64 " in %u rows (%s %" PRIu64 "..%" PRIu64 ", %s %" PRIu64
+				 "..%" PRIu64 ")", s, seen[s], names[0], first[0], last[0], names[1],
+				 first[1], last[1]);
+	/* the dead one's marked so by the next; the next says where it resumed */
+	m = meta(names[0]);
+	assert_string_equal(meta_str(m, "status"), "aborted");
+	json_decref(m);
+	m = meta(names[1]);
+	assert_int_equal(meta_int(m, "telemetry", "resumed_after_seq"), (json_int_t)last[0]);
+	assert_int_equal(meta_int(m, "telemetry", "records_lost"), 0);
+	assert_int_equal(meta_int(m, "telemetry", "gaps"), 0);
+	json_decref(m);
+	free(seen);
+}
+
+/* A full disk under the run folder: the logger stops, says so once, and
+ * counts; the supervisor keeps the lease and stops cleanly. */
+static void a_full_run_folder_stops_the_log_once_and_the_supervisor_keeps_the_lease(
+	void **state)
+{
+	struct aalr_abi_status st;
+	const char *line;
+
+	(void)state;
+	snprintf(F.small, sizeof(F.small), "%s/small", F.sim.dir);
+	assert_int_equal(mkdir(F.small, 0755), 0);
+	if (mount("tmpfs", F.small, "tmpfs", MS_NOSUID | MS_NODEV, "size=64k") != 0)
+		skip(); /* not root: no private tmpfs here */
+	F.mounted = true;
+	set("supervisor", "runs_dir", F.small);
+	start_plant_and_rt();
+	start_sup(NULL);
+	await_line("log: stopped: telemetry.csv: write: No space left on device; ");
+	/* RT's lease, on its own clock, well past the stop */
+	rt_cycles(1000);
+	status(&st);
+	assert_int_equal(st.lease_expired, 0);
+	assert_int_not_equal(st.fault, AALR_FAULT_LEASE);
+	sup_stop();
+	/* said once; the last line counts what was not written */
+	line = strstr(F.sup.log, "log: stopped: ");
+	assert_non_null(line);
+	assert_null(strstr(line + 1, "log: stopped: "));
+	line = strstr(F.sup.log, "; log on: ");
+	assert_non_null(line);
+	{
+		unsigned long long written = 0, lost = 0;
+
+		assert_int_equal(sscanf(line, "; log on: %llu row(s) written, %llu lost", &written,
+					&lost), 2);
+		assert_true(written > 0);
+		assert_true(lost > 0);
+	}
+	assert_non_null(strstr(F.sup.log, " lost in 0 gap(s), 0 stale; "));
 }
 
 int main(void)
@@ -490,6 +818,15 @@ int main(void)
 			teardown),
 		cmocka_unit_test_setup_teardown(sigterm_aborts_a_running_script_and_exits_0, setup,
 						teardown),
+		cmocka_unit_test_setup_teardown(
+			the_session_folder_holds_every_cycle_the_transitions_and_a_parsable_meta_json,
+			setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			a_kill_9_and_a_restart_log_every_seq_exactly_once_over_both_folders, setup,
+			teardown),
+		cmocka_unit_test_setup_teardown(
+			a_full_run_folder_stops_the_log_once_and_the_supervisor_keeps_the_lease, setup,
+			teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
