@@ -20,6 +20,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/epoll.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -936,6 +937,61 @@ static void a_call_to_a_server_that_never_answers_times_out(void **state)
 	close(lfd);
 }
 
+
+static int setup_unthreaded(void **state)
+{
+	struct fixture *f;
+	char err[256] = "";
+
+	if (make_dir(state))
+		return -1;
+	f = *state;
+	if (sup_sock_open(&f->srv, &f->cfg, err, sizeof(err)))
+		return -1;
+	f->robot.srv = f->srv;
+	return 0;
+}
+
+/* The caller's loop sees one fd: readable in its own epoll when a client
+ * connects, and one service pass then has work. */
+static void the_servers_fd_wakes_the_callers_epoll(void **state)
+{
+	struct fixture *f = *state;
+	struct epoll_event ev = {.events = EPOLLIN}, out;
+	int ep = epoll_create1(EPOLL_CLOEXEC);
+	int fd;
+
+	assert_true(ep >= 0);
+	assert_int_equal(epoll_ctl(ep, EPOLL_CTL_ADD, sup_sock_fd(f->srv), &ev), 0);
+	assert_int_equal(epoll_wait(ep, &out, 1, 0), 0);
+	assert_int_equal(sup_sock_service(f->srv, 0), 0);
+	fd = raw_connect(f->path);
+	assert_true(fd >= 0);
+	assert_int_equal(epoll_wait(ep, &out, 1, WAIT_MS), 1);
+	assert_int_equal(sup_sock_service(f->srv, 0), 1);
+	raw_send(fd, "{\"jsonrpc\":\"2.0\",\"id\":1,\"method\":\"trials\"}\n");
+	assert_int_equal(epoll_wait(ep, &out, 1, WAIT_MS), 1);
+	assert_int_equal(sup_sock_service(f->srv, 0), 1);
+	expect_line(fd, "{\"jsonrpc\":\"2.0\",\"id\":1,\"result\":true}");
+	close(fd);
+	close(ep);
+}
+
+static void notify_refuses_an_unknown_topic_and_a_scalar_and_reaches_no_one_unsubscribed(
+	void **state)
+{
+	struct fixture *f = *state;
+	json_t *obj = json_object(), *num = json_integer(3);
+
+	assert_int_equal(sup_sock_notify(f->srv, "gossip", obj, 0), -ENOENT);
+	assert_int_equal(sup_sock_notify(f->srv, NULL, obj, 0), -ENOENT);
+	assert_int_equal(sup_sock_notify(f->srv, "events", num, 0), -EINVAL);
+	assert_int_equal(sup_sock_notify(f->srv, "events", NULL, 0), -EINVAL);
+	assert_int_equal(sup_sock_notify(f->srv, "events", obj, 0), 0);
+	json_decref(obj);
+	json_decref(num);
+}
+
 /* ---- abuse ---- */
 
 static void ten_megabytes_without_a_newline_close_the_connection_at_the_cap(void **state)
@@ -1232,6 +1288,11 @@ int main(void)
 			setup_short_lines, teardown),
 		cmocka_unit_test_setup_teardown(a_call_to_a_server_that_never_answers_times_out,
 						make_dir, teardown),
+		cmocka_unit_test_setup_teardown(the_servers_fd_wakes_the_callers_epoll,
+						setup_unthreaded, teardown),
+		cmocka_unit_test_setup_teardown(
+			notify_refuses_an_unknown_topic_and_a_scalar_and_reaches_no_one_unsubscribed,
+			setup_unthreaded, teardown),
 		cmocka_unit_test_setup_teardown(a_subscriber_gets_notifications_at_its_chosen_rate,
 						setup_running, teardown),
 		cmocka_unit_test_setup_teardown(a_bad_subscription_is_refused, setup_running,
