@@ -36,6 +36,7 @@ struct sup_sock {
 	dev_t dev;
 	ino_t ino;
 	int listen_fd;
+	int spare_fd;		/* /dev/null, given up to refuse a connect at EMFILE */
 	int epoll_fd;
 	uid_t own_uid;
 	gid_t gid;		/* (gid_t)-1: none */

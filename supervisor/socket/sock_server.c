@@ -2,6 +2,7 @@
 /* The transport: the socket file, accept and the peer check, non-blocking
  * line reads and queued writes, one epoll of our own. */
 #include <errno.h>
+#include <fcntl.h>
 #include <grp.h>
 #include <math.h>
 #include <stdlib.h>
@@ -203,6 +204,9 @@ static int open_fds(struct sup_sock *s, char *err, size_t errlen)
 	s->listen_fd = socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
 	if (s->listen_fd < 0)
 		return aalr_fail(err, errlen, -errno, "socket: %s", strerror(errno));
+	s->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
+	if (s->spare_fd < 0)
+		return aalr_fail(err, errlen, -errno, "/dev/null: %s", strerror(errno));
 	s->epoll_fd = epoll_create1(EPOLL_CLOEXEC);
 	if (s->epoll_fd < 0)
 		return aalr_fail(err, errlen, -errno, "epoll_create1: %s", strerror(errno));
@@ -226,7 +230,7 @@ int sup_sock_open(struct sup_sock **out, const struct sup_sock_config *cfg, char
 	if (!s)
 		return aalr_fail(err, errlen, -ENOMEM, "out of memory");
 	s->cfg = *cfg;
-	s->listen_fd = s->epoll_fd = -1;
+	s->listen_fd = s->epoll_fd = s->spare_fd = -1;
 	apply_defaults(&s->cfg);
 	if (!valid_limits(&s->cfg)) {
 		rc = aalr_fail(err, errlen, -EINVAL,
@@ -273,6 +277,8 @@ void sup_sock_close(struct sup_sock *s)
 		close(s->listen_fd);
 	if (s->epoll_fd >= 0)
 		close(s->epoll_fd);
+	if (s->spare_fd >= 0)
+		close(s->spare_fd);
 	free(s->path);
 	free(s);
 }
@@ -498,17 +504,37 @@ static void admit(struct sup_sock *s, int fd)
 	s->st.accepted++;
 }
 
+/* Out of descriptors, a connection accept() cannot take stays in the
+ * backlog and keeps the listening fd readable: the loop would spin. The
+ * spare descriptor makes room to take it and refuse it. */
+static void refuse_without_fds(struct sup_sock *s)
+{
+	int fd;
+
+	if (s->spare_fd < 0)
+		return;
+	close(s->spare_fd);
+	fd = accept4(s->listen_fd, NULL, NULL, SOCK_CLOEXEC);
+	if (fd >= 0) {
+		s->st.refused_limit++;
+		refuse(fd, SUP_RPC_TOO_MANY_CONNECTIONS,
+		       "too many connections (out of file descriptors)");
+	}
+	s->spare_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
+}
+
 static void accept_ready(struct sup_sock *s)
 {
 	for (int i = 0; i < ACCEPTS_PER_PASS; i++) {
 		int fd = accept4(s->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
 
-		if (fd < 0) {
-			if (errno == EINTR || errno == ECONNABORTED)
-				continue;
+		if (fd >= 0) {
+			admit(s, fd);
+		} else if (errno == EMFILE || errno == ENFILE) {
+			refuse_without_fds(s);
+		} else if (errno != EINTR && errno != ECONNABORTED) {
 			return;
 		}
-		admit(s, fd);
 	}
 }
 

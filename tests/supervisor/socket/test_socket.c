@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/epoll.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -992,6 +993,56 @@ static void notify_refuses_an_unknown_topic_and_a_scalar_and_reaches_no_one_unsu
 	json_decref(num);
 }
 
+
+/* Service passes from this thread until @fd has something to read (bounded). */
+static void serve_until_readable(struct sup_sock *srv, int fd)
+{
+	struct timespec t0;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	for (;;) {
+		struct pollfd p = {.fd = fd, .events = POLLIN};
+
+		if (poll(&p, 1, 0) == 1)
+			return;
+		assert_true(aalr_ms_since(&t0) < WAIT_MS);
+		assert_true(sup_sock_service(srv, 100) >= 0);
+	}
+}
+
+/* Out of descriptors, accept fails and the connection stays in the backlog:
+ * the listening fd stays readable and a level-triggered loop would spin on
+ * it. The server must take the connection off anyway and refuse it. */
+static void out_of_descriptors_a_connect_is_refused_not_left_spinning(void **state)
+{
+	struct fixture *f = *state;
+	struct rlimit old, low;
+	int c1 = raw_connect(f->path), c2 = raw_connect(f->path);
+	int probe = dup(0), n, rc;
+	char line[256];
+
+	assert_true(c1 >= 0 && c2 >= 0 && probe >= 0);
+	close(probe);
+	assert_int_equal(getrlimit(RLIMIT_NOFILE, &old), 0);
+	/* Room for c1's server end, none for c2's. */
+	low = old;
+	low.rlim_cur = (rlim_t)probe + 1;
+	assert_int_equal(setrlimit(RLIMIT_NOFILE, &low), 0);
+	n = sup_sock_service(f->srv, WAIT_MS);
+	rc = aalr_read_line(c2, line, sizeof(line), 2000);
+	assert_int_equal(setrlimit(RLIMIT_NOFILE, &old), 0);
+	assert_int_equal(n, 1);
+	assert_int_equal(rc, 0);
+	assert_string_equal(line, "{\"jsonrpc\":\"2.0\",\"id\":null,\"error\":{\"code\":-32000,"
+				  "\"message\":\"too many connections (out of file descriptors)\"}}");
+	assert_int_equal(sup_sock_service(f->srv, 0), 0);	/* nothing left to spin on */
+	raw_send(c1, "{\"jsonrpc\":\"2.0\",\"id\":1,\"method\":\"abort\"}\n");
+	serve_until_readable(f->srv, c1);
+	expect_line(c1, "{\"jsonrpc\":\"2.0\",\"id\":1,\"result\":true}");
+	close(c1);
+	close(c2);
+}
+
 /* ---- abuse ---- */
 
 static void ten_megabytes_without_a_newline_close_the_connection_at_the_cap(void **state)
@@ -1293,6 +1344,9 @@ int main(void)
 		cmocka_unit_test_setup_teardown(
 			notify_refuses_an_unknown_topic_and_a_scalar_and_reaches_no_one_unsubscribed,
 			setup_unthreaded, teardown),
+		cmocka_unit_test_setup_teardown(
+			out_of_descriptors_a_connect_is_refused_not_left_spinning, setup_unthreaded,
+			teardown),
 		cmocka_unit_test_setup_teardown(a_subscriber_gets_notifications_at_its_chosen_rate,
 						setup_running, teardown),
 		cmocka_unit_test_setup_teardown(a_bad_subscription_is_refused, setup_running,
