@@ -17,6 +17,9 @@
  * Protocol rules of this server (JSON-RPC 2.0 where it leaves a choice):
  *  - A request (with "id": string, integer or null) gets exactly one
  *    response; a notification (no "id" member) gets none, not even an error.
+ *    Requests on one connection are answered in order. A line may end in
+ *    "\r\n"; empty lines are skipped. A fractional id is refused (-32600,
+ *    id null): the spec discourages it and it would not compare exactly.
  *  - Batches (a JSON array) are refused with one -32600 response, id null:
  *    every method here is a single command to a robot, and a batch would
  *    need an order of execution and partial failure the spec does not give.
@@ -108,10 +111,12 @@ struct sup_sock_topic {
 struct sup_sock_config {
 	const char *path;		/* socket file; must fit sun_path (107 bytes) */
 	const char *group;		/* group name, or NULL to use @gid */
-	gid_t gid;			/* with group == NULL; (gid_t)-1: no group (root and own uid only) */
+	gid_t gid;			/* with group == NULL; (gid_t)-1: no group (root and own
+					 * uid only). Note 0 is root's group, not "none". */
 	mode_t mode;			/* permission bits of the file; 0: 0660 */
 	size_t max_request_bytes;	/* longest line, '\n' excluded; 0: 65536 */
-	size_t max_queue_bytes;		/* per-client output queue cap; 0: 1 MiB */
+	size_t max_queue_bytes;		/* per-client output queue cap, beyond the kernel's
+					 * socket buffer; must hold the longest response; 0: 1 MiB */
 	unsigned max_clients;		/* connections at once; 0: 64 */
 	const struct sup_rpc_method *methods;	/* borrowed until sup_sock_close() */
 	size_t n_methods;
@@ -164,8 +169,11 @@ int sup_sock_fd(const struct sup_sock *s);
 
 /* Accept, read, dispatch complete lines, write queued output: one pass over
  * what is ready, waiting at most @timeout_ms for something (0: not at all,
- * -1: forever). The number of ready fds handled (0: none), or -errno from
- * epoll_wait (-EINTR included). [any, not reentrant: not from a handler] */
+ * -1: forever). At most 32 ready fds, 256 accepts and one read per client a
+ * pass, so one busy client cannot hold the loop. The number of ready fds
+ * handled (0: none), or -errno from epoll_wait (-EINTR included). Out of
+ * descriptors, a waiting connection is still taken and refused, so the fd
+ * does not stay readable. [any, not reentrant: not from a handler] */
 int sup_sock_service(struct sup_sock *s, int timeout_ms);
 
 /*
@@ -213,9 +221,11 @@ int sup_rpc_params_only(const json_t *params, const char *const *names,
  */
 struct sup_sock_client;
 
-/* Connect to @path within @timeout_ms. Free with sup_sock_client_close().
- * [init] -ETIMEDOUT, -ENOMEM, or connect's errno (-ENOENT, -ECONNREFUSED,
- * -EACCES, -EAGAIN backlog full). */
+/* Connect to @path within @timeout_ms (> 0). Free with
+ * sup_sock_client_close(). [init] -EINVAL, -ETIMEDOUT (the server's
+ * backlog stayed full), -ENOMEM, or connect's errno (-ENOENT, -ECONNREFUSED,
+ * -EACCES: the file's mode or group keeps us out). A connection the server
+ * refuses (limit, peer check) opens fine: its error line is read next. */
 int sup_sock_client_open(struct sup_sock_client **out, const char *path, int timeout_ms,
 			 char *err, size_t errlen);
 
@@ -231,8 +241,8 @@ int sup_sock_client_send(struct sup_sock_client *c, const void *buf, size_t len,
 			 int timeout_ms);
 
 /* The next line, parsed, within @timeout_ms: 0 and *msg (a new reference),
- * -ETIMEDOUT, -ECONNRESET or -EPIPE when the server closed (EOF), -EPROTO
- * a line that is not JSON, -EMSGSIZE, -ENOMEM. [any] */
+ * -ETIMEDOUT, -ECONNRESET when the server closed (EOF, or a reset), -EPROTO
+ * a line that is not JSON (the line is consumed), -EMSGSIZE, -ENOMEM. [any] */
 int sup_sock_client_read(struct sup_sock_client *c, int timeout_ms, json_t **msg);
 
 /*
@@ -240,8 +250,9 @@ int sup_sock_client_read(struct sup_sock_client *c, int timeout_ms, json_t **msg
  * within @timeout_ms for the response with that id; notifications read on
  * the way are discarded (read them with sup_sock_client_read()). 0 and
  * *result (a new reference, json null included); -EREMOTEIO when the server
- * answered with an error (@rpc_err filled when non-NULL), or the errors of
- * send and read. [any]
+ * answered with an error, or refused the connection with its id-null line
+ * (@rpc_err filled when non-NULL); -EPROTO a response with neither result
+ * nor error; or the errors of send and read. [any]
  */
 int sup_sock_client_call(struct sup_sock_client *c, const char *method, const json_t *params,
 			 int timeout_ms, json_t **result, struct sup_rpc_error *rpc_err);

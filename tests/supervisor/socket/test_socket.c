@@ -1043,6 +1043,38 @@ static void out_of_descriptors_a_connect_is_refused_not_left_spinning(void **sta
 	close(c2);
 }
 
+
+/* More than the kernel's socket buffer for a client that is not reading
+ * yet: the rest waits in its queue and goes out on EPOLLOUT once it reads,
+ * in order, nothing lost. Another client triggers the burst, so its answer
+ * proves the whole burst was queued before the first read. */
+static void output_beyond_the_socket_buffer_is_queued_and_delivered_in_order(void **state)
+{
+	struct fixture *f = *state;
+	struct sup_sock_client *c = client(f->path), *trigger = client(f->path);
+	json_t *res = NULL;
+	int n = 0;
+
+	json_decref(call_ok(c, "subscribe", json_pack("{s:s}", "topic", "events")));
+	res = call_ok(trigger, "emit", json_pack("{s:s, s:i, s:i, s:i}", "topic", "events", "n",
+						 600, "step_ns", 0, "bytes", 1000));
+	assert_int_equal(json_integer_value(json_object_get(res, "sent")), 600);
+	json_decref(res);
+	assert_true(stat_of(trigger, "out_queue_max_bytes") >= 65536);
+	for (n = 0; n < 600; n++) {
+		json_t *m = NULL;
+
+		assert_int_equal(sup_sock_client_read(c, WAIT_MS, &m), 0);
+		assert_int_equal(json_integer_value(json_object_get(json_object_get(m, "params"),
+								    "i")), n);
+		json_decref(m);
+	}
+	assert_int_equal(stat_of(trigger, "dropped_slow"), 0);
+	expect_status(c, STATUS0);
+	sup_sock_client_close(trigger);
+	sup_sock_client_close(c);
+}
+
 /* ---- abuse ---- */
 
 static void ten_megabytes_without_a_newline_close_the_connection_at_the_cap(void **state)
@@ -1351,6 +1383,9 @@ int main(void)
 						setup_running, teardown),
 		cmocka_unit_test_setup_teardown(a_bad_subscription_is_refused, setup_running,
 						teardown),
+		cmocka_unit_test_setup_teardown(
+			output_beyond_the_socket_buffer_is_queued_and_delivered_in_order,
+			setup_running, teardown),
 		cmocka_unit_test_setup_teardown(
 			ten_megabytes_without_a_newline_close_the_connection_at_the_cap,
 			setup_running, teardown),
