@@ -5,6 +5,9 @@
 
 #include "sup_socket.h"
 
+/* The listening socket's epoll key; a client's is its slot index. */
+#define SOCK_LISTEN_KEY UINT64_MAX
+
 enum sock_state { SOCK_FREE, SOCK_LIVE, SOCK_DEAD };
 
 /* A byte buffer: bytes [head, len) are pending. */
@@ -60,6 +63,10 @@ int sup_sock__error(struct sup_sock *s, struct sock_client *c, const json_t *id,
 char *sup_sock__error_line(const json_t *id, int code, const char *msg);
 /* Reclaim dead clients unless a service pass is running. */
 void sup_sock__reap_outside(struct sup_sock *s);
+/* Accept what is waiting: admitted, or refused with one line and closed. */
+void sup_sock__accept_ready(struct sup_sock *s);
+/* Set the epoll events of @c. */
+void sup_sock__set_events(struct sup_sock *s, struct sock_client *c, uint32_t events);
 /* Parse and answer one line (no '\n'). */
 void sup_sock__dispatch(struct sup_sock *s, struct sock_client *c, const char *line, size_t len);
 

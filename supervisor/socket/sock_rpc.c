@@ -2,7 +2,6 @@
 /* JSON-RPC 2.0 over the lines: validation, dispatch, the built-in
  * subscribe/unsubscribe and the notification fan-out. */
 #include <errno.h>
-#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
