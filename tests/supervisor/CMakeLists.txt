@@ -2,4 +2,5 @@
 add_subdirectory(modes)
 add_subdirectory(script)
 add_subdirectory(logger)
+add_subdirectory(socket)
 add_subdirectory(app)
