@@ -238,6 +238,8 @@ struct aalr_conf_sim {
 	bool wire_pacing;             /* wire_pacing: bytes at the baud's byte time; default true */
 	uint32_t latency_timer_ms;    /* latency_timer_ms: charged like an FTDI adapter,
 				       * 0 .. 255, 0 none; default 1 */
+	bool clamp;                   /* clamp: the arms start in the stiffness fixture
+				       * (the sim's "clamp on"); default false */
 	char state_dir[AALR_CONF_PATH_SIZE]; /* state_dir: where it writes the w1_slave files;
 					      * default "/tmp/aalr-sim" */
 	char link[AALR_CONF_PATH_SIZE]; /* link: the pty's symlink; default "/tmp/aalr-sim/dxl" */

@@ -134,6 +134,7 @@ const struct conf_key conf__keys[] = {
 	ENUM(SIM, aalr_conf_sim, body, bodies, 0),
 	BOOL(SIM, aalr_conf_sim, wire_pacing),
 	U32(SIM, aalr_conf_sim, latency_timer_ms, 0, 255),
+	BOOL(SIM, aalr_conf_sim, clamp),
 	STR(SIM, aalr_conf_sim, "state_dir", state_dir, CONF_ALWAYS, CONF_ABSPATH),
 	STR(SIM, aalr_conf_sim, "link", link, CONF_ALWAYS, CONF_ABSPATH),
 };

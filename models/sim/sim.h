@@ -50,6 +50,8 @@ struct sim_arm_config {
 	uint8_t servo_id;       /* 0..252, distinct */
 	int direction;          /* 1 or -1 */
 	double zero_offset_deg; /* the shaft's position at stroke angle 0, 0..360 */
+	unsigned zone;          /* the zone whose joint model is this arm's joints, 1..n_zones;
+				 * 0 none: the joints keep initial_c's phase */
 };
 
 struct sim_zone_config {
@@ -75,10 +77,11 @@ struct sim_config {
 	char link[SIM_PATH_SIZE];       /* the pty's symlink */
 	char truth_shm[64];             /* the ground truth's segment, "/name" */
 	struct dxl_emu_faults emu_faults; /* aalr-dxl-sim's switches, for the whole bus (0: off) */
+	bool clamp;                     /* the arms start in the stiffness fixture (sim_clamp_torque) */
 };
 
-/* The defaults: four arms IDs 1-4 (directions +1, -1, +1, -1, zero 180),
- * no zone, 1 Mbaud, 20 degC air and joints, rail, pacing on, 1 ms latency
+/* The defaults: four arms IDs 1-4 (directions +1, -1, +1, -1, zero 180,
+ * zone 0), no zone, no clamp, 1 Mbaud, 20 degC air and joints, rail, pacing on, 1 ms latency
  * timer, 750 ms sensor period (a DS18B20's conversion), /tmp/aalr-sim,
  * its "dxl" link, SIM_TRUTH_DEFAULT_SHM. [any] */
 void sim_config_default(struct sim_config *c);
@@ -129,6 +132,22 @@ bool sim_plant_reply_silenced(const struct sim_plant *p, const uint8_t *data, si
 /* The ground truth now. [rt] */
 void sim_plant_truth(const struct sim_plant *p, struct sim_truth *out);
 
+/*
+ * The stiffness fixture (models.md 3, "The stiffness probe"): the paper's
+ * rig (P, Fig. 4c) around each arm. The clamp holds the links in the pose
+ * they had when it closed, so the water and the body no longer act on the
+ * servo; what the servo feels is the joint bent by its deflection from the
+ * angle it had then: tau = -K_J(liquid) x deflection on the shaft
+ * (tmodel_joint_stiffness()'s K_J in the rowing plane, linear: the probe
+ * stays below the solid gallium's yield moment). The arm's joints are its
+ * zone's model (sim_arm_config.zone), else initial_c's phase.
+ *
+ * The torque for @liquid (0..1) and @deflection_deg (shaft degrees from the
+ * clamped angle, |d| <= 90), N m: 0, or -EINVAL (NaN, Inf or out of range),
+ * *@torque_nm untouched then. [any]
+ */
+int sim_clamp_torque(double liquid, double deflection_deg, double *torque_nm);
+
 /* A run-time fault command, one FIFO line:
  *	servo-silent ID on|off       the servo hears but never answers
  *	hw-error ID BITS             raise Hardware Error Status BITS (1..0xff)
@@ -137,6 +156,8 @@ void sim_plant_truth(const struct sim_plant *p, struct sim_truth *out);
  *	sensor-detached ZONE on|off  the sensor reads the ambient
  *	sensor-crc ZONE on|off       the sensor file says crc=.. NO
  *	heater-disconnected ZONE on|off  the heater does not heat
+ *	clamp on|off                 every arm into the stiffness fixture at its
+ *	                             present angle (sim_clamp_torque), or out
  * IDs 0..252, zones 1..4, numbers decimal or 0x hex. */
 enum sim_cmd_kind {
 	SIM_CMD_SERVO_SILENT = 1,
@@ -145,11 +166,12 @@ enum sim_cmd_kind {
 	SIM_CMD_SENSOR_DETACHED,
 	SIM_CMD_SENSOR_CRC,
 	SIM_CMD_HEATER_DISCONNECTED,
+	SIM_CMD_CLAMP,
 };
 
 struct sim_cmd {
 	enum sim_cmd_kind kind;
-	uint32_t target;  /* servo ID, or zone 1..4 */
+	uint32_t target;  /* servo ID, or zone 1..4; clamp: 0 */
 	bool on;
 	uint8_t bits;     /* hw-error */
 };

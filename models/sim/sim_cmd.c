@@ -22,6 +22,7 @@ static const struct cmd_word commands[] = {
 	{"sensor-detached", SIM_CMD_SENSOR_DETACHED, 1, SIM_MAX_ZONES},
 	{"sensor-crc", SIM_CMD_SENSOR_CRC, 1, SIM_MAX_ZONES},
 	{"heater-disconnected", SIM_CMD_HEATER_DISCONNECTED, 1, SIM_MAX_ZONES},
+	{"clamp", SIM_CMD_CLAMP, 0, 0}, /* no target: every arm */
 };
 
 /* A whole decimal, or 0x hex, number in [lo, hi]: at most 4 digits. */
@@ -103,8 +104,18 @@ int sim_cmd_parse(const char *line, struct sim_cmd *out, const char **why)
 	cw = lookup(w[0]);
 	if (!cw) {
 		*why = "unknown command (servo-silent, hw-error, sensor-frozen, sensor-detached, "
-		       "sensor-crc, heater-disconnected)";
+		       "sensor-crc, heater-disconnected, clamp)";
 		return -EINVAL;
+	}
+	if (cw->kind == SIM_CMD_CLAMP) {
+		if (n != 2 || !(strcmp(w[1], "on") == 0 || strcmp(w[1], "off") == 0)) {
+			*why = "want: clamp on|off";
+			return -EINVAL;
+		}
+		c.kind = SIM_CMD_CLAMP;
+		c.on = w[1][1] == 'n';
+		*out = c;
+		return 0;
 	}
 	if (n != 3) {
 		*why = cw->kind == SIM_CMD_HW_ERROR ? "want: hw-error ID BITS"

@@ -22,6 +22,19 @@ static int zone_fill(struct sim_zone_config *z, const struct aalr_conf_zone *cz,
 	return 0;
 }
 
+/* [zone.N] as the plant counts its zones: the present ones in order, from
+ * 1; 0 for none (the loader has checked that [zone.N] exists). */
+static unsigned zone_index(const struct aalr_conf *c, uint32_t n)
+{
+	unsigned k = 0;
+
+	if (!(n >= 1 && n <= AALR_CONF_MAX_ZONES) || !c->zones[n - 1].present)
+		return 0;
+	for (unsigned i = 0; i < n; i++)
+		k += c->zones[i].present;
+	return k;
+}
+
 int sim_conf_fill(struct sim_config *out, const struct aalr_conf *c, const char *file, char *err,
 		  size_t errlen)
 {
@@ -44,6 +57,7 @@ int sim_conf_fill(struct sim_config *out, const struct aalr_conf *c, const char 
 			.servo_id = (uint8_t)a->servo_id,
 			.direction = a->direction,
 			.zero_offset_deg = a->zero_offset_deg,
+			.zone = zone_index(c, a->zone),
 		};
 	}
 	for (unsigned i = 0; i < AALR_CONF_MAX_ZONES; i++) {
@@ -61,6 +75,7 @@ int sim_conf_fill(struct sim_config *out, const struct aalr_conf *c, const char 
 	s.body = (enum sim_body)c->sim.body;
 	s.wire_pacing = c->sim.wire_pacing;
 	s.latency_timer_ms = c->sim.latency_timer_ms;
+	s.clamp = c->sim.clamp;
 	memcpy(s.state_dir, c->sim.state_dir, sizeof(s.state_dir));
 	memcpy(s.link, c->sim.link, sizeof(s.link));
 	if (c->bus.port[0] && strcmp(c->bus.port, c->sim.link) != 0)

@@ -82,6 +82,8 @@ static const struct aalr_cli_doc doc = {
 		 "  servo-silent ID on|off        hw-error ID BITS (1..0xff)\n"
 		 "  sensor-frozen ZONE on|off     sensor-detached ZONE on|off (reads the ambient)\n"
 		 "  sensor-crc ZONE on|off        heater-disconnected ZONE on|off\n"
+		 "  clamp on|off                  every arm into the stiffness fixture at its present\n"
+		 "                                angle (the joints alone load the servos) or out\n"
 		 "SIGTERM/SIGINT: the link, the FIFO, the sensor files and the truth segment are\n"
 		 "removed (the lock files stay, unlocked), a summary line (steps, late steps,\n"
 		 "step times) is printed, exit 0. A config file aalr-sim cannot serve is a usage\n"

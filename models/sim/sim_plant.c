@@ -25,6 +25,9 @@ struct sim_plant {
 	double written_c[SIM_MAX_ZONES], on_s[SIM_MAX_ZONES];
 	uint64_t writes[SIM_MAX_ZONES];
 	uint64_t silent[4]; /* one bit per servo ID 0..252 */
+	bool clamped;
+	double clamp_deg[SIM_MAX_ARMS]; /* each shaft's angle when the clamp closed */
+	double clamp_nm[SIM_MAX_ARMS];
 	uint64_t rx, tx, replies, silenced, late, skipped, step_ns_max;
 };
 
@@ -56,8 +59,10 @@ static int check_arms(const struct sim_config *c, const char **why)
 		const struct sim_arm_config *a = &c->arm[i];
 
 		if (!(a->servo_id <= DXL_MAX_ID) || !(a->direction == 1 || a->direction == -1) ||
-		    !(a->zero_offset_deg >= 0 && a->zero_offset_deg < 360)) {
-			*why = "arm: servo ID 0..252, direction 1 or -1, zero offset in [0, 360) deg";
+		    !(a->zero_offset_deg >= 0 && a->zero_offset_deg < 360) ||
+		    !(a->zone <= c->n_zones)) {
+			*why = "arm: servo ID 0..252, direction 1 or -1, zero offset in [0, 360) deg, "
+			       "zone 0..zones";
 			return -EINVAL;
 		}
 		for (unsigned j = 0; j < i; j++)
@@ -73,10 +78,10 @@ int sim_config_check(const struct sim_config *c, const char **why)
 {
 	const char *w = NULL;
 
-	if (check_arms(c, &w) != 0) {
-		/* w says why */
-	} else if (!(c->n_zones <= SIM_MAX_ZONES)) {
+	if (!(c->n_zones <= SIM_MAX_ZONES)) {
 		w = "zones: want 0..4";
+	} else if (check_arms(c, &w) != 0) {
+		/* w says why */
 	} else if (dxl_baud_code(c->baud) < 0) {
 		w = "baud: want 9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000 or 4500000";
 	} else if (!(c->initial_c >= -20 && c->initial_c <= 60)) {
@@ -123,6 +128,54 @@ static void zone_setup(struct tmodel *m, const struct sim_config *c)
 	tmodel_init(m, &tc);
 }
 
+/* The fixture closes on the shafts where they are. */
+static void clamp_close(struct sim_plant *p)
+{
+	for (unsigned i = 0; i < p->cfg.n_arms; i++) {
+		double pos_rad = 0, vel_rad_s = 0;
+
+		dxl_emu_motion(p->emu, p->cfg.arm[i].servo_id, &pos_rad, &vel_rad_s);
+		p->clamp_deg[i] = pos_rad / DEG;
+		p->clamp_nm[i] = 0;
+	}
+	p->clamped = true;
+}
+
+/* Arm @i's joints' liquid fraction: its zone's model, else initial_c's
+ * phase (tmodel's start rule). */
+static double arm_liquid(const struct sim_plant *p, unsigned i)
+{
+	unsigned z = p->cfg.arm[i].zone;
+
+	if (z >= 1 && z <= p->cfg.n_zones)
+		return p->zone[z - 1].phi;
+	return p->cfg.initial_c > TMODEL_MELT_C ? 1.0 : 0.0;
+}
+
+int sim_clamp_torque(double liquid, double deflection_deg, double *torque_nm)
+{
+	struct tmodel_stiffness k;
+
+	if (!(liquid >= 0 && liquid <= 1) || !(deflection_deg >= -90 && deflection_deg <= 90))
+		return -EINVAL;
+	tmodel_joint_stiffness(liquid, &k);
+	*torque_nm = -k.k_rowing_nm_rad * deflection_deg * DEG;
+	return 0;
+}
+
+/* The clamped joint on arm @i's shaft; a shaft driven beyond the
+ * fixture's +-90 deg is held at its bound (the torque there). */
+static double clamp_load(struct sim_plant *p, unsigned i, double shaft_deg)
+{
+	double d = shaft_deg - p->clamp_deg[i], nm = 0;
+
+	d = d > 90 ? 90 : d < -90 ? -90 : d;
+	if (sim_clamp_torque(arm_liquid(p, i), d, &nm) != 0)
+		nm = 0; /* a NaN shaft: the emulator's own state is broken, no load to add */
+	p->clamp_nm[i] = nm;
+	return nm;
+}
+
 int sim_plant_new(struct sim_plant **out, const struct sim_config *c, char *err, size_t errlen)
 {
 	uint8_t ids[SIM_MAX_ARMS];
@@ -160,6 +213,8 @@ int sim_plant_new(struct sim_plant **out, const struct sim_config *c, char *err,
 	}
 	for (unsigned z = 0; z < c->n_zones; z++)
 		zone_setup(&p->zone[z], c);
+	if (c->clamp)
+		clamp_close(p);
 	*out = p;
 	return 0;
 }
@@ -198,10 +253,28 @@ void sim_plant_step(struct sim_plant *p, const bool *heater_on, const bool *writ
 	 * through this step (swim_step's order: forces, then the servo). */
 	for (unsigned i = 0; i < p->cfg.n_arms; i++)
 		m[i] = arm_motion(p, i);
-	swim_couple_step(&p->swim, m);
-	for (unsigned i = 0; i < p->cfg.n_arms; i++)
-		dxl_emu_set_load(p->emu, p->cfg.arm[i].servo_id,
-				 p->cfg.arm[i].direction * p->swim.arm[i].load_nm);
+	if (p->clamped) {
+		/* The fixture holds the links still where it closed: the water
+		 * sees arms at rest, the servos only the bent joints. */
+		for (unsigned i = 0; i < p->cfg.n_arms; i++) {
+			double pos_rad = 0, vel_rad_s = 0;
+
+			dxl_emu_motion(p->emu, p->cfg.arm[i].servo_id, &pos_rad, &vel_rad_s);
+			dxl_emu_set_load(p->emu, p->cfg.arm[i].servo_id,
+					 clamp_load(p, i, pos_rad / DEG));
+			m[i] = (struct swim_servo_motion){
+				.pos_deg = p->cfg.arm[i].direction *
+					   (p->clamp_deg[i] - p->cfg.arm[i].zero_offset_deg),
+				.vel_dps = 0,
+			};
+		}
+		swim_couple_step(&p->swim, m);
+	} else {
+		swim_couple_step(&p->swim, m);
+		for (unsigned i = 0; i < p->cfg.n_arms; i++)
+			dxl_emu_set_load(p->emu, p->cfg.arm[i].servo_id,
+					 p->cfg.arm[i].direction * p->swim.arm[i].load_nm);
+	}
 	dxl_emu_step(p->emu, SIM_STEP_S);
 	for (unsigned z = 0; z < p->cfg.n_zones; z++) {
 		bool on = heater_on && heater_on[z] &&
@@ -290,6 +363,16 @@ int sim_plant_command(struct sim_plant *p, const struct sim_cmd *c, const char *
 {
 	uint32_t flag = zone_flag(c->kind);
 
+	if (c->kind == SIM_CMD_CLAMP) {
+		/* Closing a closed clamp keeps the angles it closed at. */
+		if (c->on && !p->clamped)
+			clamp_close(p);
+		if (!c->on) {
+			p->clamped = false;
+			memset(p->clamp_nm, 0, sizeof(p->clamp_nm));
+		}
+		return 0;
+	}
 	if (c->kind == SIM_CMD_SERVO_SILENT || c->kind == SIM_CMD_HW_ERROR) {
 		if (!has_servo(p, c->target)) {
 			*why = "no such servo ID in this plant";
@@ -317,6 +400,7 @@ int sim_plant_command(struct sim_plant *p, const struct sim_cmd *c, const char *
 static void arm_truth(const struct sim_plant *p, unsigned i, struct sim_truth_arm *t)
 {
 	const struct sim_arm_config *a = &p->cfg.arm[i];
+	struct tmodel_stiffness k;
 	double pos_rad = 0, vel_rad_s = 0;
 	int32_t hw = 0;
 
@@ -329,8 +413,15 @@ static void arm_truth(const struct sim_plant *p, unsigned i, struct sim_truth_ar
 	t->servo_deg = pos_rad / DEG;
 	t->stroke_deg = a->direction * (t->servo_deg - a->zero_offset_deg);
 	t->vel_dps = vel_rad_s / DEG;
-	t->load_nm = a->direction * p->swim.arm[i].load_nm;
 	t->kappa = p->swim.arm[i].paddle.kappa;
+	t->clamped = p->clamped;
+	t->zone = a->zone;
+	t->clamp_deg = p->clamped ? p->clamp_deg[i] : 0;
+	t->joint_liquid = arm_liquid(p, i);
+	tmodel_joint_stiffness(t->joint_liquid, &k);
+	t->joint_k_nm_rad = k.k_rowing_nm_rad;
+	t->clamp_nm = p->clamped ? p->clamp_nm[i] : 0;
+	t->load_nm = p->clamped ? t->clamp_nm : a->direction * p->swim.arm[i].load_nm;
 }
 
 static void zone_truth(const struct sim_plant *p, unsigned z, struct sim_truth_zone *t)

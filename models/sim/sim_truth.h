@@ -16,7 +16,7 @@
 
 #include <stdint.h>
 
-#define SIM_TRUTH_VERSION 1u
+#define SIM_TRUTH_VERSION 2u
 #define SIM_TRUTH_REGION_ID 1u
 #define SIM_TRUTH_DEFAULT_SHM "/aalr-sim"
 #define SIM_TRUTH_ARMS 4
@@ -38,6 +38,12 @@ struct sim_truth_arm {
 	double vel_dps;           /* the shaft's speed */
 	double load_nm;           /* the water and the joints on the shaft, shaft frame */
 	double kappa;             /* the paddle's area fraction */
+	uint32_t clamped;         /* in the stiffness fixture (sim_clamp_torque) */
+	uint32_t zone;            /* the zone whose joints these are, 1..4; 0 none */
+	double clamp_deg;         /* the shaft's angle when the clamp closed */
+	double joint_liquid;      /* the arm's joints' liquid fraction, 0..1 */
+	double joint_k_nm_rad;    /* their K_J now (tmodel_joint_stiffness, rowing plane) */
+	double clamp_nm;          /* the clamped joint's torque on the shaft, shaft frame; 0 unclamped */
 };
 
 struct sim_truth_zone {

@@ -91,7 +91,7 @@ set_tests_properties(aalr_model_body_planar_is_wired PROPERTIES LABELS "integrat
 
 # aalr-sim's plant without a process: heat, water, the loaded servo, the robot's files read back
 # by drivers/heater's and drivers/tsens's own code, the fault commands, the wire's time.
-aalr_add_test(test_sim SOURCES sim/test_sim.c LIBS sim heater tsens dxl_proto m LABELS "unit"
+aalr_add_test(test_sim SOURCES sim/test_sim.c LIBS sim heater tsens dxl_proto model_thermal m LABELS "unit"
               NOMALLOC TIMEOUT 120)
 # aalr-sim as a process through the robot's interfaces: the bus on its link, tsens on its sensor
 # files, the heater driver on its value files, its FIFO and its ground truth.

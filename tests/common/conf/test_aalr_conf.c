@@ -110,6 +110,7 @@ static void the_three_example_files_load(void **state)
 	assert_string_equal(c.zones[2].sensor_path.w1_id, "28-000000000003");
 	assert_false(c.zones[2].sensor_path.w1_temperature_file);
 	assert_true(c.sim.wire_pacing);
+	assert_false(c.sim.clamp);
 
 	assert_int_equal(aalr_conf_load(&c, AALR_CONFIG_DIR "/bench-rig.ini", err, sizeof(err)), 0);
 	assert_int_equal(c.n_arms, 1);
@@ -451,8 +452,9 @@ static void print_then_load_gives_the_same_struct(void **state)
 		"sensor_path2 = /sys/bus/iio/devices/iio:device0/in_voltage2_raw\n"
 		"ntc_beta = 3435\nki = 0.1\nkd = 0.30000000000000004\n"
 		"[shm]\ntransport = sealed\nsocket = /run/x/shm.sock\ngroup = aalr\n"
-		"[sim]\nmedium = rowing\nbody = planar\nwire_pacing = false\n", &c), 0);
+		"[sim]\nmedium = rowing\nbody = planar\nwire_pacing = false\nclamp = true\n", &c), 0);
 	assert_int_equal(c.arms[2].servo_id, 7);
+	assert_true(c.sim.clamp);
 	assert_true(c.zones[1].kd == 0.30000000000000004);
 	round_trip(&c, &printed);
 	assert_non_null(strstr(printed, "usb = 0403:6014\nusb_serial = FT4TFSV0\n"));

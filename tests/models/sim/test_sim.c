@@ -26,6 +26,7 @@
 #include "dxl_proto.h"
 #include "heater.h"
 #include "sim.h"
+#include "tmodel.h"
 #include "tsens.h"
 
 static struct sim_plant *plant_new(const struct sim_config *c)
@@ -177,6 +178,152 @@ static void the_water_loads_the_emulated_servo_and_pushes_the_body(void **state)
 	assert_true(fabs(fx[0]) > 0.05);          /* the arm pushes the body */
 }
 
+/* The fixture's law: -K_J(liquid) x deflection, exactly tmodel's K_J; a
+ * NaN, an Inf or a value out of range is refused and leaves *out alone. */
+static void the_clamp_torque_is_k_j_times_the_deflection_and_refuses_nan(void **state)
+{
+	static const double liquid[] = {0, 0.5, 1};
+	static const double bad[][2] = {
+		{NAN, 10}, {INFINITY, 10}, {-INFINITY, 10}, {-0.01, 10}, {1.01, 10},
+		{0, NAN}, {0, INFINITY}, {0, -INFINITY}, {0, 90.01}, {0, -90.01},
+	};
+	double nm;
+
+	(void)state;
+	for (size_t i = 0; i < 3; i++) {
+		struct tmodel_stiffness k;
+
+		tmodel_joint_stiffness(liquid[i], &k);
+		assert_int_equal(sim_clamp_torque(liquid[i], 12, &nm), 0);
+		assert_true(nm == -k.k_rowing_nm_rad * 12 * (M_PI / 180));
+		assert_int_equal(sim_clamp_torque(liquid[i], -90, &nm), 0);
+		assert_true(nm == -k.k_rowing_nm_rad * -90 * (M_PI / 180));
+	}
+	/* models.md's table: solid 0.0537, liquid 0.0056 N m/rad */
+	assert_int_equal(sim_clamp_torque(0, 12, &nm), 0);
+	assert_float_equal(nm, -0.0537 * 12 * M_PI / 180, 0.0001 * 12 * M_PI / 180);
+	assert_int_equal(sim_clamp_torque(1, 12, &nm), 0);
+	assert_float_equal(nm, -0.0056 * 12 * M_PI / 180, 0.0001 * 12 * M_PI / 180);
+	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+		nm = 42;
+		assert_int_equal(sim_clamp_torque(bad[i][0], bad[i][1], &nm), -EINVAL);
+		assert_true(nm == 42);
+	}
+}
+
+/* Clamped arm 1 driven @pulses off its clamped angle: the truth and the
+ * Present Current register after 2 s. */
+static int32_t clamped_current(double initial_c, bool by_command, int pulses, struct sim_truth *t)
+{
+	struct sim_config c;
+	struct sim_plant *p;
+	struct sim_cmd cmd;
+	const char *why = NULL;
+	int32_t raw = 0;
+
+	config(&c, SIM_MEDIUM_AIR, 1);
+	c.initial_c = initial_c;
+	c.arm[0].zone = 1;
+	c.clamp = !by_command;
+	p = plant_new(&c);
+	if (by_command) {
+		assert_int_equal(sim_cmd_parse("clamp on", &cmd, &why), 0);
+		assert_int_equal(sim_plant_command(p, &cmd, &why), 0);
+	}
+	write_reg(p, 1, DXL_ADDR_TORQUE_ENABLE, 1, 1);
+	write_reg(p, 1, DXL_ADDR_GOAL_POSITION, 2048 + pulses, 4);
+	for (int k = 0; k < 2000; k++)
+		sim_plant_step(p, NULL, NULL);
+	sim_plant_truth(p, t);
+	assert_int_equal(dxl_emu_peek(sim_plant_emu(p), 1, DXL_ADDR_PRESENT_CURRENT, 2, &raw), 0);
+	sim_plant_free(p);
+	return (int16_t)raw;
+}
+
+/*
+ * The probe's physics: clamped, the servo holding a deflection carries the
+ * joint's spring and nothing else, so Present Current is (K_J d / k_t + I0)
+ * in 2.69 mA units, K_J the arm's zone's phase. Before the clamp, the
+ * load did not depend on the phase at all (the swim model's liquid K_J
+ * seen through the cable, 1/9 of it per joint): solid and liquid read
+ * the same current.
+ */
+static void a_clamped_servo_carries_the_joints_spring_by_its_phase(void **state)
+{
+	const double kt = 1.408, i0 = 0.1, lsb = 0.00269;
+	struct tmodel_stiffness solid, liquid;
+	struct sim_truth t;
+	int32_t raw[2][2];
+
+	(void)state;
+	tmodel_joint_stiffness(0, &solid);
+	tmodel_joint_stiffness(1, &liquid);
+	for (int ph = 0; ph < 2; ph++)
+		for (int d = 0; d < 2; d++) {
+			/* +137 / +273 pulses: 12.04 / 23.99 deg */
+			int pulses = d ? 273 : 137;
+			double deg = pulses * 360.0 / 4096;
+
+			raw[ph][d] = clamped_current(ph ? 35 : 20, d == 1, pulses, &t);
+			assert_int_equal(t.arm[0].clamped, 1);
+			assert_int_equal(t.arm[0].zone, 1);
+			assert_float_equal(t.arm[0].joint_liquid, ph ? 1.0 : 0.0, 0);
+			assert_float_equal(t.arm[0].joint_k_nm_rad,
+					   (ph ? liquid : solid).k_rowing_nm_rad, 0);
+			assert_float_equal(t.arm[0].clamp_deg, 180.0, 1e-9);
+			/* the servo holds its goal within a pulse under this load */
+			assert_float_equal(t.arm[0].servo_deg, 180.0 + deg, 360.0 / 4096);
+			/* (the load of the last step, from the shaft before it: at rest) */
+			assert_float_equal(t.arm[0].clamp_nm,
+					   -t.arm[0].joint_k_nm_rad * (t.arm[0].servo_deg - 180.0) *
+						   (M_PI / 180),
+					   1e-9);
+			assert_true(t.arm[0].load_nm == t.arm[0].clamp_nm);
+			assert_int_equal(raw[ph][d],
+					 lround((fabs(t.arm[0].clamp_nm) / kt + i0) / lsb));
+		}
+	/* solid 40 and 43 (107.6, 115.7 mA), liquid 37 and 38 */
+	assert_int_equal(raw[0][0], 40);
+	assert_int_equal(raw[0][1], 43);
+	assert_int_equal(raw[1][0], 37);
+	assert_int_equal(raw[1][1], 38);
+}
+
+/* Unclamped (the robot's free arm) the servo does not feel the phase;
+ * clamp off lets the water act again. */
+static void clamp_off_frees_the_arm(void **state)
+{
+	struct sim_config c;
+	struct sim_plant *p;
+	struct sim_truth t;
+	struct sim_cmd cmd;
+	const char *why = NULL;
+
+	(void)state;
+	config(&c, SIM_MEDIUM_WATER, 1);
+	c.arm[0].zone = 1;
+	c.clamp = true;
+	p = plant_new(&c);
+	write_reg(p, 1, DXL_ADDR_TORQUE_ENABLE, 1, 1);
+	write_reg(p, 1, DXL_ADDR_GOAL_POSITION, 2048 + 455, 4);
+	for (int k = 0; k < 150; k++)
+		sim_plant_step(p, NULL, NULL);
+	sim_plant_truth(p, &t);
+	assert_int_equal(t.arm[0].clamped, 1);
+	assert_true(t.arm[0].clamp_nm < 0);
+	assert_true(t.body_fx_n == 0); /* the fixture holds the links: no thrust */
+	assert_int_equal(sim_cmd_parse("clamp off", &cmd, &why), 0);
+	assert_int_equal(sim_plant_command(p, &cmd, &why), 0);
+	write_reg(p, 1, DXL_ADDR_GOAL_POSITION, 2048 - 455, 4);
+	for (int k = 0; k < 150; k++)
+		sim_plant_step(p, NULL, NULL);
+	sim_plant_truth(p, &t);
+	assert_int_equal(t.arm[0].clamped, 0);
+	assert_true(t.arm[0].clamp_nm == 0);
+	assert_true(t.arm[0].load_nm > 0.05); /* the water against -motion */
+	sim_plant_free(p);
+}
+
 static void bad_configurations_are_refused(void **state)
 {
 	struct sim_config c;
@@ -210,6 +357,13 @@ static void bad_configurations_are_refused(void **state)
 	sim_config_default(&c);
 	c.n_arms = 0;
 	assert_int_equal(sim_config_check(&c, &why), -EINVAL);
+	sim_config_default(&c);
+	c.n_zones = 1;
+	c.arm[2].zone = 2; /* a zone the plant does not have */
+	assert_int_equal(sim_config_check(&c, &why), -EINVAL);
+	assert_non_null(strstr(why, "zone 0..zones"));
+	c.arm[2].zone = 1;
+	assert_int_equal(sim_config_check(&c, &why), 0);
 	sim_config_default(&c);
 	c.n_zones = 5;
 	assert_int_equal(sim_plant_new(&p, &c, err, sizeof(err)), -EINVAL);
@@ -421,6 +575,8 @@ static void fault_commands_are_parsed_strictly(void **state)
 		{"sensor-detached 4 off", SIM_CMD_SENSOR_DETACHED, 4, false, 0},
 		{"sensor-crc 2 on", SIM_CMD_SENSOR_CRC, 2, true, 0},
 		{"heater-disconnected 3\ton", SIM_CMD_HEATER_DISCONNECTED, 3, true, 0},
+		{"clamp on", SIM_CMD_CLAMP, 0, true, 0},
+		{"clamp off\n", SIM_CMD_CLAMP, 0, false, 0},
 	};
 	static const char *const bad[] = {
 		"", "\n", " servo-silent 2 on", "servo-silent  2 on", "servo-silent 2 on ",
@@ -430,6 +586,7 @@ static void fault_commands_are_parsed_strictly(void **state)
 		"servo-silent inf on", "servo-silent 00002 on", "sensor-frozen 0 on", "sensor-frozen 5 on",
 		"hw-error 1 0", "hw-error 1 0x100", "hw-error 1 nan", "hw-error 1 on", "hw-error 1",
 		"fly 1 on", "servo-silent", "SERVO-SILENT 2 on",
+		"clamp", "clamp ON", "clamp 1 on", "clamp on x", "clamp  on", "clamp nan", "clamp inf",
 		"sensor-crc 1 on xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx",
 	};
 	const struct sim_cmd sentinel = {.kind = SIM_CMD_SENSOR_CRC, .target = 77, .bits = 9};
@@ -542,7 +699,7 @@ static void stepping_never_allocates(void **state)
 	struct sim_config c;
 	struct sim_plant *p;
 	struct sim_truth t;
-	struct sim_cmd cmd;
+	struct sim_cmd cmd, clamp;
 	const char *why;
 	const bool on[4] = {true, false, true, false}, alive[4] = {true, true, true, true};
 	uint8_t tx[32], rx[256];
@@ -552,6 +709,7 @@ static void stepping_never_allocates(void **state)
 	config(&c, SIM_MEDIUM_ROWING, 4);
 	p = plant_new(&c);
 	assert_int_equal(sim_cmd_parse("servo-silent 4 on", &cmd, &why), 0);
+	assert_int_equal(sim_cmd_parse("clamp on", &clamp, &why), 0);
 	write_reg(p, 1, DXL_ADDR_TORQUE_ENABLE, 1, 1);
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
 	aalr_nomalloc_begin();
@@ -560,6 +718,9 @@ static void stepping_never_allocates(void **state)
 		sim_plant_truth(p, &t);
 	}
 	sim_plant_command(p, &cmd, &why);
+	sim_plant_command(p, &clamp, &why);
+	for (int k = 0; k < 200; k++)
+		sim_plant_step(p, on, alive);
 	bus(p, tx, dxl_build_ping(tx, sizeof(tx), 4), rx, sizeof(rx), &sil);
 	assert_int_equal(aalr_nomalloc_end(), 0);
 	assert_int_equal(sil, 1);
@@ -622,6 +783,9 @@ int main(void)
 		cmocka_unit_test(a_heated_zone_rises_and_in_water_it_rises_slower),
 		cmocka_unit_test(a_joint_started_above_the_melting_point_is_liquid),
 		cmocka_unit_test(the_water_loads_the_emulated_servo_and_pushes_the_body),
+		cmocka_unit_test(the_clamp_torque_is_k_j_times_the_deflection_and_refuses_nan),
+		cmocka_unit_test(a_clamped_servo_carries_the_joints_spring_by_its_phase),
+		cmocka_unit_test(clamp_off_frees_the_arm),
 		cmocka_unit_test(bad_configurations_are_refused),
 		cmocka_unit_test(a_dead_writers_heater_file_counts_as_off),
 		cmocka_unit_test(a_replaced_heater_file_is_read_again),
