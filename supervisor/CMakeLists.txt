@@ -2,3 +2,4 @@
 # It links shm's ABI and models, never rt/ or drivers/. One line per part.
 add_subdirectory(modes)
 add_subdirectory(script)
+add_subdirectory(probe)

@@ -1,3 +1,4 @@
 # supervisor: one line per part.
 add_subdirectory(modes)
 add_subdirectory(script)
+add_subdirectory(probe)
