@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* The stiffness probe: two deflections, K_J from the current's change; see sup_probe.h. */
+/* The stiffness probe: a preload and a deflection, K_J from the current's change; see sup_probe.h. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -23,22 +23,25 @@ enum phase {
 void sup_probe_config_default(struct sup_probe_config *c)
 {
 	*c = (struct sup_probe_config){
-		.deflection_deg = 12,
+		.deflection_deg = 10,
 		.settle_s = 0.5,
 		.measure_s = 0.5,
 		.timeout_s = 30,
 		.rigid_nm_rad = 0.03,
 		.kt_nm_a = 1.408,
 		.held_deg = 0,
+		.preload_deg = 1,
 	};
 }
 
 static const char *config_why(const struct sup_probe_config *c)
 {
-	double d = fabs(c->deflection_deg), far = c->held_deg + 2 * c->deflection_deg;
+	double d = fabs(c->deflection_deg), far = c->held_deg + c->deflection_deg;
 
 	if (!(d >= 1 && d <= 15))
 		return "deflection_deg: want 1..15 deg, either sign";
+	if (!(c->preload_deg >= 0.1 && c->preload_deg <= d / 2))
+		return "preload_deg: want 0.1 deg .. half the deflection";
 	if (!(c->settle_s >= 0 && c->settle_s <= 10))
 		return "settle_s: want [0, 10] s";
 	if (!(c->measure_s >= 0.01 && c->measure_s <= 10))
@@ -50,7 +53,7 @@ static const char *config_why(const struct sup_probe_config *c)
 	if (!(c->kt_nm_a > 0 && c->kt_nm_a <= 10))
 		return "kt_nm_a: want (0, 10] N m/A";
 	if (!(c->held_deg >= -90 && c->held_deg <= 90 && far >= -90 && far <= 90))
-		return "held_deg: want it and held + 2 x deflection within [-90, 90] deg";
+		return "held_deg: want it and held + deflection within [-90, 90] deg";
 	return NULL;
 }
 
@@ -87,6 +90,8 @@ int sup_probe_begin(struct sup_probe *p, const struct sup_probe_config *c,
 	p->phase = PH_PUSH;
 	p->failure = "";
 	p->begin_ns = now_ns;
+	for (uint32_t i = 0; i < p->n_arms; i++)
+		p->held_goal_mdeg[i] = st->arms[i].now.goal_mdeg;
 	p->timeout_ns = now_ns + (int64_t)llround(c->timeout_s * NS);
 	return 0;
 }
@@ -99,22 +104,49 @@ static int fail(struct sup_probe *p, int err, const char *why)
 	return err;
 }
 
+/* A difference of present_mdeg / goal_mdeg (0..360000) across the wrap. */
+static double wrap_mdeg(double d)
+{
+	return d > 180000 ? d - 360000 : d < -180000 ? d + 360000 : d;
+}
+
 static void home(const struct sup_probe *p, struct aalr_abi_setpoint *sp)
 {
+	const struct sup_probe_config *c = &p->cfg;
+
 	memset(sp, 0, sizeof(*sp));
 	sp->kind = AALR_SP_HOME;
-	sp->centre_deg = p->cfg.held_deg + (p->level < SUP_PROBE_LEVELS
-						    ? (p->level + 1) * p->cfg.deflection_deg
-						    : 0);
+	sp->centre_deg = c->held_deg + (p->level == 0   ? copysign(c->preload_deg, c->deflection_deg)
+					: p->level == 1 ? c->deflection_deg
+							: 0);
+}
+
+/* The level's HOME is in force: every arm's goal (the servo's frame, so
+ * the step's sign is the arm's mounting direction) the step away from
+ * where it held at begin, within a quarter degree (a pulse is 0.088). */
+static bool at_level(const struct sup_probe *p, const struct aalr_abi_status *st)
+{
+	struct aalr_abi_setpoint sp;
+	double step_mdeg;
+
+	home(p, &sp);
+	step_mdeg = fabs(sp.centre_deg - p->cfg.held_deg) * 1000;
+	for (uint32_t i = 0; i < p->n_arms; i++) {
+		double d = fabs(wrap_mdeg((double)st->arms[i].now.goal_mdeg - p->held_goal_mdeg[i]));
+
+		if (!(fabs(d - step_mdeg) <= 250))
+			return false;
+	}
+	return true;
 }
 
 static const char *timeout_why(const struct sup_probe *p)
 {
 	static const char *const why[3][2] = {
-		{"timed out waiting for the hold at 1 x deflection",
-		 "timed out measuring at 1 x deflection"},
-		{"timed out waiting for the hold at 2 x deflection",
-		 "timed out measuring at 2 x deflection"},
+		{"timed out waiting for the hold at the preload",
+		 "timed out measuring at the preload"},
+		{"timed out waiting for the hold at the deflection",
+		 "timed out measuring at the deflection"},
 		{"timed out waiting for the hold back at the held angle",
 		 "timed out waiting for the hold back at the held angle"},
 	};
@@ -148,7 +180,7 @@ static void sample(struct sup_probe *p, const struct aalr_abi_status *st)
 		if (!a->reply_ok)
 			continue;
 		p->n[p->level][i]++;
-		p->sum_ma[p->level][i] += a->current_ma;
+		p->sum_ma[p->level][i] += fabs((double)a->current_ma);
 		p->sum_mdeg[p->level][i] += a->present_mdeg;
 	}
 }
@@ -168,7 +200,8 @@ static int advance(struct sup_probe *p, const struct aalr_abi_status *st,
 		p->phase = PH_MOVE;
 		return SUP_PROBE_PUSH;
 	case PH_MOVE:
-		if (st->setpoints_applied == p->applied0 || st->state != AALR_STATE_HOLD)
+		if (st->setpoints_applied == p->applied0 || st->state != AALR_STATE_HOLD ||
+		    !at_level(p, st))
 			return SUP_PROBE_WAIT;
 		if (p->level == SUP_PROBE_LEVELS) {
 			p->phase = PH_DONE;
@@ -231,12 +264,8 @@ static double arm_k(const struct sup_probe *p, uint32_t i)
 		return NAN;
 	d_mdeg = p->sum_mdeg[1][i] / n1 - p->sum_mdeg[0][i] / n0;
 	d_ma = p->sum_ma[1][i] / n1 - p->sum_ma[0][i] / n0;
-	/* present_mdeg is 0..360000: a step across the wrap */
-	if (d_mdeg > 180000)
-		d_mdeg -= 360000;
-	else if (d_mdeg < -180000)
-		d_mdeg += 360000;
-	if (!(fabs(d_mdeg) >= 500 * fabs(p->cfg.deflection_deg)))
+	d_mdeg = fabs(wrap_mdeg(d_mdeg));
+	if (!(d_mdeg >= 500 * (fabs(p->cfg.deflection_deg) - p->cfg.preload_deg)))
 		return NAN;
 	return p->cfg.kt_nm_a * (d_ma / 1000) / (d_mdeg / 1000 * DEG);
 }
@@ -247,7 +276,7 @@ static void arm_why(const struct sup_probe *p, uint32_t i, double k, char *why, 
 		snprintf(why, whylen, "arm %u: no current reading at a deflection: not rigid", i + 1);
 	else if (isnan(k))
 		snprintf(why, whylen, "arm %u: did not follow the %.3g deg step: not rigid", i + 1,
-			 p->cfg.deflection_deg);
+			 fabs(p->cfg.deflection_deg) - p->cfg.preload_deg);
 	else
 		snprintf(why, whylen, "arm %u: K_J %.3g N*m/rad < %.3g: not rigid", i + 1, k,
 			 p->cfg.rigid_nm_rad);

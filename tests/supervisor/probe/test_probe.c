@@ -37,9 +37,16 @@ struct fake {
 	double k[AALR_ABI_MAX_ARMS];      /* the clamped joint's K_J */
 	int dir[AALR_ABI_MAX_ARMS];
 	double shaft_deg[AALR_ABI_MAX_ARMS];
+	double goal_deg[AALR_ABI_MAX_ARMS];
 	bool stuck[AALR_ABI_MAX_ARMS];    /* does not move */
 	bool no_reply[AALR_ABI_MAX_ARMS];
+	bool flip[AALR_ABI_MAX_ARMS];     /* under 0.5 mN m the current's sign flips every
+					   * other cycle (aalr-sim's liquid joint at 1 deg) */
 	bool stall;                       /* HOMING never ends */
+	int pop_delay;                    /* ticks before RT pops a HOME; another setpoint
+					   * (a late torque-on) is applied at once meanwhile */
+	int pop_in;
+	double queued_deg;
 	bool reject;                      /* every setpoint refused */
 	int homing_ticks;
 	double home_to_deg;
@@ -65,6 +72,10 @@ static void fake_publish(struct fake *f)
 		struct aalr_abi_arm_sample *a = &f->st.arms[i].now;
 
 		reading(f->k[i], f->shaft_deg[i], &a->present_mdeg, &a->current_ma);
+		if (f->flip[i] && f->st.cycles % 2 &&
+		    fabs(f->k[i] * (f->shaft_deg[i] - 180) * DEG) < 0.0005)
+			a->current_ma = -a->current_ma;
+		a->goal_mdeg = (int32_t)lround(lround(f->goal_deg[i] * 4096 / 360) * (360000.0 / 4096.0));
 		a->reply_ok = !f->no_reply[i];
 	}
 }
@@ -82,7 +93,7 @@ static void fake_init(struct fake *f, uint32_t n_arms, double k)
 	for (uint32_t i = 0; i < n_arms; i++) {
 		f->k[i] = k;
 		f->dir[i] = i % 2 ? -1 : 1;
-		f->shaft_deg[i] = 180;
+		f->shaft_deg[i] = f->goal_deg[i] = 180;
 		f->st.arms[i].now.torque_on = 1;
 		f->st.arms[i].servo_id = i + 1;
 	}
@@ -97,6 +108,12 @@ static void fake_push(struct fake *f, const struct aalr_abi_setpoint *sp)
 		f->st.setpoints_rejected++;
 		return;
 	}
+	if (f->pop_delay) {
+		f->st.setpoints_applied++;
+		f->pop_in = f->pop_delay;
+		f->queued_deg = sp->centre_deg;
+		return;
+	}
 	f->st.setpoints_applied++;
 	f->st.state = AALR_STATE_HOMING;
 	f->homing_ticks = 100; /* 0.2 s */
@@ -108,11 +125,19 @@ static void fake_tick(struct fake *f)
 {
 	f->now_ns += 2 * MS;
 	f->st.cycles++;
+	if (f->pop_in && --f->pop_in == 0) {
+		f->st.setpoints_applied++;
+		f->st.state = AALR_STATE_HOMING;
+		f->homing_ticks = 100;
+		f->home_to_deg = f->queued_deg;
+	}
 	if (f->st.state == AALR_STATE_HOMING && !f->stall && --f->homing_ticks == 0) {
 		f->st.state = AALR_STATE_HOLD;
-		for (uint32_t i = 0; i < f->st.n_arms; i++)
+		for (uint32_t i = 0; i < f->st.n_arms; i++) {
+			f->goal_deg[i] = 180 + f->dir[i] * f->home_to_deg;
 			if (!f->stuck[i])
-				f->shaft_deg[i] = 180 + f->dir[i] * f->home_to_deg;
+				f->shaft_deg[i] = f->goal_deg[i];
+		}
 	}
 	fake_publish(f);
 }
@@ -153,8 +178,8 @@ static double expected_k(const struct fake *f, uint32_t i, double d1_deg, double
 
 	reading(f->k[i], 180 + f->dir[i] * d1_deg, &mdeg[0], &ma[0]);
 	reading(f->k[i], 180 + f->dir[i] * d2_deg, &mdeg[1], &ma[1]);
-	d_mdeg = (double)mdeg[1] - mdeg[0];
-	d_ma = (double)ma[1] - ma[0];
+	d_mdeg = fabs((double)mdeg[1] - mdeg[0]);
+	d_ma = fabs((double)ma[1]) - fabs((double)ma[0]);
 	return KT * (d_ma / 1000) / (d_mdeg / 1000 * DEG);
 }
 
@@ -191,7 +216,11 @@ static void the_default_config_passes_and_nan_inf_and_out_of_range_are_refused(v
 		{offsetof(struct sup_probe_config, kt_nm_a), -1.408, "kt_nm_a"},
 		{offsetof(struct sup_probe_config, held_deg), NAN, "held_deg"},
 		{offsetof(struct sup_probe_config, held_deg), INFINITY, "held_deg"},
-		{offsetof(struct sup_probe_config, held_deg), 70, "held_deg"}, /* 70 + 24 > 90 */
+		{offsetof(struct sup_probe_config, held_deg), 81, "held_deg"}, /* 81 + 10 > 90 */
+		{offsetof(struct sup_probe_config, preload_deg), NAN, "preload_deg"},
+		{offsetof(struct sup_probe_config, preload_deg), INFINITY, "preload_deg"},
+		{offsetof(struct sup_probe_config, preload_deg), 0.05, "preload_deg"},
+		{offsetof(struct sup_probe_config, preload_deg), 5.01, "preload_deg"}, /* > 10 / 2 */
 	};
 	struct sup_probe_config c;
 	struct sup_probe p;
@@ -200,12 +229,12 @@ static void the_default_config_passes_and_nan_inf_and_out_of_range_are_refused(v
 
 	(void)state;
 	sup_probe_config_default(&c);
-	assert_true(c.deflection_deg == 12 && c.settle_s == 0.5 && c.measure_s == 0.5 &&
+	assert_true(c.deflection_deg == 10 && c.settle_s == 0.5 && c.measure_s == 0.5 &&
 		    c.timeout_s == 30 && c.rigid_nm_rad == 0.03 && c.kt_nm_a == 1.408 &&
-		    c.held_deg == 0);
+		    c.held_deg == 0 && c.preload_deg == 1);
 	assert_int_equal(sup_probe_config_check(&c, err, sizeof(err)), 0);
 	c.deflection_deg = -15; /* the other side */
-	c.held_deg = 60;
+	c.held_deg = 75;
 	assert_int_equal(sup_probe_config_check(&c, err, sizeof(err)), 0);
 	fake_init(&f, 4, SOLID);
 	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
@@ -247,21 +276,22 @@ static void begin_refuses_arms_that_do_not_hold(void **state)
 	assert_int_equal(sup_probe_begin(&p, &c, &f.st, f.now_ns), 0);
 }
 
-/* HOME to held + d, held + 2 d, then held: fully filled, nothing else set. */
+/* HOME to held + p, held + d, then held: fully filled, nothing else set. */
 static void the_probe_pushes_home_to_one_and_two_deflections_then_back(void **state)
 {
 	struct sup_probe_config c;
 	struct sup_probe p;
 	struct fake f;
-	const double want[3] = {-5, -15, 5}; /* held 5, deflection -10 */
+	const double want[3] = {3, -5, 5}; /* held 5, deflection -10, preload 2 */
 
 	(void)state;
 	sup_probe_config_default(&c);
 	c.held_deg = 5;
 	c.deflection_deg = -10;
+	c.preload_deg = 2;
 	fake_init(&f, 2, SOLID);
 	for (uint32_t i = 0; i < 2; i++)
-		f.shaft_deg[i] = 180 + f.dir[i] * 5;
+		f.shaft_deg[i] = f.goal_deg[i] = 180 + f.dir[i] * 5;
 	fake_publish(&f);
 	begin(&p, &f, &c);
 	assert_int_equal(run(&p, &f, 100000, NULL), SUP_PROBE_DONE);
@@ -303,8 +333,8 @@ static void solid_joints_read_rigid_with_k_j_exact(void **state)
 	assert_true(rigid);
 	assert_int_equal(res.n_arms, 4);
 	for (uint32_t i = 0; i < 4; i++) {
-		assert_true(res.k_nm_rad[i] == expected_k(&f, i, 12, 24));
-		assert_float_equal(res.k_nm_rad[i], SOLID, 0.018); /* one current unit */
+		assert_true(res.k_nm_rad[i] == expected_k(&f, i, 1, 10));
+		assert_float_equal(res.k_nm_rad[i], SOLID, 0.0241); /* one current unit */
 	}
 	snprintf(want, sizeof(want), "every arm rigid: K_J %.3g %.3g %.3g %.3g N*m/rad >= 0.03",
 		 res.k_nm_rad[0], res.k_nm_rad[1], res.k_nm_rad[2], res.k_nm_rad[3]);
@@ -329,7 +359,7 @@ static void a_liquid_arm_is_not_rigid_and_named(void **state)
 	assert_int_equal(run(&p, &f, 100000, NULL), SUP_PROBE_DONE);
 	assert_int_equal(sup_probe_result(&p, &res, &rigid, why, sizeof(why)), 0);
 	assert_false(rigid);
-	assert_true(res.k_nm_rad[1] == expected_k(&f, 1, 12, 24));
+	assert_true(res.k_nm_rad[1] == expected_k(&f, 1, 1, 10));
 	assert_true(res.k_nm_rad[1] < 0.03);
 	snprintf(want, sizeof(want), "arm 2: K_J %.3g N*m/rad < 0.03: not rigid", res.k_nm_rad[1]);
 	assert_string_equal(why, want);
@@ -338,8 +368,8 @@ static void a_liquid_arm_is_not_rigid_and_named(void **state)
 	assert_string_equal(why, "arm 2: ");
 }
 
-/* K_J by hand: the arm reads 100 mA at 190.000 deg, then 110 mA at
- * 200.000 deg: 1.408 N m/A x 0.010 A / 0.1745 rad. */
+/* K_J by hand: the arm reads 100 mA at 190.000 deg (the preload), then
+ * 110 mA at 200.000 deg: 1.408 N m/A x 0.010 A / 0.1745 rad. */
 static void k_j_is_the_current_change_over_the_angle_change(void **state)
 {
 	static const int32_t mdeg[4] = {180000, 190000, 200000, 180000};
@@ -353,7 +383,6 @@ static void k_j_is_the_current_change_over_the_angle_change(void **state)
 
 	(void)state;
 	sup_probe_config_default(&c);
-	c.deflection_deg = 10;
 	fake_init(&f, 1, 0);
 	begin(&p, &f, &c);
 	for (long t = 0; t < 100000 && rc != SUP_PROBE_DONE; t++) {
@@ -372,6 +401,66 @@ static void k_j_is_the_current_change_over_the_angle_change(void **state)
 	assert_true(res.k_nm_rad[0] == 1.408 * (10.0 / 1000) / (10000.0 / 1000 * (M_PI / 180)));
 	assert_float_equal(res.k_nm_rad[0], 0.080672, 1e-6);
 	assert_true(rigid);
+}
+
+/*
+ * A liquid joint at the preload carries so little torque that the servo's
+ * current changes sign from one cycle to the next (the no-load 0.1 A with
+ * it). Averaged with their signs the preload read about 0 mA and K_J came
+ * out 0.19 N m/rad against aalr-sim (liquid called rigid); magnitudes give
+ * the spring.
+ */
+static void a_current_flipping_sign_at_the_preload_still_reads_the_spring(void **state)
+{
+	struct sup_probe_config c;
+	struct sup_probe p;
+	struct modes_probe res;
+	struct fake f;
+	bool rigid = true;
+
+	(void)state;
+	sup_probe_config_default(&c);
+	fake_init(&f, 4, LIQUID);
+	for (int i = 0; i < 4; i++)
+		f.flip[i] = true;
+	begin(&p, &f, &c);
+	assert_int_equal(run(&p, &f, 100000, NULL), SUP_PROBE_DONE);
+	assert_int_equal(sup_probe_result(&p, &res, &rigid, NULL, 0), 0);
+	assert_false(rigid);
+	for (uint32_t i = 0; i < 4; i++) {
+		assert_true(res.k_nm_rad[i] == expected_k(&f, i, 1, 10));
+		assert_true(res.k_nm_rad[i] < 0.03);
+	}
+}
+
+/*
+ * Another setpoint counted applied just after the probe's push (a late
+ * torque-on), the HOME popped 0.1 s later: the probe waits for its own
+ * step in the arms' goals, not for the counter alone. Taken by the
+ * counter, it measured the preload at the held angle and the deflection
+ * at the preload.
+ */
+static void a_setpoint_applied_before_the_probes_home_is_not_taken_for_it(void **state)
+{
+	struct sup_probe_config c;
+	struct sup_probe p;
+	struct modes_probe res;
+	struct fake f;
+	bool rigid = false;
+
+	(void)state;
+	sup_probe_config_default(&c);
+	fake_init(&f, 4, SOLID);
+	f.pop_delay = 50;
+	begin(&p, &f, &c);
+	assert_int_equal(run(&p, &f, 100000, NULL), SUP_PROBE_DONE);
+	assert_int_equal(f.n_sp, 3);
+	assert_int_equal(sup_probe_result(&p, &res, &rigid, NULL, 0), 0);
+	assert_true(rigid);
+	for (uint32_t i = 0; i < 4; i++)
+		assert_true(res.k_nm_rad[i] == expected_k(&f, i, 1, 10));
+	for (uint32_t i = 0; i < 4; i++) /* DONE once back at the held angle */
+		assert_float_equal(f.shaft_deg[i], 180, 1e-9);
 }
 
 /* No reply at a deflection (the current unknown, as a NaN would be): K_J
@@ -418,7 +507,7 @@ static void an_arm_that_does_not_follow_the_step_is_not_rigid(void **state)
 	assert_int_equal(sup_probe_result(&p, &res, &rigid, why, sizeof(why)), 0);
 	assert_false(rigid);
 	assert_true(isnan(res.k_nm_rad[3]));
-	assert_string_equal(why, "arm 4: did not follow the 12 deg step: not rigid");
+	assert_string_equal(why, "arm 4: did not follow the 9 deg step: not rigid");
 }
 
 static void fault_at(struct fake *f, long tick)
@@ -510,13 +599,13 @@ static void no_hold_within_the_timeout_is_etimedout(void **state)
 	fake_init(&f, 4, SOLID);
 	t0 = f.now_ns;
 	begin(&p, &f, &c);
-	/* 1.3 s: measured at 1 x, homing to 2 x */
+	/* 1.3 s: measured at the preload, homing to the deflection */
 	assert_int_equal(run(&p, &f, 650, NULL), SUP_PROBE_WAIT);
 	assert_int_equal(f.st.state, AALR_STATE_HOMING);
 	f.stall = true;
 	assert_int_equal(run(&p, &f, 5000, NULL), -ETIMEDOUT);
 	assert_int_equal(f.n_sp, 2);
-	assert_string_equal(sup_probe_failure(&p), "timed out waiting for the hold at 2 x deflection");
+	assert_string_equal(sup_probe_failure(&p), "timed out waiting for the hold at the deflection");
 	/* the boundary, exactly */
 	fake_init(&f, 4, SOLID);
 	f.stall = true;
@@ -526,7 +615,7 @@ static void no_hold_within_the_timeout_is_etimedout(void **state)
 	fake_tick(&f);
 	assert_int_equal(sup_probe_step(&p, &f.st, t0 + 5 * S - 1, &sp), SUP_PROBE_WAIT);
 	assert_int_equal(sup_probe_step(&p, &f.st, t0 + 5 * S, &sp), -ETIMEDOUT);
-	assert_string_equal(sup_probe_failure(&p), "timed out waiting for the hold at 1 x deflection");
+	assert_string_equal(sup_probe_failure(&p), "timed out waiting for the hold at the preload");
 }
 
 /* A status read again (the same cycle) is one sample, not two: 0.2 s of
@@ -587,6 +676,8 @@ int main(void)
 		cmocka_unit_test(solid_joints_read_rigid_with_k_j_exact),
 		cmocka_unit_test(a_liquid_arm_is_not_rigid_and_named),
 		cmocka_unit_test(k_j_is_the_current_change_over_the_angle_change),
+		cmocka_unit_test(a_current_flipping_sign_at_the_preload_still_reads_the_spring),
+		cmocka_unit_test(a_setpoint_applied_before_the_probes_home_is_not_taken_for_it),
 		cmocka_unit_test(an_arm_without_replies_reads_nan_and_not_rigid),
 		cmocka_unit_test(an_arm_that_does_not_follow_the_step_is_not_rigid),
 		cmocka_unit_test(a_fault_torque_off_or_a_move_mid_probe_ends_it_with_eio),
