@@ -51,8 +51,16 @@ static void set(const char *section, const char *key, const char *value)
 		fail_msg("could not set %s.%s in %s", section, key, F.sim.config);
 }
 
-/* test_rt_sim's room for a loaded 2-core machine: the overrun fault, the
- * lease and the servo timeout are not what this test is about. */
+/*
+ * test_rt_sim's room for a loaded 2-core machine: the overrun fault, the
+ * lease and the servo timeout are not what this test is about. Nor is the
+ * servos' Bus Watchdog: aalr-rt's wake-up was seen 100 ms late here at
+ * SCHED_FIFO 80 (another test's real-time load), the emulated servos'
+ * 100 ms watchdog tripped, and from then on they refused every goal while
+ * aalr-rt went on reporting HOLD at the goal it sent (the probe called the
+ * arms "did not follow", not rigid: safe, but not this test's question).
+ * So the watchdog gets its longest setting, 2.54 s.
+ */
 static int setup(void **state)
 {
 	(void)state;
@@ -66,7 +74,8 @@ static int setup(void **state)
 	return aalr_sim_proc_set(&F.sim, "shm", "name", F.shm) == 0 &&
 			       aalr_sim_proc_set(&F.sim, "rt", "overrun_fault_count", "1000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "lease", "timeout_ms", "2000") == 0 &&
-			       aalr_sim_proc_set(&F.sim, "bus", "servo_timeout_ms", "1000") == 0
+			       aalr_sim_proc_set(&F.sim, "bus", "servo_timeout_ms", "1000") == 0 &&
+			       aalr_sim_proc_set(&F.sim, "bus", "watchdog_ms", "2540") == 0
 		       ? 0
 		       : -1;
 }
@@ -281,6 +290,24 @@ static void probe(struct modes_probe *res, bool *rigid, char *why, size_t whylen
 	}
 	assert_int_equal(pushes, 3);
 	assert_int_equal(sup_probe_result(&p, res, rigid, why, whylen), 0);
+	{
+		struct sim_truth t;
+
+		truth(&t);
+		print_message("plant: %llu steps (%.1f s), %llu late, %llu skipped; during: %.1f s; "
+			      "servo %.3f %.3f deg, RT goal %d present %d mdeg; RT degraded %u, "
+			      "overruns %llu, wake max %u us\n",
+			      (unsigned long long)t.steps, t.t_s, (unsigned long long)t.late_steps,
+			      (unsigned long long)t.skipped_steps, during->t_s, t.arm[0].servo_deg,
+			      during->arm[0].servo_deg, st.arms[0].now.goal_mdeg,
+			      st.arms[0].now.present_mdeg, st.degraded,
+			      (unsigned long long)st.overruns, st.wake_max_ns / 1000);
+	}
+	for (int i = 0; i < N_ARMS; i++) /* what it measured, for a failure's log */
+		print_message("arm %d: %u samples %.0f mdeg |%.1f| mA, %u samples %.0f mdeg |%.1f| mA\n",
+			      i + 1, p.n[0][i], p.sum_mdeg[0][i] / p.n[0][i],
+			      p.sum_ma[0][i] / p.n[0][i], p.n[1][i], p.sum_mdeg[1][i] / p.n[1][i],
+			      p.sum_ma[1][i] / p.n[1][i]);
 	print_message("K_J %.4f %.4f %.4f %.4f N m/rad: %s\n", res->k_nm_rad[0], res->k_nm_rad[1],
 		      res->k_nm_rad[2], res->k_nm_rad[3], why);
 }
