@@ -3,3 +3,5 @@
 add_subdirectory(modes)
 add_subdirectory(script)
 add_subdirectory(probe)
+add_subdirectory(logger)
+add_subdirectory(app)
