@@ -2,6 +2,7 @@
 # It links shm's ABI and models, never rt/ or drivers/. One line per part.
 add_subdirectory(modes)
 add_subdirectory(script)
+add_subdirectory(probe)
 add_subdirectory(logger)
 add_subdirectory(socket)
 add_subdirectory(app)
