@@ -243,8 +243,11 @@ int dxl_bus_sync_read(struct dxl_bus *b, uint16_t addr, uint16_t len, const uint
  * is already pending). It never waits on the line: a servo still suspect
  * after a failure (see "Stale replies" above) is left out of the request
  * instead of waited for (its slot answers -EAGAIN at finish; the bus trusts
- * it again once its late reply has come, whole and from it, or once the
- * line has been quiet for the window). Returns how many
+ * it again once its late reply has come, whole and from it, wherever it
+ * lands: in the next begin or in a finish that did not ask it, counted in
+ * dxl_bus_servo()->late; or once the line has been quiet for the window).
+ * Transactions that wait for no reply (sync and bulk writes, broadcasts)
+ * leave unread input where it is, for that recognition. Returns how many
  * servos were asked (0: all left out; finish still completes the call).
  * finish: the replies that have come, matched by slot as in
  * dxl_bus_sync_read(); it waits for missing ones until @wait_until_ns at

@@ -308,7 +308,14 @@ static int send(struct dxl_bus *b, int len, size_t rx_bytes, size_t replies,
 		return -EBUSY; /* it would discard the split sync read's replies */
 	b->npend = 0;
 	b->parser.have = 0;
-	ret = suspect(b, ids, n) ? quiet(b) : dxl_link_discard_input(b->link);
+	/* What waits for no reply reads nothing, so it leaves the input
+	 * alone: a late reply queued there is the only thing that can let its
+	 * suspect servo back in before the quiet window has passed (the next
+	 * split begin recognises it), and a flush here threw it away. */
+	if (replies == 0)
+		ret = 0;
+	else
+		ret = suspect(b, ids, n) ? quiet(b) : dxl_link_discard_input(b->link);
 	if (ret < 0)
 		return ret;
 	b->npend = 0;
@@ -466,6 +473,33 @@ int dxl_bus_write(struct dxl_bus *b, uint8_t id, uint16_t addr, const uint8_t *d
 	return expect(b, id, 0, &f, b->until_ns);
 }
 
+/* @id is one of @ids (@n of them). */
+static bool in_list(const uint8_t *ids, size_t n, uint8_t id)
+{
+	for (size_t i = 0; i < n; i++)
+		if (ids[i] == id)
+			return true;
+	return false;
+}
+
+/*
+ * A whole status frame, good CRC, from suspect @id, which was not asked
+ * since it became suspect (a split read leaves it out; anything else waits
+ * for the quiet line first): it is that ID's one outstanding reply, and its
+ * last word. The ID is trusted again, and the line's quiet window is not
+ * restarted: restarting it on the very reply that ends the doubt kept the
+ * ID (and every other suspect) out of the split read for as long as
+ * replies kept coming late, past the servo timeout on a loaded machine.
+ */
+static void late_reply(struct dxl_bus *b, uint8_t id)
+{
+	struct dxl_servo_state *st = state(b, id);
+
+	b->suspect[id / 8] &= (uint8_t)~(1u << (id % 8));
+	if (st)
+		st->late++;
+}
+
 /* Slot @i of a sync read is still waited for. */
 #define SLOT_OPEN 1
 
@@ -510,7 +544,9 @@ static int sync_replies(struct dxl_bus *b, uint16_t len, const uint8_t *ids, siz
 		if (r == 0 && f.inst == DXL_INST_STATUS) {
 			for (k = first; k < last && !(results[k] == SLOT_OPEN && ids[k] == f.id); k++)
 				;
-			if (k == last) {
+			if (k == last && suspect(b, &f.id, 1) && !in_list(ids, n, f.id)) {
+				late_reply(b, f.id);
+			} else if (k == last) {
 				distrust(b, f.id); /* a late one, or another device's */
 			} else {
 				results[k] = take(b, s[k], &f, len);
@@ -585,11 +621,7 @@ static int calm_nowait(struct dxl_bus *b)
 			if (!got)
 				continue;
 			if (f.inst == DXL_INST_STATUS && suspect(b, &f.id, 1)) {
-				struct dxl_servo_state *st = state(b, f.id);
-
-				b->suspect[f.id / 8] &= (uint8_t)~(1u << (f.id % 8));
-				if (st)
-					st->late++;
+				late_reply(b, f.id);
 			} else {
 				stray = true;
 			}

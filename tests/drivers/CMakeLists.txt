@@ -29,6 +29,9 @@ add_dependencies(test_dxl_tool aalr-dxl-sim aalr-dxl)
 aalr_add_test(test_tsens SOURCES tsens/test_tsens.c LIBS tsens m LABELS "unit;concurrent" NOMALLOC TIMEOUT 120)
 aalr_add_test(test_heater SOURCES heater/test_heater.c LIBS heater LABELS "unit" NOMALLOC)
 
+# A split read's late replies scripted byte for byte on a pty this test holds (no thread).
+aalr_add_test(test_dxl_bus_late SOURCES dxl/test_dxl_bus_late.c LIBS dxl aalr_common
+              LABELS "integration" TIMEOUT 60)
 aalr_add_test(test_dxl_bus_split SOURCES dxl/test_dxl_bus_split.c LIBS dxl aalr_common
               LABELS "integration" TIMEOUT 120)
 target_compile_definitions(test_dxl_bus_split PRIVATE AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>")

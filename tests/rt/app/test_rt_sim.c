@@ -226,27 +226,8 @@ static void status(struct aalr_abi_status *st)
 	assert_int_equal(aalr_client_status(&F.cl, st), 0);
 }
 
-/*
- * The one failure this test does not own: on a loaded machine the split
- * read can leave one servo out of its requests ("last: left out") for
- * longer than the servo timeout, while the others answer, and a SERVO_COMM
- * fault nobody injected latches. That is a defect of drivers/dxl's stale-
- * reply rule this test found (see the report), not of what a test checks:
- * the test is skipped, saying so, rather than failed on it.
- */
-static void skip_if_left_out(const struct aalr_abi_status *st)
-{
-	if (st->fault == AALR_FAULT_SERVO_COMM && strstr(st->fault_reason, "(last: left out)")) {
-		print_message("SKIPPED (drivers/dxl: a servo left out of the split read): %s\n",
-			      st->fault_reason);
-		skip();
-	}
-}
-
 #define assert_state(st, want)                                                              \
 	do {                                                                                \
-		if ((st).state != (uint32_t)(want))                                         \
-			skip_if_left_out(&(st));                                            \
 		if ((st).state != (uint32_t)(want))                                         \
 			fail_msg("state %s, want %s; fault %s: %s (cycles %llu, overruns %llu)", \
 				 aalr_abi_state_name((st).state), aalr_abi_state_name(want), \
@@ -328,7 +309,6 @@ static void accepted(struct aalr_abi_setpoint *sp)
 		struct aalr_abi_status st;
 
 		status(&st);
-		skip_if_left_out(&st);
 		fail_msg("setpoint kind %u refused: %s: %s (fault %s: %s; overruns %llu)", sp->kind,
 			 ev->field, ev->reason, aalr_abi_fault_name(st.fault), st.fault_reason,
 			 (unsigned long long)st.overruns);
@@ -433,7 +413,6 @@ static void wait_strokes(uint32_t n)
 		return;
 	status(&st);
 	truth(&t);
-	skip_if_left_out(&st);
 	fail_msg("%u of %u strokes; state %s, fault %s: %s (overruns %llu; servo hw_error "
 		 "%x %x %x %x)",
 		 st.strokes, n, aalr_abi_state_name(st.state), aalr_abi_fault_name(st.fault),
@@ -878,7 +857,6 @@ static const struct aalr_abi_event *fault_event(uint32_t code)
 		struct aalr_abi_status st;
 
 		status(&st);
-		skip_if_left_out(&st);
 		fail_msg("no %s fault; state %s, fault %s: %s", aalr_abi_fault_name(code),
 			 aalr_abi_state_name(st.state), aalr_abi_fault_name(st.fault),
 			 st.fault_reason);
@@ -935,10 +913,6 @@ static void a_silent_servo_faults_servo_comm_within_its_timeout(void **state)
 	sim_command("servo-silent 3 on");
 	f = *fault_event(AALR_FAULT_SERVO_COMM);
 	pump(300);
-	if (f.index != 2) {
-		status(&st);
-		skip_if_left_out(&st);
-	}
 	assert_int_equal(f.index, 2);
 	if (strncmp(f.reason, "ID 3: no good reply for ", 24) != 0)
 		fail_msg("reason '%s'", f.reason);
