@@ -217,14 +217,17 @@ void sim_w1_release(const struct sim_zone_config *zc);
  * The wire: a pty moves bytes at memory speed, a 1 Mbaud line at 10 us a
  * byte (start, 8 data, stop). Half duplex: the instruction occupies the
  * line for its bytes, then each reply after its Return Delay Time for its
- * bytes; an FTDI adapter holds what it received until its latency timer
- * runs out, charged once per burst of replies.
+ * bytes. Then the USB adapter (sim_wire_usb()).
  */
 struct sim_wire {
 	int64_t byte_ns;       /* 0: no pacing */
-	int64_t latency_ns;
+	int64_t latency_ns;    /* 0: no adapter modelled */
 	int64_t busy_until_ns; /* the line is in use until then */
+	int64_t timer_ns;      /* the latency timer's last restart */
 };
+
+/* An FTDI USB packet's data: 64 bytes less the 2 modem status bytes. */
+#define SIM_WIRE_USB_DATA 62u
 
 void sim_wire_init(struct sim_wire *w, uint32_t baud, bool pacing, uint32_t latency_timer_ms);
 
@@ -235,5 +238,22 @@ int64_t sim_wire_receive(struct sim_wire *w, int64_t now_ns, size_t n);
 /* A reply of @len bytes due @delay_ns after the instruction ended at
  * @end_ns: when its last byte has crossed the line. [any] */
 int64_t sim_wire_reply(struct sim_wire *w, int64_t end_ns, int64_t delay_ns, size_t len);
+
+/*
+ * The FTDI adapter between the line and the host (FT232R/BM, as in the
+ * U2D2; FTDI AN232B-04, "Small Amounts of Data and End of Buffer
+ * Conditions"): it sends a USB packet when its buffer holds 62 data bytes,
+ * or when its latency timer, which measures the time since it last sent
+ * to the host and restarts at every packet, runs out (with whatever it
+ * holds, or the 2 status bytes alone: the host keeps polling, so on an
+ * idle line the timer runs out every latency_ns). A reply that ends at a
+ * random time so waits 0 .. latency_ns, not always latency_ns; bytes past
+ * a full packet wait for the timer the full packet restarted. @n bytes
+ * that finished crossing the line at @arrive_ns[i] (non-decreasing, each
+ * call's after the last one's deliveries, as aalr-sim serves one
+ * instruction at a time) reach the host at @deliver_ns[i]. latency_ns 0:
+ * as they arrive. [any]
+ */
+void sim_wire_usb(struct sim_wire *w, const int64_t *arrive_ns, int64_t *deliver_ns, size_t n);
 
 #endif /* SIM_H */

@@ -100,12 +100,17 @@ void *sim_app__step_thread(void *arg)
 	return NULL;
 }
 
+/* What goes to the host, in pieces as the adapter sends them (a reply may
+ * be split by a full USB packet; several share a timeout). */
+#define MAX_PIECES (REPLY_BYTES / SIM_WIRE_USB_DATA + 2 * MAX_REPLIES)
+
 struct pending {
 	size_t n, bytes;
-	const uint8_t *data[MAX_REPLIES];
-	size_t len[MAX_REPLIES];
-	int64_t due_ns[MAX_REPLIES];
+	const uint8_t *data[MAX_PIECES];
+	size_t len[MAX_PIECES];
+	int64_t due_ns[MAX_PIECES];
 	uint8_t store[REPLY_BYTES];
+	int64_t arrive_ns[REPLY_BYTES], deliver_ns[REPLY_BYTES]; /* per byte */
 };
 
 /* Which bytes of the queued stream @all (@total bytes) belong to a silent
@@ -163,23 +168,32 @@ static uint64_t take_replies(struct sim_app *a, struct pending *p, int64_t end_n
 	p->n = p->bytes = 0;
 	for (size_t i = 0; i < n; i++) {
 		size_t kept = 0;
+		int64_t last;
 
 		for (size_t k = start[i]; k < start[i + 1]; k++)
 			if (!drop[k])
 				p->store[p->bytes + kept++] = all[k];
 		if (!kept)
 			continue;
-		p->data[p->n] = p->store + p->bytes;
-		p->len[p->n] = kept;
-		p->due_ns[p->n] = sim_wire_reply(&a->wire, end_ns, delay[i], kept);
+		last = sim_wire_reply(&a->wire, end_ns, delay[i], kept);
+		/* Byte by byte for the adapter; without one, each reply as a
+		 * whole when its last byte is in. */
+		for (size_t k = 0; k < kept; k++)
+			p->arrive_ns[p->bytes + k] =
+				a->wire.latency_ns ? last - (int64_t)(kept - 1 - k) * a->wire.byte_ns
+						   : last;
 		p->bytes += kept;
-		p->n++;
 	}
-	/* An FTDI adapter passes on what it holds when its latency timer runs
-	 * out: the burst arrives together, a timer after its last byte. */
-	if (p->n && a->wire.latency_ns)
-		for (size_t i = 0; i < p->n; i++)
-			p->due_ns[i] = p->due_ns[p->n - 1] + a->wire.latency_ns;
+	sim_wire_usb(&a->wire, p->arrive_ns, p->deliver_ns, p->bytes);
+	for (size_t k = 0; k < p->bytes; k++) {
+		if (p->n && p->due_ns[p->n - 1] == p->deliver_ns[k]) {
+			p->len[p->n - 1]++;
+		} else if (p->n < MAX_PIECES) {
+			p->data[p->n] = p->store + k;
+			p->len[p->n] = 1;
+			p->due_ns[p->n++] = p->deliver_ns[k];
+		}
+	}
 	return silenced;
 }
 

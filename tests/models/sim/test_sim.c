@@ -535,6 +535,62 @@ static void the_wire_takes_ten_bits_a_byte_and_the_latency_timer(void **state)
 	assert_int_equal(sim_wire_reply(&w, 5, 0, 100), 5);
 }
 
+/* @n bytes whose last one finished crossing the line at @last_ns, 10 us
+ * apart (1 Mbaud): through the adapter; each byte's delivery into @out. */
+static void usb(struct sim_wire *w, int64_t last_ns, size_t n, int64_t *out)
+{
+	int64_t arrive[128];
+
+	assert_true(n <= 128);
+	for (size_t k = 0; k < n; k++)
+		arrive[k] = last_ns - (int64_t)(n - 1 - k) * 10000;
+	sim_wire_usb(w, arrive, out, n);
+}
+
+/* The FTDI latency timer as AN232B-04 states it: restarted by every USB
+ * packet, a packet when it runs out (status bytes only on an idle line) or
+ * when 62 data bytes are held. The clock is the test's: times are exact. */
+static void the_adapter_sends_at_its_latency_timer_or_a_full_packet(void **state)
+{
+	struct sim_wire w;
+	int64_t d[128];
+
+	(void)state;
+	sim_wire_init(&w, 1000000, true, 1);
+	/* A 15-byte reply ending at 1.15 ms: the idle timer ran out at 1 ms,
+	 * so the reply waits for 2 ms (0.85 ms), not for 1.15 + 1 ms. */
+	usb(&w, 1150000, 15, d);
+	for (int k = 0; k < 15; k++)
+		assert_int_equal(d[k], 2000000);
+	/* Ending at 2.4 ms: the packet at 2 ms restarted the timer; 0.6 ms. */
+	usb(&w, 2400000, 15, d);
+	assert_int_equal(d[0], 3000000);
+	assert_int_equal(d[14], 3000000);
+	/* 84 bytes from 3.01 ms: the 62nd (at 3.62 ms) fills a packet, which
+	 * goes at once and restarts the timer; the other 22 wait for it, a
+	 * full 1 ms. */
+	usb(&w, 3840000, 84, d);
+	assert_int_equal(d[0], 3620000);
+	assert_int_equal(d[61], 3620000);
+	assert_int_equal(d[62], 4620000);
+	assert_int_equal(d[83], 4620000);
+	/* A reply across the timeout at 5.62 ms: what came before it goes
+	 * with it; a byte arriving as it runs out, and the rest, at the next. */
+	usb(&w, 5670000, 10, d);
+	assert_int_equal(d[0], 5620000); /* arrived at 5.58 ms */
+	assert_int_equal(d[3], 5620000); /* at 5.61 ms */
+	assert_int_equal(d[4], 6620000); /* at 5.62 ms */
+	assert_int_equal(d[9], 6620000);
+	/* Idle for 3.5 ms: the timeouts kept their phase. */
+	usb(&w, 10200000, 1, d);
+	assert_int_equal(d[0], 10620000);
+	/* No adapter: as they arrive. */
+	sim_wire_init(&w, 1000000, true, 0);
+	usb(&w, 1150000, 3, d);
+	assert_int_equal(d[0], 1130000);
+	assert_int_equal(d[2], 1150000);
+}
+
 /* The plant step (and the truth, and the commands) is the 1 ms loop of a
  * real-time simulator: nothing allocated. */
 static void stepping_never_allocates(void **state)
@@ -630,6 +686,7 @@ int main(void)
 		cmocka_unit_test(fault_commands_are_parsed_strictly),
 		cmocka_unit_test(commands_act_on_the_plant_or_change_nothing),
 		cmocka_unit_test(the_wire_takes_ten_bits_a_byte_and_the_latency_timer),
+		cmocka_unit_test(the_adapter_sends_at_its_latency_timer_or_a_full_packet),
 		cmocka_unit_test(stepping_never_allocates),
 	};
 
