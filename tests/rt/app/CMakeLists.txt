@@ -29,3 +29,6 @@ target_include_directories(test_rt_sim PRIVATE ${PROJECT_SOURCE_DIR}/models/sim)
 # The joints' melt under the PID (about two minutes of plant time): its own ctest.
 add_test(NAME test_rt_sim_heat COMMAND test_rt_sim heat)
 set_tests_properties(test_rt_sim_heat PROPERTIES TIMEOUT 400 LABELS "integration" SKIP_RETURN_CODE 77)
+# config/sim.ini as shipped (no relaxed timeouts): 20 strokes without a fault.
+add_test(NAME test_rt_sim_shipped COMMAND test_rt_sim shipped)
+set_tests_properties(test_rt_sim_shipped PROPERTIES TIMEOUT 120 LABELS "integration" SKIP_RETURN_CODE 77)

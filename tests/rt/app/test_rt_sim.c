@@ -35,7 +35,7 @@
 #define N_ZONES 4
 #define ALL_ARMS 0xFu
 #define ALL_ZONES 0xFu
-#define PERIOD_NS 2000000LL /* sim.ini's rt.period_us */
+#define PERIOD_NS 2000000LL /* the copy's rt.period_us (setup(): aalr.ini's 500 Hz) */
 #define ZERO_MDEG 180000    /* sim.ini's zero_offset_deg */
 #define MAX_EVENTS 4096
 #define MAX_RECORDS 40000
@@ -90,6 +90,8 @@ static void set(const char *section, const char *key, const char *value)
  * ordinary process, and when it is starved its replies come late by whole
  * scheduler slices, so the overrun fault, the lease and the servo timeout
  * get room (test_aalr_rt does the same). The fault tests set their own.
+ * The loop runs at the robot's 500 Hz (sim.ini ships 250 Hz for this
+ * machine: see its comments), which these tests' timings are written for.
  */
 static int setup(void **state)
 {
@@ -102,6 +104,7 @@ static int setup(void **state)
 		 F.sim.dir + strlen("/tmp/aalr-sim-t-"));
 	snprintf(F.rt.err_path, sizeof(F.rt.err_path), "%s/rt.err", F.sim.dir);
 	return aalr_sim_proc_set(&F.sim, "shm", "name", F.shm) == 0 &&
+			       aalr_sim_proc_set(&F.sim, "rt", "period_us", "2000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "rt", "overrun_fault_count", "1000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "lease", "timeout_ms", "2000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "bus", "servo_timeout_ms", "1000") == 0
@@ -1131,7 +1134,51 @@ static void heater_targets_melt_the_joints_and_hold_them_above_29_8_degc(void **
 	stop_rt();
 }
 
-/* `test_rt_sim heat`: the melt alone (minutes of plant time), its own ctest. */
+/* Only what makes the run its own (the segment's name; the state_dir is
+ * the copy's already): every timeout and fault count as config/sim.ini
+ * ships them. */
+static int setup_as_shipped(void **state)
+{
+	(void)state;
+	memset(&F, 0, sizeof(F));
+	F.sim.out = -1;
+	if (aalr_sim_proc_config(&F.sim, AALR_CONFIG_DIR "/sim.ini") != 0)
+		return -1;
+	snprintf(F.shm, sizeof(F.shm), "/aalr-rt-sim-%d-%.6s", (int)getpid(),
+		 F.sim.dir + strlen("/tmp/aalr-sim-t-"));
+	snprintf(F.rt.err_path, sizeof(F.rt.err_path), "%s/rt.err", F.sim.dir);
+	return aalr_sim_proc_set(&F.sim, "shm", "name", F.shm);
+}
+
+/*
+ * The simulated robot rows 20 strokes at 1 Hz on sim.ini exactly as shipped
+ * (its servo timeout, overrun fault count and lease; no room given) with no
+ * fault: what a developer running aalr-sim and aalr-rt on this machine
+ * sees. A false SERVO_COMM here is the loop missing its reply slots.
+ */
+static void twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault(void **state)
+{
+	struct aalr_abi_status st;
+
+	(void)state;
+	start();
+	assert_true(pump_until(WAIT_MS, replies_in, NULL));
+	torque_on();
+	row(110, 1);
+	wait_strokes(20);
+	status(&st);
+	assert_state(st, AALR_STATE_ROWING);
+	assert_int_equal(st.fault, AALR_FAULT_NONE);
+	for (uint32_t k = 0; k < F.n_ev; k++)
+		if (F.ev[k].kind == AALR_EV_FAULT)
+			fail_msg("fault %s: %s", aalr_abi_fault_name(F.ev[k].code), F.ev[k].reason);
+	print_message("20 strokes: %llu cycles, %llu overruns\n", (unsigned long long)st.cycles,
+		      (unsigned long long)st.overruns);
+	stop_rt();
+}
+
+/* `test_rt_sim heat`: the melt alone (minutes of plant time), its own ctest;
+ * `test_rt_sim shipped`: sim.ini as shipped, its own ctest. */
 int main(int argc, char **argv)
 {
 	const struct CMUnitTest tests[] = {
@@ -1160,6 +1207,14 @@ int main(int argc, char **argv)
 			heater_targets_melt_the_joints_and_hold_them_above_29_8_degc, setup, teardown),
 	};
 
+	const struct CMUnitTest shipped_tests[] = {
+		cmocka_unit_test_setup_teardown(
+			twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault, setup_as_shipped,
+			teardown),
+	};
+
+	if (argc > 1 && strcmp(argv[1], "shipped") == 0)
+		return cmocka_run_group_tests(shipped_tests, NULL, NULL);
 	if (argc > 1 && strcmp(argv[1], "heat") == 0)
 		return cmocka_run_group_tests(heat_tests, NULL, NULL);
 	return cmocka_run_group_tests(tests, NULL, NULL);

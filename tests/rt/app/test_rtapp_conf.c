@@ -34,8 +34,8 @@ static void sim_ini_maps_to_four_arms_four_zones_on_the_pty(void **state)
 	assert_int_equal(cfg.n_arms, 4);
 	assert_int_equal(cfg.ctrl.n_arms, 4);
 	assert_int_equal(cfg.n_zones, 4);
-	assert_int_equal(cfg.ctrl.period_ns, 2 * MS);
-	assert_int_equal(cfg.rt.period_ns, 2 * MS);
+	assert_int_equal(cfg.ctrl.period_ns, 4 * MS);
+	assert_int_equal(cfg.rt.period_ns, 4 * MS);
 	assert_int_equal(cfg.rt.priority, 80);
 	assert_int_equal(cfg.rt.cpu_mask, 1u << 1);
 	assert_true(cfg.rt.allow_degraded);
@@ -57,7 +57,7 @@ static void sim_ini_maps_to_four_arms_four_zones_on_the_pty(void **state)
 	assert_false(cfg.blocking);
 	assert_string_equal(cfg.link.path, "/tmp/aalr-sim/dxl");
 	assert_int_equal(cfg.link.baud, 4000000);
-	assert_int_equal(cfg.ctrl.servo_timeout_ns, 20 * MS);
+	assert_int_equal(cfg.ctrl.servo_timeout_ns, 60 * MS);
 	assert_int_equal(cfg.ctrl.lease_timeout_ns, 1000 * MS);
 	assert_int_equal(cfg.ctrl.lease_grace_ns, 5000 * MS);
 	assert_int_equal(cfg.ctrl.overrun_fault_count, 3);
@@ -121,6 +121,8 @@ static void the_bus_budget_warns_when_a_cycle_does_not_fit_the_period(void **sta
 	assert_int_equal(b.total_ns, 1340000);
 	assert_false(rtapp_bus_budget_warning(&cfg, why, sizeof(why)));
 	assert_string_equal(why, "");
+	cfg.rt.period_ns = 2 * MS; /* aalr.ini's 500 Hz */
+	assert_false(rtapp_bus_budget_warning(&cfg, why, sizeof(why)));
 	cfg.link.baud = 1000000;
 	assert_true(rtapp_bus_budget_warning(&cfg, why, sizeof(why)));
 	assert_string_equal(why, "bus: 4 servo(s) need 136 bytes a cycle, 1360 us at 1000000 bit/s "
