@@ -1165,14 +1165,14 @@ static void twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault(void **stat
 	assert_true(pump_until(WAIT_MS, replies_in, NULL));
 	torque_on();
 	row(110, 1);
-	wait_strokes(20);
+	wait_strokes(40); /* the count's power and recovery halves: 20 strokes, 20 s */
 	status(&st);
 	assert_state(st, AALR_STATE_ROWING);
 	assert_int_equal(st.fault, AALR_FAULT_NONE);
 	for (uint32_t k = 0; k < F.n_ev; k++)
 		if (F.ev[k].kind == AALR_EV_FAULT)
 			fail_msg("fault %s: %s", aalr_abi_fault_name(F.ev[k].code), F.ev[k].reason);
-	print_message("20 strokes: %llu cycles, %llu overruns\n", (unsigned long long)st.cycles,
+	print_message("20 strokes (40 halves): %llu cycles, %llu overruns\n", (unsigned long long)st.cycles,
 		      (unsigned long long)st.overruns);
 	stop_rt();
 }
