@@ -26,6 +26,7 @@
 #include "dxl_proto.h"
 #include "heater.h"
 #include "sim.h"
+#include "tmodel.h"
 #include "tsens.h"
 
 static struct sim_plant *plant_new(const struct sim_config *c)
@@ -177,6 +178,152 @@ static void the_water_loads_the_emulated_servo_and_pushes_the_body(void **state)
 	assert_true(fabs(fx[0]) > 0.05);          /* the arm pushes the body */
 }
 
+/* The fixture's law: -K_J(liquid) x deflection, exactly tmodel's K_J; a
+ * NaN, an Inf or a value out of range is refused and leaves *out alone. */
+static void the_clamp_torque_is_k_j_times_the_deflection_and_refuses_nan(void **state)
+{
+	static const double liquid[] = {0, 0.5, 1};
+	static const double bad[][2] = {
+		{NAN, 10}, {INFINITY, 10}, {-INFINITY, 10}, {-0.01, 10}, {1.01, 10},
+		{0, NAN}, {0, INFINITY}, {0, -INFINITY}, {0, 90.01}, {0, -90.01},
+	};
+	double nm;
+
+	(void)state;
+	for (size_t i = 0; i < 3; i++) {
+		struct tmodel_stiffness k;
+
+		tmodel_joint_stiffness(liquid[i], &k);
+		assert_int_equal(sim_clamp_torque(liquid[i], 12, &nm), 0);
+		assert_true(nm == -k.k_rowing_nm_rad * 12 * (M_PI / 180));
+		assert_int_equal(sim_clamp_torque(liquid[i], -90, &nm), 0);
+		assert_true(nm == -k.k_rowing_nm_rad * -90 * (M_PI / 180));
+	}
+	/* models.md's table: solid 0.0537, liquid 0.0056 N m/rad */
+	assert_int_equal(sim_clamp_torque(0, 12, &nm), 0);
+	assert_float_equal(nm, -0.0537 * 12 * M_PI / 180, 0.0001 * 12 * M_PI / 180);
+	assert_int_equal(sim_clamp_torque(1, 12, &nm), 0);
+	assert_float_equal(nm, -0.0056 * 12 * M_PI / 180, 0.0001 * 12 * M_PI / 180);
+	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+		nm = 42;
+		assert_int_equal(sim_clamp_torque(bad[i][0], bad[i][1], &nm), -EINVAL);
+		assert_true(nm == 42);
+	}
+}
+
+/* Clamped arm 1 driven @pulses off its clamped angle: the truth and the
+ * Present Current register after 2 s. */
+static int32_t clamped_current(double initial_c, bool by_command, int pulses, struct sim_truth *t)
+{
+	struct sim_config c;
+	struct sim_plant *p;
+	struct sim_cmd cmd;
+	const char *why = NULL;
+	int32_t raw = 0;
+
+	config(&c, SIM_MEDIUM_AIR, 1);
+	c.initial_c = initial_c;
+	c.arm[0].zone = 1;
+	c.clamp = !by_command;
+	p = plant_new(&c);
+	if (by_command) {
+		assert_int_equal(sim_cmd_parse("clamp on", &cmd, &why), 0);
+		assert_int_equal(sim_plant_command(p, &cmd, &why), 0);
+	}
+	write_reg(p, 1, DXL_ADDR_TORQUE_ENABLE, 1, 1);
+	write_reg(p, 1, DXL_ADDR_GOAL_POSITION, 2048 + pulses, 4);
+	for (int k = 0; k < 2000; k++)
+		sim_plant_step(p, NULL, NULL);
+	sim_plant_truth(p, t);
+	assert_int_equal(dxl_emu_peek(sim_plant_emu(p), 1, DXL_ADDR_PRESENT_CURRENT, 2, &raw), 0);
+	sim_plant_free(p);
+	return (int16_t)raw;
+}
+
+/*
+ * The probe's physics: clamped, the servo holding a deflection carries the
+ * joint's spring and nothing else, so Present Current is (K_J d / k_t + I0)
+ * in 2.69 mA units, K_J the arm's zone's phase. Before the clamp, the
+ * load did not depend on the phase at all (the swim model's liquid K_J
+ * seen through the cable, 1/9 of it per joint): solid and liquid read
+ * the same current.
+ */
+static void a_clamped_servo_carries_the_joints_spring_by_its_phase(void **state)
+{
+	const double kt = 1.408, i0 = 0.1, lsb = 0.00269;
+	struct tmodel_stiffness solid, liquid;
+	struct sim_truth t;
+	int32_t raw[2][2];
+
+	(void)state;
+	tmodel_joint_stiffness(0, &solid);
+	tmodel_joint_stiffness(1, &liquid);
+	for (int ph = 0; ph < 2; ph++)
+		for (int d = 0; d < 2; d++) {
+			/* +137 / +273 pulses: 12.04 / 23.99 deg */
+			int pulses = d ? 273 : 137;
+			double deg = pulses * 360.0 / 4096;
+
+			raw[ph][d] = clamped_current(ph ? 35 : 20, d == 1, pulses, &t);
+			assert_int_equal(t.arm[0].clamped, 1);
+			assert_int_equal(t.arm[0].zone, 1);
+			assert_float_equal(t.arm[0].joint_liquid, ph ? 1.0 : 0.0, 0);
+			assert_float_equal(t.arm[0].joint_k_nm_rad,
+					   (ph ? liquid : solid).k_rowing_nm_rad, 0);
+			assert_float_equal(t.arm[0].clamp_deg, 180.0, 1e-9);
+			/* the servo holds its goal within a pulse under this load */
+			assert_float_equal(t.arm[0].servo_deg, 180.0 + deg, 360.0 / 4096);
+			/* (the load of the last step, from the shaft before it: at rest) */
+			assert_float_equal(t.arm[0].clamp_nm,
+					   -t.arm[0].joint_k_nm_rad * (t.arm[0].servo_deg - 180.0) *
+						   (M_PI / 180),
+					   1e-9);
+			assert_true(t.arm[0].load_nm == t.arm[0].clamp_nm);
+			assert_int_equal(raw[ph][d],
+					 lround((fabs(t.arm[0].clamp_nm) / kt + i0) / lsb));
+		}
+	/* solid 40 and 43 (107.6, 115.7 mA), liquid 37 and 38 */
+	assert_int_equal(raw[0][0], 40);
+	assert_int_equal(raw[0][1], 43);
+	assert_int_equal(raw[1][0], 37);
+	assert_int_equal(raw[1][1], 38);
+}
+
+/* Unclamped (the robot's free arm) the servo does not feel the phase;
+ * clamp off lets the water act again. */
+static void clamp_off_frees_the_arm(void **state)
+{
+	struct sim_config c;
+	struct sim_plant *p;
+	struct sim_truth t;
+	struct sim_cmd cmd;
+	const char *why = NULL;
+
+	(void)state;
+	config(&c, SIM_MEDIUM_WATER, 1);
+	c.arm[0].zone = 1;
+	c.clamp = true;
+	p = plant_new(&c);
+	write_reg(p, 1, DXL_ADDR_TORQUE_ENABLE, 1, 1);
+	write_reg(p, 1, DXL_ADDR_GOAL_POSITION, 2048 + 455, 4);
+	for (int k = 0; k < 150; k++)
+		sim_plant_step(p, NULL, NULL);
+	sim_plant_truth(p, &t);
+	assert_int_equal(t.arm[0].clamped, 1);
+	assert_true(t.arm[0].clamp_nm < 0);
+	assert_true(t.body_fx_n == 0); /* the fixture holds the links: no thrust */
+	assert_int_equal(sim_cmd_parse("clamp off", &cmd, &why), 0);
+	assert_int_equal(sim_plant_command(p, &cmd, &why), 0);
+	write_reg(p, 1, DXL_ADDR_GOAL_POSITION, 2048 - 455, 4);
+	for (int k = 0; k < 150; k++)
+		sim_plant_step(p, NULL, NULL);
+	sim_plant_truth(p, &t);
+	assert_int_equal(t.arm[0].clamped, 0);
+	assert_true(t.arm[0].clamp_nm == 0);
+	assert_true(t.arm[0].load_nm > 0.05); /* the water against -motion */
+	sim_plant_free(p);
+}
+
 static void bad_configurations_are_refused(void **state)
 {
 	struct sim_config c;
@@ -210,6 +357,13 @@ static void bad_configurations_are_refused(void **state)
 	sim_config_default(&c);
 	c.n_arms = 0;
 	assert_int_equal(sim_config_check(&c, &why), -EINVAL);
+	sim_config_default(&c);
+	c.n_zones = 1;
+	c.arm[2].zone = 2; /* a zone the plant does not have */
+	assert_int_equal(sim_config_check(&c, &why), -EINVAL);
+	assert_non_null(strstr(why, "zone 0..zones"));
+	c.arm[2].zone = 1;
+	assert_int_equal(sim_config_check(&c, &why), 0);
 	sim_config_default(&c);
 	c.n_zones = 5;
 	assert_int_equal(sim_plant_new(&p, &c, err, sizeof(err)), -EINVAL);
@@ -421,6 +575,8 @@ static void fault_commands_are_parsed_strictly(void **state)
 		{"sensor-detached 4 off", SIM_CMD_SENSOR_DETACHED, 4, false, 0},
 		{"sensor-crc 2 on", SIM_CMD_SENSOR_CRC, 2, true, 0},
 		{"heater-disconnected 3\ton", SIM_CMD_HEATER_DISCONNECTED, 3, true, 0},
+		{"clamp on", SIM_CMD_CLAMP, 0, true, 0},
+		{"clamp off\n", SIM_CMD_CLAMP, 0, false, 0},
 	};
 	static const char *const bad[] = {
 		"", "\n", " servo-silent 2 on", "servo-silent  2 on", "servo-silent 2 on ",
@@ -430,6 +586,7 @@ static void fault_commands_are_parsed_strictly(void **state)
 		"servo-silent inf on", "servo-silent 00002 on", "sensor-frozen 0 on", "sensor-frozen 5 on",
 		"hw-error 1 0", "hw-error 1 0x100", "hw-error 1 nan", "hw-error 1 on", "hw-error 1",
 		"fly 1 on", "servo-silent", "SERVO-SILENT 2 on",
+		"clamp", "clamp ON", "clamp 1 on", "clamp on x", "clamp  on", "clamp nan", "clamp inf",
 		"sensor-crc 1 on xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx",
 	};
 	const struct sim_cmd sentinel = {.kind = SIM_CMD_SENSOR_CRC, .target = 77, .bits = 9};
@@ -535,6 +692,62 @@ static void the_wire_takes_ten_bits_a_byte_and_the_latency_timer(void **state)
 	assert_int_equal(sim_wire_reply(&w, 5, 0, 100), 5);
 }
 
+/* @n bytes whose last one finished crossing the line at @last_ns, 10 us
+ * apart (1 Mbaud): through the adapter; each byte's delivery into @out. */
+static void usb(struct sim_wire *w, int64_t last_ns, size_t n, int64_t *out)
+{
+	int64_t arrive[128];
+
+	assert_true(n <= 128);
+	for (size_t k = 0; k < n; k++)
+		arrive[k] = last_ns - (int64_t)(n - 1 - k) * 10000;
+	sim_wire_usb(w, arrive, out, n);
+}
+
+/* The FTDI latency timer as AN232B-04 states it: restarted by every USB
+ * packet, a packet when it runs out (status bytes only on an idle line) or
+ * when 62 data bytes are held. The clock is the test's: times are exact. */
+static void the_adapter_sends_at_its_latency_timer_or_a_full_packet(void **state)
+{
+	struct sim_wire w;
+	int64_t d[128];
+
+	(void)state;
+	sim_wire_init(&w, 1000000, true, 1);
+	/* A 15-byte reply ending at 1.15 ms: the idle timer ran out at 1 ms,
+	 * so the reply waits for 2 ms (0.85 ms), not for 1.15 + 1 ms. */
+	usb(&w, 1150000, 15, d);
+	for (int k = 0; k < 15; k++)
+		assert_int_equal(d[k], 2000000);
+	/* Ending at 2.4 ms: the packet at 2 ms restarted the timer; 0.6 ms. */
+	usb(&w, 2400000, 15, d);
+	assert_int_equal(d[0], 3000000);
+	assert_int_equal(d[14], 3000000);
+	/* 84 bytes from 3.01 ms: the 62nd (at 3.62 ms) fills a packet, which
+	 * goes at once and restarts the timer; the other 22 wait for it, a
+	 * full 1 ms. */
+	usb(&w, 3840000, 84, d);
+	assert_int_equal(d[0], 3620000);
+	assert_int_equal(d[61], 3620000);
+	assert_int_equal(d[62], 4620000);
+	assert_int_equal(d[83], 4620000);
+	/* A reply across the timeout at 5.62 ms: what came before it goes
+	 * with it; a byte arriving as it runs out, and the rest, at the next. */
+	usb(&w, 5670000, 10, d);
+	assert_int_equal(d[0], 5620000); /* arrived at 5.58 ms */
+	assert_int_equal(d[3], 5620000); /* at 5.61 ms */
+	assert_int_equal(d[4], 6620000); /* at 5.62 ms */
+	assert_int_equal(d[9], 6620000);
+	/* Idle for 3.5 ms: the timeouts kept their phase. */
+	usb(&w, 10200000, 1, d);
+	assert_int_equal(d[0], 10620000);
+	/* No adapter: as they arrive. */
+	sim_wire_init(&w, 1000000, true, 0);
+	usb(&w, 1150000, 3, d);
+	assert_int_equal(d[0], 1130000);
+	assert_int_equal(d[2], 1150000);
+}
+
 /* The plant step (and the truth, and the commands) is the 1 ms loop of a
  * real-time simulator: nothing allocated. */
 static void stepping_never_allocates(void **state)
@@ -542,7 +755,7 @@ static void stepping_never_allocates(void **state)
 	struct sim_config c;
 	struct sim_plant *p;
 	struct sim_truth t;
-	struct sim_cmd cmd;
+	struct sim_cmd cmd, clamp;
 	const char *why;
 	const bool on[4] = {true, false, true, false}, alive[4] = {true, true, true, true};
 	uint8_t tx[32], rx[256];
@@ -552,6 +765,7 @@ static void stepping_never_allocates(void **state)
 	config(&c, SIM_MEDIUM_ROWING, 4);
 	p = plant_new(&c);
 	assert_int_equal(sim_cmd_parse("servo-silent 4 on", &cmd, &why), 0);
+	assert_int_equal(sim_cmd_parse("clamp on", &clamp, &why), 0);
 	write_reg(p, 1, DXL_ADDR_TORQUE_ENABLE, 1, 1);
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
 	aalr_nomalloc_begin();
@@ -560,6 +774,9 @@ static void stepping_never_allocates(void **state)
 		sim_plant_truth(p, &t);
 	}
 	sim_plant_command(p, &cmd, &why);
+	sim_plant_command(p, &clamp, &why);
+	for (int k = 0; k < 200; k++)
+		sim_plant_step(p, on, alive);
 	bus(p, tx, dxl_build_ping(tx, sizeof(tx), 4), rx, sizeof(rx), &sil);
 	assert_int_equal(aalr_nomalloc_end(), 0);
 	assert_int_equal(sil, 1);
@@ -622,6 +839,9 @@ int main(void)
 		cmocka_unit_test(a_heated_zone_rises_and_in_water_it_rises_slower),
 		cmocka_unit_test(a_joint_started_above_the_melting_point_is_liquid),
 		cmocka_unit_test(the_water_loads_the_emulated_servo_and_pushes_the_body),
+		cmocka_unit_test(the_clamp_torque_is_k_j_times_the_deflection_and_refuses_nan),
+		cmocka_unit_test(a_clamped_servo_carries_the_joints_spring_by_its_phase),
+		cmocka_unit_test(clamp_off_frees_the_arm),
 		cmocka_unit_test(bad_configurations_are_refused),
 		cmocka_unit_test(a_dead_writers_heater_file_counts_as_off),
 		cmocka_unit_test(a_replaced_heater_file_is_read_again),
@@ -630,6 +850,7 @@ int main(void)
 		cmocka_unit_test(fault_commands_are_parsed_strictly),
 		cmocka_unit_test(commands_act_on_the_plant_or_change_nothing),
 		cmocka_unit_test(the_wire_takes_ten_bits_a_byte_and_the_latency_timer),
+		cmocka_unit_test(the_adapter_sends_at_its_latency_timer_or_a_full_packet),
 		cmocka_unit_test(stepping_never_allocates),
 	};
 

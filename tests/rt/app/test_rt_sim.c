@@ -35,7 +35,7 @@
 #define N_ZONES 4
 #define ALL_ARMS 0xFu
 #define ALL_ZONES 0xFu
-#define PERIOD_NS 2000000LL /* sim.ini's rt.period_us */
+#define PERIOD_NS 2000000LL /* the copy's rt.period_us (setup(): aalr.ini's 500 Hz) */
 #define ZERO_MDEG 180000    /* sim.ini's zero_offset_deg */
 #define MAX_EVENTS 4096
 #define MAX_RECORDS 40000
@@ -90,6 +90,8 @@ static void set(const char *section, const char *key, const char *value)
  * ordinary process, and when it is starved its replies come late by whole
  * scheduler slices, so the overrun fault, the lease and the servo timeout
  * get room (test_aalr_rt does the same). The fault tests set their own.
+ * The loop runs at the robot's 500 Hz (sim.ini ships 250 Hz for this
+ * machine: see its comments), which these tests' timings are written for.
  */
 static int setup(void **state)
 {
@@ -102,6 +104,7 @@ static int setup(void **state)
 		 F.sim.dir + strlen("/tmp/aalr-sim-t-"));
 	snprintf(F.rt.err_path, sizeof(F.rt.err_path), "%s/rt.err", F.sim.dir);
 	return aalr_sim_proc_set(&F.sim, "shm", "name", F.shm) == 0 &&
+			       aalr_sim_proc_set(&F.sim, "rt", "period_us", "2000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "rt", "overrun_fault_count", "1000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "lease", "timeout_ms", "2000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "bus", "servo_timeout_ms", "1000") == 0
@@ -226,27 +229,8 @@ static void status(struct aalr_abi_status *st)
 	assert_int_equal(aalr_client_status(&F.cl, st), 0);
 }
 
-/*
- * The one failure this test does not own: on a loaded machine the split
- * read can leave one servo out of its requests ("last: left out") for
- * longer than the servo timeout, while the others answer, and a SERVO_COMM
- * fault nobody injected latches. That is a defect of drivers/dxl's stale-
- * reply rule this test found (see the report), not of what a test checks:
- * the test is skipped, saying so, rather than failed on it.
- */
-static void skip_if_left_out(const struct aalr_abi_status *st)
-{
-	if (st->fault == AALR_FAULT_SERVO_COMM && strstr(st->fault_reason, "(last: left out)")) {
-		print_message("SKIPPED (drivers/dxl: a servo left out of the split read): %s\n",
-			      st->fault_reason);
-		skip();
-	}
-}
-
 #define assert_state(st, want)                                                              \
 	do {                                                                                \
-		if ((st).state != (uint32_t)(want))                                         \
-			skip_if_left_out(&(st));                                            \
 		if ((st).state != (uint32_t)(want))                                         \
 			fail_msg("state %s, want %s; fault %s: %s (cycles %llu, overruns %llu)", \
 				 aalr_abi_state_name((st).state), aalr_abi_state_name(want), \
@@ -328,7 +312,6 @@ static void accepted(struct aalr_abi_setpoint *sp)
 		struct aalr_abi_status st;
 
 		status(&st);
-		skip_if_left_out(&st);
 		fail_msg("setpoint kind %u refused: %s: %s (fault %s: %s; overruns %llu)", sp->kind,
 			 ev->field, ev->reason, aalr_abi_fault_name(st.fault), st.fault_reason,
 			 (unsigned long long)st.overruns);
@@ -433,7 +416,6 @@ static void wait_strokes(uint32_t n)
 		return;
 	status(&st);
 	truth(&t);
-	skip_if_left_out(&st);
 	fail_msg("%u of %u strokes; state %s, fault %s: %s (overruns %llu; servo hw_error "
 		 "%x %x %x %x)",
 		 st.strokes, n, aalr_abi_state_name(st.state), aalr_abi_fault_name(st.fault),
@@ -878,7 +860,6 @@ static const struct aalr_abi_event *fault_event(uint32_t code)
 		struct aalr_abi_status st;
 
 		status(&st);
-		skip_if_left_out(&st);
 		fail_msg("no %s fault; state %s, fault %s: %s", aalr_abi_fault_name(code),
 			 aalr_abi_state_name(st.state), aalr_abi_fault_name(st.fault),
 			 st.fault_reason);
@@ -935,10 +916,6 @@ static void a_silent_servo_faults_servo_comm_within_its_timeout(void **state)
 	sim_command("servo-silent 3 on");
 	f = *fault_event(AALR_FAULT_SERVO_COMM);
 	pump(300);
-	if (f.index != 2) {
-		status(&st);
-		skip_if_left_out(&st);
-	}
 	assert_int_equal(f.index, 2);
 	if (strncmp(f.reason, "ID 3: no good reply for ", 24) != 0)
 		fail_msg("reason '%s'", f.reason);
@@ -1157,7 +1134,51 @@ static void heater_targets_melt_the_joints_and_hold_them_above_29_8_degc(void **
 	stop_rt();
 }
 
-/* `test_rt_sim heat`: the melt alone (minutes of plant time), its own ctest. */
+/* Only what makes the run its own (the segment's name; the state_dir is
+ * the copy's already): every timeout and fault count as config/sim.ini
+ * ships them. */
+static int setup_as_shipped(void **state)
+{
+	(void)state;
+	memset(&F, 0, sizeof(F));
+	F.sim.out = -1;
+	if (aalr_sim_proc_config(&F.sim, AALR_CONFIG_DIR "/sim.ini") != 0)
+		return -1;
+	snprintf(F.shm, sizeof(F.shm), "/aalr-rt-sim-%d-%.6s", (int)getpid(),
+		 F.sim.dir + strlen("/tmp/aalr-sim-t-"));
+	snprintf(F.rt.err_path, sizeof(F.rt.err_path), "%s/rt.err", F.sim.dir);
+	return aalr_sim_proc_set(&F.sim, "shm", "name", F.shm);
+}
+
+/*
+ * The simulated robot rows 20 strokes at 1 Hz on sim.ini exactly as shipped
+ * (its servo timeout, overrun fault count and lease; no room given) with no
+ * fault: what a developer running aalr-sim and aalr-rt on this machine
+ * sees. A false SERVO_COMM here is the loop missing its reply slots.
+ */
+static void twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault(void **state)
+{
+	struct aalr_abi_status st;
+
+	(void)state;
+	start();
+	assert_true(pump_until(WAIT_MS, replies_in, NULL));
+	torque_on();
+	row(110, 1);
+	wait_strokes(40); /* the count's power and recovery halves: 20 strokes, 20 s */
+	status(&st);
+	assert_state(st, AALR_STATE_ROWING);
+	assert_int_equal(st.fault, AALR_FAULT_NONE);
+	for (uint32_t k = 0; k < F.n_ev; k++)
+		if (F.ev[k].kind == AALR_EV_FAULT)
+			fail_msg("fault %s: %s", aalr_abi_fault_name(F.ev[k].code), F.ev[k].reason);
+	print_message("20 strokes (40 halves): %llu cycles, %llu overruns\n", (unsigned long long)st.cycles,
+		      (unsigned long long)st.overruns);
+	stop_rt();
+}
+
+/* `test_rt_sim heat`: the melt alone (minutes of plant time), its own ctest;
+ * `test_rt_sim shipped`: sim.ini as shipped, its own ctest. */
 int main(int argc, char **argv)
 {
 	const struct CMUnitTest tests[] = {
@@ -1186,6 +1207,14 @@ int main(int argc, char **argv)
 			heater_targets_melt_the_joints_and_hold_them_above_29_8_degc, setup, teardown),
 	};
 
+	const struct CMUnitTest shipped_tests[] = {
+		cmocka_unit_test_setup_teardown(
+			twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault, setup_as_shipped,
+			teardown),
+	};
+
+	if (argc > 1 && strcmp(argv[1], "shipped") == 0)
+		return cmocka_run_group_tests(shipped_tests, NULL, NULL);
 	if (argc > 1 && strcmp(argv[1], "heat") == 0)
 		return cmocka_run_group_tests(heat_tests, NULL, NULL);
 	return cmocka_run_group_tests(tests, NULL, NULL);
