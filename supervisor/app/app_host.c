@@ -70,7 +70,7 @@ static int h_stop(void *ctx)
 	return request(ctx, MODES_IN_REQ_STOP);
 }
 
-static int heat(struct sup_app *a, uint32_t zone_mask, double target_c)
+int sup_app__heat(struct sup_app *a, uint32_t zone_mask, double target_c)
 {
 	struct aalr_abi_setpoint sp = {.kind = AALR_SP_HEAT, .zone_mask = zone_mask,
 				       .on = target_c > 0};
@@ -87,7 +87,7 @@ static int h_heat(void *ctx, uint32_t zone_mask, double target_c)
 
 	if (!(zone_mask != 0 && (zone_mask & ~all) == 0))
 		return -EINVAL;
-	return heat(a, zone_mask, target_c);
+	return sup_app__heat(a, zone_mask, target_c);
 }
 
 /* supervisor/probe is not in this build (probe_on = false is enforced). */
@@ -122,6 +122,11 @@ static const char *const mode_names[MODES_STATE_COUNT] = {
 };
 _Static_assert(sizeof("to_aerial_probe") <= sizeof(((struct sup_script_sample *)0)->mode),
 	       "mode names fit");
+
+const char *sup_app__mode_name(uint32_t state)
+{
+	return state < MODES_STATE_COUNT ? mode_names[state] : "?";
+}
 
 static int h_sample(void *ctx, struct sup_script_sample *out)
 {
@@ -179,6 +184,7 @@ static int h_trial(void *ctx, struct sup_script_trial *t)
 	sup_app__say(a, "trial", "%s", line);
 	if (a->log)
 		(void)sup_log_trial(a->log, t); /* no room: counted in lines_lost */
+	a->trials[a->n_trials++ % SUP_APP__TRIALS] = *t;
 	a->counts.trials++;
 	return 0;
 }
@@ -193,7 +199,7 @@ void sup_app__abort_safe(struct sup_app *a, const char *reason)
 	/* STOP is the machine's at a stroke end; refused (-EBUSY) where nothing rows */
 	(void)request(a, MODES_IN_REQ_STOP);
 	if (off && a->cfg.conf.n_zones)
-		(void)heat(a, (1u << a->cfg.conf.n_zones) - 1u, 0);
+		(void)sup_app__heat(a, (1u << a->cfg.conf.n_zones) - 1u, 0);
 }
 
 static void h_on_abort(void *ctx, const char *reason)

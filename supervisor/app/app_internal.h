@@ -9,9 +9,12 @@
 #include "sim_truth.h"
 #include "sup_app.h"
 #include "sup_logger.h"
+#include "sup_socket.h"
 #include "swim.h"
 
 #define SUP_APP__FAULT_TIMES 64u
+/* The trials the socket's `trials` lists (the latest). */
+#define SUP_APP__TRIALS 256u
 
 struct sup_app {
 	struct sup_app_config cfg;
@@ -47,6 +50,10 @@ struct sup_app {
 	/* fault events' times, for the trials */
 	int64_t fault_t[SUP_APP__FAULT_TIMES];
 	uint32_t n_fault_t;
+	/* the control socket (NULL: none configured) */
+	struct sup_sock *sock;
+	struct sup_script_trial trials[SUP_APP__TRIALS];
+	uint32_t n_trials;
 	/* the script */
 	struct sup_script *script;
 	int script_mode;           /* the mode() asked: enum sup_script_mode, -1 none */
@@ -71,7 +78,21 @@ void sup_app__take(void *ctx, const struct aalr_abi_telemetry *t);
 void sup_app__log_fold(struct sup_app *a);
 uint32_t sup_app__faults_between(const struct sup_app *a, int64_t t0, int64_t t1);
 
+/* app_loop.c: a script from text (@name its name in errors and the
+ * folder); a script's end (its folder closed, the safe state done). */
+int sup_app__run_text(struct sup_app *a, const char *name, const char *text, size_t len,
+		      char *err, size_t errlen);
+void sup_app__script_end(struct sup_app *a);
+
+/* app_rpc.c: the control socket's server and its notifications. */
+int sup_app__rpc_open(struct sup_app *a, char *err, size_t errlen);
+void sup_app__rpc_event(struct sup_app *a, const struct aalr_abi_event *ev);
+void sup_app__rpc_line(struct sup_app *a, const char *text);
+void sup_app__rpc_tick(struct sup_app *a);
+
 /* app_host.c */
+const char *sup_app__mode_name(uint32_t state);
+int sup_app__heat(struct sup_app *a, uint32_t zone_mask, double target_c);
 void sup_app__host(struct sup_app *a, struct sup_script_host *h);
 void sup_app__abort_safe(struct sup_app *a, const char *reason);
 

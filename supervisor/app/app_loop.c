@@ -23,7 +23,7 @@
 
 #define SCRIPT_MAX_BYTES (1024 * 1024)
 
-enum { TAG_TICK = 1, TAG_SIGNAL = 2, TAG_SCRIPT = 3, TAG_LOG = 4 };
+enum { TAG_TICK = 1, TAG_SIGNAL = 2, TAG_SCRIPT = 3, TAG_LOG = 4, TAG_SOCK = 5 };
 
 void sup_app__say(struct sup_app *a, const char *what, const char *fmt, ...)
 {
@@ -47,6 +47,8 @@ void sup_app__say(struct sup_app *a, const char *what, const char *fmt, ...)
 	 * counted there (lines_lost) */
 	if (a && a->log)
 		(void)sup_log_note(a->log, aalr_mono_ns(), text);
+	if (a)
+		sup_app__rpc_line(a, text);
 }
 
 /* The client numbers what it pushes; the machine numbers the ring (its
@@ -122,9 +124,11 @@ static void tick(struct sup_app *a)
 		(void)modes_rt_event(&a->m, &ev, aalr_mono_ns(), &a->out);
 		if (a->log)
 			(void)sup_log_event(a->log, &ev); /* no room: counted in lines_lost */
+		sup_app__rpc_event(a, &ev);
 		sup_app__handle_out(a);
 	}
 	sup_app__drain(a);
+	sup_app__rpc_tick(a);
 }
 
 static int watch(struct sup_app *a, int fd, uint64_t tag)
@@ -302,6 +306,13 @@ int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *e
 			goto err_free;
 		}
 	}
+	rc = sup_app__rpc_open(a, err, errlen);
+	if (rc)
+		goto err_free;
+	if (a->sock && watch(a, sup_sock_fd(a->sock), TAG_SOCK) != 0) {
+		rc = aalr_fail(err, errlen, -errno, "epoll: %s", strerror(errno));
+		goto err_free;
+	}
 	*out = a;
 	return 0;
 err_free:
@@ -351,9 +362,31 @@ static void begin_run(struct sup_app *a, const char *name, const char *text)
 		sup_app__say(a, "log", "the run's folder: %s", err);
 }
 
-int sup_app_run_script(struct sup_app *a, const char *path, char *err, size_t errlen)
+int sup_app__run_text(struct sup_app *a, const char *name, const char *text, size_t len,
+		      char *err, size_t errlen)
 {
 	struct sup_script_host h;
+	int rc;
+
+	if (a->script)
+		return aalr_fail(err, errlen, -EBUSY, "a script runs already");
+	sup_app__host(a, &h);
+	rc = sup_script_start(&a->script, name, text, len, &h, &a->cfg.script, err, errlen);
+	if (rc)
+		return rc;
+	rc = watch(a, sup_script_fd(a->script), TAG_SCRIPT);
+	if (rc) {
+		sup_script_free(a->script);
+		a->script = NULL;
+		return aalr_fail(err, errlen, rc, "epoll: %s", strerror(-rc));
+	}
+	begin_run(a, name, text);
+	sup_app__say(a, "script", "started %s", name);
+	return 0;
+}
+
+int sup_app_run_script(struct sup_app *a, const char *path, char *err, size_t errlen)
+{
 	char name[256], *text = NULL;
 	size_t len = 0;
 	int rc;
@@ -364,26 +397,12 @@ int sup_app_run_script(struct sup_app *a, const char *path, char *err, size_t er
 	if (rc)
 		return rc;
 	snprintf(name, sizeof(name), "%s", path);
-	sup_app__host(a, &h);
-	rc = sup_script_start(&a->script, basename(name), text, len, &h, &a->cfg.script, err,
-			      errlen);
-	if (rc) {
-		free(text);
-		return rc;
-	}
-	begin_run(a, basename(name), text);
+	rc = sup_app__run_text(a, basename(name), text, len, err, errlen);
 	free(text);
-	rc = watch(a, sup_script_fd(a->script), TAG_SCRIPT);
-	if (rc) {
-		sup_script_free(a->script);
-		a->script = NULL;
-		return aalr_fail(err, errlen, rc, "epoll: %s", strerror(-rc));
-	}
-	sup_app__say(a, "script", "started %s", path);
-	return 0;
+	return rc;
 }
 
-static void script_end(struct sup_app *a)
+void sup_app__script_end(struct sup_app *a)
 {
 	const struct sup_script_result *r = sup_script_result(a->script);
 	bool aborted = r->state == SUP_SCRIPT_ABORTED;
@@ -412,7 +431,7 @@ static void script_end(struct sup_app *a)
 static void script_step(struct sup_app *a)
 {
 	if (a->script && sup_script_step(a->script) == 0)
-		script_end(a);
+		sup_app__script_end(a);
 }
 
 static void on_signal(struct sup_app *a)
@@ -423,7 +442,7 @@ static void on_signal(struct sup_app *a)
 		sup_app__say(a, "supervisor", "signal %s: stopping", strsignal((int)si.ssi_signo));
 		if (a->script) {
 			(void)sup_script_abort(a->script, "the supervisor was stopped");
-			script_end(a);
+			sup_app__script_end(a);
 		}
 		a->exit_code = 0; /* a stop asked for, not a failed run */
 		a->stop = true;
@@ -464,6 +483,7 @@ int sup_app_loop(struct sup_app *a)
 				break;
 			case TAG_SCRIPT: script_step(a); break;
 			case TAG_LOG: sup_app__drain(a); break;
+			case TAG_SOCK: (void)sup_sock_service(a->sock, 0); break;
 			case TAG_SIGNAL: on_signal(a); break;
 			}
 		}
@@ -491,6 +511,8 @@ void sup_app_close(struct sup_app *a)
 {
 	if (!a)
 		return;
+	sup_sock_close(a->sock);
+	a->sock = NULL;
 	sup_script_free(a->script);
 	/* before the detach: it drains the ring, and hands records to us */
 	sup_log_close(a->log);

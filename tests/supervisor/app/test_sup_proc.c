@@ -26,6 +26,7 @@
 #include "aalr_status.h"
 #include "rt_proc.h"
 #include "sim_truth.h"
+#include "sup_socket.h"
 
 #define WAIT_MS 30000
 #define LEASE_MS 2000 /* the test's lease.timeout_ms */
@@ -48,6 +49,8 @@ struct fx {
 	char shm[64];
 	char script[160];
 	char runs[160];
+	char sock[160];    /* the control socket */
+	struct sup_sock_client *cli[2];
 	char small[160];   /* a small tmpfs, mounted: unmounted at teardown */
 	bool mounted;
 };
@@ -166,6 +169,8 @@ static int setup(void **state)
 	set("sim", "initial_c", "28");
 	set("supervisor", "truth_shm", F.sim.truth_shm);
 	set("supervisor", "runs_dir", F.runs);
+	snprintf(F.sock, sizeof(F.sock), "%s/sup.sock", F.sim.dir);
+	set("supervisor", "socket", F.sock);
 	return 0;
 }
 
@@ -174,6 +179,8 @@ static int teardown(void **state)
 	char path[96];
 
 	(void)state;
+	for (int i = 0; i < 2; i++)
+		sup_sock_client_close(F.cli[i]);
 	sup_cleanup(&F.sup);
 	if (F.mounted)
 		(void)umount2(F.small, MNT_DETACH);
@@ -803,6 +810,150 @@ static void a_full_run_folder_stops_the_log_once_and_the_supervisor_keeps_the_le
 	assert_non_null(strstr(F.sup.log, " lost in 0 gap(s), 0 stale; "));
 }
 
+/* ---- the control socket ---- */
+
+static struct sup_sock_client *connect_sock(int i)
+{
+	char err[256] = "";
+
+	if (sup_sock_client_open(&F.cli[i], F.sock, WAIT_MS, err, sizeof(err)) != 0)
+		fail_msg("connect %s: %s", F.sock, err);
+	return F.cli[i];
+}
+
+/* A call that must be refused with @code and a message starting @prefix. */
+static void refused_with(struct sup_sock_client *c, const char *method, const char *params,
+			 int code, const char *prefix)
+{
+	struct sup_rpc_error e = {0};
+	json_t *p = params ? json_loads(params, 0, NULL) : NULL, *r = NULL;
+	int rc = sup_sock_client_call(c, method, p, WAIT_MS, &r, &e);
+
+	json_decref(p);
+	json_decref(r);
+	assert_int_equal(rc, -EREMOTEIO);
+	assert_int_equal(e.code, code);
+	if (strncmp(e.message, prefix, strlen(prefix)) != 0)
+		fail_msg("%s %s: '%s', want '%s...'", method, params ? params : "", e.message,
+			 prefix);
+}
+
+static json_t *call(struct sup_sock_client *c, const char *method, const char *params)
+{
+	struct sup_rpc_error e = {0};
+	json_t *p = params ? json_loads(params, 0, NULL) : NULL, *r = NULL;
+	int rc = sup_sock_client_call(c, method, p, WAIT_MS, &r, &e);
+
+	json_decref(p);
+	if (rc != 0)
+		fail_msg("%s: %d %s", method, rc, e.message);
+	return r;
+}
+
+static void the_control_socket_answers_status_and_refuses_bad_params_pushing_nothing(
+	void **state)
+{
+	struct sup_sock_client *c;
+	struct aalr_abi_status st;
+	json_t *r, *msg = NULL;
+	static const char nan_row[] = "{\"jsonrpc\":\"2.0\",\"id\":7,\"method\":\"row\","
+				      "\"params\":{\"amplitude\":NaN,\"freq\":0.5}}\n";
+
+	(void)state;
+	start_plant_and_rt();
+	start_sup(NULL);
+	c = connect_sock(0);
+	r = call(c, "status", NULL);
+	assert_true(json_is_string(json_object_get(r, "mode")));
+	assert_true(json_is_false(json_object_get(r, "script")));
+	assert_true(json_is_object(json_object_get(r, "log")));
+	json_decref(r);
+	refused_with(c, "row", "{\"amplitude\": 500, \"freq\": 0.5}", SUP_RPC_INVALID_PARAMS,
+		     "invalid params: amplitude: ");
+	refused_with(c, "row", "{\"amplitude\": 60, \"freq\": \"fast\"}", SUP_RPC_INVALID_PARAMS,
+		     "invalid params: freq: ");
+	refused_with(c, "row", "{\"amplitude\": 60}", SUP_RPC_INVALID_PARAMS,
+		     "invalid params: freq: ");
+	refused_with(c, "row", "{\"amplitude\": 60, \"freq\": 0.5, \"speed\": 1}",
+		     SUP_RPC_INVALID_PARAMS, "invalid params: speed: ");
+	refused_with(c, "heat", "{\"zone\": 9, \"target_c\": 40}", SUP_RPC_INVALID_PARAMS,
+		     "invalid params: zone: ");
+	refused_with(c, "heat", "{\"zone\": \"all\", \"target_c\": 400}",
+		     SUP_RPC_INVALID_PARAMS, "invalid params: target_c: ");
+	refused_with(c, "mode", "{\"mode\": \"space\"}", SUP_RPC_INVALID_PARAMS,
+		     "invalid params: mode: ");
+	refused_with(c, "run", "{}", SUP_RPC_INVALID_PARAMS, "invalid params: path: ");
+	refused_with(c, "abort", NULL, 1, "refused: abort: no script runs: ");
+	refused_with(c, "fly", NULL, SUP_RPC_METHOD_NOT_FOUND, "method not found: ");
+	/* NaN is not JSON: a parse error */
+	assert_int_equal(sup_sock_client_send(c, nan_row, strlen(nan_row), WAIT_MS), 0);
+	assert_int_equal(sup_sock_client_read(c, WAIT_MS, &msg), 0);
+	assert_int_equal(json_integer_value(json_object_get(json_object_get(msg, "error"), "code")),
+			 SUP_RPC_PARSE_ERROR);
+	json_decref(msg);
+	/* nothing rows: no ROW reached RT */
+	status(&st);
+	assert_true(st.amplitude_deg == 0);
+	assert_int_not_equal(st.state, AALR_STATE_ROWING);
+	assert_null(strstr(F.sup.log, "script: "));
+	r = call(c, "runs", NULL);
+	assert_int_equal(json_array_size(json_object_get(r, "runs")), 1);
+	json_decref(r);
+	sup_stop();
+}
+
+/* A subscriber's notifications until one of @topic whose text has @want. */
+static void await_notification(struct sup_sock_client *c, const char *want)
+{
+	struct timespec t0;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	while (aalr_ms_since(&t0) < WAIT_MS) {
+		json_t *msg = NULL, *text;
+		bool hit;
+
+		if (sup_sock_client_read(c, 1000, &msg) != 0)
+			continue;
+		text = json_object_get(json_object_get(msg, "params"), "text");
+		hit = json_is_string(json_object_get(msg, "method")) &&
+		      strcmp(json_string_value(json_object_get(msg, "method")), "events") == 0 &&
+		      json_is_string(text) && strstr(json_string_value(text), want);
+		json_decref(msg);
+		if (hit)
+			return;
+	}
+	fail_msg("no events notification with '%s'", want);
+}
+
+static void a_script_runs_and_aborts_over_the_socket_and_a_subscriber_sees_it(void **state)
+{
+	struct sup_sock_client *c, *sub;
+	json_t *r;
+
+	(void)state;
+	start_plant_and_rt();
+	start_sup(NULL);
+	sub = connect_sock(1);
+	r = call(sub, "subscribe", "{\"topic\": \"events\"}");
+	json_decref(r);
+	c = connect_sock(0);
+	r = call(c, "run", "{\"text\": \"mark('rpc')\\nwait(600)\\n\", \"name\": \"rpc.lua\"}");
+	assert_true(json_is_true(json_object_get(r, "started")));
+	json_decref(r);
+	await_line("script: mark rpc");
+	await_notification(sub, "script: mark rpc");
+	refused_with(c, "run", "{\"text\": \"wait(1)\"}", 1, "refused: run: a script runs already");
+	r = call(c, "abort", NULL);
+	assert_true(json_is_true(json_object_get(r, "aborted")));
+	json_decref(r);
+	await_line("script: aborted: 0 trial(s), 1 request(s): aborted over the control socket");
+	await_notification(sub, "script: safe state: stop at a stroke end");
+	r = call(c, "status", NULL);
+	assert_true(json_is_false(json_object_get(r, "script")));
+	json_decref(r);
+	sup_stop();
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -826,6 +977,12 @@ int main(void)
 			teardown),
 		cmocka_unit_test_setup_teardown(
 			a_full_run_folder_stops_the_log_once_and_the_supervisor_keeps_the_lease, setup,
+			teardown),
+		cmocka_unit_test_setup_teardown(
+			the_control_socket_answers_status_and_refuses_bad_params_pushing_nothing,
+			setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			a_script_runs_and_aborts_over_the_socket_and_a_subscriber_sees_it, setup,
 			teardown),
 	};
 
