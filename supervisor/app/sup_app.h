@@ -2,7 +2,8 @@
 /*
  * sup_app: the parts of aalr-supervisor (issue 15), a library so tests can
  * drive them. One thread, one epoll loop: a timerfd tick, the script's
- * socket and a signalfd. Each tick renews the RT lease, feeds the status
+ * socket, the run log's completions, the control socket and a signalfd
+ * (no thread per client). Each tick renews the RT lease, feeds the status
  * and every event to the mode machine (supervisor/modes), pushes what it
  * hands back, services the run log (supervisor/logger: the telemetry
  * ring's one consumer, which hands each record it takes to the trial
@@ -18,6 +19,16 @@
  * "aborted" with the reason). A logger that cannot open or that stops
  * (ENOSPC, EROFS) is said once on stdout ("log: ..."); the supervisor goes
  * on, draining the ring itself or through the stopped logger, counting.
+ *
+ * The control socket ([supervisor] socket, mode 0660, socket_group; one
+ * that cannot be made refuses the start): JSON-RPC 2.0 lines, methods
+ * status, mode {mode}, row {amplitude, freq, accel?, offset?}, stop, heat
+ * {zone: "all" | 1..n, target_c}, run {path} | {text, name?}, abort,
+ * reset, estop, trials, runs, and subscribe to "events" (RT's events and
+ * every printed line, unthrottled) or "telemetry" (the latest record's
+ * seq, mode, rowing, fault, at most 50 Hz). A bad param: -32602 naming it,
+ * nothing changed; a refusal by the machine or the script host: code 1,
+ * "refused: WHAT: reason".
  *
  * The supervisor attaches /aalr through shm/client only (no rt/, no
  * drivers/): the setpoint ring's producer, the event and the telemetry
