@@ -8,12 +8,14 @@
  * status block (every cycle: the block is ~600 bytes, a copy).
  * In split mode a cycle that wants Hardware Error Status sends that read
  * as its slot's request instead of the status read (the line is half
- * duplex: one outstanding request a period), so the arms have no news for
- * one cycle in hw_error_read_every (-ENODATA, not a miss) and the step
- * never waits on the adapter; in blocking mode the read is one more
- * transaction inside the step.
+ * duplex: one outstanding request a period), then the Bus Watchdog read
+ * of the same arms in the next slot, so the arms have no news for two
+ * cycles in hw_error_read_every (-ENODATA, not a miss) and the step never
+ * waits on the adapter; in blocking mode the reads are transactions inside
+ * the step. Torque on is a Sync Write (see torque_on()), read back in a
+ * slot the same way.
  * Nothing here allocates, prints or opens; the bus waits only in blocking
- * mode and for torque switches (their driver deadlines).
+ * mode and for torque off (its driver deadline).
  */
 #include <errno.h>
 #include <string.h>
@@ -53,55 +55,106 @@ static void start_read(struct rtapp *a)
 					  a->cfg->servo_id, a->cfg->n_arms);
 
 	a->read_pending = ret >= 0;
+	a->read_slot = RTAPP_SLOT_STATUS;
+	a->read_is_hw = false;
 	if (ret < 0)
 		all_results(a, ret);
 }
 
-/* Split: the slot's request for the next cycle — the Hardware Error Status
- * read of the hw_asked arms (begin's slots in arm order) if any, else the
- * status read. */
+static const uint16_t slot_addr[RTAPP_SLOT_COUNT] = {
+	[RTAPP_SLOT_HW] = DXL_ADDR_HARDWARE_ERROR_STATUS,
+	[RTAPP_SLOT_WATCHDOG] = DXL_ADDR_BUS_WATCHDOG,
+	[RTAPP_SLOT_TORQUE] = DXL_ADDR_TORQUE_ENABLE,
+};
+
+/* Arm @i's byte @v of read @k (@ret its result), from a slot or from a
+ * read inside the step, for the next ctrl_feedback() (Torque Enable: for
+ * ctrl_torque_done()). */
+static void take_byte(struct rtapp *a, enum rtapp_slot k, uint32_t i, int ret, uint8_t v)
+{
+	switch (k) {
+	case RTAPP_SLOT_HW:
+		if (ret >= 0) {
+			a->hw_valid[i] = true;
+			a->hw_error[i] = v;
+		}
+		break;
+	case RTAPP_SLOT_WATCHDOG:
+		if (ret >= 0) {
+			a->wd_valid[i] = true;
+			a->bus_watchdog[i] = (int8_t)v;
+		}
+		break;
+	case RTAPP_SLOT_TORQUE:
+		a->torque_answered[i] = true;
+		a->torque_result[i] = ret < 0 ? ret : v == 1 ? 0 : -EIO;
+		break;
+	default:
+		break;
+	}
+}
+
+/* Split: the slot's request for the next cycle — the first byte read
+ * (in enum rtapp_slot's order) some arm is asked for, begin's slots in arm
+ * order, else the status read. */
 static void start_slot(struct rtapp *a)
 {
 	uint8_t ids[CTRL_MAX_ARMS];
 	size_t n = 0;
+	uint32_t k;
 	int ret;
 
-	for (uint32_t i = 0; i < a->cfg->n_arms; i++)
-		if (a->hw_asked[i])
-			ids[n++] = a->cfg->servo_id[i];
+	for (k = 0; k < RTAPP_SLOT_COUNT && n == 0; k++)
+		for (uint32_t i = 0; i < a->cfg->n_arms; i++)
+			if (a->asked[k][i])
+				ids[n++] = a->cfg->servo_id[i];
 	if (n == 0) {
 		start_read(a);
 		return;
 	}
-	ret = dxl_bus_sync_read_begin(a->bus, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, ids, n);
+	k--;
+	ret = dxl_bus_sync_read_begin(a->bus, slot_addr[k], 1, ids, n);
 	a->read_pending = ret >= 0;
+	a->read_slot = (enum rtapp_slot)k;
 	a->read_is_hw = ret >= 0;
-	if (ret < 0)
-		memset(a->hw_asked, 0, sizeof(a->hw_asked));
+	if (ret >= 0)
+		return;
+	for (uint32_t i = 0; i < a->cfg->n_arms; i++)
+		if (a->asked[k][i]) {
+			take_byte(a, (enum rtapp_slot)k, i, ret, 0);
+			a->asked[k][i] = false;
+		}
 }
 
 /* Its replies: each asked arm's byte; every arm's motion slot -ENODATA
- * (a lost port stays -ENODEV, which the controller must see). */
-static void collect_hw(struct rtapp *a)
+ * (a lost port stays -ENODEV, which the controller must see). A Hardware
+ * Error Status slot asks for the same arms' Bus Watchdog next, when it is
+ * armed. */
+static void collect_byte(struct rtapp *a)
 {
-	uint8_t hw[CTRL_MAX_ARMS];
+	enum rtapp_slot k = a->read_slot;
+	uint8_t v[CTRL_MAX_ARMS];
 	int res[CTRL_MAX_ARMS];
-	int ret = dxl_bus_sync_read_finish(a->bus, 1, hw, res);
-	size_t k = 0;
+	int ret = dxl_bus_sync_read_finish(a->bus, 1, v, res);
+	size_t j = 0;
 
 	a->read_pending = a->read_is_hw = false;
 	for (uint32_t i = 0; i < a->cfg->n_arms; i++) {
+		int r;
+
 		a->results[i] = ret == -ENODEV ? -ENODEV : -ENODATA;
-		if (!a->hw_asked[i])
+		if (!a->asked[k][i])
 			continue;
-		if (ret >= 0 && res[k] == 0) {
-			a->hw_valid[i] = true;
-			a->hw_error[i] = hw[k];
-		} else if (ret >= 0 && res[k] == -ENODEV) {
+		r = ret < 0 ? ret : res[j];
+		if (r == -ENODEV)
 			a->results[i] = -ENODEV;
-		}
-		a->hw_asked[i] = false;
-		k++;
+		take_byte(a, k, i, r, v[j]);
+		/* the pair is the slow read: the watchdog even when the error
+		 * byte was lost, or a loaded line would skip it for a turn */
+		if (k == RTAPP_SLOT_HW && a->cfg->watchdog_units)
+			a->asked[RTAPP_SLOT_WATCHDOG][i] = true;
+		a->asked[k][i] = false;
+		j++;
 	}
 }
 
@@ -110,8 +163,8 @@ static void collect(struct rtapp *a)
 {
 	if (a->cfg->blocking)
 		start_read(a);
-	if (a->read_pending && a->read_is_hw) {
-		collect_hw(a);
+	if (a->read_pending && a->read_slot != RTAPP_SLOT_STATUS) {
+		collect_byte(a);
 	} else if (a->read_pending) {
 		/* Split: what has come, no wait (1 ns is in the past); blocking:
 		 * the line's own deadline. */
@@ -157,6 +210,9 @@ static void gather(struct rtapp *a, int64_t now_ns, int64_t wake_ns, bool overru
 		ai->hw_error_valid = a->hw_valid[i];
 		ai->hw_error = a->hw_error[i];
 		a->hw_valid[i] = false;
+		ai->bus_watchdog_valid = a->wd_valid[i];
+		ai->bus_watchdog = a->bus_watchdog[i];
+		a->wd_valid[i] = false;
 	}
 	for (uint32_t z = 0; z < cfg->n_zones; z++) {
 		for (uint32_t k = 0; k < cfg->n_sensors[z]; k++) {
@@ -216,12 +272,65 @@ static void set_heaters(struct rtapp *a, bool *failed)
 		}
 }
 
+/* Blocking mode: arm @i's Hardware Error Status, then its Bus Watchdog
+ * (each alone: see enum rtapp_slot), inside the step. */
+static void read_hw_now(struct rtapp *a, uint32_t i)
+{
+	uint8_t id = a->cfg->servo_id[i], v = 0;
+	int ret = dxl_bus_read(a->bus, id, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, &v);
+
+	take_byte(a, RTAPP_SLOT_HW, i, ret, v);
+	if (!a->cfg->watchdog_units)
+		return;
+	ret = dxl_bus_read(a->bus, id, DXL_ADDR_BUS_WATCHDOG, 1, &v);
+	take_byte(a, RTAPP_SLOT_WATCHDOG, i, ret, v);
+}
+
+/*
+ * Torque on for the @n arms in @ids / @arms, whose goals (their present
+ * positions) the Sync Write before this one carried: one Sync Write of
+ * Torque Enable = 1, no wait (the dxl_bus_torque() path waits on four
+ * transactions per servo). Torque Enable is RAM, but it locks the EEPROM
+ * area: bring-up wrote every EEPROM item with torque off, and the loop
+ * writes none. A Sync Write has no reply, so Torque Enable is read back:
+ * in the next slot (split), or now (blocking); ctrl_torque_done() gets
+ * the answer at the next cycle either way.
+ */
+static void torque_on(struct rtapp *a, const uint8_t *ids, const uint32_t *arms, size_t n)
+{
+	static const uint8_t one[CTRL_MAX_ARMS] = {1, 1, 1, 1};
+	uint8_t v[CTRL_MAX_ARMS];
+	int res[CTRL_MAX_ARMS];
+	int ret = dxl_bus_sync_write(a->bus, DXL_ADDR_TORQUE_ENABLE, 1, ids, one, n);
+
+	if (ret >= 0 && !a->cfg->blocking) {
+		for (size_t j = 0; j < n; j++)
+			a->asked[RTAPP_SLOT_TORQUE][arms[j]] = true;
+		return;
+	}
+	if (ret >= 0)
+		ret = dxl_bus_sync_read(a->bus, DXL_ADDR_TORQUE_ENABLE, 1, ids, n, v, res);
+	for (size_t j = 0; j < n; j++)
+		take_byte(a, RTAPP_SLOT_TORQUE, arms[j], ret < 0 ? ret : res[j], v[j]);
+}
+
+/* Last cycle's torque-on answers to the controller. */
+static void torque_answers(struct rtapp *a)
+{
+	for (uint32_t i = 0; i < a->cfg->n_arms; i++)
+		if (a->torque_answered[i]) {
+			a->torque_answered[i] = false;
+			(void)ctrl_torque_done(&a->ctrl, i, a->torque_result[i], a->torque_goal[i]);
+		}
+}
+
 static void carry_out(struct rtapp *a)
 {
 	const struct rtapp_config *cfg = a->cfg;
 	struct ctrl_outputs *o = &a->out;
-	uint8_t ids[CTRL_MAX_ARMS], data[CTRL_MAX_ARMS * 4];
-	size_t n_goals = 0;
+	uint8_t ids[CTRL_MAX_ARMS], data[CTRL_MAX_ARMS * 4], on_ids[CTRL_MAX_ARMS];
+	uint32_t on_arms[CTRL_MAX_ARMS];
+	size_t n_goals = 0, n_on = 0;
 	bool heater_failed = false;
 	uint32_t torque = 0;
 
@@ -236,32 +345,16 @@ static void carry_out(struct rtapp *a)
 		uint8_t id = cfg->servo_id[i];
 
 		if (o->arm[i].torque == CTRL_TORQUE_ON) {
-			uint8_t pos[4];
-			int ret = dxl_bus_torque(a->bus, id, true);
-			int32_t present = a->ctrl.arm[i].position_raw; /* the last reply's */
-
-			if (ret == 0 && dxl_bus_read(a->bus, id, DXL_ADDR_PRESENT_POSITION, 4, pos) >= 0) {
-				present = le32(pos);
-			} else if (ret == 0 && !a->ctrl.arm[i].have_position) {
-				/* On, but where it holds is unknown: holding a guess
-				 * would be a jump, so off again and a failure. */
-				(void)dxl_bus_torque(a->bus, id, false);
-				ret = -EIO;
-			}
-			(void)ctrl_torque_done(&a->ctrl, i, ret, present);
+			on_ids[n_on] = id;
+			on_arms[n_on++] = i;
+			a->torque_goal[i] = o->arm[i].goal_raw;
 		} else if (o->arm[i].torque == CTRL_TORQUE_OFF) {
 			(void)dxl_bus_torque(a->bus, id, false);
 		}
-		if (o->arm[i].read_hw_error && !cfg->blocking) {
-			a->hw_asked[i] = true; /* the next slot's request */
-		} else if (o->arm[i].read_hw_error) {
-			uint8_t hw;
-
-			if (dxl_bus_read(a->bus, id, DXL_ADDR_HARDWARE_ERROR_STATUS, 1, &hw) >= 0) {
-				a->hw_valid[i] = true;
-				a->hw_error[i] = hw;
-			}
-		}
+		if (o->arm[i].read_hw_error && !cfg->blocking)
+			a->asked[RTAPP_SLOT_HW][i] = true; /* a slot to come */
+		else if (o->arm[i].read_hw_error)
+			read_hw_now(a, i);
 		if (o->arm[i].send_goal) {
 			ids[n_goals] = id;
 			put_le32(data + 4 * n_goals, o->arm[i].goal_raw);
@@ -272,6 +365,8 @@ static void carry_out(struct rtapp *a)
 	}
 	if (n_goals)
 		(void)dxl_bus_sync_write(a->bus, DXL_ADDR_GOAL_POSITION, 4, ids, data, n_goals);
+	if (n_on)
+		torque_on(a, on_ids, on_arms, n_on);
 	if (!cfg->blocking)
 		start_slot(a);
 	atomic_store_explicit(&a->torque_arms, torque, memory_order_relaxed);
@@ -305,6 +400,7 @@ void rtapp_cycle_at(struct rtapp *a, int64_t now_ns, int64_t wake_ns, bool overr
 	collect(a);
 	gather(a, now_ns, wake_ns, overrun);
 	(void)ctrl_feedback(&a->ctrl, &a->in);
+	torque_answers(a);
 	n_sp = own_setpoints(a);
 	popped = aalr_ring_pop_n(&a->setpoints, a->sp_buf + n_sp, CTRL_MAX_SETPOINTS - n_sp,
 				 sizeof(a->sp_buf[0]));

@@ -39,6 +39,19 @@
 #define RTAPP_READ_ADDR DXL_ADDR_PRESENT_CURRENT
 #define RTAPP_READ_LEN 10u
 
+/* The one-byte reads that take a split slot of their own instead of the
+ * status read (each asked for some arms): Hardware Error Status (70), then
+ * Bus Watchdog (98) for the same arms in the next slot (the control table
+ * has undefined addresses between them, and a read spanning one is an
+ * Access Error), and Torque Enable (64) after a torque-on. */
+enum rtapp_slot {
+	RTAPP_SLOT_HW = 0,
+	RTAPP_SLOT_WATCHDOG,
+	RTAPP_SLOT_TORQUE,
+	RTAPP_SLOT_COUNT,
+	RTAPP_SLOT_STATUS = RTAPP_SLOT_COUNT, /* the status read */
+};
+
 /* Every config aalr-rt derives from the file (app_conf.c). */
 struct rtapp_config {
 	struct ctrl_config ctrl;
@@ -113,10 +126,21 @@ struct rtapp {
 	uint8_t rx[CTRL_MAX_ARMS * RTAPP_READ_LEN];
 	int results[CTRL_MAX_ARMS];
 	bool read_pending;
-	bool read_is_hw;                  /* split: the pending slot reads Hardware
-					   * Error Status of the hw_asked arms */
-	bool hw_asked[CTRL_MAX_ARMS], hw_valid[CTRL_MAX_ARMS];
+	enum rtapp_slot read_slot;        /* what the pending request reads: the
+					   * status, or one byte of the asked arms */
+	bool read_is_hw;                  /* read_slot is one of the byte slots
+					   * (not the status read); the name is
+					   * older than the watchdog's and torque's
+					   * slots, and tests/vm reads it */
+	bool asked[RTAPP_SLOT_COUNT][CTRL_MAX_ARMS]; /* split: for a slot to come */
+	bool hw_valid[CTRL_MAX_ARMS];
 	uint8_t hw_error[CTRL_MAX_ARMS];
+	bool wd_valid[CTRL_MAX_ARMS];
+	int8_t bus_watchdog[CTRL_MAX_ARMS];
+	int32_t torque_goal[CTRL_MAX_ARMS]; /* the goal sent with a torque-on */
+	int torque_result[CTRL_MAX_ARMS];   /* its Torque Enable read, for
+					     * ctrl_torque_done() */
+	bool torque_answered[CTRL_MAX_ARMS];
 	bool heater_error[CTRL_MAX_ZONES];
 	struct aalr_abi_setpoint sp_buf[CTRL_MAX_SETPOINTS];
 	struct aalr_abi_status st_buf;

@@ -17,13 +17,15 @@
  *   ctrl_setpoint(c, &sp)                    for each
  *   ctrl_step(c, &out)
  *   process: heater_set() per zone from out.heater_on[]
- *            for each arm with a torque request: dxl_bus_torque(), then
- *              ctrl_torque_done(c, arm, result, present_raw) (torque on
- *              reads Present Position: dxl_bus_read() of it after the
- *              no-jump path, or the last reply's position)
- *            for each arm with read_hw_error: dxl_bus_read() of Hardware
- *              Error Status, reported in the next cycle's inputs
+ *            torque off: dxl_bus_torque(id, false) per arm
+ *            for each arm with read_hw_error: a read of Hardware Error
+ *              Status, and (when the process armed it) of Bus Watchdog,
+ *              reported in a later cycle's inputs
  *            one dxl_bus_sync_write() of the goals with send_goal
+ *            torque on: one Sync Write of Torque Enable = 1 to every arm
+ *              asking (their goal, = present, went out just before), then
+ *              a read of Torque Enable and ctrl_torque_done(c, arm,
+ *              result, goal_raw) with what it says
  *            dxl_bus_sync_read_begin() of Present Current .. Position
  *            push out.events[] and out.telemetry; ctrl_status() into the
  *              status block
@@ -96,7 +98,8 @@ enum ctrl_safe_action {
 
 enum ctrl_torque_req {
 	CTRL_TORQUE_NONE = 0,
-	CTRL_TORQUE_ON,  /* dxl_bus_torque(id, true): the no-jump path */
+	CTRL_TORQUE_ON,  /* Torque Enable = 1, after this cycle's goal (the arm's
+			  * present position in this cycle's reply: no jump) */
 	CTRL_TORQUE_OFF, /* dxl_bus_torque(id, false) */
 };
 
@@ -151,6 +154,12 @@ struct ctrl_arm_in {
 	bool hw_error_valid;    /* the Hardware Error Status read asked for
 				 * last cycle succeeded: */
 	uint8_t hw_error;       /* its byte */
+	bool bus_watchdog_valid; /* a Bus Watchdog read (asked by the process
+				  * after a Hardware Error Status read, when it
+				  * armed the watchdog) succeeded: */
+	int8_t bus_watchdog;    /* its byte: 1 .. 127 armed; -1 tripped (the
+				 * servo stopped and refuses goals), 0 off (it
+				 * lost its RAM settings): both latch SERVO_COMM */
 };
 
 struct ctrl_sensor_in {
@@ -184,7 +193,8 @@ struct ctrl_inputs {
 struct ctrl_arm_out {
 	bool send_goal;             /* in this cycle's Sync Write */
 	int32_t goal_raw;           /* Goal Position; within the arm's limits */
-	enum ctrl_torque_req torque;
+	enum ctrl_torque_req torque; /* ON comes with send_goal, goal_raw = the
+				      * present position of this cycle's reply */
 	bool read_hw_error;         /* read Hardware Error Status after the step */
 };
 
@@ -222,6 +232,10 @@ struct ctrl_arm {
 	uint8_t error, hw_error;
 	bool alert, hw_read_wanted;
 	bool hw_error_fresh;        /* read this cycle */
+	bool news;                  /* this cycle's slot carried its status */
+	bool watchdog_fresh;        /* Bus Watchdog read this cycle: */
+	int8_t bus_watchdog;        /* its last value */
+	bool watchdog_seen;         /* read at least once */
 	int16_t current_raw;
 	int32_t velocity_raw, position_raw;
 	bool have_position;
@@ -345,8 +359,14 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in);
  *   STOP      rowing: on to the next stroke end, then hold there
  *   HOLD      brake at hold_decel_dps2, then hold
  *   HOME      from a hold: each arm to centre_deg at the homing speed
- *   TORQUE    on (no fault, not moving): requests the no-jump path, the
- *             arm moves only after ctrl_torque_done(); off: at once
+ *   TORQUE    on (no fault, not moving): at the next cycle whose reply of
+ *             the arm is good (a cycle whose slot carried another read
+ *             waits for the next), with no Alert and no hardware error,
+ *             the outputs carry goal := that present position and torque
+ *             on together (no jump, no wait on the line); a failed reply,
+ *             an Alert or a position outside the limits fails it instead
+ *             (an AALR_EV_INFO, torque stays off); the arm moves only
+ *             after ctrl_torque_done(); off: at once
  *   HEAT      the masked zones' targets (tsafe_target_check(), target_max_c;
  *             on needs a first sensor sample and no fault), or off
  *   MEDIUM    tsafe's medium
@@ -359,13 +379,16 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in);
  */
 int ctrl_setpoint(struct ctrl *c, const struct aalr_abi_setpoint *sp);
 
-/* A torque-on request of the outputs was carried out: @result of
- * dxl_bus_torque(id, true), @present_raw the servo's Present Position
- * after it. The arm holds @present_raw from the next goal on (no jump);
+/* A torque-on request of the outputs was carried out: @result 0 when the
+ * servo's Torque Enable reads 1 after it, -EIO when it reads 0 (the servo
+ * refused: a shutdown), the read's -errno when it failed; @present_raw
+ * the goal the outputs sent with it. The arm holds @present_raw from the
+ * next goal on (no jump);
  * outside its limits, torque off is requested again (holding it there
  * would clamp the goal: a jump to the limit); failed, it stays off, a
- * Hardware Error Status read is asked for, and an AALR_EV_INFO names the
- * arm. Torque off needs no answer. 0, or -EINVAL (@c NULL, @arm out of
+ * Hardware Error Status read is asked for, torque off is requested (the
+ * servo may have taken it while its answer was lost) and an AALR_EV_INFO
+ * names the arm. Torque off needs no answer. 0, or -EINVAL (@c NULL, @arm out of
  * range), -ENOENT (no torque on pending for it: a fault dropped it, and
  * the outputs asked for torque off instead). [rt] */
 int ctrl_torque_done(struct ctrl *c, uint32_t arm, int result, int32_t present_raw);

@@ -247,7 +247,8 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in)
 
 		/* -ENODATA: the slot carried the Hardware Error Status read, so
 		 * no news of this arm's motion, and no miss either. */
-		if (ai->result != -ENODATA) {
+		a->news = ai->result != -ENODATA;
+		if (a->news) {
 			a->last_result = ai->result;
 			if (ai->result == 0) {
 				a->last_good_ns = c->now_ns;
@@ -273,6 +274,11 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in)
 		if (ai->hw_error_valid)
 			a->hw_error = ai->hw_error;
 		a->hw_error_fresh = ai->hw_error_valid;
+		if (ai->bus_watchdog_valid) {
+			a->bus_watchdog = ai->bus_watchdog;
+			a->watchdog_seen = true;
+		}
+		a->watchdog_fresh = ai->bus_watchdog_valid;
 	}
 	for (uint32_t z = 0; z < c->cfg.n_zones; z++) {
 		for (uint32_t k = 0; k < CTRL_MAX_SENSORS; k++)
@@ -392,6 +398,27 @@ static void judge_servos(struct ctrl *c)
 			ctrl__fmt_s(&f, ")");
 			ctrl__latch(c, AALR_FAULT_SERVO_COMM, (int32_t)i, why);
 		}
+		/* A tripped watchdog (-1) stops the servo and makes it refuse
+		 * every goal, which the Sync Write of the goals, having no
+		 * reply, never says; 0 is a servo that lost its RAM settings
+		 * (rebooted): both would leave the arm standing while the
+		 * controller rows on. */
+		if (a->watchdog_fresh && !ctrl__watchdog_armed(a->bus_watchdog) &&
+		    !ctrl__latched(c, AALR_FAULT_SERVO_COMM)) {
+			ctrl__fmt_init(&f, why, sizeof(why));
+			ctrl__fmt_s(&f, "ID ");
+			ctrl__fmt_u(&f, id);
+			ctrl__fmt_s(&f, a->bus_watchdog == -1 ? ": Bus Watchdog tripped (reads -1"
+							      : ": Bus Watchdog not armed (reads ");
+			if (a->bus_watchdog != -1) {
+				if (a->bus_watchdog < 0)
+					ctrl__fmt_s(&f, "-");
+				ctrl__fmt_u(&f, (uint64_t)(a->bus_watchdog < 0 ? -a->bus_watchdog
+									      : a->bus_watchdog));
+			}
+			ctrl__fmt_s(&f, "): the servo takes no goal");
+			ctrl__latch(c, AALR_FAULT_SERVO_COMM, (int32_t)i, why);
+		}
 		if (a->hw_error_fresh && a->hw_error != 0 && !ctrl__latched(c, AALR_FAULT_SERVO_HW_ERROR)) {
 			ctrl__fmt_init(&f, why, sizeof(why));
 			ctrl__fmt_s(&f, "ID ");
@@ -469,6 +496,56 @@ static void hw_reads(struct ctrl *c, struct ctrl_outputs *out)
 		out->arm[i].read_hw_error = c->arm[i].hw_read_wanted;
 		c->arm[i].hw_read_wanted = false;
 	}
+}
+
+/* A pending torque-on fails before anything is sent: it stays off. */
+static void torque_refuse(struct ctrl *c, uint32_t i, const char *why)
+{
+	c->arm[i].torque_pending = false;
+	c->arm[i].req = CTRL_TORQUE_NONE;
+	ctrl__event(c, AALR_EV_INFO, 0, 0, (int32_t)i, 0, "", why);
+}
+
+/* This cycle's torque switch of arm @i. Torque on goes out with a goal of
+ * the present position this cycle's reply gave (the arm is limp, so it is
+ * where that reply says, give or take a period's sag): the servo holds
+ * where it stands, and the switch costs no wait on the line, only two
+ * more Sync Writes. */
+static void torque_request(struct ctrl *c, uint32_t i, struct ctrl_arm_out *o)
+{
+	struct ctrl_arm *a = &c->arm[i];
+
+	o->torque = a->req;
+	if (a->req != CTRL_TORQUE_ON) {
+		a->req = CTRL_TORQUE_NONE;
+		return;
+	}
+	o->torque = CTRL_TORQUE_NONE;
+	if (c->fault != AALR_FAULT_NONE) {
+		torque_refuse(c, i, "torque on dropped: a fault latched before it was sent");
+	} else if (!a->news) {
+		/* the slot read something else: the next cycle's reply */
+	} else if (a->last_result != 0) {
+		torque_refuse(c, i, "torque on failed: no good reply this cycle (it stays off)");
+	} else if (a->alert || a->hw_error != 0) {
+		a->hw_read_wanted = true;
+		torque_refuse(c, i, "torque on failed: the servo reports a hardware error (it "
+				    "stays off; see the arm's hw_error)");
+	} else if (!(a->position_raw >= a->lo_raw && a->position_raw <= a->hi_raw)) {
+		/* Holding it there would clamp the first goal: a jump to the limit. */
+		torque_refuse(c, i, "the servo is outside min_deg/max_deg: torque stays off (move "
+				    "it by hand)");
+	} else {
+		a->req = CTRL_TORQUE_NONE;
+		o->torque = CTRL_TORQUE_ON;
+		o->send_goal = true;
+		o->goal_raw = a->goal_raw = a->position_raw;
+	}
+}
+
+bool ctrl__watchdog_armed(int units_20ms)
+{
+	return units_20ms >= 1 && units_20ms <= 127; /* the item's range, 20 ms units */
 }
 
 /* ---- the one safe-state path ---- */
@@ -631,10 +708,8 @@ void ctrl_step(struct ctrl *c, struct ctrl_outputs *out)
 	judge_servos(c);
 	judge_lease(c);
 	judge_overrun(c);
-	for (uint32_t i = 0; i < c->cfg.n_arms; i++) {
-		out->arm[i].torque = c->arm[i].req;
-		c->arm[i].req = CTRL_TORQUE_NONE;
-	}
+	for (uint32_t i = 0; i < c->cfg.n_arms; i++)
+		torque_request(c, i, &out->arm[i]);
 	hw_reads(c, out);
 	ctrl__motion_step(c, out);
 	ctrl__thermal_step(c, out);

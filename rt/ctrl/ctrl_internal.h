@@ -36,6 +36,10 @@ void ctrl__event(struct ctrl *c, uint32_t kind, uint32_t code, uint64_t ref_seq,
 void ctrl__latch(struct ctrl *c, uint32_t code, int32_t index, const char *reason);
 bool ctrl__latched(const struct ctrl *c, uint32_t code);
 
+/* A Bus Watchdog value of a servo that is armed and has not tripped (the
+ * in-range test: -1, 0 and anything no servo reports fail it). */
+bool ctrl__watchdog_armed(int units_20ms);
+
 /* Angles and registers. */
 double ctrl__servo_deg(int32_t raw);
 double ctrl__rel_from_raw(const struct ctrl_arm_config *a, int32_t raw);

@@ -249,6 +249,11 @@ static int sp_reset(struct ctrl *c, const struct aalr_abi_setpoint *sp)
 		    (a->last_result != 0 || !(c->now_ns - a->last_good_ns <= c->cfg.servo_timeout_ns)))
 			return refuse_reset(c, sp, AALR_FAULT_SERVO_COMM, (int32_t)i,
 					    "a servo still does not answer");
+		if (latched(c, AALR_FAULT_SERVO_COMM) && a->watchdog_seen &&
+		    !ctrl__watchdog_armed(a->bus_watchdog))
+			return refuse_reset(c, sp, AALR_FAULT_SERVO_COMM, (int32_t)i,
+					    "a servo's Bus Watchdog is still tripped (restart "
+					    "aalr-rt to re-arm it)");
 		if (a->hw_error != 0 || a->alert)
 			return refuse_reset(c, sp, AALR_FAULT_SERVO_HW_ERROR, (int32_t)i,
 					    "a servo still reports a hardware error (reboot it)");
@@ -341,6 +346,8 @@ int ctrl_torque_done(struct ctrl *c, uint32_t arm, int result, int32_t present_r
 		ctrl__event(c, AALR_EV_INFO, 0, 0, (int32_t)arm, 0, "",
 			    "torque on failed: it stays off (see the arm's hw_error)");
 		a->hw_read_wanted = true;
+		/* A lost answer may hide a servo that took it. */
+		a->req = CTRL_TORQUE_OFF;
 		return 0;
 	}
 	if (!(present_raw >= a->lo_raw && present_raw <= a->hi_raw)) {

@@ -52,9 +52,14 @@ static int write_file(const char *path, const char *text)
 	return fclose(f);
 }
 
-static int setup_mode_sim(const char *mode, char *const sim_extra[], uint8_t n_place)
+/* The robot of @n_arms arms (IDs 1 .. n_arms, directions alternating) on
+ * one bus in @mode, its Bus Watchdog armed at @watchdog_ms, one zone. */
+static int setup_robot(const char *mode, char *const sim_extra[], uint8_t n_place,
+		       uint32_t n_arms, uint32_t watchdog_ms)
 {
-	char cmd[160], path[160], err[320];
+	static const char *const ids[] = {"1", "1,2", "1,2,3", "1,2,3,4"};
+	char cmd[160], path[160], err[320], arms[512] = "";
+	size_t used = 0;
 
 	memset(&F, 0, sizeof(F));
 	snprintf(F.dir, sizeof(F.dir), "/tmp/aalr-rtapp-test-%d-%d", (int)getpid(), serial);
@@ -67,17 +72,21 @@ static int setup_mode_sim(const char *mode, char *const sim_extra[], uint8_t n_p
 	if (write_file(path, "72 01 4b 46 7f ff 0e 10 57 : crc=57 YES\n"
 			     "72 01 4b 46 7f ff 0e 10 57 t=25000\n") != 0)
 		return -1;
+	for (uint32_t i = 1; i <= n_arms; i++)
+		used += (size_t)snprintf(arms + used, sizeof(arms) - used,
+					 "[arm.%u]\nservo_id = %u\ndirection = %d\nmin_deg = -65\n"
+					 "max_deg = 65\n%s",
+					 i, i, i % 2 ? 1 : -1, i == 1 ? "zone = 1\n" : "");
 	snprintf(F.ini_text, sizeof(F.ini_text),
 		 "[rt]\nallow_degraded = true\ncpu = -1\n"
 		 "[bus]\nport = %s\nservo_timeout_ms = 1000\nmargin_us = 20000\nmode = %s\n"
-		 "watchdog_ms = 1000\n"
-		 "[arm.1]\nservo_id = 1\nmin_deg = -65\nmax_deg = 65\nzone = 1\n"
-		 "[arm.2]\nservo_id = 2\ndirection = -1\nmin_deg = -65\nmax_deg = 65\n"
+		 "watchdog_ms = %u\n"
+		 "%s"
 		 "[zone.1]\nbackend = file\nvalue_file = %s/heater.1\nsensor = ds18b20\n"
 		 "sensor_path = %s\nsensor_period_ms = 100\nfail_ms = 600000\n"
 		 "[lease]\ntimeout_ms = 60000\n"
 		 "[shm]\nname = %s\n",
-		 F.link, mode, F.dir, path, F.shm);
+		 F.link, mode, watchdog_ms, arms, F.dir, path, F.shm);
 	if (aalr_conf_load_string(&F.conf, "test.ini", F.ini_text, err, sizeof(err)) != 0) {
 		fprintf(stderr, "config: %s\n", err);
 		return -1;
@@ -87,7 +96,8 @@ static int setup_mode_sim(const char *mode, char *const sim_extra[], uint8_t n_p
 		return -1;
 	}
 	memcpy(F.sim.link, F.link, sizeof(F.sim.link));
-	if (sim_proc_start(&F.sim, "1,2", sim_extra) != 0 || rt_proc_place_servos(F.link, n_place) != 0)
+	if (sim_proc_start(&F.sim, ids[n_arms - 1], sim_extra) != 0 ||
+	    rt_proc_place_servos(F.link, n_place) != 0)
 		return -1;
 	if (rtapp_open(&F.app, &F.cfg, err, sizeof(err)) != 0 ||
 	    rtapp_publish(&F.app, err, sizeof(err)) != 0) {
@@ -107,9 +117,28 @@ static int setup_mode_sim(const char *mode, char *const sim_extra[], uint8_t n_p
 	return 0;
 }
 
+static int setup_mode_sim(const char *mode, char *const sim_extra[], uint8_t n_place)
+{
+	return setup_robot(mode, sim_extra, n_place, 2, 1000);
+}
+
 static int setup_mode(const char *mode)
 {
 	return setup_mode_sim(mode, NULL, 2);
+}
+
+/* The watchdog at 100 ms (sim.ini's), so a test's stall of 300 ms trips it. */
+static int setup_split_watchdog_100ms(void **state)
+{
+	(void)state;
+	return setup_robot("split", NULL, 2, 2, 100);
+}
+
+/* The four arms of the robot on one bus. */
+static int setup_split_four(void **state)
+{
+	(void)state;
+	return setup_robot("split", NULL, 4, 4, 1000);
 }
 
 /* Servo 2 with the overload bit of Hardware Error Status raised (it
@@ -242,14 +271,16 @@ static void the_blocking_cycle_allocates_nothing(void **state)
 }
 
 /* Split mode has one request a period on the line: the periodic Hardware
- * Error Status read takes the slot instead of the status read, so a servo
- * hears at most one instruction a cycle (a blocking read inside the step
- * would be a second one, and a wait of a latency timer). */
+ * Error Status read takes the slot instead of the status read, and the
+ * same arm's Bus Watchdog the next one (alone: the addresses between are
+ * undefined), so a servo hears at most one instruction a cycle (a blocking
+ * read inside the step would be a second one, and a wait of a latency
+ * timer). */
 static void the_split_cycle_reads_hardware_error_status_in_its_slot(void **state)
 {
 	const uint32_t n = 400, every = F.app.ctrl.cfg.hw_error_read_every;
 	uint64_t tx0[2], d[2];
-	uint32_t hw_slots = 0;
+	uint32_t hw_slots = 0, wd_slots = 0;
 
 	(void)state;
 	cycles(300);
@@ -257,11 +288,25 @@ static void the_split_cycle_reads_hardware_error_status_in_its_slot(void **state
 	for (int i = 0; i < 2; i++)
 		tx0[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx;
 	for (uint32_t k = 0; k < n; k++) {
+		bool hw_was = F.app.read_pending && F.app.read_slot == RTAPP_SLOT_HW;
+		bool was_asked[2] = {F.app.asked[RTAPP_SLOT_HW][0], F.app.asked[RTAPP_SLOT_HW][1]};
+
 		cycles(1);
-		hw_slots += F.app.read_pending && F.app.read_is_hw;
+		hw_slots += F.app.read_pending && F.app.read_slot == RTAPP_SLOT_HW;
+		if (!(F.app.read_pending && F.app.read_slot == RTAPP_SLOT_WATCHDOG))
+			continue;
+		wd_slots++;
+		/* the cycle after the arm's Hardware Error Status slot, for it */
+		assert_true(hw_was);
+		for (int i = 0; i < 2; i++)
+			assert_int_equal(F.app.asked[RTAPP_SLOT_WATCHDOG][i], was_asked[i]);
 	}
-	/* one arm in turn every @every cycles, each in a slot of its own */
+	/* one arm in turn every @every cycles, each in a slot of its own, and
+	 * its Bus Watchdog in the next one */
 	assert_int_equal(hw_slots, n / every);
+	assert_int_equal(wd_slots, n / every);
+	assert_int_equal(F.app.ctrl.arm[0].bus_watchdog, 50); /* watchdog_ms 1000 */
+	assert_int_equal(F.app.ctrl.arm[1].bus_watchdog, 50);
 	for (int i = 0; i < 2; i++) {
 		d[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx - tx0[i];
 		/* at most one instruction a cycle (fewer when a late servo
@@ -269,6 +314,102 @@ static void the_split_cycle_reads_hardware_error_status_in_its_slot(void **state
 		if (!(d[i] <= n))
 			fail_msg("ID %d heard %llu instructions in %u cycles", i + 1,
 				 (unsigned long long)d[i], n);
+	}
+	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
+}
+
+/* The loop stalls past the servos' Bus Watchdog (100 ms here; the test
+ * sleeps 300 ms between two cycles with torque on): each servo stops and
+ * refuses goals, which a Sync Write never says; the watchdog's slot sees
+ * the trip and SERVO_COMM latches, naming the servo whose slot came first,
+ * instead of the loop rowing on with frozen arms. (A loaded machine that
+ * stalls this thread for 100 ms before the test's own stall gives the
+ * same latch, earlier.) */
+static void a_stall_past_the_bus_watchdog_latches_servo_comm(void **state)
+{
+	struct aalr_abi_setpoint torque = {.kind = AALR_SP_TORQUE, .arm_mask = 3, .on = 1};
+	const char *why;
+	uint32_t k;
+
+	(void)state;
+	cycles(300);
+	assert_true(aalr_client_push(&F.cl, &torque) > 0);
+	for (k = 0; k < 1000 && !torque_on_all() && ctrl_fault(&F.app.ctrl) == AALR_FAULT_NONE; k++)
+		cycles(1);
+	usleep(300 * 1000);
+	/* every arm's slow read comes within n_arms * hw_error_read_every + 2 */
+	for (k = 0; k < 400 && ctrl_fault(&F.app.ctrl) == AALR_FAULT_NONE; k++)
+		cycles(1);
+	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_SERVO_COMM);
+	why = ctrl_fault_reason(&F.app.ctrl);
+	if (strcmp(why, "ID 1: Bus Watchdog tripped (reads -1): the servo takes no goal") != 0 &&
+	    strcmp(why, "ID 2: Bus Watchdog tripped (reads -1): the servo takes no goal") != 0)
+		fail_msg("reason '%s'", why);
+	cycles(10);
+	assert_false(F.app.ctrl.arm[0].torque_on || F.app.ctrl.arm[1].torque_on);
+	assert_false(F.app.out.heater_on[0]);
+}
+
+/*
+ * Torque on for the robot's four arms in one setpoint, split mode: no
+ * cycle waits on the line for it. Counted as the bus counts the servos'
+ * packets: in every cycle each servo sends at most one status (its slot's
+ * reply, collected without a wait; a read or an acknowledged write inside
+ * the step would be a second) and hears at most three instructions (the
+ * goals' Sync Write, the Torque Enable Sync Write, the next slot's Sync
+ * Read). Each arm's first goal with torque on is the present position of
+ * the reply it was switched in, and the servo holds it (no jump).
+ */
+static void torque_on_for_four_arms_waits_on_no_transaction_in_the_step(void **state)
+{
+	struct aalr_abi_setpoint torque = {.kind = AALR_SP_TORQUE, .arm_mask = 0xF, .on = 1};
+	uint64_t tx[4], rx[4];
+	int32_t switched_at[4];
+	bool switched[4] = {false};
+	uint32_t k, max_step_ns = 0;
+
+	(void)state;
+	cycles(300);
+	for (int i = 0; i < 4; i++) {
+		tx[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx;
+		rx[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->rx;
+	}
+	assert_true(aalr_client_push(&F.cl, &torque) > 0);
+	for (k = 0; k < 500; k++) {
+		bool all = true;
+
+		cycles(1);
+		max_step_ns = F.app.last_step_ns > max_step_ns ? F.app.last_step_ns : max_step_ns;
+		for (int i = 0; i < 4; i++) {
+			const struct dxl_servo_state *s = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1));
+
+			if (!(s->rx - rx[i] <= 1 && s->tx - tx[i] <= 3))
+				fail_msg("cycle %u: ID %d sent %llu status(es), heard %llu instructions",
+					 k, i + 1, (unsigned long long)(s->rx - rx[i]),
+					 (unsigned long long)(s->tx - tx[i]));
+			tx[i] = s->tx;
+			rx[i] = s->rx;
+			if (F.app.out.arm[i].torque == CTRL_TORQUE_ON) {
+				assert_false(switched[i]);
+				assert_true(F.app.out.arm[i].send_goal);
+				assert_int_equal(F.app.out.arm[i].goal_raw, F.app.ctrl.arm[i].position_raw);
+				switched_at[i] = F.app.out.arm[i].goal_raw;
+				switched[i] = true;
+			}
+			all = all && F.app.ctrl.arm[i].torque_on;
+		}
+		if (all)
+			break;
+	}
+	assert_true(k < 500);
+	cycles(100);
+	print_message("torque on, 4 arms, split: %u cycles to all on, the longest step %u us\n", k + 1,
+		      max_step_ns / 1000);
+	for (int i = 0; i < 4; i++) {
+		assert_true(switched[i] && F.app.ctrl.arm[i].torque_on);
+		assert_int_equal(F.app.ctrl.arm[i].goal_raw, switched_at[i]);
+		/* the servo holds where it was switched on */
+		assert_in_range(F.app.ctrl.arm[i].position_raw, switched_at[i] - 1, switched_at[i] + 1);
 	}
 	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
 }
@@ -297,6 +438,10 @@ int main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(the_split_cycle_reads_hardware_error_status_in_its_slot,
 						setup_split, teardown),
+		cmocka_unit_test_setup_teardown(a_stall_past_the_bus_watchdog_latches_servo_comm,
+						setup_split_watchdog_100ms, teardown),
+		cmocka_unit_test_setup_teardown(torque_on_for_four_arms_waits_on_no_transaction_in_the_step,
+						setup_split_four, teardown),
 		cmocka_unit_test_setup_teardown(a_hardware_error_is_read_in_the_split_slot_and_latched,
 						setup_split_overload, teardown),
 	};

@@ -31,6 +31,9 @@ struct rig_servo {
 	bool silent;
 	bool nodata;      /* its slot carries another read: -ENODATA */
 	uint8_t hw_bits;
+	bool watchdog_read;   /* its Bus Watchdog is read after Hardware Error
+			       * Status (aalr-rt does when it armed it) */
+	int8_t watchdog;      /* what it reads (5: armed at 100 ms) */
 	bool alert;
 	int32_t min_sent, max_sent; /* every goal sent, over the run */
 	uint32_t sent, torque_on_requests, torque_off_requests, hw_reads;
@@ -79,6 +82,8 @@ static int rig_start(void)
 	R.now = RIG_T0;
 	for (uint32_t i = 0; i < CTRL_MAX_ARMS; i++) {
 		R.servo[i].pos_raw = 2048;
+		R.servo[i].watchdog_read = true;
+		R.servo[i].watchdog = 5;
 		R.servo[i].min_sent = INT32_MAX;
 		R.servo[i].max_sent = INT32_MIN;
 	}
@@ -129,6 +134,8 @@ static void rig_inputs(void)
 		if (s->hw_read_asked && !s->silent) {
 			a->hw_error_valid = true;
 			a->hw_error = s->hw_bits;
+			a->bus_watchdog_valid = s->watchdog_read;
+			a->bus_watchdog = s->watchdog;
 		}
 		s->hw_read_asked = false;
 	}

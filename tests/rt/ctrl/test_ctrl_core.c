@@ -80,8 +80,11 @@ static void torque_on_holds_the_present_position_without_a_jump(void **state)
 	rig_feedback();
 	assert_int_equal(ctrl_setpoint(&R.c, &sp), 0);
 	ctrl_step(&R.c, &R.out);
+	/* The switch and its goal in one output: the goal is where this
+	 * cycle's reply says the limp arm is, sent before Torque Enable. */
 	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_ON);
-	assert_false(R.out.arm[0].send_goal); /* not before the no-jump path ran */
+	assert_true(R.out.arm[0].send_goal);
+	assert_int_equal(R.out.arm[0].goal_raw, 2100);
 	rig_carry_out();
 	assert_int_equal(rig_answer(sp.seq)->kind, AALR_EV_ACCEPTED);
 	rig_cycle();
@@ -95,15 +98,101 @@ static void torque_on_holds_the_present_position_without_a_jump(void **state)
 	assert_int_equal(R.servo[0].torque_on_requests, 1);
 }
 
-static void torque_on_outside_the_limits_is_switched_off_again(void **state)
+/* Outside its limits the arm is never switched on: holding it there would
+ * clamp its first goal, a jump to the limit. */
+static void torque_on_outside_the_limits_is_not_sent(void **state)
 {
 	(void)state;
 	R.servo[0].pos_raw = raw_of_deg(100); /* limits 115 .. 245 */
 	assert_int_equal(rig_torque(1, 1), 0);
-	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_OFF);
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_NONE);
 	assert_false(R.out.arm[0].send_goal);
 	assert_int_equal(R.servo[0].sent, 0);
+	assert_int_equal(R.servo[0].torque_on_requests, 0);
+	assert_false(R.c.arm[0].torque_on);
 	assert_int_equal(rig_count(AALR_EV_INFO, 0, NULL), 1);
+}
+
+/* Four arms in one setpoint: each switched in the same cycle, each with
+ * its own present as its goal, with nothing to wait for (the process
+ * sends the goals and one Sync Write of Torque Enable). An arm whose slot
+ * carried another read that cycle waits for the next reply instead of
+ * using an old one. */
+static void torque_on_for_four_arms_goes_out_in_one_cycle_each_at_its_present(void **state)
+{
+	struct aalr_abi_setpoint sp = rig_sp(AALR_SP_TORQUE);
+	static const int32_t at[4] = {2000, 2050, 2100, 2150};
+
+	(void)state;
+	rig_config(&R.cfg);
+	R.cfg.n_arms = 4;
+	for (uint32_t i = 1; i < 4; i++) {
+		R.cfg.arm[i] = R.cfg.arm[0];
+		R.cfg.arm[i].servo_id = (uint8_t)(i + 1);
+	}
+	assert_int_equal(rig_start(), 0);
+	for (uint32_t i = 0; i < 4; i++)
+		R.servo[i].pos_raw = at[i];
+	R.servo[3].nodata = true;
+	sp.arm_mask = 0xF;
+	sp.on = 1;
+	assert_int_equal(rig_push(&sp), 0);
+	for (uint32_t i = 0; i < 3; i++) {
+		assert_int_equal(R.out.arm[i].torque, CTRL_TORQUE_ON);
+		assert_true(R.out.arm[i].send_goal);
+		assert_int_equal(R.out.arm[i].goal_raw, at[i]);
+	}
+	assert_int_equal(R.out.arm[3].torque, CTRL_TORQUE_NONE);
+	assert_false(R.out.arm[3].send_goal);
+	R.servo[3].nodata = false;
+	R.servo[3].pos_raw = 2160; /* where the next reply finds it */
+	rig_cycle();
+	assert_int_equal(R.out.arm[3].torque, CTRL_TORQUE_ON);
+	assert_int_equal(R.out.arm[3].goal_raw, 2160);
+	rig_cycles(50);
+	for (uint32_t i = 0; i < 4; i++) {
+		assert_true(R.c.arm[i].torque_on);
+		assert_int_equal(R.servo[i].torque_on_requests, 1);
+		assert_int_equal(R.servo[i].min_sent, i == 3 ? 2160 : at[i]);
+		assert_int_equal(R.servo[i].max_sent, i == 3 ? 2160 : at[i]);
+	}
+}
+
+/* No good reply in the cycle the switch would go out (or an Alert in it):
+ * nothing is sent, torque stays off, an INFO says why; a Torque Enable
+ * that does not read back 1 is switched off again (the servo may have
+ * taken it while its answer was lost). */
+static void torque_on_without_a_good_reply_or_read_back_stays_off(void **state)
+{
+	(void)state;
+	R.servo[0].silent = true;
+	assert_int_equal(rig_torque(1, 1), 0);
+	assert_int_equal(R.servo[0].torque_on_requests, 0);
+	assert_false(R.c.arm[0].torque_on || R.c.arm[0].torque_pending);
+	assert_int_equal(rig_count(AALR_EV_INFO, 0, NULL), 1);
+	R.servo[0].silent = false;
+	R.servo[0].alert = true;
+	assert_int_equal(rig_torque(1, 1), 0);
+	assert_int_equal(R.servo[0].torque_on_requests, 0);
+	assert_false(R.c.arm[0].torque_on || R.c.arm[0].torque_pending);
+	assert_int_equal(rig_count(AALR_EV_INFO, 0, NULL), 2);
+	R.servo[0].alert = false;
+	R.servo[0].hw_bits = 0;
+	rig_cycle();
+	/* sent, but its read-back failed */
+	struct aalr_abi_setpoint sp = rig_sp(AALR_SP_TORQUE);
+
+	sp.arm_mask = 1;
+	sp.on = 1;
+	rig_feedback();
+	assert_int_equal(ctrl_setpoint(&R.c, &sp), 0);
+	ctrl_step(&R.c, &R.out);
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_ON);
+	assert_int_equal(ctrl_torque_done(&R.c, 0, -ETIMEDOUT, R.out.arm[0].goal_raw), 0);
+	rig_cycle();
+	assert_int_equal(R.out.arm[0].torque, CTRL_TORQUE_OFF);
+	assert_false(R.c.arm[0].torque_on);
+	assert_int_equal(rig_count(AALR_EV_INFO, 0, NULL), 3);
 }
 
 static void a_110_deg_1_hz_stroke_follows_the_generator_within_the_limits(void **state)
@@ -501,6 +590,98 @@ static void a_slot_without_news_is_no_miss_but_the_timeout_still_runs(void **sta
 		rig_cycle();
 	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
 	assert_int_equal(R.c.arm[0].comm_errors, errors);
+}
+
+/* A tripped Bus Watchdog (the servo heard nothing for its timeout, and now
+ * refuses every goal, which no Sync Write reply says): seen at the arm's
+ * next slow read, latched as SERVO_COMM naming the servo, torque off
+ * requested and the heater off in that cycle; a reset is refused while it
+ * still reads tripped. */
+static void a_tripped_bus_watchdog_latches_servo_comm_at_the_next_slow_read(void **state)
+{
+	uint32_t every = R.cfg.hw_error_read_every, k;
+	const struct aalr_abi_event *e = NULL;
+	struct aalr_abi_setpoint sp;
+
+	(void)state;
+	R.cfg.n_arms = 2;
+	R.cfg.arm[1] = R.cfg.arm[0];
+	R.cfg.arm[1].servo_id = 2;
+	assert_int_equal(rig_start(), 0);
+	assert_int_equal(rig_torque(3, 1), 0);
+	assert_int_equal(rig_heat(1, 40, 1), 0);
+	rig_cycles(3 * every);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	R.servo[1].watchdog = -1;
+	for (k = 0; k < 3 * every && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++)
+		rig_cycle();
+	/* one arm in turn every @every cycles: within two turns */
+	assert_true(k <= 2 * every + 1);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
+	assert_string_equal(ctrl_fault_reason(&R.c),
+			    "ID 2: Bus Watchdog tripped (reads -1): the servo takes no goal");
+	assert_int_equal(rig_count(AALR_EV_FAULT, AALR_FAULT_SERVO_COMM, &e), 1);
+	assert_int_equal(e->index, 1);
+	assert_int_equal(R.out.arm[1].torque, CTRL_TORQUE_OFF);
+	assert_false(R.out.arm[1].send_goal);
+	assert_false(R.out.heater_on[0]);
+	assert_int_equal(ctrl_state(&R.c), AALR_STATE_FAULT);
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), -EBUSY);
+	e = rig_answer(sp.seq);
+	assert_int_equal(e->kind, AALR_EV_RESET_REFUSED);
+	assert_int_equal(e->code, AALR_FAULT_SERVO_COMM);
+	assert_string_equal(e->reason, "a servo's Bus Watchdog is still tripped (restart aalr-rt "
+				       "to re-arm it)");
+}
+
+/* Every value outside the armed range trips it, not only -1: 0 (a servo
+ * that rebooted and lost its RAM settings) and bytes no servo reports; the
+ * range's ends do not. */
+static void bus_watchdog_values_outside_1_to_127_latch_and_the_ends_do_not(void **state)
+{
+	static const struct {
+		int8_t v;
+		const char *why;
+	} bad[] = {
+		{0, "ID 1: Bus Watchdog not armed (reads 0): the servo takes no goal"},
+		{-2, "ID 1: Bus Watchdog not armed (reads -2): the servo takes no goal"},
+		{-128, "ID 1: Bus Watchdog not armed (reads -128): the servo takes no goal"},
+	};
+	static const int8_t good[] = {1, 127};
+
+	(void)state;
+	for (size_t k = 0; k < sizeof(good) / sizeof(good[0]); k++) {
+		assert_int_equal(rig_start(), 0);
+		assert_int_equal(rig_torque(1, 1), 0);
+		R.servo[0].watchdog = good[k];
+		rig_cycles(3 * R.cfg.hw_error_read_every);
+		assert_true(R.c.arm[0].watchdog_seen);
+		assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	}
+	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+		assert_int_equal(rig_start(), 0);
+		assert_int_equal(rig_torque(1, 1), 0);
+		R.servo[0].watchdog = bad[k].v;
+		rig_cycles(3 * R.cfg.hw_error_read_every);
+		assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
+		assert_string_equal(ctrl_fault_reason(&R.c), bad[k].why);
+	}
+}
+
+/* A value without its valid flag is no reading: a failed read, or a
+ * watchdog the process did not arm (watchdog_ms = 0), trips nothing. */
+static void a_bus_watchdog_value_without_its_valid_flag_trips_nothing(void **state)
+{
+	(void)state;
+	assert_int_equal(rig_torque(1, 1), 0);
+	R.servo[0].watchdog_read = false;
+	R.servo[0].watchdog = -1;
+	rig_cycles(5 * R.cfg.hw_error_read_every);
+	assert_true(R.servo[0].hw_reads >= 4);
+	assert_false(R.c.arm[0].watchdog_seen);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	assert_true(R.c.arm[0].torque_on);
 }
 
 static void an_alert_asks_for_the_hardware_error_and_latches_its_decoded_bits(void **state)
@@ -1123,7 +1304,9 @@ int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		T(torque_on_holds_the_present_position_without_a_jump),
-		T(torque_on_outside_the_limits_is_switched_off_again),
+		T(torque_on_outside_the_limits_is_not_sent),
+		T(torque_on_for_four_arms_goes_out_in_one_cycle_each_at_its_present),
+		T(torque_on_without_a_good_reply_or_read_back_stays_off),
 		T(a_110_deg_1_hz_stroke_follows_the_generator_within_the_limits),
 		T(a_stroke_beyond_the_arms_limits_is_refused),
 		T(a_parameter_change_takes_effect_at_the_next_stroke_boundary),
@@ -1135,6 +1318,9 @@ int main(void)
 		T(masks_beyond_the_configured_arms_and_zones_are_refused),
 		T(a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods),
 		T(a_slot_without_news_is_no_miss_but_the_timeout_still_runs),
+		T(a_tripped_bus_watchdog_latches_servo_comm_at_the_next_slow_read),
+		T(bus_watchdog_values_outside_1_to_127_latch_and_the_ends_do_not),
+		T(a_bus_watchdog_value_without_its_valid_flag_trips_nothing),
 		T(an_alert_asks_for_the_hardware_error_and_latches_its_decoded_bits),
 		T(a_periodic_read_finds_hardware_error_bits_without_an_alert),
 		T(a_frozen_sensor_latches_stale_and_a_sensor_fault_latches_sensor),
