@@ -89,7 +89,9 @@ static void set(const char *section, const char *key, const char *value)
  * machine needs when a test is not about the loop's timing: aalr-sim is an
  * ordinary process, and when it is starved its replies come late by whole
  * scheduler slices, so the overrun fault, the lease and the servo timeout
- * get room (test_aalr_rt does the same). The fault tests set their own.
+ * get room (test_aalr_rt does the same), and so does the Bus Watchdog (a
+ * stall past it now latches SERVO_COMM, as it must). The fault tests set
+ * their own.
  */
 static int setup(void **state)
 {
@@ -104,7 +106,8 @@ static int setup(void **state)
 	return aalr_sim_proc_set(&F.sim, "shm", "name", F.shm) == 0 &&
 			       aalr_sim_proc_set(&F.sim, "rt", "overrun_fault_count", "1000") == 0 &&
 			       aalr_sim_proc_set(&F.sim, "lease", "timeout_ms", "2000") == 0 &&
-			       aalr_sim_proc_set(&F.sim, "bus", "servo_timeout_ms", "1000") == 0
+			       aalr_sim_proc_set(&F.sim, "bus", "servo_timeout_ms", "1000") == 0 &&
+			       aalr_sim_proc_set(&F.sim, "bus", "watchdog_ms", "1000") == 0
 		       ? 0
 		       : -1;
 }
@@ -563,17 +566,16 @@ static struct fit model_fit(int arm, uint32_t from, uint32_t to, int64_t lag_ns)
 }
 
 /*
- * The other failure this test does not own: a Bus Watchdog trip. When no
- * packet reaches a servo for watchdog_ms (100 in sim.ini; a loaded machine
- * stalls aalr-rt or the sim that long), the servo stops and refuses every
- * later goal until the host clears the watchdog (the emulator does as the
- * XW540 does). Sync Write has no reply, so aalr-rt never hears the
- * refusals: it rows on with the arm frozen, state rowing, no fault. That
- * is a defect of aalr-rt this test found (see the report). Seen as: the
- * servo's present unchanged over 100 good replies with torque on while
- * the goals sent moved more than 10 deg. The test is skipped, saying so.
+ * A Bus Watchdog trip (no packet reached a servo for watchdog_ms: a loop
+ * stalled that long) stops the servo, which refuses every later goal until
+ * the host clears the watchdog; Sync Write has no reply. aalr-rt once rowed
+ * on with the arm frozen, state rowing, no fault; it now reads the
+ * watchdog at the slow rate and latches SERVO_COMM (the state check before
+ * this one then fails, naming it). So an arm frozen while its goals moved
+ * (its present unchanged over 100 good replies with torque on while the
+ * goals sent moved more than 10 deg) and no fault is a failure.
  */
-static void skip_if_watchdog_froze(int arm, uint32_t from, uint32_t to)
+static void assert_no_arm_froze(int arm, uint32_t from, uint32_t to)
 {
 	uint32_t run = 0, start = from;
 
@@ -587,15 +589,11 @@ static void skip_if_watchdog_froze(int arm, uint32_t from, uint32_t to)
 			start = k;
 			continue;
 		}
-		if (++run >= 100 &&
-		    abs(a->goal_mdeg - tel[start].arms[arm].goal_mdeg) > 10000) {
-			print_message("SKIPPED (aalr-rt: the Bus Watchdog tripped and nothing noticed): "
-				      "arm %d frozen at %.2f deg from record %llu while its goals "
-				      "moved\n",
-				      arm, tel[start].arms[arm].present_mdeg / 1000.0,
-				      (unsigned long long)tel[start].seq);
-			skip();
-		}
+		if (++run >= 100 && abs(a->goal_mdeg - tel[start].arms[arm].goal_mdeg) > 10000)
+			fail_msg("arm %d frozen at %.2f deg from record %llu while its goals moved, "
+				 "fault %s",
+				 arm, tel[start].arms[arm].present_mdeg / 1000.0,
+				 (unsigned long long)tel[start].seq, aalr_abi_fault_name(tel[k].fault));
 	}
 }
 
@@ -653,7 +651,7 @@ static void torque_on_does_not_jump_and_a_110_deg_stroke_follows_the_servo_model
 	for (int i = 0; i < N_ARMS; i++) {
 		struct fit f = model_fit(i, first, F.n_tel, PERIOD_NS);
 
-		skip_if_watchdog_froze(i, first, F.n_tel);
+		assert_no_arm_froze(i, first, F.n_tel);
 
 		print_message("arm %d: present - model over %u of %u records (the rest: no reply that "
 			      "cycle): rms %.3f deg, max %.3f deg\n",
@@ -1006,6 +1004,49 @@ static void a_hardware_error_faults_keeps_torque_off_and_refuses_a_reset(void **
 	stop_rt();
 }
 
+/*
+ * The loop stalls past the servos' Bus Watchdog: aalr-rt stopped (SIGSTOP)
+ * for 300 ms with the watchdog at sim.ini's 100 ms, then continued. The
+ * servos stop and refuse goals; the first slow read after the stall sees
+ * a watchdog reading -1 and SERVO_COMM latches naming that servo, the
+ * heaters go off and torque off is requested (the servo class's action).
+ * The stall stays below tsafe's 1 s heater lease and this copy's 1 s servo
+ * timeout, so no other fault can come first.
+ */
+static void a_stall_past_the_bus_watchdog_faults_servo_comm(void **state)
+{
+	struct aalr_abi_event f;
+	struct aalr_abi_status st;
+	char want[96];
+	int ret;
+
+	(void)state;
+	set("bus", "watchdog_ms", "100");
+	heating_robot(false);
+	pump(200);
+	status(&st);
+	assert_state(st, AALR_STATE_HOLD);
+	ret = kill(F.rt.pid, SIGSTOP);
+	usleep(300 * 1000);
+	if (ret == 0)
+		ret = kill(F.rt.pid, SIGCONT);
+	assert_int_equal(ret, 0);
+	f = *fault_event(AALR_FAULT_SERVO_COMM);
+	assert_true(f.index >= 0 && f.index < N_ARMS);
+	snprintf(want, sizeof(want), "ID %d: Bus Watchdog tripped (reads -1): the servo takes no goal",
+		 f.index + 1);
+	assert_string_equal(f.reason, want);
+	assert_heaters_off_after(f.t_mono_ns);
+	pump(200);
+	status(&st);
+	assert_state(st, AALR_STATE_FAULT);
+	assert_int_equal(st.fault, AALR_FAULT_SERVO_COMM);
+	assert_string_equal(st.fault_reason, want);
+	for (int i = 0; i < N_ARMS; i++)
+		assert_int_equal(st.arms[i].now.torque_on, 0);
+	stop_rt();
+}
+
 /* sensor-frozen on zone 1 (the sensor stops answering: a read of its file
  * hangs): SENSOR_STALE once the sample is stale_ms old (500 in this copy,
  * with the 200 ms sensor period the loader asks for beside it, and below
@@ -1174,6 +1215,8 @@ int main(int argc, char **argv)
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(
 			a_hardware_error_faults_keeps_torque_off_and_refuses_a_reset, setup, teardown),
+		cmocka_unit_test_setup_teardown(a_stall_past_the_bus_watchdog_faults_servo_comm, setup,
+						teardown),
 		cmocka_unit_test_setup_teardown(a_frozen_sensor_faults_sensor_stale, setup, teardown),
 		cmocka_unit_test_setup_teardown(a_detached_sensor_at_full_duty_faults_heating_failed,
 						setup, teardown),
