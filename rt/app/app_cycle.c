@@ -324,6 +324,24 @@ static void torque_answers(struct rtapp *a)
 		}
 }
 
+/* After a reset of SERVO_COMM: every servo's Bus Watchdog cleared, then
+ * armed (a tripped one takes no other value until cleared), as two Sync
+ * Writes, and read back in the next slot (blocking mode: at its next
+ * periodic read). */
+static void rearm_watchdogs(struct rtapp *a)
+{
+	uint8_t zero[CTRL_MAX_ARMS] = {0}, units[CTRL_MAX_ARMS];
+	size_t n = a->cfg->n_arms;
+
+	memset(units, (int)a->cfg->watchdog_units, sizeof(units));
+	(void)dxl_bus_sync_write(a->bus, DXL_ADDR_BUS_WATCHDOG, 1, a->cfg->servo_id, zero, n);
+	if (dxl_bus_sync_write(a->bus, DXL_ADDR_BUS_WATCHDOG, 1, a->cfg->servo_id, units, n) < 0 ||
+	    a->cfg->blocking)
+		return;
+	for (uint32_t i = 0; i < n; i++)
+		a->asked[RTAPP_SLOT_WATCHDOG][i] = true;
+}
+
 static void carry_out(struct rtapp *a)
 {
 	const struct rtapp_config *cfg = a->cfg;
@@ -367,6 +385,8 @@ static void carry_out(struct rtapp *a)
 		(void)dxl_bus_sync_write(a->bus, DXL_ADDR_GOAL_POSITION, 4, ids, data, n_goals);
 	if (n_on)
 		torque_on(a, on_ids, on_arms, n_on);
+	if (o->rearm_watchdogs && cfg->watchdog_units)
+		rearm_watchdogs(a);
 	if (!cfg->blocking)
 		start_slot(a);
 	atomic_store_explicit(&a->torque_arms, torque, memory_order_relaxed);

@@ -200,6 +200,10 @@ struct ctrl_arm_out {
 
 struct ctrl_outputs {
 	struct ctrl_arm_out arm[CTRL_MAX_ARMS];
+	bool rearm_watchdogs;       /* a reset cleared SERVO_COMM: clear, then arm
+				     * every servo's Bus Watchdog again (an outage
+				     * that faulted may have tripped one before a
+				     * read could see it), and read it back */
 	bool heater_on[CTRL_MAX_ZONES];
 	uint32_t n_events;
 	uint32_t events_dropped;    /* this cycle */
@@ -302,6 +306,7 @@ struct ctrl {
 	uint64_t telemetry_drops, event_drops;
 	uint64_t sp_applied, sp_rejected, sp_last_seq;
 	uint32_t hw_read_next;      /* the arm the periodic read asks next */
+	bool rearm_wanted;          /* for the next outputs' rearm_watchdogs */
 	/* this cycle's events, moved into the outputs by ctrl_step() */
 	uint64_t ev_seq;
 	uint32_t n_ev, ev_dropped;
@@ -375,6 +380,9 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in);
  *             hardware error bits, the port back, the sensors clear,
  *             tsafe_reset() accepting, the lease renewed, no overrun
  *             this cycle. Torque and heating stay off until asked again.
+ *             Clearing SERVO_COMM asks for every Bus Watchdog to be armed
+ *             again (rearm_watchdogs): one still tripped after it latches
+ *             again at its read.
  * -EINVAL without an event for @c or @sp NULL. [rt]
  */
 int ctrl_setpoint(struct ctrl *c, const struct aalr_abi_setpoint *sp);

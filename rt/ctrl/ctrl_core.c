@@ -703,6 +703,8 @@ void ctrl_step(struct ctrl *c, struct ctrl_outputs *out)
 
 	memset(out->arm, 0, sizeof(out->arm));
 	memset(out->heater_on, 0, sizeof(out->heater_on));
+	out->rearm_watchdogs = c->rearm_wanted;
+	c->rearm_wanted = false;
 	c->cycles++;
 	stats(c);
 	judge_servos(c);

@@ -249,11 +249,6 @@ static int sp_reset(struct ctrl *c, const struct aalr_abi_setpoint *sp)
 		    (a->last_result != 0 || !(c->now_ns - a->last_good_ns <= c->cfg.servo_timeout_ns)))
 			return refuse_reset(c, sp, AALR_FAULT_SERVO_COMM, (int32_t)i,
 					    "a servo still does not answer");
-		if (latched(c, AALR_FAULT_SERVO_COMM) && a->watchdog_seen &&
-		    !ctrl__watchdog_armed(a->bus_watchdog))
-			return refuse_reset(c, sp, AALR_FAULT_SERVO_COMM, (int32_t)i,
-					    "a servo's Bus Watchdog is still tripped (restart "
-					    "aalr-rt to re-arm it)");
 		if (a->hw_error != 0 || a->alert)
 			return refuse_reset(c, sp, AALR_FAULT_SERVO_HW_ERROR, (int32_t)i,
 					    "a servo still reports a hardware error (reboot it)");
@@ -290,6 +285,10 @@ static int sp_reset(struct ctrl *c, const struct aalr_abi_setpoint *sp)
 		c->zone[z].safe = safe[z];
 		c->zone[z].fault = AALR_FAULT_NONE;
 	}
+	/* A tripped watchdog is a cause only the host removes: re-arming it is
+	 * part of the reset, and its read-back judges again. */
+	if (latched(c, AALR_FAULT_SERVO_COMM))
+		c->rearm_wanted = true;
 	c->fault = AALR_FAULT_NONE;
 	c->fault_reason[0] = '\0';
 	c->latched_mask = 0;

@@ -322,10 +322,10 @@ static void the_split_cycle_reads_hardware_error_status_in_its_slot(void **state
  * sleeps 300 ms between two cycles with torque on): each servo stops and
  * refuses goals, which a Sync Write never says; the watchdog's slot sees
  * the trip and SERVO_COMM latches, naming the servo whose slot came first,
- * instead of the loop rowing on with frozen arms. (A loaded machine that
- * stalls this thread for 100 ms before the test's own stall gives the
- * same latch, earlier.) */
-static void a_stall_past_the_bus_watchdog_latches_servo_comm(void **state)
+ * instead of the loop rowing on with frozen arms; a reset re-arms them.
+ * (A loaded machine that stalls this thread for 100 ms before the test's
+ * own stall gives the same latch, earlier.) */
+static void a_stall_past_the_bus_watchdog_latches_servo_comm_until_a_reset_rearms_it(void **state)
 {
 	struct aalr_abi_setpoint torque = {.kind = AALR_SP_TORQUE, .arm_mask = 3, .on = 1};
 	const char *why;
@@ -348,6 +348,20 @@ static void a_stall_past_the_bus_watchdog_latches_servo_comm(void **state)
 	cycles(10);
 	assert_false(F.app.ctrl.arm[0].torque_on || F.app.ctrl.arm[1].torque_on);
 	assert_false(F.app.out.heater_on[0]);
+	/* The reset re-arms both watchdogs (clear, then 5 units) and the next
+	 * slot reads them back armed. (Torque on again is left out: with a
+	 * 100 ms watchdog, a loaded machine's stall of this thread would trip
+	 * it again.) */
+	struct aalr_abi_setpoint reset = {.kind = AALR_SP_FAULT_RESET};
+
+	assert_true(aalr_client_push(&F.cl, &reset) > 0);
+	for (k = 0; k < 100 && ctrl_fault(&F.app.ctrl) != AALR_FAULT_NONE; k++)
+		cycles(1);
+	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
+	cycles(3);
+	assert_int_equal(F.app.ctrl.arm[0].bus_watchdog, 5);
+	assert_int_equal(F.app.ctrl.arm[1].bus_watchdog, 5);
+	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
 }
 
 /*
@@ -438,8 +452,9 @@ int main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(the_split_cycle_reads_hardware_error_status_in_its_slot,
 						setup_split, teardown),
-		cmocka_unit_test_setup_teardown(a_stall_past_the_bus_watchdog_latches_servo_comm,
-						setup_split_watchdog_100ms, teardown),
+		cmocka_unit_test_setup_teardown(
+			a_stall_past_the_bus_watchdog_latches_servo_comm_until_a_reset_rearms_it,
+			setup_split_watchdog_100ms, teardown),
 		cmocka_unit_test_setup_teardown(torque_on_for_four_arms_waits_on_no_transaction_in_the_step,
 						setup_split_four, teardown),
 		cmocka_unit_test_setup_teardown(a_hardware_error_is_read_in_the_split_slot_and_latched,

@@ -34,6 +34,8 @@ struct rig_servo {
 	bool watchdog_read;   /* its Bus Watchdog is read after Hardware Error
 			       * Status (aalr-rt does when it armed it) */
 	int8_t watchdog;      /* what it reads (5: armed at 100 ms) */
+	bool rearm_ignored;   /* a re-arm does not take */
+	uint32_t rearms;
 	bool alert;
 	int32_t min_sent, max_sent; /* every goal sent, over the run */
 	uint32_t sent, torque_on_requests, torque_off_requests, hw_reads;
@@ -187,6 +189,11 @@ static void rig_carry_out(void)
 			if (s->torque && !s->silent)
 				s->pos_raw = a->goal_raw;
 		}
+	}
+	for (uint32_t i = 0; i < R.cfg.n_arms && o->rearm_watchdogs; i++) {
+		R.servo[i].rearms++;
+		if (!R.servo[i].silent && !R.servo[i].rearm_ignored)
+			R.servo[i].watchdog = 5;
 	}
 	for (uint32_t k = 0; k < o->n_events && R.n_events < RIG_MAX_EVENTS; k++)
 		R.ev[R.n_events++] = o->events[k];

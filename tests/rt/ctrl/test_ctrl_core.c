@@ -595,8 +595,8 @@ static void a_slot_without_news_is_no_miss_but_the_timeout_still_runs(void **sta
 /* A tripped Bus Watchdog (the servo heard nothing for its timeout, and now
  * refuses every goal, which no Sync Write reply says): seen at the arm's
  * next slow read, latched as SERVO_COMM naming the servo, torque off
- * requested and the heater off in that cycle; a reset is refused while it
- * still reads tripped. */
+ * requested and the heater off in that cycle. A reset re-arms every
+ * watchdog; one that does not take latches again at its next read. */
 static void a_tripped_bus_watchdog_latches_servo_comm_at_the_next_slow_read(void **state)
 {
 	uint32_t every = R.cfg.hw_error_read_every, k;
@@ -626,13 +626,28 @@ static void a_tripped_bus_watchdog_latches_servo_comm_at_the_next_slow_read(void
 	assert_false(R.out.arm[1].send_goal);
 	assert_false(R.out.heater_on[0]);
 	assert_int_equal(ctrl_state(&R.c), AALR_STATE_FAULT);
+	assert_int_equal(R.servo[1].rearms, 0);
+	R.servo[1].rearm_ignored = true;
 	sp = rig_sp(AALR_SP_FAULT_RESET);
-	assert_int_equal(rig_push(&sp), -EBUSY);
-	e = rig_answer(sp.seq);
-	assert_int_equal(e->kind, AALR_EV_RESET_REFUSED);
-	assert_int_equal(e->code, AALR_FAULT_SERVO_COMM);
-	assert_string_equal(e->reason, "a servo's Bus Watchdog is still tripped (restart aalr-rt "
-				       "to re-arm it)");
+	assert_int_equal(rig_push(&sp), 0);
+	assert_true(R.out.rearm_watchdogs);
+	assert_int_equal(R.servo[0].rearms, 1);
+	assert_int_equal(R.servo[1].rearms, 1);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	rig_cycle();
+	assert_false(R.out.rearm_watchdogs); /* once */
+	for (k = 0; k < 3 * every && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++)
+		rig_cycle();
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
+	assert_string_equal(ctrl_fault_reason(&R.c),
+			    "ID 2: Bus Watchdog tripped (reads -1): the servo takes no goal");
+	/* re-armed this time: no fault at any read after it */
+	R.servo[1].rearm_ignored = false;
+	sp = rig_sp(AALR_SP_FAULT_RESET);
+	assert_int_equal(rig_push(&sp), 0);
+	rig_cycles(5 * every);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	assert_int_equal(R.servo[1].watchdog, 5);
 }
 
 /* Every value outside the armed range trips it, not only -1: 0 (a servo
