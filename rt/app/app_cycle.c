@@ -148,6 +148,14 @@ static void collect_byte(struct rtapp *a)
 		r = ret < 0 ? ret : res[j];
 		if (r == -ENODEV)
 			a->results[i] = -ENODEV;
+		/* a read-back without an answer says nothing of the switch:
+		 * ask again, a bounded number of times (the arm waits, holding
+		 * the goal sent with it if it took it) */
+		if (k == RTAPP_SLOT_TORQUE && r < 0 && r != -ENODEV &&
+		    ++a->torque_asks[i] < RTAPP_TORQUE_ASKS) {
+			j++;
+			continue;
+		}
 		take_byte(a, k, i, r, v[j]);
 		/* the pair is the slow read: the watchdog even when the error
 		 * byte was lost, or a loaded line would skip it for a turn */
@@ -304,8 +312,10 @@ static void torque_on(struct rtapp *a, const uint8_t *ids, const uint32_t *arms,
 	int ret = dxl_bus_sync_write(a->bus, DXL_ADDR_TORQUE_ENABLE, 1, ids, one, n);
 
 	if (ret >= 0 && !a->cfg->blocking) {
-		for (size_t j = 0; j < n; j++)
+		for (size_t j = 0; j < n; j++) {
 			a->asked[RTAPP_SLOT_TORQUE][arms[j]] = true;
+			a->torque_asks[arms[j]] = 0;
+		}
 		return;
 	}
 	if (ret >= 0)

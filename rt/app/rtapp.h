@@ -52,6 +52,10 @@ enum rtapp_slot {
 	RTAPP_SLOT_STATUS = RTAPP_SLOT_COUNT, /* the status read */
 };
 
+/* Torque Enable read-backs of one torque-on that may go unanswered (a
+ * late or lost reply on a loaded line) before it counts as failed. */
+#define RTAPP_TORQUE_ASKS 8u
+
 /* Every config aalr-rt derives from the file (app_conf.c). */
 struct rtapp_config {
 	struct ctrl_config ctrl;
@@ -141,6 +145,7 @@ struct rtapp {
 	int torque_result[CTRL_MAX_ARMS];   /* its Torque Enable read, for
 					     * ctrl_torque_done() */
 	bool torque_answered[CTRL_MAX_ARMS];
+	uint32_t torque_asks[CTRL_MAX_ARMS]; /* read-backs asked for it */
 	bool heater_error[CTRL_MAX_ZONES];
 	struct aalr_abi_setpoint sp_buf[CTRL_MAX_SETPOINTS];
 	struct aalr_abi_status st_buf;

@@ -72,6 +72,9 @@
 /* How close (stroke angle) every arm must hold to the first before a ROW
  * may start from a stop: the generator starts from the first arm's angle. */
 #define CTRL_TOGETHER_DEG 1.0
+/* How many cycles a torque-on waits for a good reply of its arm (a loaded
+ * line misses one now and then) before it fails: 0.1 s at 500 Hz. */
+#define CTRL_TORQUE_WAIT_CYCLES 50u
 
 /* The fault classes, each with its own servo action. */
 enum ctrl_class {
@@ -224,6 +227,7 @@ enum ctrl_motion {
 struct ctrl_arm {
 	bool torque_on;
 	bool torque_pending;        /* on requested, ctrl_torque_done() not yet */
+	uint32_t torque_waited;     /* cycles its torque-on waited for a reply */
 	enum ctrl_torque_req req;   /* for the next outputs */
 	double hold_rel_deg;        /* where it holds */
 	double goal_rel_deg;        /* the last goal, stroke angle */
@@ -365,13 +369,14 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in);
  *   HOLD      brake at hold_decel_dps2, then hold
  *   HOME      from a hold: each arm to centre_deg at the homing speed
  *   TORQUE    on (no fault, not moving): at the next cycle whose reply of
- *             the arm is good (a cycle whose slot carried another read
- *             waits for the next), with no Alert and no hardware error,
- *             the outputs carry goal := that present position and torque
- *             on together (no jump, no wait on the line); a failed reply,
- *             an Alert or a position outside the limits fails it instead
- *             (an AALR_EV_INFO, torque stays off); the arm moves only
- *             after ctrl_torque_done(); off: at once
+ *             the arm is good (up to CTRL_TORQUE_WAIT_CYCLES of failed
+ *             replies or slots that carried another read are waited out),
+ *             with no Alert and no hardware error, the outputs carry
+ *             goal := that present position and torque on together (no
+ *             jump, no wait on the line); no good reply in time, an Alert
+ *             or a position outside the limits fails it instead (an
+ *             AALR_EV_INFO, torque stays off); the arm moves only after
+ *             ctrl_torque_done(); off: at once
  *   HEAT      the masked zones' targets (tsafe_target_check(), target_max_c;
  *             on needs a first sensor sample and no fault), or off
  *   MEDIUM    tsafe's medium

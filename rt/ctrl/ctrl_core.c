@@ -523,10 +523,12 @@ static void torque_request(struct ctrl *c, uint32_t i, struct ctrl_arm_out *o)
 	o->torque = CTRL_TORQUE_NONE;
 	if (c->fault != AALR_FAULT_NONE) {
 		torque_refuse(c, i, "torque on dropped: a fault latched before it was sent");
-	} else if (!a->news) {
-		/* the slot read something else: the next cycle's reply */
-	} else if (a->last_result != 0) {
-		torque_refuse(c, i, "torque on failed: no good reply this cycle (it stays off)");
+	} else if (!a->news || a->last_result != 0) {
+		/* the slot read something else, or its reply was missed: the
+		 * next cycle's reply, a bounded number of times */
+		if (++a->torque_waited > CTRL_TORQUE_WAIT_CYCLES)
+			torque_refuse(c, i, "torque on failed: no good reply to switch it on at "
+					    "(it stays off)");
 	} else if (a->alert || a->hw_error != 0) {
 		a->hw_read_wanted = true;
 		torque_refuse(c, i, "torque on failed: the servo reports a hardware error (it "

@@ -170,6 +170,7 @@ static int sp_torque(struct ctrl *c, const struct aalr_abi_setpoint *sp)
 		} else if (!a->torque_on && !a->torque_pending) {
 			a->req = CTRL_TORQUE_ON;
 			a->torque_pending = true;
+			a->torque_waited = 0;
 		}
 	}
 	return accept(c, sp, sp->on ? "torque on requested (no jump)" : "torque off");

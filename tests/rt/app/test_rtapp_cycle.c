@@ -333,9 +333,14 @@ static void a_stall_past_the_bus_watchdog_latches_servo_comm_until_a_reset_rearm
 
 	(void)state;
 	cycles(300);
-	assert_true(aalr_client_push(&F.cl, &torque) > 0);
-	for (k = 0; k < 1000 && !torque_on_all() && ctrl_fault(&F.app.ctrl) == AALR_FAULT_NONE; k++)
-		cycles(1);
+	/* as a supervisor does: asked again while an arm stays off (a loaded
+	 * machine's late replies fail a switch now and then) */
+	for (k = 0; k < 10 && !torque_on_all() && ctrl_fault(&F.app.ctrl) == AALR_FAULT_NONE; k++) {
+		assert_true(aalr_client_push(&F.cl, &torque) > 0);
+		for (uint32_t j = 0; j < 200 && !torque_on_all(); j++)
+			cycles(1);
+	}
+	assert_true(torque_on_all() || ctrl_fault(&F.app.ctrl) != AALR_FAULT_NONE);
 	usleep(300 * 1000);
 	/* every arm's slow read comes within n_arms * hw_error_read_every + 2 */
 	for (k = 0; k < 400 && ctrl_fault(&F.app.ctrl) == AALR_FAULT_NONE; k++)
@@ -354,11 +359,17 @@ static void a_stall_past_the_bus_watchdog_latches_servo_comm_until_a_reset_rearm
 	 * it again.) */
 	struct aalr_abi_setpoint reset = {.kind = AALR_SP_FAULT_RESET};
 
-	assert_true(aalr_client_push(&F.cl, &reset) > 0);
-	for (k = 0; k < 100 && ctrl_fault(&F.app.ctrl) != AALR_FAULT_NONE; k++)
-		cycles(1);
+	/* (refused while a reply is missed that cycle: asked again) */
+	for (k = 0; k < 20 && ctrl_fault(&F.app.ctrl) != AALR_FAULT_NONE; k++) {
+		assert_true(aalr_client_push(&F.cl, &reset) > 0);
+		cycles(5);
+	}
 	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
-	cycles(3);
+	/* read back in the next slot, or (that reply missed) at the periodic
+	 * reads after it */
+	for (k = 0; k < 400 && !(F.app.ctrl.arm[0].bus_watchdog == 5 &&
+				 F.app.ctrl.arm[1].bus_watchdog == 5); k++)
+		cycles(1);
 	assert_int_equal(F.app.ctrl.arm[0].bus_watchdog, 5);
 	assert_int_equal(F.app.ctrl.arm[1].bus_watchdog, 5);
 	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);

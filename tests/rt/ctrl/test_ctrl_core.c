@@ -158,15 +158,23 @@ static void torque_on_for_four_arms_goes_out_in_one_cycle_each_at_its_present(vo
 	}
 }
 
-/* No good reply in the cycle the switch would go out (or an Alert in it):
- * nothing is sent, torque stays off, an INFO says why; a Torque Enable
- * that does not read back 1 is switched off again (the servo may have
- * taken it while its answer was lost). */
+/* No good reply for CTRL_TORQUE_WAIT_CYCLES (or an Alert in the reply it
+ * would go out with): nothing is sent, torque stays off, an INFO says why;
+ * a missed reply or two are waited out; a Torque Enable that does not
+ * read back 1 is switched off again (the servo may have taken it while its
+ * answer was lost). */
 static void torque_on_without_a_good_reply_or_read_back_stays_off(void **state)
 {
 	(void)state;
+	R.cfg.servo_timeout_ns = S; /* the wait ends before SERVO_COMM would */
+	assert_int_equal(rig_start(), 0);
 	R.servo[0].silent = true;
 	assert_int_equal(rig_torque(1, 1), 0);
+	assert_true(R.c.arm[0].torque_pending); /* waiting */
+	rig_cycles(CTRL_TORQUE_WAIT_CYCLES - 2);
+	assert_true(R.c.arm[0].torque_pending);
+	assert_int_equal(rig_count(AALR_EV_INFO, 0, NULL), 0);
+	rig_cycle();
 	assert_int_equal(R.servo[0].torque_on_requests, 0);
 	assert_false(R.c.arm[0].torque_on || R.c.arm[0].torque_pending);
 	assert_int_equal(rig_count(AALR_EV_INFO, 0, NULL), 1);
