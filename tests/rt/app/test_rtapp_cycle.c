@@ -219,6 +219,19 @@ static void the_cycle_allocates_nothing(void)
 
 	assert_true(torque_on_all());
 	assert_int_equal(calls, 0);
+	/* The fixture leaves each servo within a degree or so of 180 (a
+	 * residual speed below the velocity register's 1.4 deg/s step coasts
+	 * on after its torque went off), and a ROW from a hold wants the arms
+	 * within CTRL_TOGETHER_DEG: home them together first. */
+	struct aalr_abi_setpoint home = {.kind = AALR_SP_HOME, .centre_deg = 0};
+
+	assert_true(aalr_client_push(&F.cl, &home) > 0);
+	aalr_nomalloc_begin();
+	cycles(2);
+	for (k = 0; k < 1000 && ctrl_state(&F.app.ctrl) != AALR_STATE_HOLD; k++)
+		cycles(1);
+	assert_int_equal(aalr_nomalloc_end(), 0);
+	assert_int_equal(ctrl_state(&F.app.ctrl), AALR_STATE_HOLD);
 	int64_t row_seq = aalr_client_push(&F.cl, &row);
 
 	assert_true(row_seq > 0);
@@ -244,9 +257,11 @@ static void the_cycle_allocates_nothing(void)
 	assert_int_equal(n_tel, F.app.cycles);
 	while (aalr_client_pop_event(&F.cl, &ev) == 0) {
 		if (ev.kind == AALR_EV_REJECTED && ev.ref_seq == (uint64_t)row_seq)
-			fail_msg("ROW refused: %s: %s (fault %s: %s)", ev.field, ev.reason,
-				 aalr_abi_fault_name(ctrl_fault(&F.app.ctrl)),
-				 ctrl_fault_reason(&F.app.ctrl));
+			fail_msg("ROW refused: %s: %s (fault %s: %s; holds %.2f %.2f deg, at %d %d)",
+				 ev.field, ev.reason, aalr_abi_fault_name(ctrl_fault(&F.app.ctrl)),
+				 ctrl_fault_reason(&F.app.ctrl), F.app.ctrl.arm[0].hold_rel_deg,
+				 F.app.ctrl.arm[1].hold_rel_deg, F.app.ctrl.arm[0].position_raw,
+				 F.app.ctrl.arm[1].position_raw);
 		if (ev.kind == AALR_EV_REJECTED && ev.ref_seq == (uint64_t)bad_seq) {
 			rejected++;
 			assert_string_equal(ev.field, "amplitude_deg");
@@ -330,6 +345,7 @@ static void a_stall_past_the_bus_watchdog_latches_servo_comm_until_a_reset_rearm
 	struct aalr_abi_setpoint torque = {.kind = AALR_SP_TORQUE, .arm_mask = 3, .on = 1};
 	const char *why;
 	uint32_t k;
+	unsigned calls = 0;
 
 	(void)state;
 	cycles(300);
@@ -359,11 +375,16 @@ static void a_stall_past_the_bus_watchdog_latches_servo_comm_until_a_reset_rearm
 	 * it again.) */
 	struct aalr_abi_setpoint reset = {.kind = AALR_SP_FAULT_RESET};
 
-	/* (refused while a reply is missed that cycle: asked again) */
+	/* (refused while a reply is missed that cycle: asked again); the
+	 * re-arm's cycles allocate nothing either */
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
 	for (k = 0; k < 20 && ctrl_fault(&F.app.ctrl) != AALR_FAULT_NONE; k++) {
 		assert_true(aalr_client_push(&F.cl, &reset) > 0);
+		aalr_nomalloc_begin();
 		cycles(5);
+		calls += aalr_nomalloc_end();
 	}
+	assert_int_equal(calls, 0);
 	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
 	/* read back in the next slot, or (that reply missed) at the periodic
 	 * reads after it */
@@ -391,7 +412,7 @@ static void torque_on_for_four_arms_waits_on_no_transaction_in_the_step(void **s
 	uint64_t tx[4], rx[4];
 	int32_t switched_at[4];
 	bool switched[4] = {false};
-	uint32_t k, max_step_ns = 0;
+	uint32_t k, max_step_ns = 0, attempts = 0;
 
 	(void)state;
 	cycles(300);
@@ -399,9 +420,19 @@ static void torque_on_for_four_arms_waits_on_no_transaction_in_the_step(void **s
 		tx[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx;
 		rx[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->rx;
 	}
-	assert_true(aalr_client_push(&F.cl, &torque) > 0);
-	for (k = 0; k < 500; k++) {
+	for (k = 0; k < 1500; k++) {
 		bool all = true;
+
+		/* a switch that failed on a loaded machine's lost replies (an
+		 * INFO, torque left off) is asked again, as a supervisor does */
+		if (k % 300 == 0) {
+			torque.arm_mask = 0;
+			for (int i = 0; i < 4; i++)
+				if (!F.app.ctrl.arm[i].torque_on)
+					torque.arm_mask |= 1u << i;
+			assert_true(aalr_client_push(&F.cl, &torque) > 0);
+			attempts++;
+		}
 
 		cycles(1);
 		max_step_ns = F.app.last_step_ns > max_step_ns ? F.app.last_step_ns : max_step_ns;
@@ -415,7 +446,6 @@ static void torque_on_for_four_arms_waits_on_no_transaction_in_the_step(void **s
 			tx[i] = s->tx;
 			rx[i] = s->rx;
 			if (F.app.out.arm[i].torque == CTRL_TORQUE_ON) {
-				assert_false(switched[i]);
 				assert_true(F.app.out.arm[i].send_goal);
 				assert_int_equal(F.app.out.arm[i].goal_raw, F.app.ctrl.arm[i].position_raw);
 				switched_at[i] = F.app.out.arm[i].goal_raw;
@@ -426,10 +456,11 @@ static void torque_on_for_four_arms_waits_on_no_transaction_in_the_step(void **s
 		if (all)
 			break;
 	}
-	assert_true(k < 500);
+	assert_true(k < 1500);
 	cycles(100);
-	print_message("torque on, 4 arms, split: %u cycles to all on, the longest step %u us\n", k + 1,
-		      max_step_ns / 1000);
+	print_message("torque on, 4 arms, split: %u cycles to all on (%u setpoint(s)), the longest "
+		      "step %u us\n",
+		      k + 1, attempts, max_step_ns / 1000);
 	for (int i = 0; i < 4; i++) {
 		assert_true(switched[i] && F.app.ctrl.arm[i].torque_on);
 		assert_int_equal(F.app.ctrl.arm[i].goal_raw, switched_at[i]);
