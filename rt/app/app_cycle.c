@@ -104,10 +104,11 @@ static void start_slot(struct rtapp *a)
 	uint32_t k;
 	int ret;
 
-	for (k = 0; k < RTAPP_SLOT_COUNT && n == 0; k++)
+	for (k = 0; k < RTAPP_SLOT_COUNT && n == 0 && !a->status_first; k++)
 		for (uint32_t i = 0; i < a->cfg->n_arms; i++)
 			if (a->asked[k][i])
 				ids[n++] = a->cfg->servo_id[i];
+	a->status_first = false;
 	if (n == 0) {
 		start_read(a);
 		return;
@@ -153,6 +154,7 @@ static void collect_byte(struct rtapp *a)
 		 * the goal sent with it if it took it) */
 		if (k == RTAPP_SLOT_TORQUE && r < 0 && r != -ENODEV &&
 		    ++a->torque_asks[i] < RTAPP_TORQUE_ASKS) {
+			a->status_first = true;
 			j++;
 			continue;
 		}

@@ -53,8 +53,10 @@ enum rtapp_slot {
 };
 
 /* Torque Enable read-backs of one torque-on that may go unanswered (a
- * late or lost reply on a loaded line) before it counts as failed. */
-#define RTAPP_TORQUE_ASKS 8u
+ * late or lost reply on a loaded line) before it counts as failed; each
+ * one asked again after a status read, so the arms' replies (and their
+ * timeouts) go on meanwhile: about 0.1 s at 500 Hz. */
+#define RTAPP_TORQUE_ASKS 25u
 
 /* Every config aalr-rt derives from the file (app_conf.c). */
 struct rtapp_config {
@@ -146,6 +148,8 @@ struct rtapp {
 					     * ctrl_torque_done() */
 	bool torque_answered[CTRL_MAX_ARMS];
 	uint32_t torque_asks[CTRL_MAX_ARMS]; /* read-backs asked for it */
+	bool status_first;                /* the next slot is the status read
+					   * (a read-back is asked again after it) */
 	bool heater_error[CTRL_MAX_ZONES];
 	struct aalr_abi_setpoint sp_buf[CTRL_MAX_SETPOINTS];
 	struct aalr_abi_status st_buf;

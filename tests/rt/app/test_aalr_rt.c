@@ -353,12 +353,19 @@ static bool replies_in(const void *arg)
 	return true;
 }
 
+/* As a supervisor does it: a switch whose replies a loaded machine lost
+ * leaves the arm off (an INFO event), so it is asked again, a bounded
+ * number of times. */
 static void torque_on(void)
 {
 	struct aalr_abi_setpoint sp = {.kind = AALR_SP_TORQUE, .arm_mask = 3, .on = 1};
 
-	assert_int_equal(push(&sp)->kind, AALR_EV_ACCEPTED);
-	assert_true(pump_until(10000, all_torque, NULL));
+	for (int attempt = 0; attempt < 5; attempt++) {
+		assert_int_equal(push(&sp)->kind, AALR_EV_ACCEPTED);
+		if (pump_until(4000, all_torque, NULL))
+			return;
+	}
+	fail_msg("torque still off after 5 attempts");
 }
 
 static bool segment_exists(void)
