@@ -754,7 +754,8 @@ static void a_silent_bus_faults_servo_comm_and_drives_the_outputs_safe(void **st
 	assert_true(pump_until(10000, reset_accepted, NULL));
 	pump(100);
 	status(&st);
-	assert_int_equal(st.fault, AALR_FAULT_NONE);
+	if (st.fault != AALR_FAULT_NONE)
+		fail_msg("fault %s after the reset: %s", aalr_abi_fault_name(st.fault), st.fault_reason);
 	for (int i = 0; i < N_ARMS; i++)
 		assert_int_equal(st.arms[i].now.torque_on, 0); /* never on by itself */
 	assert_int_equal(WEXITSTATUS(rt_proc_signal_stop(&F.rt, SIGTERM)), 0);
