@@ -1021,13 +1021,21 @@ static void a_stall_past_the_bus_watchdog_faults_servo_comm(void **state)
 	int ret;
 
 	(void)state;
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+	/* a sanitizer's slowed loop stalls past 100 ms by itself: 500 ms and
+	 * a stall of 800 ms, still below the heater lease and servo timeout */
+	set("bus", "watchdog_ms", "500");
+	const useconds_t stall_us = 800 * 1000;
+#else
 	set("bus", "watchdog_ms", "100");
+	const useconds_t stall_us = 300 * 1000;
+#endif
 	heating_robot(false);
 	pump(200);
 	status(&st);
 	assert_state(st, AALR_STATE_HOLD);
 	ret = kill(F.rt.pid, SIGSTOP);
-	usleep(300 * 1000);
+	usleep(stall_us);
 	if (ret == 0)
 		ret = kill(F.rt.pid, SIGCONT);
 	assert_int_equal(ret, 0);
