@@ -170,6 +170,7 @@ static int sp_torque(struct ctrl *c, const struct aalr_abi_setpoint *sp)
 		} else if (!a->torque_on && !a->torque_pending) {
 			a->req = CTRL_TORQUE_ON;
 			a->torque_pending = true;
+			a->torque_waited = 0;
 		}
 	}
 	return accept(c, sp, sp->on ? "torque on requested (no jump)" : "torque off");
@@ -285,6 +286,10 @@ static int sp_reset(struct ctrl *c, const struct aalr_abi_setpoint *sp)
 		c->zone[z].safe = safe[z];
 		c->zone[z].fault = AALR_FAULT_NONE;
 	}
+	/* A tripped watchdog is a cause only the host removes: re-arming it is
+	 * part of the reset, and its read-back judges again. */
+	if (latched(c, AALR_FAULT_SERVO_COMM))
+		c->rearm_wanted = true;
 	c->fault = AALR_FAULT_NONE;
 	c->fault_reason[0] = '\0';
 	c->latched_mask = 0;
@@ -341,6 +346,8 @@ int ctrl_torque_done(struct ctrl *c, uint32_t arm, int result, int32_t present_r
 		ctrl__event(c, AALR_EV_INFO, 0, 0, (int32_t)arm, 0, "",
 			    "torque on failed: it stays off (see the arm's hw_error)");
 		a->hw_read_wanted = true;
+		/* A lost answer may hide a servo that took it. */
+		a->req = CTRL_TORQUE_OFF;
 		return 0;
 	}
 	if (!(present_raw >= a->lo_raw && present_raw <= a->hi_raw)) {

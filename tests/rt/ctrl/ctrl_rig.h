@@ -31,6 +31,11 @@ struct rig_servo {
 	bool silent;
 	bool nodata;      /* its slot carries another read: -ENODATA */
 	uint8_t hw_bits;
+	bool watchdog_read;   /* its Bus Watchdog is read after Hardware Error
+			       * Status (aalr-rt does when it armed it) */
+	int8_t watchdog;      /* what it reads (5: armed at 100 ms) */
+	bool rearm_ignored;   /* a re-arm does not take */
+	uint32_t rearms;
 	bool alert;
 	int32_t min_sent, max_sent; /* every goal sent, over the run */
 	uint32_t sent, torque_on_requests, torque_off_requests, hw_reads;
@@ -79,6 +84,8 @@ static int rig_start(void)
 	R.now = RIG_T0;
 	for (uint32_t i = 0; i < CTRL_MAX_ARMS; i++) {
 		R.servo[i].pos_raw = 2048;
+		R.servo[i].watchdog_read = true;
+		R.servo[i].watchdog = 5;
 		R.servo[i].min_sent = INT32_MAX;
 		R.servo[i].max_sent = INT32_MIN;
 	}
@@ -129,6 +136,8 @@ static void rig_inputs(void)
 		if (s->hw_read_asked && !s->silent) {
 			a->hw_error_valid = true;
 			a->hw_error = s->hw_bits;
+			a->bus_watchdog_valid = s->watchdog_read;
+			a->bus_watchdog = s->watchdog;
 		}
 		s->hw_read_asked = false;
 	}
@@ -180,6 +189,11 @@ static void rig_carry_out(void)
 			if (s->torque && !s->silent)
 				s->pos_raw = a->goal_raw;
 		}
+	}
+	for (uint32_t i = 0; i < R.cfg.n_arms && o->rearm_watchdogs; i++) {
+		R.servo[i].rearms++;
+		if (!R.servo[i].silent && !R.servo[i].rearm_ignored)
+			R.servo[i].watchdog = 5;
 	}
 	for (uint32_t k = 0; k < o->n_events && R.n_events < RIG_MAX_EVENTS; k++)
 		R.ev[R.n_events++] = o->events[k];
