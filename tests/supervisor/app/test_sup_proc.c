@@ -556,8 +556,12 @@ static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fa
 		for (uint32_t z = 0; z < t.n_zones; z++)
 			heating += t.zone[z].heater_on;
 	} while (heating == 0 && aalr_ms_since(&t0) < WAIT_MS);
-	if (heating == 0)
-		fail_msg("no zone heats:\n%s", F.sup.log);
+	if (heating == 0) {
+		char rt[512];
+
+		rt_says(rt, sizeof(rt));
+		fail_msg("no zone heats:\n%s%s", F.sup.log, rt);
+	}
 	kill(F.sup.pid, SIGKILL);
 	rc = sup_reap(&F.sup, WAIT_MS);
 	assert_true(rc != -1 && WIFSIGNALED(rc));
