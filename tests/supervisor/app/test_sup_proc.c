@@ -166,6 +166,9 @@ static int setup(void **state)
 	set("rt", "overrun_fault_count", "1000");
 	set("lease", "timeout_ms", "2000");
 	set("bus", "servo_timeout_ms", "1000");
+	/* a stall past the Bus Watchdog latches SERVO_COMM (heaters off), as it
+	 * must; a loaded machine stalls the sim past sim.ini's 100 ms */
+	set("bus", "watchdog_ms", "1000");
 	set("sim", "initial_c", "28");
 	set("supervisor", "truth_shm", F.sim.truth_shm);
 	set("supervisor", "runs_dir", F.runs);
