@@ -290,7 +290,7 @@ struct aalr_conf_supervisor {
 	double probe_timeout_s;       /* 0.1 .. 3600; default 60 */
 	double reset_timeout_s;       /* 0.1 .. 600; default 5 */
 	/* the stiffness probe (supervisor/probe) */
-	double probe_deflection_deg;  /* 0.5 .. 30; default 5 */
+	double probe_deflection_deg;  /* 1 .. 15; default 10 (sup_probe: at 5 one current step exceeds the solid/liquid gap) */
 	double probe_settle_s;        /* 0 .. 60; default 0.5 */
 	double probe_measure_s;       /* 0.01 .. 60; default 0.5 */
 	double probe_kt_nm_a;         /* the servo's torque per ampere, 0.01 .. 10;

@@ -167,7 +167,7 @@ const struct conf_key conf__keys[] = {
 	DBL(SUPERVISOR, aalr_conf_supervisor, probe_rigid_nm_rad, 1e-6, 100),
 	DBL(SUPERVISOR, aalr_conf_supervisor, probe_timeout_s, 0.1, 3600),
 	DBL(SUPERVISOR, aalr_conf_supervisor, reset_timeout_s, 0.1, 600),
-	DBL(SUPERVISOR, aalr_conf_supervisor, probe_deflection_deg, 0.5, 30),
+	DBL(SUPERVISOR, aalr_conf_supervisor, probe_deflection_deg, 1, 15),
 	DBL(SUPERVISOR, aalr_conf_supervisor, probe_settle_s, 0, 60),
 	DBL(SUPERVISOR, aalr_conf_supervisor, probe_measure_s, 0.01, 60),
 	DBL(SUPERVISOR, aalr_conf_supervisor, probe_kt_nm_a, 0.01, 10),
@@ -321,7 +321,7 @@ static void supervisor_default(struct aalr_conf_supervisor *s)
 	s->probe_rigid_nm_rad = 0.03;
 	s->probe_timeout_s = 60;
 	s->reset_timeout_s = 5;
-	s->probe_deflection_deg = 5;
+	s->probe_deflection_deg = 10;
 	s->probe_settle_s = 0.5;
 	s->probe_measure_s = 0.5;
 	s->probe_kt_nm_a = 1.408;
