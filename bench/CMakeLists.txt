@@ -69,9 +69,17 @@ if(BUILD_TESTING)
            $<TARGET_FILE:aalr-dxlbench>)
   set_tests_properties(dxlbench_bad_cycles PROPERTIES TIMEOUT 60 LABELS "bench")
   # Every record written on both backends (a loss exits 1); the figures mean nothing.
-  add_test(NAME logbench_smoke COMMAND aalr-logbench --quick --json)
-  set_tests_properties(logbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench"
-    PASS_REGULAR_EXPRESSION "\"backend\":\"io_uring\",\"records\":20000,.*\"backend\":\"pwrite\",\"records\":20000,")
+  if(CMAKE_CROSSCOMPILING)
+    # qemu-user 7.2 does not implement io_uring (io_uring_setup: ENOSYS): the Pi's
+    # build measures the pwrite fallback there; make test-vm and the Pi run both.
+    add_test(NAME logbench_smoke COMMAND aalr-logbench --quick --backend pwrite --json)
+    set_tests_properties(logbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench"
+      PASS_REGULAR_EXPRESSION "\"backend\":\"pwrite\",\"records\":20000,")
+  else()
+    add_test(NAME logbench_smoke COMMAND aalr-logbench --quick --json)
+    set_tests_properties(logbench_smoke PROPERTIES TIMEOUT 120 LABELS "bench"
+      PASS_REGULAR_EXPRESSION "\"backend\":\"io_uring\",\"records\":20000,.*\"backend\":\"pwrite\",\"records\":20000,")
+  endif()
   add_test(NAME logbench_bad_records COMMAND sh -c "$AALR_EMU \"$0\" --records 5x 2>/dev/null; test $? -eq 2"
            $<TARGET_FILE:aalr-logbench>)
   set_tests_properties(logbench_bad_records PROPERTIES TIMEOUT 60 LABELS "bench")

@@ -30,6 +30,7 @@
 
 #include <cmocka.h>
 
+#include "aalr_emu.h"
 #include "aalr_reap.h"
 #include "sup_socket.h"
 
@@ -1308,6 +1309,8 @@ static void a_uid_in_the_group_is_admitted_by_primary_or_supplementary_gid(void 
 		skip();
 	run_peer(f, TEST_GID, NULL, 0, line, sizeof(line));
 	assert_string_equal(line, "ok 65534");
+	AALR_EMU_SKIP("qemu-user 7.2 does not pass getsockopt(SO_PEERGROUPS) through, so a "
+		      "peer's supplementary groups cannot be seen");
 	run_peer(f, 65534, groups, 2, line, sizeof(line));
 	assert_string_equal(line, "ok 65534");
 	sup_sock_stats(f->srv, &st);
