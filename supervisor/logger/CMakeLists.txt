@@ -2,7 +2,6 @@
 # from RT's telemetry ring through io_uring, or pwrite where io_uring is refused.
 # shm for the records and the ring; script's header for the trial record only.
 pkg_check_modules(URING REQUIRED IMPORTED_TARGET liburing)
-pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 add_library(sup_logger STATIC logger.c logger_run.c logger_fmt.c logger_meta.c logger_resume.c
             logger_uring.c logger_pwrite.c)
 target_include_directories(sup_logger PUBLIC .

@@ -2,9 +2,8 @@
 aalr_add_test(test_sup_app SOURCES test_sup_app.c LIBS sup_app aalr_conf LABELS "unit" NOMALLOC)
 # aalr-supervisor as a process against aalr-rt driving aalr-sim (test_rt_sim's fixture):
 # the refusal without RT, the lease, kill -9 and a restart, scripts' refusals, SIGTERM.
-pkg_check_modules(JANSSON_P REQUIRED IMPORTED_TARGET jansson)
 aalr_add_test(test_sup_proc SOURCES test_sup_proc.c
-              LIBS aalr_client aalr_shm aalr_status dxl sup_socket PkgConfig::JANSSON_P
+              LIBS aalr_client aalr_shm aalr_status dxl sup_socket PkgConfig::JANSSON
               LABELS "integration" TIMEOUT 300)
 target_compile_definitions(test_sup_proc PRIVATE AALR_RT="$<TARGET_FILE:aalr-rt>"
                            AALR_SIM="$<TARGET_FILE:aalr-sim>"
