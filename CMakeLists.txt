@@ -65,6 +65,7 @@ add_subdirectory(rt)
 add_subdirectory(drivers)
 add_subdirectory(models)
 add_subdirectory(supervisor)
+add_subdirectory(hmi)
 add_subdirectory(bench)
 
 if(BUILD_TESTING)

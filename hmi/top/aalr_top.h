@@ -1,0 +1,12 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * `aalr` top commands. aalr_top_main() is called by hmi/aalr's dispatcher with
+ * argv[0] the command's name (e.g. "status"); it follows common/aalr_cli.h (usage
+ * errors: one line, exit 2; failures: exit 1). Returns the exit code. [init]
+ */
+#ifndef AALR_TOP_H
+#define AALR_TOP_H
+
+int aalr_top_main(int argc, char **argv);
+
+#endif
