@@ -1,12 +1,103 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * `aalr` top commands. aalr_top_main() is called by hmi/aalr's dispatcher with
- * argv[0] the command's name (e.g. "status"); it follows common/aalr_cli.h (usage
- * errors: one line, exit 2; failures: exit 1). Returns the exit code. [init]
+ * `aalr top`: a live terminal view of the robot. aalr_top_main() is called by
+ * hmi/aalr's dispatcher with argv[0] the command's name ("top"); it follows
+ * common/aalr_cli.h (usage errors: one line, exit 2; failures: exit 1) and
+ * returns the exit code. [init]
+ *
+ * It only looks: aalr-rt's status block through a read-only mapping (the
+ * client's viewer role, no ring taken, the lease untouched) and, when the
+ * supervisor runs, its control socket (status and trials a refresh, the
+ * events topic), every call bounded. It refreshes a few times a second.
+ *
+ * The rest of this header is the model of what is shown, pure and
+ * OS-free so it is tested without a terminal: the caller fills a
+ * struct aalr_top_sup from the socket, hands it with a status record to
+ * aalr_top_model_build(), and draws the lines it gets. The model keeps what
+ * one record cannot say: each zone's phase (a joint cooled below the
+ * melting point stays liquid, supercooled, until it reaches the nucleation
+ * temperature) and its heating rate, for the time left to the target.
+ * [any]: no allocation, no system call.
  */
 #ifndef AALR_TOP_H
 #define AALR_TOP_H
 
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "aalr_abi.h"
+
 int aalr_top_main(int argc, char **argv);
+
+#define AALR_TOP_COLS 160u  /* a line's bytes, NUL included; wider terminals see blanks */
+#define AALR_TOP_LINES 40u
+#define AALR_TOP_EVENTS 8u  /* the last events kept and shown */
+
+enum aalr_top_attr {
+	AALR_TOP_PLAIN = 0,
+	AALR_TOP_TITLE = 1, /* a heading */
+	AALR_TOP_WARN = 2,  /* something to look at: degraded, stale, not running */
+	AALR_TOP_BAD = 3,   /* a fault */
+};
+
+struct aalr_top_line {
+	char text[AALR_TOP_COLS];
+	uint8_t attr; /* enum aalr_top_attr */
+};
+
+/* What the supervisor said, as the socket part fills it. */
+struct aalr_top_sup {
+	bool up;                       /* answered the last status call */
+	char why[AALR_TOP_COLS];       /* !up: why, e.g. "aalr-supervisor is not running
+					* (no socket at PATH)" */
+	char mode[24];                 /* "aerial", "to-aquatic", ... */
+	bool script;                   /* a script runs */
+	char script_name[64];          /* from its "script: started NAME" line; "" unknown */
+	uint32_t trials;               /* trials finished in this session (the trials call) */
+	char last_trial[AALR_TOP_COLS];/* the last one, summarised; "" none */
+	char events[AALR_TOP_EVENTS][AALR_TOP_COLS]; /* ring, oldest overwritten */
+	uint32_t n_events;             /* events received so far (the ring's head) */
+};
+
+/* Add @text (an event or a supervisor line, clipped) to @s's ring; a
+ * "script: started NAME" line also sets script_name. [any] */
+void aalr_top_sup_event(struct aalr_top_sup *s, const char *text);
+
+enum aalr_top_phase {
+	AALR_TOP_PHASE_UNKNOWN = 0,
+	AALR_TOP_PHASE_SOLID = 1,
+	AALR_TOP_PHASE_LIQUID = 2,      /* at or above the melting point */
+	AALR_TOP_PHASE_SUPERCOOLED = 3, /* liquid below it, above nucleation */
+};
+
+struct aalr_top_model {
+	double melt_c, nucleation_c;
+	uint8_t phase[AALR_ABI_MAX_ZONES];       /* enum aalr_top_phase */
+	double rate_c_s[AALR_ABI_MAX_ZONES];     /* smoothed dT/dt, NaN before two samples */
+	int32_t last_temp_mc[AALR_ABI_MAX_ZONES];
+	int64_t last_mono_ns[AALR_ABI_MAX_ZONES];/* when last_temp_mc was taken, 0 none */
+	struct aalr_top_line lines[AALR_TOP_LINES];
+	uint32_t n_lines;
+};
+
+/*
+ * Start @m for joints melting at @melt_c that freeze when supercooled to
+ * @nucleation_c ([supervisor] melt_c and nucleation_c). 0, or -EINVAL
+ * (either not finite, or nucleation_c not below melt_c: @m untouched). [any]
+ */
+int aalr_top_model_init(struct aalr_top_model *m, double melt_c, double nucleation_c);
+
+/*
+ * Rebuild @m->lines from @st (NULL: aalr-rt is not attached, @rt_why says
+ * why) and @sup (NULL: no supervisor information) as seen at @now_mono_ns
+ * (CLOCK_MONOTONIC, to judge the status's age). Every number of the record
+ * is shown as it is, bounded first: an n_arms or n_zones above the ABI's
+ * maximum is clipped, a temperature outside the sensors' range (or the
+ * "none" marker) shows as "-", a reason without its NUL is cut. Returns the
+ * number of lines. [any]
+ */
+uint32_t aalr_top_model_build(struct aalr_top_model *m, const struct aalr_abi_status *st,
+			      const char *rt_why, const struct aalr_top_sup *sup,
+			      int64_t now_mono_ns);
 
 #endif

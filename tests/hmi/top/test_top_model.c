@@ -1,0 +1,372 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * hmi/top's model of the screen, without a terminal: what a status record
+ * and the supervisor's words become, line by line; the phase a zone is
+ * shown in; the time left to a target; the supervisor's notifications as
+ * event lines.
+ */
+#include <errno.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+#include <jansson.h>
+
+#include "aalr_nomalloc.h"
+#include "aalr_top.h"
+#include "top_internal.h"
+
+#define S_NS 1000000000LL
+
+static struct aalr_top_model M;
+
+static void record(struct aalr_abi_status *st)
+{
+	memset(st, 0, sizeof(*st));
+	st->abi_version = AALR_ABI_VERSION;
+	st->state = AALR_STATE_ROWING;
+	st->medium = AALR_MEDIUM_WATER;
+	st->now_mono_ns = 100 * S_NS;
+	st->cycles = 123456;
+	st->overruns = 0;
+	st->period_ns = 4000000;
+	st->wake_p99_ns = 85000;
+	st->wake_max_ns = 1234000;
+	st->step_p99_ns = 300000;
+	st->step_max_ns = 900000;
+	st->n_arms = 1;
+	st->n_zones = 1;
+	st->amplitude_deg = 60;
+	st->freq_hz = 1;
+	st->strokes = 42;
+	st->lease_age_ms = 120;
+	st->arms[0].servo_id = 1;
+	st->arms[0].now = (struct aalr_abi_arm_sample){
+		.goal_mdeg = 12345, .present_mdeg = 12100, .current_ma = 120, .torque_on = 1,
+		.reply_ok = 1};
+	st->zones[0].now = (struct aalr_abi_zone_sample){
+		.temp_mc = 30120, .target_mc = 40000, .duty_permille = 450, .heater_on = 1};
+}
+
+/* The line that starts with @prefix, or a failure. */
+static const char *line(const char *prefix)
+{
+	for (uint32_t i = 0; i < M.n_lines; i++)
+		if (strncmp(M.lines[i].text, prefix, strlen(prefix)) == 0)
+			return M.lines[i].text;
+	fail_msg("no line starting '%s'", prefix);
+	return NULL;
+}
+
+static bool has_line(const char *prefix)
+{
+	for (uint32_t i = 0; i < M.n_lines; i++)
+		if (strncmp(M.lines[i].text, prefix, strlen(prefix)) == 0)
+			return true;
+	return false;
+}
+
+static int setup(void **state)
+{
+	(void)state;
+	return aalr_top_model_init(&M, 29.76, 9.76);
+}
+
+static void a_status_record_shows_every_part_with_its_units(void **state)
+{
+	struct aalr_abi_status st;
+	struct aalr_top_sup sup = {.up = true, .mode = "aquatic", .script = true,
+				   .script_name = "paper-quick.lua", .trials = 3};
+	uint32_t n;
+
+	(void)state;
+	record(&st);
+	n = aalr_top_model_build(&M, &st, NULL, &sup, 100 * S_NS);
+	assert_int_equal(n, M.n_lines);
+	assert_int_equal(n, 12);
+	assert_string_equal(M.lines[0].text, "aalr top   mode aquatic   (q quits, r redraws)");
+	assert_int_equal(M.lines[0].attr, AALR_TOP_TITLE);
+	assert_string_equal(line("rt "), "rt     rowing    fault none  medium water");
+	assert_string_equal(line("loop "), "loop   250 Hz  cycles 123456  wake p99 85 us max 1234 us"
+					   "  step p99 300 us max 900 us  overruns 0");
+	assert_string_equal(line("drops "), "drops  telemetry 0  events 0   setpoints applied 0 "
+					    "rejected 0   lease ok");
+	assert_string_equal(line("stroke "), "stroke amplitude 60.0 deg  freq 1.00 Hz  offset 0.0 "
+					     "deg  centre 0.0 deg  accel 0  strokes 42");
+	assert_string_equal(line("1     30"), "1     30.12    40.00     liquid        45.0%  on    "
+					      "  -               -");
+	assert_string_equal(line("1     1 "), "1     1         12.345       12.100         120  "
+					      "0x00        on      ok            0       0");
+	assert_string_equal(line("supervisor "), "supervisor  mode aquatic  script running "
+						 "paper-quick.lua  trials done 3");
+	assert_string_equal(line("  (none"), "  (none yet)");
+}
+
+static void a_fault_is_named_with_its_reason_and_marked_bad(void **state)
+{
+	struct aalr_abi_status st;
+
+	(void)state;
+	record(&st);
+	st.state = AALR_STATE_FAULT;
+	st.fault = AALR_FAULT_SERVO_COMM;
+	/* a reason that fills its field without a NUL is cut at the field */
+	memset(st.fault_reason, 'x', sizeof(st.fault_reason));
+	st.degraded = 1;
+	aalr_top_model_build(&M, &st, NULL, NULL, 100 * S_NS);
+	assert_non_null(strstr(line("rt "), "fault servo-comm: xxxx"));
+	assert_non_null(strstr(line("rt "), "DEGRADED"));
+	assert_int_equal(M.lines[1].attr, AALR_TOP_BAD);
+	assert_true(strlen(line("rt ")) < AALR_TOP_COLS);
+}
+
+static void counts_beyond_the_abi_are_clipped_and_no_reading_shows_as_a_dash(void **state)
+{
+	struct aalr_abi_status st;
+
+	(void)state;
+	record(&st);
+	st.n_zones = 99;
+	st.n_arms = UINT32_MAX;
+	st.zones[0].now.temp_mc = INT32_MAX;
+	st.zones[1].now.temp_mc = 126000; /* beyond the DS18B20 */
+	st.zones[2].now.temp_mc = -56000;
+	aalr_top_model_build(&M, &st, NULL, NULL, 100 * S_NS);
+	assert_string_equal(line("1     -"), "1     -        40.00     -             45.0%  on    "
+					     "  -               -");
+	assert_true(has_line("4     "));
+	assert_false(has_line("5     "));
+	assert_non_null(strstr(line("2     -"), "off"));
+	assert_non_null(strstr(line("3     -"), "off"));
+}
+
+static void non_finite_stroke_numbers_are_shown_as_they_are(void **state)
+{
+	struct aalr_abi_status st;
+
+	(void)state;
+	record(&st);
+	st.amplitude_deg = NAN;
+	st.freq_hz = INFINITY;
+	st.offset_deg = -INFINITY;
+	aalr_top_model_build(&M, &st, NULL, NULL, 100 * S_NS);
+	assert_non_null(strstr(line("stroke "), "amplitude nan deg  freq inf Hz  offset -inf deg"));
+}
+
+static void a_status_older_than_a_second_is_called_stale(void **state)
+{
+	struct aalr_abi_status st;
+
+	(void)state;
+	record(&st);
+	aalr_top_model_build(&M, &st, NULL, NULL, 101 * S_NS);
+	assert_false(has_line("rt     STALE"));
+	aalr_top_model_build(&M, &st, NULL, NULL, 102 * S_NS + 500000000);
+	assert_string_equal(line("rt     STALE"), "rt     STALE: the last status is 2.5 s old "
+						 "(aalr-rt stalled or gone)");
+}
+
+static void without_rt_or_supervisor_the_view_says_why(void **state)
+{
+	struct aalr_top_sup sup = {.why = "aalr-supervisor is not running (no socket at /x)"};
+
+	(void)state;
+	aalr_top_model_build(&M, NULL, "aalr-rt is not running (no segment): /aalr: gone", &sup,
+			     0);
+	assert_string_equal(M.lines[0].text, "aalr top   mode -   (q quits, r redraws)");
+	assert_string_equal(M.lines[1].text, "rt     aalr-rt is not running (no segment): /aalr: gone");
+	assert_int_equal(M.lines[1].attr, AALR_TOP_WARN);
+	assert_string_equal(line("supervisor "),
+			    "supervisor  aalr-supervisor is not running (no socket at /x)");
+	assert_false(has_line("zone "));
+}
+
+static void a_zone_cooled_below_melting_stays_liquid_until_nucleation(void **state)
+{
+	struct aalr_abi_status st;
+	static const struct {
+		int32_t mc;
+		const char *phase;
+	} steps[] = {
+		{25000, "solid"},  {29760, "liquid"}, {20000, "supercooled"},
+		{9770, "supercooled"}, {9760, "solid"}, {20000, "solid"}, {31000, "liquid"},
+	};
+
+	(void)state;
+	record(&st);
+	for (size_t i = 0; i < sizeof(steps) / sizeof(steps[0]); i++) {
+		st.zones[0].now.temp_mc = steps[i].mc;
+		aalr_top_model_build(&M, &st, NULL, NULL, st.now_mono_ns);
+		assert_non_null(strstr(line("1     "), steps[i].phase));
+		if (strcmp(steps[i].phase, "solid") == 0)
+			assert_null(strstr(line("1     "), "liquid"));
+	}
+}
+
+static void the_time_to_target_follows_the_heating_rate(void **state)
+{
+	struct aalr_abi_status st;
+
+	(void)state;
+	record(&st);
+	st.zones[0].now.temp_mc = 30000;
+	aalr_top_model_build(&M, &st, NULL, NULL, st.now_mono_ns);
+	assert_non_null(strstr(line("1     30.00"), "  -")); /* one sample: no rate */
+	/* +1 K in 1 s, 9 K to go: 9 s */
+	st.now_mono_ns += S_NS;
+	st.zones[0].now.temp_mc = 31000;
+	aalr_top_model_build(&M, &st, NULL, NULL, st.now_mono_ns);
+	assert_non_null(strstr(line("1     31.00"), "~9 s"));
+	/* samples closer than 0.5 s do not count */
+	st.now_mono_ns += S_NS / 10;
+	st.zones[0].now.temp_mc = 39000;
+	aalr_top_model_build(&M, &st, NULL, NULL, st.now_mono_ns);
+	assert_non_null(strstr(line("1     39.00"), "~1 s"));
+	/* off: no time left to show */
+	st.zones[0].now.target_mc = 0;
+	aalr_top_model_build(&M, &st, NULL, NULL, st.now_mono_ns);
+	assert_non_null(strstr(line("1     39.00"), "off"));
+	assert_null(strstr(line("1     39.00"), "~"));
+}
+
+static void the_model_refuses_non_finite_or_inverted_temperatures(void **state)
+{
+	struct aalr_top_model m;
+
+	(void)state;
+	memset(&m, 0x5a, sizeof(m));
+	assert_int_equal(aalr_top_model_init(&m, NAN, 9.76), -EINVAL);
+	assert_int_equal(aalr_top_model_init(&m, 29.76, NAN), -EINVAL);
+	assert_int_equal(aalr_top_model_init(&m, INFINITY, 9.76), -EINVAL);
+	assert_int_equal(aalr_top_model_init(&m, 29.76, -INFINITY), -EINVAL);
+	assert_int_equal(aalr_top_model_init(&m, 29.76, 29.76), -EINVAL);
+	assert_int_equal(aalr_top_model_init(&m, 9.76, 29.76), -EINVAL);
+	assert_int_equal(((unsigned char *)&m)[0], 0x5a);
+	assert_int_equal(aalr_top_model_init(&m, 29.76, 9.76), 0);
+}
+
+static void events_keep_the_last_eight_newest_last_without_control_bytes(void **state)
+{
+	static struct aalr_top_sup sup = {.up = true, .mode = "aerial"};
+	char text[32];
+
+	(void)state;
+	for (int i = 1; i <= 10; i++) {
+		snprintf(text, sizeof(text), "line %d", i);
+		aalr_top_sup_event(&sup, text);
+	}
+	aalr_top_sup_event(&sup, "script: started e2e.lua\x1b[2J");
+	aalr_top_model_build(&M, NULL, "", &sup, 0);
+	assert_int_equal(sup.n_events, 11);
+	assert_string_equal(sup.script_name, "e2e.lua [2J");
+	assert_false(has_line("  line 3"));
+	assert_string_equal(M.lines[M.n_lines - 8].text, "  line 4");
+	assert_string_equal(M.lines[M.n_lines - 1].text, "  script: started e2e.lua [2J");
+}
+
+static void notifications_become_event_lines_and_strokes_are_left_out(void **state)
+{
+	char buf[AALR_TOP_COLS];
+	json_t *p;
+
+	(void)state;
+	p = json_pack("{s:s, s:s}", "source", "sup", "text", "mode: AERIAL -> TO_AQUATIC");
+	assert_int_equal(top_sup__event_text(p, buf, sizeof(buf)), 0);
+	assert_string_equal(buf, "mode: AERIAL -> TO_AQUATIC");
+	json_decref(p);
+	p = json_pack("{s:s, s:i, s:i, s:i, s:i}", "source", "rt", "seq", 7, "t_mono_ns", 1,
+		      "kind", AALR_EV_FAULT, "ref_seq", 0);
+	assert_int_equal(top_sup__event_text(p, buf, sizeof(buf)), 0);
+	assert_string_equal(buf, "rt: fault (event 7, setpoint 0)");
+	json_decref(p);
+	p = json_pack("{s:s, s:i, s:i, s:i}", "source", "rt", "seq", 8, "kind", 99, "ref_seq", 3);
+	assert_int_equal(top_sup__event_text(p, buf, sizeof(buf)), 0);
+	assert_string_equal(buf, "rt: ? (event 8, setpoint 3)");
+	json_decref(p);
+	p = json_pack("{s:s, s:i, s:i}", "source", "rt", "seq", 9, "kind", AALR_EV_STROKE);
+	assert_int_equal(top_sup__event_text(p, buf, sizeof(buf)), -ENOENT);
+	json_decref(p);
+	p = json_pack("{s:s}", "source", "rt");
+	assert_int_equal(top_sup__event_text(p, buf, sizeof(buf)), -EINVAL);
+	json_decref(p);
+	p = json_pack("[i]", 1);
+	assert_int_equal(top_sup__event_text(p, buf, sizeof(buf)), -EINVAL);
+	json_decref(p);
+}
+
+static void the_last_trial_is_summarised_with_its_speed(void **state)
+{
+	char buf[AALR_TOP_COLS];
+	uint32_t n = 99;
+	json_t *t;
+
+	(void)state;
+	t = json_array();
+	assert_int_equal(top_sup__trial_text(t, buf, sizeof(buf), &n), -ENOENT);
+	assert_int_equal(n, 0);
+	json_array_append_new(t, json_pack("{s:i}", "index", 0));
+	json_array_append_new(
+		t, json_pack("{s:i, s:s, s:f, s:f, s:f, s:f, s:f, s:n, s:i}", "index", 1, "label",
+			     "a60-f1", "amplitude_deg", 60.0, "freq_hz", 1.0, "accel_dps2", 0.0,
+			     "offset_deg", 0.0, "speed_truth_mm_s", 42.25, "speed_pred_mm_s",
+			     "faults", 0));
+	assert_int_equal(top_sup__trial_text(t, buf, sizeof(buf), &n), 0);
+	assert_int_equal(n, 2);
+	assert_string_equal(buf, "#1 a60-f1  amplitude 60.0 deg  freq 1.00 Hz  accel 0 deg/s2  "
+				 "offset 0.0 deg  speed 42.2 mm/s (predicted 0.0)  faults 0");
+	json_decref(t);
+	t = json_pack("{s:i}", "index", 0);
+	assert_int_equal(top_sup__trial_text(t, buf, sizeof(buf), &n), -EINVAL);
+	json_decref(t);
+}
+
+static void building_the_view_allocates_nothing(void **state)
+{
+	static struct aalr_top_sup sup = {.up = true, .mode = "aquatic", .last_trial = "#1"};
+	struct aalr_abi_status st;
+
+	(void)state;
+	record(&st);
+	st.n_zones = 4;
+	st.n_arms = 4;
+	st.fault = AALR_FAULT_RUNAWAY;
+	aalr_top_sup_event(&sup, "warm-up");
+	assert_int_equal(aalr_nomalloc_selftest(), 2);
+	aalr_nomalloc_begin();
+	for (int i = 0; i < 100; i++) {
+		st.now_mono_ns += S_NS;
+		st.zones[0].now.temp_mc += 10;
+		aalr_top_sup_event(&sup, "script: started x.lua");
+		(void)aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+		(void)aalr_top_model_build(&M, NULL, "gone", NULL, st.now_mono_ns);
+	}
+	assert_int_equal(aalr_nomalloc_end(), 0);
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test_setup(a_status_record_shows_every_part_with_its_units, setup),
+		cmocka_unit_test_setup(a_fault_is_named_with_its_reason_and_marked_bad, setup),
+		cmocka_unit_test_setup(
+			counts_beyond_the_abi_are_clipped_and_no_reading_shows_as_a_dash, setup),
+		cmocka_unit_test_setup(non_finite_stroke_numbers_are_shown_as_they_are, setup),
+		cmocka_unit_test_setup(a_status_older_than_a_second_is_called_stale, setup),
+		cmocka_unit_test_setup(without_rt_or_supervisor_the_view_says_why, setup),
+		cmocka_unit_test_setup(a_zone_cooled_below_melting_stays_liquid_until_nucleation,
+				       setup),
+		cmocka_unit_test_setup(the_time_to_target_follows_the_heating_rate, setup),
+		cmocka_unit_test(the_model_refuses_non_finite_or_inverted_temperatures),
+		cmocka_unit_test_setup(
+			events_keep_the_last_eight_newest_last_without_control_bytes, setup),
+		cmocka_unit_test(notifications_become_event_lines_and_strokes_are_left_out),
+		cmocka_unit_test(the_last_trial_is_summarised_with_its_speed),
+		cmocka_unit_test_setup(building_the_view_allocates_nothing, setup),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
