@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <signal.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -85,6 +86,17 @@ struct rt_view {
 	char why[AALR_TOP_COLS];
 };
 
+/* Clipped to the screen's width, which is all the reader sees. */
+static __attribute__((format(printf, 2, 3))) void rt_why(struct rt_view *r, const char *fmt,
+							  ...)
+{
+	va_list ap;
+
+	va_start(ap, fmt);
+	(void)vsnprintf(r->why, sizeof(r->why), fmt, ap);
+	va_end(ap);
+}
+
 static void rt_detach(struct rt_view *r)
 {
 	if (r->attached)
@@ -101,7 +113,7 @@ static void rt_refresh(struct rt_view *r, int64_t now_ns)
 
 	if (r->attached && !aalr_shm_creator_alive(r->cl.shm)) {
 		rt_detach(r);
-		snprintf(r->why, sizeof(r->why), "aalr-rt stopped (segment %s)", r->where.name);
+		rt_why(r, "aalr-rt stopped (segment %s)", r->where.name);
 	}
 	if (!r->attached) {
 		if (now_ns < r->retry_ns)
@@ -109,7 +121,7 @@ static void rt_refresh(struct rt_view *r, int64_t now_ns)
 		r->retry_ns = now_ns + 1000000000LL;
 		rc = aalr_client_attach(&r->cl, &r->where, 0, err, sizeof(err));
 		if (rc) {
-			snprintf(r->why, sizeof(r->why), "aalr-rt is not running%s: %s",
+			rt_why(r, "aalr-rt is not running%s: %s",
 				 rc == -ENOENT ? " (no segment)" : "", err);
 			return;
 		}
@@ -121,10 +133,10 @@ static void rt_refresh(struct rt_view *r, int64_t now_ns)
 		r->have = true;
 	else if (rc == -EBADMSG) {
 		rt_detach(r);
-		snprintf(r->why, sizeof(r->why), "segment %s: the status block changed under us",
+		rt_why(r, "segment %s: the status block changed under us",
 			 r->where.name);
 	} else if (rc == -ENODATA)
-		snprintf(r->why, sizeof(r->why), "aalr-rt has not written its status yet");
+		rt_why(r, "aalr-rt has not written its status yet");
 }
 
 /* ---- the terminal ---- */
