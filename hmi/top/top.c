@@ -262,7 +262,8 @@ int aalr_top_main(int argc, char **argv)
 	aalr_conf_default(&conf);
 	if (o.config && aalr_conf_load(&conf, o.config, err, sizeof(err)) != 0)
 		return aalr_cli_usage("%s", err);
-	if (!isatty(STDOUT_FILENO))
+	/* stdin too: getch() on a file returns at once, and the loop would spin */
+	if (!isatty(STDOUT_FILENO) || !isatty(STDIN_FILENO))
 		return aalr_cli_usage("top: needs a terminal; use aalr status --json");
 	return run(&o, &conf);
 }

@@ -69,6 +69,8 @@ static int tmux(const char *first, ...)
 	return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+static void read_text(const char *path, char *buf, size_t cap);
+
 static void sup_drain(void)
 {
 	char buf[4096];
@@ -135,6 +137,45 @@ static void expect_exit_restored(const char *target)
 	expect_screen(target, "\nicanon echo\n");
 	assert_int_equal(tmux("display-message", "-p", "-t", target, "#{alternate_on}", NULL), 0);
 	assert_string_equal(F.screen, "0\n");
+}
+
+/* The pid of the pane's first child: aalr top, under the pane's sh. */
+static long top_pid(const char *target)
+{
+	char path[96], children[64];
+	long shell;
+
+	assert_int_equal(tmux("display-message", "-p", "-t", target, "#{pane_pid}", NULL), 0);
+	shell = strtol(F.screen, NULL, 10);
+	assert_true(shell > 0);
+	snprintf(path, sizeof(path), "/proc/%ld/task/%ld/children", shell, shell);
+	read_text(path, children, sizeof(children));
+	return strtol(children, NULL, 10);
+}
+
+/* Every mapping of /dev/shm@name in @pid's maps is read-only: the count of them. */
+static int read_only_mappings(long pid, const char *name)
+{
+	char path[64], line[512], want[96];
+	int n = 0;
+	FILE *f;
+
+	snprintf(path, sizeof(path), "/proc/%ld/maps", pid);
+	snprintf(want, sizeof(want), "/dev/shm%s", name);
+	f = fopen(path, "r");
+	assert_non_null(f);
+	while (fgets(line, sizeof(line), f)) {
+		char perms[8] = "";
+
+		if (!strstr(line, want))
+			continue;
+		assert_int_equal(sscanf(line, "%*s %7s", perms), 1);
+		if (perms[1] != '-')
+			fail_msg("aalr top maps %s writable: %s", want, line);
+		n++;
+	}
+	fclose(f);
+	return n;
 }
 
 /* ---- the stack ---- */
@@ -292,6 +333,8 @@ static void top_shows_rt_then_the_supervisor_updates_survives_a_resize_and_quits
 	expect_screen("top", "loop   250 Hz  cycles ");
 	assert_non_null(strstr(F.screen, "zone  temp C"));
 	assert_non_null(strstr(F.screen, "arm   servo"));
+	/* it looks without touching: RT's segment is mapped read-only */
+	assert_true(read_only_mappings(top_pid("top"), F.shm) >= 1);
 	/* the supervisor comes: top finds it and shows its mode */
 	start_sup();
 	expect_screen("top", "supervisor  mode ");
@@ -327,8 +370,7 @@ static void top_shows_rt_then_the_supervisor_updates_survives_a_resize_and_quits
 
 static void sigterm_restores_the_terminal_and_exits_0(void **state)
 {
-	char path[96], children[64];
-	long shell, top;
+	long top;
 
 	(void)state;
 	skip_without_tmux();
@@ -336,15 +378,21 @@ static void sigterm_restores_the_terminal_and_exits_0(void **state)
 	/* nothing runs: it says so for both and keeps going */
 	expect_screen("term", "aalr-rt is not running");
 	expect_screen("term", "aalr-supervisor is not running");
-	assert_int_equal(tmux("display-message", "-p", "-t", "term", "#{pane_pid}", NULL), 0);
-	shell = strtol(F.screen, NULL, 10);
-	assert_true(shell > 0);
-	snprintf(path, sizeof(path), "/proc/%ld/task/%ld/children", shell, shell);
-	read_text(path, children, sizeof(children));
-	top = strtol(children, NULL, 10);
+	top = top_pid("term");
 	assert_true(top > 0);
 	assert_int_equal(kill((pid_t)top, SIGTERM), 0);
 	expect_exit_restored("term");
+}
+
+/* A terminal to draw on but a file for keys: getch() would return at once
+ * and the loop spin, so it is refused as a pipe is. */
+static void stdin_not_a_terminal_is_refused_with_exit_2(void **state)
+{
+	(void)state;
+	skip_without_tmux();
+	open_top("nokeys", " </dev/null");
+	expect_screen("nokeys", "aalr: top: needs a terminal; use aalr status --json\n");
+	expect_screen("nokeys", "top exited 2");
 }
 
 int main(void)
@@ -354,6 +402,8 @@ int main(void)
 			top_shows_rt_then_the_supervisor_updates_survives_a_resize_and_quits_on_q,
 			setup, teardown),
 		cmocka_unit_test_setup_teardown(sigterm_restores_the_terminal_and_exits_0, setup,
+						teardown),
+		cmocka_unit_test_setup_teardown(stdin_not_a_terminal_is_refused_with_exit_2, setup,
 						teardown),
 	};
 
