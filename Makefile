@@ -117,5 +117,10 @@ test-arm64: cross-arm64
 package-arm64: cross-arm64
 	cd $(BUILD_ARM64) && cpack -G DEB
 
+# docs/config.md from common/conf's key table (ctest conf_reference compares the two).
+.PHONY: config-reference
+config-reference: build
+	$(BUILD)/bin/aalr-conf-reference -o docs/config.md
+
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) $(BUILD_TSAN) $(BUILD_FUZZ) $(BUILD_ARM64)

@@ -18,6 +18,11 @@ target_include_directories(aalr_common PUBLIC .)
 # strict, into plain values (aalr_conf.h); each program turns its sections into its own
 # configs. In common/ because the supervisor may include neither rt/ nor drivers/.
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET GLOBAL inih)
-add_library(aalr_conf STATIC conf/conf.c conf/conf_keys.c conf/conf_check.c)
+add_library(aalr_conf STATIC conf/conf.c conf/conf_keys.c conf/conf_check.c conf/conf_ref.c)
 target_include_directories(aalr_conf PUBLIC conf)
 target_link_libraries(aalr_conf PRIVATE aalr_common PkgConfig::INIH)
+
+# aalr-conf-reference: docs/config.md from the key table (make config-reference writes it,
+# ctest conf_reference compares). A tool of the tree, not installed.
+add_executable(aalr-conf-reference conf/conf_ref_main.c)
+target_link_libraries(aalr-conf-reference PRIVATE aalr_conf aalr_common)

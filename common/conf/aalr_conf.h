@@ -337,4 +337,14 @@ int aalr_conf_load_string(struct aalr_conf *c, const char *name, const char *tex
  */
 int aalr_conf_print(const struct aalr_conf *c, FILE *f);
 
+/*
+ * Write the configuration reference to @f as Markdown (docs/config.md): the
+ * syntax, then per section a table of every key with its unit, default,
+ * accepted values (the loader's own ranges and words) and meaning. 0;
+ * -EINVAL when a key of the loader's table has no line of meaning or a line
+ * names no key (@err names it, nothing is written); -ENOMEM; -EIO when a
+ * write failed.
+ */
+int aalr_conf_print_reference(FILE *f, char *err, size_t errlen);
+
 #endif /* AALR_CONF_H */

@@ -6,6 +6,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "aalr_conf.h"
 
@@ -96,5 +97,21 @@ int conf__set(struct conf_parse *p, const struct conf_key *k, const char *value)
 
 /* Required keys, keys that do not apply, and every cross-check. */
 int conf__check(struct conf_parse *p);
+
+/* One key's line in the reference (conf_ref.c): its unit ("" none) and meaning. */
+struct conf_doc {
+	enum conf_sec sec;
+	const char *name;
+	const char *unit;
+	const char *text;
+};
+
+extern const struct conf_doc conf__docs[];
+extern const size_t conf__n_docs;
+
+/* aalr_conf_print_reference() with the lines @docs (@n of them): -EINVAL
+ * naming the first key without a line or line without a key, and nothing
+ * written. */
+int conf__reference(FILE *f, const struct conf_doc *docs, size_t n, char *err, size_t errlen);
 
 #endif /* CONF_INTERNAL_H */

@@ -17,6 +17,7 @@
 #include <cmocka.h>
 
 #include "aalr_conf.h"
+#include "conf_internal.h"
 #include "envelope.h"
 #include "tsafe.h"
 
@@ -537,6 +538,94 @@ static void a_load_puts_back_inihs_options(void **state)
 	ini_stop_on_first_error = stop;
 }
 
+/* ---- the reference (docs/config.md) ---- */
+
+static char *reference(const struct conf_doc *docs, size_t n, int *ret, size_t *len)
+{
+	char *text = NULL;
+	FILE *f = open_memstream(&text, len);
+
+	assert_non_null(f);
+	*ret = conf__reference(f, docs, n, err, sizeof(err));
+	assert_int_equal(fclose(f), 0);
+	return text;
+}
+
+static void the_reference_has_one_row_per_key_with_the_loaders_default_and_range(void **state)
+{
+	size_t len, rows = 0;
+	int ret;
+	char *text = reference(conf__docs, conf__n_docs, &ret, &len);
+
+	(void)state;
+	assert_int_equal(ret, 0);
+	for (const char *p = text; (p = strstr(p, "\n| `")); p++)
+		rows++;
+	assert_int_equal(rows, conf__n_keys);
+	assert_non_null(strstr(text, "\n## [rt]\n"));
+	assert_non_null(strstr(text, "\n## [zone.N]\n"));
+	assert_non_null(strstr(text, "\n| `period_us` | us | `2000` | 250 .. 20000 | "));
+	assert_non_null(strstr(text, "\n| `servo_id` |  | required | 0 .. 252 | "));
+	assert_non_null(strstr(text, "\n| `direction` |  | `1` | `1` or `-1` | "));
+	assert_non_null(strstr(text, "\n| `return_delay_us` | us | `0` | 0 .. 508, a multiple "
+				     "of 2 | "));
+	assert_non_null(strstr(text, "\n| `chip` |  | `pinctrl-rp1` | only with `backend = "
+				     "gpio`; at most 63 characters, no blanks | "));
+	assert_non_null(strstr(text, "\n| `mode` |  | `split` | `split` or `blocking` | "));
+	assert_non_null(strstr(text, "\n| `nucleation_c` | degC | `9.76` | -40 .. 40 | "));
+	assert_non_null(strstr(text, "\n| `probe_rigid_nm_rad` | N m/rad | `0.03` | 1e-06 .. "
+				     "100 | "));
+	assert_non_null(strstr(text, "\n| `usb_serial` |  | none | only with `usb`; at most 63 "
+				     "characters, no blanks | "));
+	free(text);
+}
+
+static void a_key_without_its_line_or_a_line_without_its_key_writes_no_reference(void **state)
+{
+	struct conf_doc *docs = calloc(conf__n_docs + 1, sizeof(*docs));
+	size_t len;
+	int ret;
+	char *text;
+
+	(void)state;
+	assert_non_null(docs);
+	/* the table's first key, rt.period_us, without its line */
+	memcpy(docs, conf__docs + 1, (conf__n_docs - 1) * sizeof(*docs));
+	text = reference(docs, conf__n_docs - 1, &ret, &len);
+	assert_int_equal(ret, -EINVAL);
+	assert_string_equal(err, "rt.period_us: a key without a line in common/conf/conf_ref.c's "
+				 "conf__docs (its unit and meaning)");
+	assert_int_equal(len, 0);
+	free(text);
+	/* every line, and one for a key there is not */
+	memcpy(docs, conf__docs, conf__n_docs * sizeof(*docs));
+	docs[conf__n_docs] = (struct conf_doc){CONF_SEC_BUS, "parity", "", "none"};
+	text = reference(docs, conf__n_docs + 1, &ret, &len);
+	assert_int_equal(ret, -EINVAL);
+	assert_string_equal(err, "bus.parity: a line in common/conf/conf_ref.c's conf__docs for a "
+				 "key the table does not have");
+	assert_int_equal(len, 0);
+	free(text);
+	/* a line without its meaning */
+	docs[conf__n_docs] = (struct conf_doc){CONF_SEC_BUS, "baud", "bit/s", ""};
+	text = reference(docs, conf__n_docs + 1, &ret, &len);
+	assert_int_equal(ret, -EINVAL);
+	assert_int_equal(len, 0);
+	free(text);
+	free(docs);
+}
+
+static void a_reference_that_cannot_be_written_is_eio(void **state)
+{
+	FILE *f = fopen("/dev/full", "w");
+
+	(void)state;
+	if (!f)
+		skip();
+	assert_int_equal(aalr_conf_print_reference(f, err, sizeof(err)), -EIO);
+	fclose(f);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -549,6 +638,9 @@ int main(void)
 		cmocka_unit_test(print_then_load_gives_the_same_struct),
 		cmocka_unit_test(files_that_cannot_be_read_or_are_not_text_are_refused),
 		cmocka_unit_test(a_load_puts_back_inihs_options),
+		cmocka_unit_test(the_reference_has_one_row_per_key_with_the_loaders_default_and_range),
+		cmocka_unit_test(a_key_without_its_line_or_a_line_without_its_key_writes_no_reference),
+		cmocka_unit_test(a_reference_that_cannot_be_written_is_eio),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
