@@ -68,3 +68,4 @@ else()
 endif()
 set_tests_properties(make_demo PROPERTIES LABELS "integration" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "cover at 40 degC 19[0-9] s.*model 1180 \\(XW540-T140\\).*= 60\\.029 deg.* 6[01]\\.[0-9][0-9] .*mean speed 4[6-9]\\.[0-9] mm/s.*the paper: 46 mm/s")
+add_subdirectory(config)
