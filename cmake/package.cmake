@@ -14,6 +14,7 @@ install(FILES config/aalr.ini config/bench-rig.ini config/sim.ini config/README.
         DESTINATION ${CMAKE_INSTALL_DATADIR}/aalr/config)
 install(FILES config/udev/99-aalr.rules DESTINATION lib/udev/rules.d)
 install(FILES README.md docs/rt-setup.md docs/dynamixel.md docs/models.md docs/config.md
+              docs/pi5.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 # The units name the Debian package's paths (/usr/bin, /usr/share/doc/aalr); another
 # prefix gets its own, written at install time, when CMAKE_INSTALL_PREFIX is the final
