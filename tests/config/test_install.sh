@@ -99,9 +99,11 @@ want "aalr-rt.service LimitMEMLOCK" "$(unit aalr-rt.service LimitMEMLOCK)" infin
 want "aalr-rt.service CPUSchedulingPolicy" "$(unit aalr-rt.service CPUSchedulingPolicy)" fifo
 cpu=$(conf rt cpu)
 aff=$(unit aalr-rt.service CPUAffinity)
-case ",$(echo "$aff" | awk -F- 'NF == 2 { for (i = $1; i <= $2; i++) printf "%d,", i; next }
-	{ print $0 "," }')" in
-*",$cpu,"*) fail "aalr-rt.service CPUAffinity=$aff includes [rt] cpu $cpu, the RT thread's own" ;;
+# aalr-rt refuses an [rt] cpu outside the affinity it starts with (exit 2, not retried).
+case ",$(echo "$aff" | tr ', ' '\n\n' | awk -F- 'NF == 2 { for (i = $1; i <= $2; i++)
+	printf "%d,", i; next } NF == 1 { printf "%d,", $1 }')" in
+*",$cpu,"*) ;;
+*) fail "aalr-rt.service CPUAffinity=$aff lacks [rt] cpu $cpu: aalr-rt would refuse to start" ;;
 esac
 for u in aalr-rt.service aalr-supervisor.service; do
 	want "$u ExecStart's config" "$(unit $u ExecStart | awk '{ print $3 }')" /etc/aalr/aalr.ini
