@@ -1,9 +1,10 @@
 # What `cmake --install` puts on the robot, and the Debian package of it (make
 # package-arm64: cpack -G DEB in the cross tree). The programs go to /usr/bin, the
 # example configurations to /usr/share/aalr/config (examples, not conffiles: copy one
-# to /etc/aalr/ and edit it), the udev rule to /usr/lib/udev/rules.d, the systemd units
-# to /usr/lib/systemd/system (docs/pi5.md). tests/config/test_install.sh installs this
-# into a temporary root and runs systemd-analyze verify on the units there.
+# to /etc/aalr/ and edit it), the experiment scripts to /usr/share/aalr/experiments,
+# the udev rule to /usr/lib/udev/rules.d, the systemd units to /usr/lib/systemd/system
+# (docs/pi5.md). tests/config/test_install.sh installs this into a temporary root and
+# runs systemd-analyze verify on the units there.
 include(GNUInstallDirs)
 
 install(TARGETS aalr aalr-dxl aalr-dxl-sim aalr-heat aalr-model aalr-rt aalr-sim
@@ -13,6 +14,9 @@ install(TARGETS aalr aalr-dxl aalr-dxl-sim aalr-heat aalr-model aalr-rt aalr-sim
 install(FILES config/aalr.ini config/bench-rig.ini config/sim.ini config/README.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/aalr/config)
 install(FILES config/udev/99-aalr.rules DESTINATION lib/udev/rules.d)
+# The experiment scripts (aalr run /usr/share/aalr/experiments/paper-quick.lua).
+install(DIRECTORY experiments/ DESTINATION ${CMAKE_INSTALL_DATADIR}/aalr/experiments
+        FILES_MATCHING PATTERN "*.lua" PATTERN "README.md")
 install(FILES README.md docs/rt-setup.md docs/dynamixel.md docs/models.md docs/config.md
               docs/pi5.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})

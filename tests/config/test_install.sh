@@ -49,7 +49,8 @@ for f in usr/bin/aalr usr/bin/aalr-rt usr/bin/aalr-supervisor usr/bin/aalr-sim \
 	usr/lib/udev/rules.d/99-aalr.rules \
 	usr/lib/systemd/system/aalr-rt.service usr/lib/systemd/system/aalr-supervisor.service \
 	usr/share/doc/aalr/README.md usr/share/doc/aalr/config.md usr/share/doc/aalr/rt-setup.md \
-	usr/share/doc/aalr/pi5.md; do
+	usr/share/doc/aalr/pi5.md usr/share/aalr/experiments/README.md \
+	usr/share/aalr/experiments/paper-quick.lua; do
 	[ -s "$root/$f" ] || fail "not installed: /$f"
 done
 for f in aalr aalr-rt aalr-supervisor; do
