@@ -53,9 +53,9 @@ endif()
 # Written by hand: dpkg-shlibdeps would need every arm64 runtime installed on the
 # build host (libck0:arm64 cannot be). readelf -d of the programs: libc, libm,
 # libserialport, libinih, libgpiod (aalr-rt, aalr-jitter), liburing, libjansson and
-# liblua5.4 (aalr-supervisor, aalr-logbench); adduser for the postinst's user and groups;
+# liblua5.4 (aalr-supervisor, aalr-logbench), libncursesw6 (aalr top); adduser for the postinst's user and groups;
 # aalr-jitter runs cyclictest and stress-ng when asked to.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.36), libserialport0 (>= 0.1.1), libinih1 (>= 55), libgpiod2 (>= 1.6), liburing2 (>= 2.3), libjansson4 (>= 2.14), liblua5.4-0 (>= 5.4.4), adduser")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.36), libserialport0 (>= 0.1.1), libinih1 (>= 55), libgpiod2 (>= 1.6), liburing2 (>= 2.3), libjansson4 (>= 2.14), liblua5.4-0 (>= 5.4.4), libncursesw6 (>= 6.4), adduser")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "rt-tests, stress-ng")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/tools/debian/postinst
     ${PROJECT_SOURCE_DIR}/tools/debian/prerm)
