@@ -87,7 +87,7 @@ static int parse_args(int argc, char **argv, struct plot_opts *o, bool *done)
 	*done = false;
 	opterr = 0;
 	optind = 0; /* glibc: a full rescan, whatever ran getopt before */
-	while ((c = getopt_long(argc, argv, "+:h", longs, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, ":h", longs, NULL)) != -1) {
 		switch (c) {
 		case 'o': o->out = optarg; break;
 		case 'F': o->histfile = optarg; break;
