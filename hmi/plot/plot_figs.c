@@ -198,7 +198,9 @@ int plot__fig_speed(const struct plot__job *j, const struct plot__trials *t,
 	}
 	if (n_amps == 0) {
 		free(sel);
-		snprintf(r->what, sizeof(r->what), "no constant-speed trials without an offset");
+		snprintf(r->what, sizeof(r->what), "%s",
+			 t->n ? "no constant-speed trials without an offset"
+			      : "no trials in trials.csv");
 		return 0;
 	}
 	d = data_open(j, "speed.dat", data, sizeof(data));

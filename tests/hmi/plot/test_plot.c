@@ -473,6 +473,43 @@ static void the_speed_points_lie_where_the_trials_put_them(void **state)
 	png_free(&img);
 }
 
+static void the_tracking_plot_draws_arm_1_present_over_trial_0s_span(void **state)
+{
+	struct fx *f = *state;
+	const double span_s = (double)(TRACK_LAST - TRACK_FIRST) / RATE_HZ;
+	double lo = INFINITY, hi = -INFINITY;
+	struct png_image img;
+	int px, py, drawn = 0;
+
+	full_run(f);
+	assert_int_equal(run_plot(f, f->run, "--size", "900x600", NULL), 0);
+	assert_non_null(strstr(f->stdout_text, "goal vs present of 2 arms over trial 0 (2.00 s)"));
+	load_png(f, "tracking", &img);
+	/* The range spans both arms' goals (+-20 deg, as the mdeg rows say). */
+	for (uint64_t s = TRACK_FIRST; s <= TRACK_LAST; s++) {
+		double g = (double)lround(goal_deg(s) * 1000) / 1000;
+
+		lo = fmin(lo, fmin(g, -g));
+		hi = fmax(hi, fmax(g, -g));
+	}
+	/* Arm 1's present (colour 1) is 0.9 of its goal; away from the
+	 * crossings, where arm 2's curves are drawn over it. */
+	for (uint64_t s = TRACK_FIRST + 20; s <= TRACK_LAST; s += 50) {
+		double p = 0.9 * goal_deg(s);
+
+		if (fabs(p) < 5)
+			continue;
+		to_px(&plot__frame_main, (double)(s - TRACK_FIRST) / RATE_HZ, 0, span_s, p, lo, hi,
+		      &px, &py);
+		if (!colour_near(&img, px, py, plot__colour(1), 3))
+			fail_msg("arm 1 present at seq %llu (%.2f deg) not at (%d, %d)",
+				 (unsigned long long)s, p, px, py);
+		drawn++;
+	}
+	assert_true(drawn >= 6);
+	png_free(&img);
+}
+
 static void a_run_with_one_trial_still_plots_and_says_what_it_lacks(void **state)
 {
 	struct fx *f = *state;
@@ -595,6 +632,8 @@ int main(void)
 			the_thermal_curve_is_drawn_where_its_temperatures_put_it, setup, teardown),
 		cmocka_unit_test_setup_teardown(the_speed_points_lie_where_the_trials_put_them,
 						setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			the_tracking_plot_draws_arm_1_present_over_trial_0s_span, setup, teardown),
 		cmocka_unit_test_setup_teardown(
 			a_run_with_one_trial_still_plots_and_says_what_it_lacks, setup, teardown),
 		cmocka_unit_test_setup_teardown(
