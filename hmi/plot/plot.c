@@ -231,6 +231,14 @@ static int read_tel(struct plot_run *p)
 	return 0;
 }
 
+static bool has_control(const char *s)
+{
+	for (; *s; s++)
+		if ((unsigned char)*s < 0x20 || *s == 0x7f)
+			return true;
+	return false;
+}
+
 static int prepare(struct plot_run *p)
 {
 	char err[PATH_MAX + 200], real[PATH_MAX];
@@ -252,7 +260,7 @@ static int prepare(struct plot_run *p)
 	}
 	if ((ret = read_trials(p)) != 0)
 		return ret;
-	snprintf(p->tmpdir, sizeof(p->tmpdir), "%s/aalr-plot-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+	snprintf(p->tmpdir, sizeof(p->tmpdir), "%s/aalr-plot-XXXXXX", tmp && *tmp && !has_control(tmp) ? tmp : "/tmp");
 	if (!mkdtemp(p->tmpdir)) {
 		ret = aalr_cli_fail("%s: %s", p->tmpdir, strerror(errno));
 		p->tmpdir[0] = '\0';
@@ -267,6 +275,10 @@ static int prepare(struct plot_run *p)
 		snprintf(p->outdir, sizeof(p->outdir), "%s", p->o.out);
 	else
 		snprintf(p->outdir, sizeof(p->outdir), "%s/plots", p->o.run_dir);
+	/* The PNGs' paths go into gnuplot's script, where they cannot be quoted. */
+	if (has_control(p->outdir))
+		return aalr_cli_fail("%s: a control character in the PNGs' folder name",
+				     p->o.out ? "--out" : "RUN_DIR");
 	if (mkdir(p->outdir, 0755) != 0 && errno != EEXIST)
 		return aalr_cli_fail("%s: %s", p->outdir, strerror(errno));
 	return 0;

@@ -116,9 +116,13 @@ void plot__gp_quote(FILE *f, const char *s)
 {
 	fputc('\'', f);
 	for (; *s; s++) {
-		if (*s == '\'')
+		unsigned char c = (unsigned char)*s;
+
+		if (c == '\'')
 			fputc('\'', f);
-		fputc(*s, f);
+		/* A newline would end the string and start a gnuplot command
+		 * (system(...)) taken from a folder's name. */
+		fputc(c < 0x20 || c == 0x7f ? '?' : c, f);
 	}
 	fputc('\'', f);
 }

@@ -145,7 +145,9 @@ int plot__histfile_read(const char *path, struct plot__hist *h, char *err, size_
 int plot__gp_run(const char *script_path, const char *stderr_path, long timeout_ms,
 		 char *err, size_t errlen);
 
-/* @s as a gnuplot single-quoted string ('' for each quote) into @f. */
+/* @s as a gnuplot single-quoted string ('' for each quote, '?' for each
+ * control character, so no text of ours can end a line of the script)
+ * into @f. */
 void plot__gp_quote(FILE *f, const char *s);
 
 /* ---- figures (plot_figs.c) ---- */

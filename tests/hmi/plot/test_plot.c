@@ -221,7 +221,8 @@ static int run_plot(struct fx *f, ...)
 	pid = fork();
 	assert_true(pid >= 0);
 	if (pid == 0) {
-		if (!freopen(f->so, "w", stdout) || !freopen(f->se, "w", stderr))
+		if (chdir(f->dir) != 0 || !freopen(f->so, "w", stdout) ||
+		    !freopen(f->se, "w", stderr))
 			_exit(126);
 		execv(AALR_BIN, (char *const *)argv);
 		_exit(127);
@@ -600,6 +601,27 @@ static void histfile_is_the_latency_source_when_given(void **state)
 	assert_int_equal(run_plot(f, f->run, "--histfile", f->run, NULL), 1);
 }
 
+static void a_folder_name_cannot_add_a_line_to_gnuplots_script(void **state)
+{
+	struct fx *f = *state;
+	char run[100], out[100], pwned[100];
+
+	/* The title carries the folder's name: a newline in it would end the
+	 * string and run the next line as a gnuplot command. */
+	snprintf(run, sizeof(run), "%s/x\nsystem('touch pwned')\ny", f->dir);
+	assert_int_equal(mkdir(run, 0755), 0);
+	snprintf(f->run, sizeof(f->run), "%s", run);
+	full_run(f);
+	snprintf(out, sizeof(out), "%s/out", f->dir);
+	snprintf(pwned, sizeof(pwned), "%s/pwned", f->dir);
+	assert_int_equal(run_plot(f, run, "--out", out, NULL), 0);
+	assert_int_equal(access(pwned, F_OK), -1);
+	/* Its own plots/ folder would be in the script as a path: refused. */
+	assert_int_equal(run_plot(f, run, NULL), 1);
+	assert_non_null(strstr(f->stderr_text, "RUN_DIR: a control character"));
+	assert_int_equal(access(pwned, F_OK), -1);
+}
+
 static void not_a_run_folder_fails_with_one_line(void **state)
 {
 	struct fx *f = *state;
@@ -645,6 +667,8 @@ int main(void)
 			a_killed_runs_torn_row_is_counted_and_the_rest_plotted, setup, teardown),
 		cmocka_unit_test_setup_teardown(histfile_is_the_latency_source_when_given, setup,
 						teardown),
+		cmocka_unit_test_setup_teardown(a_folder_name_cannot_add_a_line_to_gnuplots_script,
+						setup, teardown),
 		cmocka_unit_test_setup_teardown(not_a_run_folder_fails_with_one_line, setup,
 						teardown),
 	};
