@@ -31,6 +31,58 @@ static int no_params(const json_t *params, struct sup_rpc_error *err)
 	return sup_rpc_params_only(params, none, err);
 }
 
+static json_t *num(double v);
+
+/* What an operator watches, from RT's latest status block: the loop's
+ * timing, the stroke in force, each arm and each zone (temperatures in
+ * degC, angles in deg; a zone without a reading has temp_c null); and how
+ * far the mode machine's targets are (melt_c, the aquatic target), so a
+ * client can show heating progress without reading the config. */
+static json_t *status_detail(const struct sup_app *a)
+{
+	const struct aalr_abi_status *st = &a->st;
+	const struct aalr_conf_supervisor *c = &a->cfg.conf.supervisor;
+	uint32_t na = a->have_status ? st->n_arms : 0, nz = a->have_status ? st->n_zones : 0;
+	json_t *arms = json_array(), *zones = json_array(), *d;
+
+	for (uint32_t i = 0; arms && i < na && i < AALR_ABI_MAX_ARMS; i++) {
+		const struct aalr_abi_arm_sample *s = &st->arms[i].now;
+
+		json_array_append_new(arms, json_pack("{s:i, s:f, s:f, s:i, s:i, s:b, s:I}", "arm",
+						      (int)i + 1, "goal_deg", s->goal_mdeg / 1000.0,
+						      "present_deg", s->present_mdeg / 1000.0,
+						      "current_ma", (int)s->current_ma, "hw_error",
+						      (int)s->hw_error, "torque_on", s->torque_on != 0,
+						      "comm_errors", (json_int_t)st->arms[i].comm_errors));
+	}
+	for (uint32_t i = 0; zones && i < nz && i < AALR_ABI_MAX_ZONES; i++) {
+		const struct aalr_abi_zone_sample *s = &st->zones[i].now;
+
+		json_array_append_new(
+			zones, json_pack("{s:i, s:o, s:f, s:i, s:b, s:i, s:s}", "zone", (int)i + 1,
+					 "temp_c", s->temp_mc == INT32_MAX ? json_null()
+									   : num(s->temp_mc / 1000.0),
+					 "target_c", s->target_mc / 1000.0, "duty_permille",
+					 (int)s->duty_permille, "heater_on", s->heater_on != 0, "fault",
+					 (int)s->fault, "fault_name", aalr_abi_fault_name(s->fault)));
+	}
+	d = json_pack("{s:{s:s, s:s, s:I, s:I, s:i, s:i, s:i, s:i, s:i, s:I, s:I}, "
+		      "s:{s:f, s:f, s:f, s:i, s:i}, s:o, s:o, s:f, s:f, s:f, s:f, s:i}",
+		      "loop", "state_name", aalr_abi_state_name(st->state), "fault_name",
+		      aalr_abi_fault_name(st->fault), "cycles", (json_int_t)st->cycles, "overruns",
+		      (json_int_t)st->overruns, "period_ns", (int)st->period_ns, "wake_p99_ns",
+		      (int)st->wake_p99_ns, "wake_max_ns", (int)st->wake_max_ns, "step_p99_ns",
+		      (int)st->step_p99_ns, "step_max_ns", (int)st->step_max_ns, "telemetry_drops",
+		      (json_int_t)st->telemetry_drops, "event_drops", (json_int_t)st->event_drops,
+		      "stroke", "amplitude_deg", st->amplitude_deg, "freq_hz", st->freq_hz,
+		      "offset_deg", st->offset_deg, "accel_reg", (int)st->accel_reg, "strokes",
+		      (int)st->strokes, "arms", arms ? arms : json_array(), "zones",
+		      zones ? zones : json_array(), "melt_c", c->melt_c, "melted_margin_k",
+		      c->melted_margin_k, "melted_dwell_s", c->melted_dwell_s, "aquatic_target_c",
+		      c->aquatic_target_c, "trials", (int)a->n_trials);
+	return d;
+}
+
 static int m_status(void *ctx, const struct sup_sock_peer *peer, const json_t *params,
 		    json_t **result, struct sup_rpc_error *err)
 {
@@ -56,6 +108,10 @@ static int m_status(void *ctx, const struct sup_sock_peer *peer, const json_t *p
 			    "telemetry_seq", (json_int_t)a->last_tel_seq, "telemetry_lost",
 			    (json_int_t)a->counts.telemetry_lost, "setpoints",
 			    (json_int_t)a->counts.setpoints, "log", log ? log : json_null());
+	if (*result && json_object_update_new(*result, status_detail(a)) != 0) {
+		json_decref(*result);
+		*result = NULL;
+	}
 	return *result ? 0 : -ENOMEM;
 }
 

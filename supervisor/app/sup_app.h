@@ -22,7 +22,8 @@
  *
  * The control socket ([supervisor] socket, mode 0660, socket_group; one
  * that cannot be made refuses the start): JSON-RPC 2.0 lines, methods
- * status, mode {mode}, row {amplitude, freq, accel?, offset?}, stop, heat
+ * status (the mode, RT's state, loop timing, stroke, arms and zones, the
+ * melt targets, the trials recorded, the run log), mode {mode}, row {amplitude, freq, accel?, offset?}, stop, heat
  * {zone: "all" | 1..n, target_c}, run {path} | {text, name?}, abort,
  * reset, estop, trials, runs, and subscribe to "events" (RT's events and
  * every printed line, unthrottled) or "telemetry" (the latest record's

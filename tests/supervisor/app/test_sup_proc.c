@@ -961,6 +961,57 @@ static void a_script_runs_and_aborts_over_the_socket_and_a_subscriber_sees_it(vo
 	sup_stop();
 }
 
+/* status carries what an operator watches, as RT's status block has it:
+ * the loop's period, every zone's reading and target (a heat shows up
+ * there once RT applied it), every arm, the stroke, and the machine's
+ * melting targets. */
+static void status_carries_rt_zones_arms_loop_stroke_and_the_melt_targets(void **state)
+{
+	struct sup_sock_client *c;
+	struct aalr_abi_status st;
+	struct timespec t0;
+	json_t *r, *z = NULL;
+	double target = 0;
+
+	(void)state;
+	start_plant_and_rt();
+	start_sup(NULL);
+	c = connect_sock(0);
+	json_decref(call(c, "heat", "{\"zone\": 3, \"target_c\": 35}"));
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do {
+		usleep(20000);
+		r = call(c, "status", NULL);
+		z = json_array_get(json_object_get(r, "zones"), 2);
+		target = json_number_value(json_object_get(z, "target_c"));
+		if (target != 35.0)
+			json_decref(r);
+	} while (target != 35.0 && aalr_ms_since(&t0) < WAIT_MS);
+	assert_true(target == 35.0);
+	status(&st);
+	assert_int_equal(json_array_size(json_object_get(r, "zones")), st.n_zones);
+	assert_int_equal(json_array_size(json_object_get(r, "arms")), st.n_arms);
+	assert_int_equal(json_integer_value(json_object_get(z, "zone")), 3);
+	assert_true(fabs(json_number_value(json_object_get(z, "temp_c")) -
+			 st.zones[2].now.temp_mc / 1000.0) < 2.0);
+	assert_int_equal(json_integer_value(json_object_get(json_object_get(r, "loop"),
+							   "period_ns")),
+			 st.period_ns);
+	assert_string_equal(json_string_value(json_object_get(json_object_get(r, "loop"),
+							      "fault_name")),
+			    aalr_abi_fault_name(st.fault));
+	assert_true(json_number_value(json_object_get(json_object_get(r, "stroke"),
+						      "amplitude_deg")) == 0);
+	assert_true(json_is_boolean(
+		json_object_get(json_array_get(json_object_get(r, "arms"), 0), "torque_on")));
+	assert_true(json_number_value(json_object_get(r, "melt_c")) == 29.76);
+	assert_true(json_number_value(json_object_get(r, "melted_margin_k")) == 2.0);
+	assert_true(json_number_value(json_object_get(r, "aquatic_target_c")) == 40.0);
+	assert_int_equal(json_integer_value(json_object_get(r, "trials")), 0);
+	json_decref(r);
+	sup_stop();
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -990,6 +1041,9 @@ int main(void)
 			setup, teardown),
 		cmocka_unit_test_setup_teardown(
 			a_script_runs_and_aborts_over_the_socket_and_a_subscriber_sees_it, setup,
+			teardown),
+		cmocka_unit_test_setup_teardown(
+			status_carries_rt_zones_arms_loop_stroke_and_the_melt_targets, setup,
 			teardown),
 	};
 
