@@ -3,7 +3,7 @@
 # fixture), and without them.
 aalr_add_test(test_ctl SOURCES test_ctl.c
               LIBS aalr_client aalr_shm aalr_status dxl PkgConfig::JANSSON
-              LABELS "integration" TIMEOUT 300)
+              LABELS "integration" TIMEOUT 900)
 target_compile_definitions(test_ctl PRIVATE AALR="$<TARGET_FILE:aalr>"
                            AALR_RT="$<TARGET_FILE:aalr-rt>" AALR_SIM="$<TARGET_FILE:aalr-sim>"
                            AALR_SUPERVISOR="$<TARGET_FILE:aalr-supervisor>"

@@ -23,7 +23,7 @@
 #include "rt_proc.h"
 
 #define WAIT_MS 30000
-#define RUN_MS 60000 /* the longest one `aalr` command may take here */
+#define RUN_MS 300000 /* the longest one `aalr` command may take (mode: its --timeout first) */
 
 struct sup_proc {
 	pid_t pid;
@@ -588,6 +588,35 @@ static void trials_reads_a_run_folder_by_path_by_name_and_the_latest(void **stat
 	assert_non_null(strstr(F.err, "no-such-run/trials.csv: No such file or directory"));
 }
 
+/*
+ * The whole wait of a transition: joints started liquid in 5 degC water
+ * supercool, recalesce and freeze, so the way to AERIAL completes (about
+ * 90 s here) and `mode aerial` returns once it is there; then heating in
+ * that water cannot melt them and `mode aquatic` ends in the machine's
+ * fault, which it names (exit 1).
+ */
+static void mode_waits_for_aerial_then_names_the_fault_that_ends_aquatic(void **state)
+{
+	json_t *j;
+
+	(void)state;
+	set("sim", "medium", "water");
+	set("sim", "ambient_c", "5");
+	set("sim", "initial_c", "35");
+	set("supervisor", "frozen_dwell_s", "1");
+	start_stack();
+	expect(aalr("mode", "aerial", "--json", "--timeout", "280"), 0);
+	j = out_json();
+	assert_string_equal(json_string_value(json_object_get(j, "mode")), "aerial");
+	assert_string_equal(json_string_value(json_object_get(j, "requested")), "aerial");
+	assert_true(json_is_true(json_object_get(j, "ok")));
+	assert_true(json_number_value(json_object_get(j, "waited_s")) > 0);
+	json_decref(j);
+	expect(aalr("mode", "aquatic", "--timeout", "280"), 1);
+	err_starts("aalr: mode aquatic: the machine is in fault: zone ");
+	assert_non_null(strstr(F.err, "heating failed"));
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -606,6 +635,9 @@ int main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(
 			trials_reads_a_run_folder_by_path_by_name_and_the_latest, setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			mode_waits_for_aerial_then_names_the_fault_that_ends_aquatic, setup,
+			teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
