@@ -18,7 +18,8 @@
 	"      --config FILE   the configuration whose [supervisor] socket is used (default:\n"  \
 	"                      $AALR_CONFIG, then /etc/aalr/aalr.ini, then config/aalr.ini)\n"   \
 	"      --socket PATH   the control socket (overrides the configuration's)\n"             \
-	"      --json          machine output: one JSON object on stdout\n"                      \
+	"      --json          machine output on stdout: one JSON object (JSON Lines, one\n"    \
+	"                      object a line, for log and run --follow)\n"                        \
 	"      --timeout S     the longest wait for each answer, s (default 10)\n"
 
 enum opt_bit {
