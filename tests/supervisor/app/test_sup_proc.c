@@ -972,11 +972,22 @@ static void status_carries_rt_zones_arms_loop_stroke_and_the_melt_targets(void *
 	struct timespec t0;
 	json_t *r, *z = NULL;
 	double target = 0;
+	bool cooling;
 
 	(void)state;
 	start_plant_and_rt();
 	start_sup(NULL);
 	c = connect_sock(0);
+	/* the way to AERIAL turns the heaters off on its way into COOLING:
+	 * heat once it is there, so nothing undoes the target under test */
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do {
+		usleep(20000);
+		r = call(c, "status", NULL);
+		cooling = strcmp(json_string_value(json_object_get(r, "mode")), "to_aerial_cool") == 0;
+		json_decref(r);
+	} while (!cooling && aalr_ms_since(&t0) < WAIT_MS);
+	assert_true(cooling);
 	json_decref(call(c, "heat", "{\"zone\": 3, \"target_c\": 35}"));
 	clock_gettime(CLOCK_MONOTONIC, &t0);
 	do {
