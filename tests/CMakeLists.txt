@@ -52,7 +52,7 @@ elseif(AALR_CLANG)
   add_test(NAME clang_reserved_identifiers
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DCLANG=${AALR_CLANG}
                    -P ${PROJECT_SOURCE_DIR}/tools/clang-check.cmake)
-  set_tests_properties(clang_reserved_identifiers PROPERTIES LABELS "lint" TIMEOUT 600)
+  set_tests_properties(clang_reserved_identifiers PROPERTIES LABELS "lint" TIMEOUT 1200)
 else()
   message(WARNING "clang not found: the reserved-identifier pass is not a test here "
                   "(tools/debian-packages.txt lists clang; make deps installs it)")

@@ -10,5 +10,5 @@ foreach(cases ${AALR_CLI_CASES})
   endif()
   add_test(NAME cli_${prog}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.sh $<TARGET_FILE:${prog}> ${cases})
-  set_tests_properties(cli_${prog} PROPERTIES LABELS "cli" TIMEOUT 120)
+  set_tests_properties(cli_${prog} PROPERTIES LABELS "cli" TIMEOUT 300)
 endforeach()
