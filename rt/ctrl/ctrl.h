@@ -133,7 +133,8 @@ struct ctrl_config {
 	struct envelope env;
 	double homing_dps, homing_dps2; /* HOME: speed and acceleration */
 	double hold_decel_dps2;         /* HOLD and fault braking */
-	int64_t servo_timeout_ns;       /* no good reply this long: SERVO_COMM */
+	int64_t servo_timeout_ns;       /* no good reply for this long of the loop's
+					 * running time (ctrl_arm.silent_ns): SERVO_COMM */
 	int64_t lease_timeout_ns;       /* the supervisor's lease; 0: not checked (benches) */
 	int64_t lease_grace_ns;         /* from init, for the first renewal */
 	uint32_t overrun_fault_count;   /* consecutive overruns: OVERRUN; 0: never */
@@ -235,7 +236,11 @@ struct ctrl_arm {
 	struct stroke_move home;    /* HOMING's move */
 	int32_t lo_raw, hi_raw;     /* the limits in ticks */
 	int32_t goal_raw;           /* last sent */
-	int64_t last_good_ns;
+	/* The loop's running time since its last good reply: each cycle
+	 * without one adds the time since the previous cycle, at most a
+	 * period, so a stall of the loop itself is not charged to the servo
+	 * (its request went out just before the next deadline). */
+	int64_t silent_ns;
 	int last_result;
 	uint8_t error, hw_error;
 	bool alert, hw_read_wanted;
@@ -275,6 +280,7 @@ struct ctrl_hist {
 struct ctrl {
 	struct ctrl_config cfg;
 	int64_t t0_ns, now_ns;
+	int64_t ran_ns;             /* when this cycle ran: its wake, not its deadline */
 	uint64_t cycles;
 	enum ctrl_motion motion;
 	struct stroke_gen gen;

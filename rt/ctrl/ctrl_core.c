@@ -176,7 +176,7 @@ int ctrl_init(struct ctrl *c, const struct ctrl_config *cfg, int64_t now_ns, cha
 		return rc;
 	memset(c, 0, sizeof(*c));
 	c->cfg = *cfg;
-	c->t0_ns = c->now_ns = now_ns;
+	c->t0_ns = c->now_ns = c->ran_ns = now_ns;
 	c->hist_window_ns = now_ns;
 	c->medium = TOBSERVE_AIR;
 	c->state_told = AALR_STATE_IDLE;
@@ -190,7 +190,7 @@ int ctrl_init(struct ctrl *c, const struct ctrl_config *cfg, int64_t now_ns, cha
 		a->hi_raw = (int32_t)floor(hi * 4096.0 / 360.0);
 		if (a->hi_raw > 4095) /* the Goal Position's top in position mode */
 			a->hi_raw = 4095;
-		a->last_good_ns = now_ns;
+		a->silent_ns = 0;
 	}
 	for (uint32_t z = 0; z < cfg->n_zones; z++) {
 		struct ctrl_zone *zn = &c->zone[z];
@@ -219,10 +219,23 @@ static bool zone_sampled(const struct ctrl *c, uint32_t z)
 
 int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in)
 {
+	int64_t ran, since;
+
 	if (!c || !in)
 		return -EINVAL;
 	if (in->now_ns > c->now_ns)
 		c->now_ns = in->now_ns;
+	/* A reply's silence is timed on the cycles' actual runs: a cycle
+	 * that woke 100 ms late (the machine stalled the loop) sent its
+	 * request 2 ms before the next deadline, and that is all the time
+	 * the servo was given. At most a period per cycle, so a stall
+	 * between a request and its collection counts once. */
+	ran = c->now_ns + (int64_t)in->wake_latency_ns;
+	since = ran > c->ran_ns ? ran - c->ran_ns : 0;
+	if (since > c->cfg.period_ns)
+		since = c->cfg.period_ns;
+	if (ran > c->ran_ns)
+		c->ran_ns = ran;
 	c->last_wake_ns = in->wake_latency_ns;
 	c->last_step_ns = in->last_step_ns;
 	c->port_lost = in->port_lost;
@@ -248,10 +261,10 @@ int ctrl_feedback(struct ctrl *c, const struct ctrl_inputs *in)
 		/* -ENODATA: the slot carried the Hardware Error Status read, so
 		 * no news of this arm's motion, and no miss either. */
 		a->news = ai->result != -ENODATA;
+		a->silent_ns = a->news && ai->result == 0 ? 0 : a->silent_ns + since;
 		if (a->news) {
 			a->last_result = ai->result;
 			if (ai->result == 0) {
-				a->last_good_ns = c->now_ns;
 				a->current_raw = ai->current_raw;
 				a->velocity_raw = ai->velocity_raw;
 				a->position_raw = ai->position_raw;
@@ -386,13 +399,13 @@ static void judge_servos(struct ctrl *c)
 		struct ctrl__fmt f;
 
 		lost = lost || a->last_result == -ENODEV;
-		if (!(c->now_ns - a->last_good_ns <= c->cfg.servo_timeout_ns) &&
+		if (!(a->silent_ns <= c->cfg.servo_timeout_ns) &&
 		    !ctrl__latched(c, AALR_FAULT_SERVO_COMM)) {
 			ctrl__fmt_init(&f, why, sizeof(why));
 			ctrl__fmt_s(&f, "ID ");
 			ctrl__fmt_u(&f, id);
 			ctrl__fmt_s(&f, ": no good reply for ");
-			ctrl__fmt_u(&f, (uint64_t)((c->now_ns - a->last_good_ns) / MS));
+			ctrl__fmt_u(&f, (uint64_t)(a->silent_ns / MS));
 			ctrl__fmt_s(&f, " ms (last: ");
 			ctrl__fmt_s(&f, result_name(a->last_result));
 			ctrl__fmt_s(&f, ")");
@@ -664,7 +677,7 @@ static void arm_sample(const struct ctrl *c, uint32_t i, struct aalr_abi_arm_sam
 	s->hw_error = a->hw_error;
 	s->alert = a->alert;
 	s->torque_on = a->torque_on;
-	s->reply_ok = a->last_result == 0;
+	s->reply_ok = a->news && a->last_result == 0; /* this cycle's, not the last one's */
 }
 
 static void zone_sample(const struct ctrl *c, uint32_t z, struct aalr_abi_zone_sample *s)

@@ -247,7 +247,7 @@ static int sp_reset(struct ctrl *c, const struct aalr_abi_setpoint *sp)
 		const struct ctrl_arm *a = &c->arm[i];
 
 		if (latched(c, AALR_FAULT_SERVO_COMM) &&
-		    (a->last_result != 0 || !(c->now_ns - a->last_good_ns <= c->cfg.servo_timeout_ns)))
+		    (a->last_result != 0 || !(a->silent_ns <= c->cfg.servo_timeout_ns)))
 			return refuse_reset(c, sp, AALR_FAULT_SERVO_COMM, (int32_t)i,
 					    "a servo still does not answer");
 		if (a->hw_error != 0 || a->alert)

@@ -58,6 +58,7 @@ struct rig {
 	bool renew_lease;
 	uint64_t lease;
 	bool overrun;
+	uint32_t wake_latency_ns; /* of every cycle (20 us unless a test stalls one) */
 	bool port_lost;
 	double supply_v;
 	uint64_t sp_seq;
@@ -100,6 +101,7 @@ static int rig_start(void)
 	R.renew_lease = true;
 	R.lease = 0;
 	R.overrun = false;
+	R.wake_latency_ns = 20000;
 	R.port_lost = false;
 	R.supply_v = 0;
 	R.sp_seq = keep_seq;
@@ -115,7 +117,7 @@ static void rig_inputs(void)
 
 	memset(in, 0, sizeof(*in));
 	in->now_ns = R.now;
-	in->wake_latency_ns = 20000;
+	in->wake_latency_ns = R.wake_latency_ns;
 	in->last_step_ns = 5000;
 	in->overrun = R.overrun;
 	in->port_lost = R.port_lost;

@@ -568,6 +568,67 @@ static void a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods
 	assert_int_equal(R.servo[0].torque_off_requests, 1);
 }
 
+/*
+ * The loop itself stalled (a cycle woke 98 ms late, its reply good; the
+ * next release, on time, 2 ms after that cycle's request, found no reply):
+ * the servo was given 2 ms, not 100, so no SERVO_COMM. aalr-rt on sim.ini
+ * latched "no good reply for 100 ms (last: ok)" there on a loaded machine,
+ * timing the silence from the stalled cycle's deadline. A servo that then
+ * stays silent on time latches within its timeout and two periods as ever.
+ */
+static void a_stall_of_the_loop_itself_is_not_charged_to_the_servo(void **state)
+{
+	const int64_t p = R.cfg.period_ns;
+	int64_t silent_from, latched_at = 0;
+
+	(void)state;
+	row_from(2048, &p110);
+	rig_cycles(10);
+	R.wake_latency_ns = (uint32_t)(98 * MS);
+	rig_cycle(); /* its request went out at its wake, 98 ms after its deadline */
+	R.wake_latency_ns = 20000;
+	R.servo[0].silent = true;
+	R.now += 49 * p - p; /* the releases it missed */
+	R.overrun = true;
+	rig_cycle();
+	R.overrun = false;
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	assert_int_equal(R.c.arm[0].last_result, -ETIMEDOUT);
+	silent_from = R.now - 2 * MS; /* when the stalled cycle asked */
+	for (int k = 0; k < 100 && ctrl_fault(&R.c) == AALR_FAULT_NONE; k++) {
+		rig_cycle();
+		latched_at = R.now;
+	}
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_SERVO_COMM);
+	assert_true(latched_at - silent_from > R.cfg.servo_timeout_ns);
+	assert_true(latched_at - silent_from <= R.cfg.servo_timeout_ns + 2 * p);
+	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "ID 1: no good reply for 2", 25), 0);
+}
+
+/* A cycle whose slot carried another read (-ENODATA) has no reply of the
+ * arm: its record says reply_ok 0, not the last cycle's 1 (a consumer
+ * averaging fresh samples, such as the stiffness probe, would count the
+ * last one twice). */
+static void a_slot_without_news_is_not_a_reply_in_the_record(void **state)
+{
+	struct aalr_abi_status st;
+
+	(void)state;
+	row_from(2048, &p110);
+	rig_cycles(10);
+	ctrl_status(&R.c, &st);
+	assert_int_equal(st.arms[0].now.reply_ok, 1);
+	assert_int_equal(R.out.telemetry.arms[0].reply_ok, 1);
+	R.servo[0].nodata = true;
+	rig_cycle();
+	ctrl_status(&R.c, &st);
+	assert_int_equal(st.arms[0].now.reply_ok, 0);
+	assert_int_equal(R.out.telemetry.arms[0].reply_ok, 0);
+	R.servo[0].nodata = false;
+	rig_cycle();
+	assert_int_equal(R.out.telemetry.arms[0].reply_ok, 1);
+}
+
 /* -ENODATA (the split slot read Hardware Error Status instead): no news,
  * so no miss and the last reply stands; but not a good reply either, so a
  * servo that gave nothing else for the timeout still latches SERVO_COMM. */
@@ -588,7 +649,7 @@ static void a_slot_without_news_is_no_miss_but_the_timeout_still_runs(void **sta
 	assert_int_equal(R.c.arm[0].comm_errors, errors);
 	assert_int_equal(R.c.arm[0].position_raw, pos);
 	ctrl_status(&R.c, &st);
-	assert_true(st.arms[0].now.reply_ok);
+	assert_int_equal(st.arms[0].now.present_mdeg, (int32_t)lround(pos * 360000.0 / 4096));
 	R.servo[0].nodata = false;
 	rig_cycle();
 	assert_int_equal(R.c.arm[0].comm_errors, errors);
@@ -1341,6 +1402,8 @@ int main(void)
 		T(masks_beyond_the_configured_arms_and_zones_are_refused),
 		T(a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods),
 		T(a_slot_without_news_is_no_miss_but_the_timeout_still_runs),
+		T(a_stall_of_the_loop_itself_is_not_charged_to_the_servo),
+		T(a_slot_without_news_is_not_a_reply_in_the_record),
 		T(a_tripped_bus_watchdog_latches_servo_comm_at_the_next_slow_read),
 		T(bus_watchdog_values_outside_1_to_127_latch_and_the_ends_do_not),
 		T(a_bus_watchdog_value_without_its_valid_flag_trips_nothing),
