@@ -15,7 +15,7 @@
  * the step. Torque on is a Sync Write (see torque_on()), read back in a
  * slot the same way.
  * Nothing here allocates, prints or opens; the bus waits only in blocking
- * mode and for torque off (its driver deadline).
+ * mode (its driver deadline). Torque off is a Sync Write, like torque on.
  */
 #include <errno.h>
 #include <string.h>
@@ -358,9 +358,11 @@ static void carry_out(struct rtapp *a)
 {
 	const struct rtapp_config *cfg = a->cfg;
 	struct ctrl_outputs *o = &a->out;
+	static const uint8_t zero[CTRL_MAX_ARMS] = {0};
 	uint8_t ids[CTRL_MAX_ARMS], data[CTRL_MAX_ARMS * 4], on_ids[CTRL_MAX_ARMS];
+	uint8_t off_ids[CTRL_MAX_ARMS];
 	uint32_t on_arms[CTRL_MAX_ARMS];
-	size_t n_goals = 0, n_on = 0;
+	size_t n_goals = 0, n_on = 0, n_off = 0;
 	bool heater_failed = false;
 	uint32_t torque = 0;
 
@@ -379,7 +381,7 @@ static void carry_out(struct rtapp *a)
 			on_arms[n_on++] = i;
 			a->torque_goal[i] = o->arm[i].goal_raw;
 		} else if (o->arm[i].torque == CTRL_TORQUE_OFF) {
-			(void)dxl_bus_torque(a->bus, id, false);
+			off_ids[n_off++] = id;
 		}
 		if (o->arm[i].read_hw_error && !cfg->blocking)
 			a->asked[RTAPP_SLOT_HW][i] = true; /* a slot to come */
@@ -393,6 +395,13 @@ static void carry_out(struct rtapp *a)
 		if (a->ctrl.arm[i].torque_on)
 			torque |= 1u << i;
 	}
+	/* Torque off as one Sync Write, no wait: a write per arm waited for
+	 * each acknowledgement (up to the reply deadline each: 9-15 ms steps
+	 * after a fault with four arms, on a loaded machine consecutive
+	 * overruns of their own), and the answer changed nothing (off is
+	 * taken at once). */
+	if (n_off)
+		(void)dxl_bus_sync_write(a->bus, DXL_ADDR_TORQUE_ENABLE, 1, off_ids, zero, n_off);
 	if (n_goals)
 		(void)dxl_bus_sync_write(a->bus, DXL_ADDR_GOAL_POSITION, 4, ids, data, n_goals);
 	if (n_on)

@@ -470,6 +470,79 @@ static void torque_on_for_four_arms_waits_on_no_transaction_in_the_step(void **s
 	assert_int_equal(ctrl_fault(&F.app.ctrl), AALR_FAULT_NONE);
 }
 
+/*
+ * Torque off for the four arms in one setpoint, split mode: one Sync Write
+ * of Torque Enable 0, no acknowledgement waited for (a write per arm waited
+ * for four, up to the reply deadline each: 9-15 ms steps after a fault on
+ * a loaded machine, overruns of their own). In its cycle each servo sends
+ * at most its slot's reply and hears at most the slot's Sync Read and the
+ * Torque Enable Sync Write; then every servo's Torque Enable reads 0.
+ */
+static void torque_off_for_four_arms_is_one_sync_write_and_every_servo_takes_it(void **state)
+{
+	struct aalr_abi_setpoint torque = {.kind = AALR_SP_TORQUE, .arm_mask = 0xF, .on = 1};
+	struct aalr_abi_setpoint off = {.kind = AALR_SP_TORQUE, .arm_mask = 0xF, .on = 0};
+	uint64_t tx[4], rx[4];
+	uint8_t v[4];
+	int res[4];
+	uint32_t k;
+
+	(void)state;
+	cycles(300);
+	for (k = 0; k < 1500; k++) {
+		bool all = true;
+
+		if (k % 300 == 0) { /* asked again after a loaded machine's lost reply */
+			torque.arm_mask = 0;
+			for (int i = 0; i < 4; i++)
+				if (!F.app.ctrl.arm[i].torque_on)
+					torque.arm_mask |= 1u << i;
+			assert_true(aalr_client_push(&F.cl, &torque) > 0);
+		}
+		cycles(1);
+		for (int i = 0; i < 4; i++)
+			all = all && F.app.ctrl.arm[i].torque_on;
+		if (all)
+			break;
+	}
+	assert_true(k < 1500);
+	cycles(10);
+	for (int i = 0; i < 4; i++) {
+		tx[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx;
+		rx[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->rx;
+	}
+	assert_true(aalr_client_push(&F.cl, &off) > 0);
+	for (k = 0; k < 100 && F.app.out.arm[0].torque != CTRL_TORQUE_OFF; k++) {
+		for (int i = 0; i < 4; i++) {
+			tx[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->tx;
+			rx[i] = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1))->rx;
+		}
+		cycles(1);
+	}
+	assert_true(k < 100);
+	for (int i = 0; i < 4; i++) {
+		const struct dxl_servo_state *s = dxl_bus_servo(F.app.bus, (uint8_t)(i + 1));
+
+		assert_int_equal(F.app.out.arm[i].torque, CTRL_TORQUE_OFF);
+		assert_false(F.app.ctrl.arm[i].torque_on);
+		if (!(s->rx - rx[i] <= 1 && s->tx - tx[i] <= 3))
+			fail_msg("the torque-off cycle: ID %d sent %llu status(es), heard %llu "
+				 "instructions",
+				 i + 1, (unsigned long long)(s->rx - rx[i]),
+				 (unsigned long long)(s->tx - tx[i]));
+	}
+	/* The servos' own word, outside the loop: its pending slot is taken
+	 * first (this thread owns the bus; the loop runs no more). */
+	if (dxl_bus_sync_read_pending(F.app.bus))
+		(void)dxl_bus_sync_read_finish(F.app.bus, 0, F.app.rx, F.app.results);
+	F.app.read_pending = false;
+	assert_int_equal(dxl_bus_sync_read(F.app.bus, DXL_ADDR_TORQUE_ENABLE, 1, F.cfg.servo_id, 4,
+					   v, res),
+			 4);
+	for (int i = 0; i < 4; i++)
+		assert_int_equal(v[i], 0);
+}
+
 /* ... and a raised bit is seen through it: the Alert of servo 2's status
  * asks for the read, the slot carries it, the fault names the bit. */
 static void a_hardware_error_is_read_in_the_split_slot_and_latched(void **state)
@@ -499,6 +572,9 @@ int main(void)
 			setup_split_watchdog_100ms, teardown),
 		cmocka_unit_test_setup_teardown(torque_on_for_four_arms_waits_on_no_transaction_in_the_step,
 						setup_split_four, teardown),
+		cmocka_unit_test_setup_teardown(
+			torque_off_for_four_arms_is_one_sync_write_and_every_servo_takes_it,
+			setup_split_four, teardown),
 		cmocka_unit_test_setup_teardown(a_hardware_error_is_read_in_the_split_slot_and_latched,
 						setup_split_overload, teardown),
 	};
