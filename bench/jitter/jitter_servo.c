@@ -35,9 +35,9 @@
 #define SIM_READY_MS 20000
 #define SIM_STOP_MS 5000
 #define SCRIPT_MS 10000       /* torque on, then rowing: each within this */
-#define TORQUE_MS 3000        /* one arm's torque on, before it is asked again */
+#define TORQUE_MS 3000        /* torque on, before the arms still off are asked again */
 #define TRIES 3               /* bring-up */
-#define TORQUE_TRIES 5        /* each arm's torque on */
+#define TORQUE_TRIES 5        /* torque on */
 #define SERVICE_MS 10         /* lease and drains while the script waits */
 #define RING_PAIRS 20000u     /* the push + pop micro-benchmark */
 
@@ -491,12 +491,28 @@ static bool servo_tick(void *arg, int64_t elapsed_ms)
 	return x->tick ? x->tick(x->arg, elapsed_ms) : true;
 }
 
-static uint32_t want_arm; /* arm_torque()'s arm */
+static uint32_t want_arms; /* all_torque()'s: a bit per arm */
 
-static bool arm_torque(const struct aalr_abi_status *st)
+static bool all_torque(const struct aalr_abi_status *st)
 {
-	return want_arm < st->n_arms && want_arm < AALR_ABI_MAX_ARMS &&
-	       st->arms[want_arm].now.torque_on;
+	for (uint32_t i = 0; i < st->n_arms && i < AALR_ABI_MAX_ARMS; i++)
+		if ((want_arms & (1u << i)) && !st->arms[i].now.torque_on)
+			return false;
+	return true;
+}
+
+/* The arms of @all still off, or @all when the status cannot be read. */
+static uint32_t arms_off(struct servo_ctx *x, uint32_t all)
+{
+	struct aalr_abi_status st;
+	uint32_t off = 0;
+
+	if (aalr_client_status(&x->cl, &st) != 0)
+		return all;
+	for (uint32_t i = 0; i < st.n_arms && i < AALR_ABI_MAX_ARMS; i++)
+		if ((all & (1u << i)) && !st.arms[i].now.torque_on)
+			off |= 1u << i;
+	return off;
 }
 
 static bool rowing(const struct aalr_abi_status *st)
@@ -536,26 +552,27 @@ static int script(struct servo_ctx *x, uint32_t n_arms, uint32_t n_zones, char *
 
 	(void)aalr_client_renew_lease(&x->cl);
 	x->last_renew_ns = now_ns();
-	/* Arm by arm: each switch is two blocking transactions inside the
-	 * step (the write, then where it holds), a latency timer each; four
-	 * in one step overran it by ~4 periods and, with sim.ini's 20 ms servo
-	 * timeout, latched SERVO_COMM about one start in three. */
-	/* A switch whose reply came late is refused, torque left off (the
-	 * no-jump rule): asked again, as a supervisor would. */
-	for (uint32_t i = 0; i < n_arms && ret == 0; i++) {
-		want_arm = i;
-		ret = -ETIMEDOUT;
-		for (int k = 0; k < TORQUE_TRIES && ret == -ETIMEDOUT; k++) {
-			sp = (struct aalr_abi_setpoint){.kind = AALR_SP_TORQUE, .on = 1,
-							.arm_mask = 1u << i};
-			if (aalr_client_push(&x->cl, &sp) < 0)
-				return -EAGAIN;
-			ret = await(x, arm_torque, TORQUE_MS);
+	/* Every arm in one setpoint: torque on is a Sync Write inside the
+	 * step, read back in the next slots, so four at once cost the loop
+	 * nothing. A switch whose read-back came late is refused, torque left
+	 * off (the no-jump rule): the arms still off are asked again, as a
+	 * supervisor would. */
+	want_arms = (1u << n_arms) - 1;
+	ret = -ETIMEDOUT;
+	for (int k = 0; k < TORQUE_TRIES && ret == -ETIMEDOUT; k++) {
+		sp = (struct aalr_abi_setpoint){.kind = AALR_SP_TORQUE, .on = 1,
+						.arm_mask = arms_off(x, want_arms)};
+		if (!sp.arm_mask) { /* on already: the last read-back was late, not lost */
+			ret = 0;
+			break;
 		}
+		if (aalr_client_push(&x->cl, &sp) < 0)
+			return -EAGAIN;
+		ret = await(x, all_torque, TORQUE_MS);
 	}
 	if (ret == -ETIMEDOUT) {
-		snprintf(err, errlen, "servo-sim: torque not on for arm %u, asked %d times, %d s "
-			 "each", want_arm + 1, TORQUE_TRIES, TORQUE_MS / 1000);
+		snprintf(err, errlen, "servo-sim: torque not on for arms 0x%x, asked %d times, %d s "
+			 "each", arms_off(x, want_arms), TORQUE_TRIES, TORQUE_MS / 1000);
 		return ret;
 	}
 	if (ret)
