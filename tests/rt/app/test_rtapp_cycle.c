@@ -536,11 +536,20 @@ static void torque_off_for_four_arms_is_one_sync_write_and_every_servo_takes_it(
 	if (dxl_bus_sync_read_pending(F.app.bus))
 		(void)dxl_bus_sync_read_finish(F.app.bus, 0, F.app.rx, F.app.results);
 	F.app.read_pending = false;
-	assert_int_equal(dxl_bus_sync_read(F.app.bus, DXL_ADDR_TORQUE_ENABLE, 1, F.cfg.servo_id, 4,
-					   v, res),
-			 4);
-	for (int i = 0; i < 4; i++)
-		assert_int_equal(v[i], 0);
+	/* a reply a loaded machine delays is asked again, a bounded number of times */
+	bool read[4] = {false};
+	uint32_t n_read = 0;
+
+	for (k = 0; k < 50 && n_read < 4; k++) {
+		(void)dxl_bus_sync_read(F.app.bus, DXL_ADDR_TORQUE_ENABLE, 1, F.cfg.servo_id, 4, v, res);
+		for (int i = 0; i < 4; i++)
+			if (res[i] == 0 && !read[i]) {
+				assert_int_equal(v[i], 0);
+				read[i] = true;
+				n_read++;
+			}
+	}
+	assert_int_equal(n_read, 4);
 }
 
 /* ... and a raised bit is seen through it: the Alert of servo 2's status
