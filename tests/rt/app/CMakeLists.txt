@@ -29,11 +29,9 @@ target_include_directories(test_rt_sim PRIVATE ${PROJECT_SOURCE_DIR}/models/sim)
 # The joints' melt under the PID (about two minutes of plant time): its own ctest.
 add_test(NAME test_rt_sim_heat COMMAND test_rt_sim heat)
 set_tests_properties(test_rt_sim_heat PROPERTIES TIMEOUT 400 LABELS "integration" SKIP_RETURN_CODE 77)
-# config/sim.ini as shipped (no relaxed timeouts): 20 strokes without a fault. Disabled in the
-# suite because it is not reliable on the loaded 2-core VM: beside ctest -j2 and a build, the
-# whole machine stalls the SCHED_FIFO loop for 12-100 ms (OVERRUN, or SERVO_COMM with "last:
-# timeout"), which no honest timeout rides out. Run it by hand (ctest runs no disabled test):
-#   build/tests/bin/test_rt_sim shipped
+# config/sim.ini as shipped (no relaxed timeouts): 20 strokes without a fault, on a loaded
+# 2-core machine too (make demo runs sim.ini as shipped). Its comments say what the VM's
+# stalls ask of it.
 add_test(NAME test_rt_sim_shipped COMMAND test_rt_sim shipped)
 set_tests_properties(test_rt_sim_shipped PROPERTIES TIMEOUT 120 LABELS "integration;soak"
-                     SKIP_RETURN_CODE 77 DISABLED TRUE)
+                     SKIP_RETURN_CODE 77)

@@ -1204,6 +1204,60 @@ static int setup_as_shipped(void **state)
  * fault: what a developer running aalr-sim and aalr-rt on this machine
  * sees. A false SERVO_COMM here is the loop missing its reply slots.
  */
+/* The records around the first fault: what the loop saw before it latched
+ * (a failure on a loaded machine names its cause). */
+static void say_records_before_fault(void)
+{
+	const struct aalr_abi_event *f = NULL;
+	uint32_t k0;
+
+	drain();
+	for (uint32_t k = 0; k < F.n_ev && !f; k++)
+		if (F.ev[k].kind == AALR_EV_FAULT)
+			f = &F.ev[k];
+	if (!f)
+		return;
+	k0 = first_at(f->t_mono_ns);
+	for (uint32_t k = k0 > 40 ? k0 - 40 : 0; k < F.n_tel && k <= k0 + 2; k++) {
+		const struct aalr_abi_telemetry *r = &tel[k];
+
+		print_message("rec %llu t %+.3f ms wake %u us step %u us ovr %llu ok %d%d%d%d\n",
+			      (unsigned long long)r->seq, (r->t_mono_ns - f->t_mono_ns) / 1e6,
+			      r->wake_latency_ns / 1000, r->step_ns / 1000,
+			      (unsigned long long)r->overruns, r->arms[0].reply_ok,
+			      r->arms[1].reply_ok, r->arms[2].reply_ok, r->arms[3].reply_ok);
+	}
+}
+
+/* The most consecutive records in which some arm had no reply. */
+static uint32_t longest_silence(void)
+{
+	uint32_t run = 0, most = 0;
+
+	drain();
+	for (uint32_t k = 0; k < F.n_tel; k++) {
+		bool all = true;
+
+		for (int i = 0; i < N_ARMS; i++)
+			all = all && tel[k].arms[i].reply_ok;
+		run = all ? 0 : run + 1;
+		most = run > most ? run : most;
+	}
+	return most;
+}
+
+/* The most consecutive records that each counted an overrun. */
+static uint32_t overruns_in_a_row(void)
+{
+	uint32_t run = 0, most = 0;
+
+	for (uint32_t k = 1; k < F.n_tel; k++) {
+		run = tel[k].overruns > tel[k - 1].overruns ? run + 1 : 0;
+		most = run > most ? run : most;
+	}
+	return most;
+}
+
 static void twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault(void **state)
 {
 	struct aalr_abi_status st;
@@ -1220,9 +1274,18 @@ static void twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault(void **stat
 	for (uint32_t k = 0; k < F.n_ev; k++)
 		if (F.ev[k].kind == AALR_EV_FAULT)
 			fail_msg("fault %s: %s", aalr_abi_fault_name(F.ev[k].code), F.ev[k].reason);
-	print_message("20 strokes (40 halves): %llu cycles, %llu overruns\n", (unsigned long long)st.cycles,
-		      (unsigned long long)st.overruns);
+	print_message("20 strokes (40 halves): %llu cycles, %llu overruns (at most %u in a row), "
+		      "wake max %.1f ms, the longest run without a reply %u cycles\n",
+		      (unsigned long long)st.cycles, (unsigned long long)st.overruns,
+		      overruns_in_a_row(), st.wake_max_ns / 1e6, longest_silence());
 	stop_rt();
+}
+
+static int teardown_shipped(void **state)
+{
+	if (F.attached)
+		say_records_before_fault();
+	return teardown(state);
 }
 
 /* `test_rt_sim heat`: the melt alone (minutes of plant time), its own ctest;
@@ -1260,7 +1323,7 @@ int main(int argc, char **argv)
 	const struct CMUnitTest shipped_tests[] = {
 		cmocka_unit_test_setup_teardown(
 			twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault, setup_as_shipped,
-			teardown),
+			teardown_shipped),
 	};
 
 	if (argc > 1 && strcmp(argv[1], "shipped") == 0)

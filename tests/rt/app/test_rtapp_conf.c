@@ -51,16 +51,16 @@ static void sim_ini_maps_to_four_arms_four_zones_on_the_pty(void **state)
 		assert_int_equal(cfg.servo_id[i], i + 1);
 		assert_int_equal(cfg.ctrl.arm[i].zone, (int)i);
 	}
-	assert_int_equal(cfg.watchdog_units, 5);
+	assert_int_equal(cfg.watchdog_units, 50); /* 1 s */
 	assert_int_equal(cfg.return_delay_us, 0);
 	assert_int_equal(cfg.margin_us, 2000);
 	assert_false(cfg.blocking);
 	assert_string_equal(cfg.link.path, "/tmp/aalr-sim/dxl");
 	assert_int_equal(cfg.link.baud, 4000000);
-	assert_int_equal(cfg.ctrl.servo_timeout_ns, 60 * MS);
+	assert_int_equal(cfg.ctrl.servo_timeout_ns, 800 * MS);
 	assert_int_equal(cfg.ctrl.lease_timeout_ns, 1000 * MS);
 	assert_int_equal(cfg.ctrl.lease_grace_ns, 5000 * MS);
-	assert_int_equal(cfg.ctrl.overrun_fault_count, 3);
+	assert_int_equal(cfg.ctrl.overrun_fault_count, 10);
 	assert_int_equal(cfg.heater[0].backend, HEATER_FILE);
 	assert_string_equal(cfg.heater[0].path, "/tmp/aalr-sim/heater.1");
 	assert_int_equal(cfg.sensor[3][0].kind, TSENS_DS18B20);
