@@ -14,6 +14,7 @@ BUILD_ARM64 ?= build-arm64
 FUZZ_SECONDS ?= 60
 
 .PHONY: all deps deps-arm64 configure build test demo test-asan test-tsan test-vm fuzz bench bench-jitter \
+        bench-log-jitter \
         cross-arm64 test-arm64 package-arm64 clean
 
 all: build
@@ -83,19 +84,23 @@ test-vm: build
 # Loop-timing verification: 1 kHz on CPU 1, stress-ng on both cores,
 # cyclictest and aalr interleaved in 4 rounds of 10 s, PASS/FAIL on medians.
 # Then the controller's own cycle (aalr-rt's, against aalr-sim, config/sim.ini's
-# period and bus) in 3 rounds beside the bare task and cyclictest under the same
-# load: reported, not judged (the verdict is the first run's). Under stress-ng on
-# the 2-core VM sim.ini's 20 ms servo timeout latched SERVO_COMM in every round
-# (about 15 % of replies missed the split slot), so the servo timeout, overrun
-# count and lease are relaxed here to keep the rowing loop measured; the missed
-# replies are in the report. (Not bus.margin_us: 20 ms there tripled the split
-# loop's missed replies.)
+# period, bus and timeouts as shipped) in 3 rounds beside the bare task and
+# cyclictest under the same load: reported, not judged (the verdict is the first
+# run's). sim.ini's servo timeout and Bus Watchdog outlast this VM's ~100 ms
+# core stalls (its comments), so the rounds need no relaxed keys; the replies
+# missed are in the report.
 bench-jitter: build
 	$(BUILD)/bin/aalr-jitter -i 1000 -a 1 -p 80 -D 10 --rounds 4 --load cpu \
 	  --verify --json $(BUILD)/jitter.json --histfile $(BUILD)/jitter.hist
 	$(BUILD)/bin/aalr-jitter --workload servo-sim -a 1 -p 80 -D 10 --rounds 3 --load cpu \
-	  --compare-cyclictest --set bus.servo_timeout_ms=500 --set rt.overrun_fault_count=1000 \
-	  --set lease.timeout_ms=2000 --json $(BUILD)/jitter-servo.json
+	  --compare-cyclictest --json $(BUILD)/jitter-servo.json
+
+# Issue 15's benchmark: the bare RT task's wake latency (500 Hz, CPU 1) with
+# aalr-supervisor logging a private aalr-rt + aalr-sim's telemetry beside it, and
+# without, in alternated rounds; the noise band is the rounds without it against
+# each other (bench/jitter/log_jitter.sh).
+bench-log-jitter: build
+	./bench/jitter/log_jitter.sh -D 10 -r 4 $(BUILD)
 
 # The robot's computer, a Raspberry Pi 5: every program, test and benchmark cross-built
 # for aarch64 (-mcpu=cortex-a76, the same -Werror), in $(BUILD_ARM64).
