@@ -894,19 +894,18 @@ static void a_torque_on_a_silent_servo_fails_and_leaves_it_off(void **state)
 /*
  * servo-silent on ID 3: SERVO_COMM naming ID 3, heaters off, torque off
  * (the servo class's safe action). The bound is the controller's own: the
- * fault's time minus the cycle of ID 3's last good reply, both on the
- * loop's release schedule, is at most servo_timeout (1000 ms in this copy)
- * + 2 periods. A loop
- * that skipped releases in that window (an overrun on a loaded machine)
- * stretches it without the check being wrong: the failure then names the
- * overruns, so it is not mistaken for a late fault.
+ * loop's running time from the cycle of ID 3's last good reply to the
+ * fault's (each record's wake after the one before, at most a period: a
+ * stall of the loop is not the servo's silence) is above servo_timeout
+ * (1000 ms in this copy) and at most 2 periods more.
  */
 static void a_silent_servo_faults_servo_comm_within_its_timeout(void **state)
 {
 	struct aalr_abi_event f;
 	struct aalr_abi_status st;
-	int64_t last_good = 0;
+	int64_t last_good = 0, charged = 0;
 	uint64_t overruns = 0;
+	uint32_t kg = 0;
 
 	(void)state;
 	heating_robot(false);
@@ -920,12 +919,21 @@ static void a_silent_servo_faults_servo_comm_within_its_timeout(void **state)
 		if (tel[k].arms[2].reply_ok) {
 			last_good = tel[k].t_mono_ns;
 			overruns = tel[k].overruns;
+			kg = k;
 		}
 	assert_true(last_good > 0);
+	for (uint32_t k = kg + 1; k <= first_at(f.t_mono_ns) && k < F.n_tel; k++) {
+		int64_t d = tel[k].t_mono_ns + tel[k].wake_latency_ns -
+			    (tel[k - 1].t_mono_ns + tel[k - 1].wake_latency_ns);
+
+		charged += d < 0 ? 0 : d > PERIOD_NS ? PERIOD_NS : d;
+	}
 	overruns = tel[first_at(f.t_mono_ns)].overruns - overruns;
-	if (!(f.t_mono_ns - last_good <= 1000000000LL + 2 * PERIOD_NS))
-		fail_msg("the fault %lld ns after the last good reply (%llu overruns between)",
-			 (long long)(f.t_mono_ns - last_good), (unsigned long long)overruns);
+	if (!(charged > 1000000000LL && charged <= 1000000000LL + 2 * PERIOD_NS))
+		fail_msg("the fault after %lld ns of the loop's running time since the last good "
+			 "reply (%lld ns of its schedule, %llu overruns between)",
+			 (long long)charged, (long long)(f.t_mono_ns - last_good),
+			 (unsigned long long)overruns);
 	status(&st);
 	assert_state(st, AALR_STATE_FAULT);
 	assert_int_equal(st.fault, AALR_FAULT_SERVO_COMM);
