@@ -894,19 +894,18 @@ static void a_torque_on_a_silent_servo_fails_and_leaves_it_off(void **state)
 /*
  * servo-silent on ID 3: SERVO_COMM naming ID 3, heaters off, torque off
  * (the servo class's safe action). The bound is the controller's own: the
- * fault's time minus the cycle of ID 3's last good reply, both on the
- * loop's release schedule, is at most servo_timeout (1000 ms in this copy)
- * + 2 periods. A loop
- * that skipped releases in that window (an overrun on a loaded machine)
- * stretches it without the check being wrong: the failure then names the
- * overruns, so it is not mistaken for a late fault.
+ * loop's running time from the cycle of ID 3's last good reply to the
+ * fault's (each record's wake after the one before, at most a period: a
+ * stall of the loop is not the servo's silence) is above servo_timeout
+ * (1000 ms in this copy) and at most 2 periods more.
  */
 static void a_silent_servo_faults_servo_comm_within_its_timeout(void **state)
 {
 	struct aalr_abi_event f;
 	struct aalr_abi_status st;
-	int64_t last_good = 0;
+	int64_t last_good = 0, charged = 0;
 	uint64_t overruns = 0;
+	uint32_t kg = 0;
 
 	(void)state;
 	heating_robot(false);
@@ -920,12 +919,21 @@ static void a_silent_servo_faults_servo_comm_within_its_timeout(void **state)
 		if (tel[k].arms[2].reply_ok) {
 			last_good = tel[k].t_mono_ns;
 			overruns = tel[k].overruns;
+			kg = k;
 		}
 	assert_true(last_good > 0);
+	for (uint32_t k = kg + 1; k <= first_at(f.t_mono_ns) && k < F.n_tel; k++) {
+		int64_t d = tel[k].t_mono_ns + tel[k].wake_latency_ns -
+			    (tel[k - 1].t_mono_ns + tel[k - 1].wake_latency_ns);
+
+		charged += d < 0 ? 0 : d > PERIOD_NS ? PERIOD_NS : d;
+	}
 	overruns = tel[first_at(f.t_mono_ns)].overruns - overruns;
-	if (!(f.t_mono_ns - last_good <= 1000000000LL + 2 * PERIOD_NS))
-		fail_msg("the fault %lld ns after the last good reply (%llu overruns between)",
-			 (long long)(f.t_mono_ns - last_good), (unsigned long long)overruns);
+	if (!(charged > 1000000000LL && charged <= 1000000000LL + 2 * PERIOD_NS))
+		fail_msg("the fault after %lld ns of the loop's running time since the last good "
+			 "reply (%lld ns of its schedule, %llu overruns between)",
+			 (long long)charged, (long long)(f.t_mono_ns - last_good),
+			 (unsigned long long)overruns);
 	status(&st);
 	assert_state(st, AALR_STATE_FAULT);
 	assert_int_equal(st.fault, AALR_FAULT_SERVO_COMM);
@@ -1204,6 +1212,60 @@ static int setup_as_shipped(void **state)
  * fault: what a developer running aalr-sim and aalr-rt on this machine
  * sees. A false SERVO_COMM here is the loop missing its reply slots.
  */
+/* The records around the first fault: what the loop saw before it latched
+ * (a failure on a loaded machine names its cause). */
+static void say_records_before_fault(void)
+{
+	const struct aalr_abi_event *f = NULL;
+	uint32_t k0;
+
+	drain();
+	for (uint32_t k = 0; k < F.n_ev && !f; k++)
+		if (F.ev[k].kind == AALR_EV_FAULT)
+			f = &F.ev[k];
+	if (!f)
+		return;
+	k0 = first_at(f->t_mono_ns);
+	for (uint32_t k = k0 > 40 ? k0 - 40 : 0; k < F.n_tel && k <= k0 + 2; k++) {
+		const struct aalr_abi_telemetry *r = &tel[k];
+
+		print_message("rec %llu t %+.3f ms wake %u us step %u us ovr %llu ok %d%d%d%d\n",
+			      (unsigned long long)r->seq, (r->t_mono_ns - f->t_mono_ns) / 1e6,
+			      r->wake_latency_ns / 1000, r->step_ns / 1000,
+			      (unsigned long long)r->overruns, r->arms[0].reply_ok,
+			      r->arms[1].reply_ok, r->arms[2].reply_ok, r->arms[3].reply_ok);
+	}
+}
+
+/* The most consecutive records in which some arm had no reply. */
+static uint32_t longest_silence(void)
+{
+	uint32_t run = 0, most = 0;
+
+	drain();
+	for (uint32_t k = 0; k < F.n_tel; k++) {
+		bool all = true;
+
+		for (int i = 0; i < N_ARMS; i++)
+			all = all && tel[k].arms[i].reply_ok;
+		run = all ? 0 : run + 1;
+		most = run > most ? run : most;
+	}
+	return most;
+}
+
+/* The most consecutive records that each counted an overrun. */
+static uint32_t overruns_in_a_row(void)
+{
+	uint32_t run = 0, most = 0;
+
+	for (uint32_t k = 1; k < F.n_tel; k++) {
+		run = tel[k].overruns > tel[k - 1].overruns ? run + 1 : 0;
+		most = run > most ? run : most;
+	}
+	return most;
+}
+
 static void twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault(void **state)
 {
 	struct aalr_abi_status st;
@@ -1220,9 +1282,18 @@ static void twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault(void **stat
 	for (uint32_t k = 0; k < F.n_ev; k++)
 		if (F.ev[k].kind == AALR_EV_FAULT)
 			fail_msg("fault %s: %s", aalr_abi_fault_name(F.ev[k].code), F.ev[k].reason);
-	print_message("20 strokes (40 halves): %llu cycles, %llu overruns\n", (unsigned long long)st.cycles,
-		      (unsigned long long)st.overruns);
+	print_message("20 strokes (40 halves): %llu cycles, %llu overruns (at most %u in a row), "
+		      "wake max %.1f ms, the longest run without a reply %u cycles\n",
+		      (unsigned long long)st.cycles, (unsigned long long)st.overruns,
+		      overruns_in_a_row(), st.wake_max_ns / 1e6, longest_silence());
 	stop_rt();
+}
+
+static int teardown_shipped(void **state)
+{
+	if (F.attached)
+		say_records_before_fault();
+	return teardown(state);
 }
 
 /* `test_rt_sim heat`: the melt alone (minutes of plant time), its own ctest;
@@ -1260,7 +1331,7 @@ int main(int argc, char **argv)
 	const struct CMUnitTest shipped_tests[] = {
 		cmocka_unit_test_setup_teardown(
 			twenty_strokes_on_sim_ini_as_shipped_row_without_a_fault, setup_as_shipped,
-			teardown),
+			teardown_shipped),
 	};
 
 	if (argc > 1 && strcmp(argv[1], "shipped") == 0)
