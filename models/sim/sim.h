@@ -158,7 +158,14 @@ int sim_clamp_torque(double liquid, double deflection_deg, double *torque_nm);
  *	heater-disconnected ZONE on|off  the heater does not heat
  *	clamp on|off                 every arm into the stiffness fixture at its
  *	                             present angle (sim_clamp_torque), or out
- * IDs 0..252, zones 1..4, numbers decimal or 0x hex. */
+ *	medium air|water|rowing AMBIENT_C  the robot into that medium at AMBIENT_C
+ *	                             (a whole number, SIM_AMBIENT_MIN_C..MAX_C, as
+ *	                             [sim] ambient_c): the joints' h and ambient,
+ *	                             the arms' and the body's fluid (the lab
+ *	                             assistant who puts the melted robot in the
+ *	                             water and takes the frozen one out)
+ * IDs 0..252, zones 1..4, numbers decimal or 0x hex (AMBIENT_C decimal,
+ * an optional '-'). */
 enum sim_cmd_kind {
 	SIM_CMD_SERVO_SILENT = 1,
 	SIM_CMD_HW_ERROR,
@@ -167,13 +174,20 @@ enum sim_cmd_kind {
 	SIM_CMD_SENSOR_CRC,
 	SIM_CMD_HEATER_DISCONNECTED,
 	SIM_CMD_CLAMP,
+	SIM_CMD_MEDIUM,
 };
+
+/* The ambient's range, [sim] ambient_c and the medium command alike. */
+#define SIM_AMBIENT_MIN_C (-20)
+#define SIM_AMBIENT_MAX_C 50
 
 struct sim_cmd {
 	enum sim_cmd_kind kind;
 	uint32_t target;  /* servo ID, or zone 1..4; clamp: 0 */
 	bool on;
 	uint8_t bits;     /* hw-error */
+	enum sim_medium medium; /* medium */
+	int32_t ambient_c;      /* medium: SIM_AMBIENT_MIN_C..SIM_AMBIENT_MAX_C */
 };
 
 /* Parse one line (no newline, or one at the end) strictly: the command
@@ -182,7 +196,11 @@ struct sim_cmd {
 int sim_cmd_parse(const char *line, struct sim_cmd *out, const char **why);
 
 /* Apply @c to @p: 0, or -ENOENT (*@why: no such servo / zone in this
- * plant), nothing changed. [rt] */
+ * plant), -EINVAL (*@why: a command sim_cmd_parse() would not give, such
+ * as a medium or ambient out of range), nothing changed. A medium applies
+ * from the next step on: the joints keep their heat and phase (fully
+ * melted gallium put in 20 degC water stays supercooled), only the
+ * surroundings change. [rt] */
 int sim_plant_command(struct sim_plant *p, const struct sim_cmd *c, const char **why);
 
 /*

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* The fault commands of aalr-sim's FIFO, parsed strictly; see sim.h. */
+/* The fault and medium commands of aalr-sim's FIFO, parsed strictly; see sim.h. */
 #include <errno.h>
 #include <string.h>
 
@@ -23,6 +23,11 @@ static const struct cmd_word commands[] = {
 	{"sensor-crc", SIM_CMD_SENSOR_CRC, 1, SIM_MAX_ZONES},
 	{"heater-disconnected", SIM_CMD_HEATER_DISCONNECTED, 1, SIM_MAX_ZONES},
 	{"clamp", SIM_CMD_CLAMP, 0, 0}, /* no target: every arm */
+	{"medium", SIM_CMD_MEDIUM, 0, 0},
+};
+
+static const char *const medium_names[] = {
+	[SIM_MEDIUM_AIR] = "air", [SIM_MEDIUM_WATER] = "water", [SIM_MEDIUM_ROWING] = "rowing",
 };
 
 /* A whole decimal, or 0x hex, number in [lo, hi]: at most 4 digits. */
@@ -49,6 +54,50 @@ static bool number(const char *s, uint32_t lo, uint32_t hi, uint32_t *out)
 		return false;
 	*out = v;
 	return true;
+}
+
+/* A whole decimal degC with an optional '-', in the ambient's range: at
+ * most 3 digits, no '+', no leading zero ("05" is refused, "0" is not). */
+static bool ambient(const char *s, int32_t *out)
+{
+	int32_t v = 0, sign = 1;
+	size_t n = 0;
+
+	if (*s == '-') {
+		sign = -1;
+		s++;
+	}
+	for (; s[n]; n++) {
+		if (!(s[n] >= '0' && s[n] <= '9') || n >= 3 || (n == 1 && s[0] == '0'))
+			return false;
+		v = v * 10 + (s[n] - '0');
+	}
+	v *= sign;
+	if (n == 0 || (sign < 0 && v == 0) || !(v >= SIM_AMBIENT_MIN_C && v <= SIM_AMBIENT_MAX_C))
+		return false;
+	*out = v;
+	return true;
+}
+
+static int parse_medium(char **w, int n, struct sim_cmd *out, const char **why)
+{
+	struct sim_cmd c = {.kind = SIM_CMD_MEDIUM};
+	size_t m = 0;
+
+	while (m < sizeof(medium_names) / sizeof(medium_names[0]) &&
+	       !(n >= 2 && strcmp(w[1], medium_names[m]) == 0))
+		m++;
+	if (n != 3 || m == sizeof(medium_names) / sizeof(medium_names[0])) {
+		*why = "want: medium air|water|rowing AMBIENT_C";
+		return -EINVAL;
+	}
+	if (!ambient(w[2], &c.ambient_c)) {
+		*why = "ambient: want a whole number of degC in -20..50";
+		return -EINVAL;
+	}
+	c.medium = (enum sim_medium)m;
+	*out = c;
+	return 0;
 }
 
 /* Split @buf at single blanks or tabs into at most MAX_WORDS words; the
@@ -104,9 +153,11 @@ int sim_cmd_parse(const char *line, struct sim_cmd *out, const char **why)
 	cw = lookup(w[0]);
 	if (!cw) {
 		*why = "unknown command (servo-silent, hw-error, sensor-frozen, sensor-detached, "
-		       "sensor-crc, heater-disconnected, clamp)";
+		       "sensor-crc, heater-disconnected, clamp, medium)";
 		return -EINVAL;
 	}
+	if (cw->kind == SIM_CMD_MEDIUM)
+		return parse_medium(w, n, out, why);
 	if (cw->kind == SIM_CMD_CLAMP) {
 		if (n != 2 || !(strcmp(w[1], "on") == 0 || strcmp(w[1], "off") == 0)) {
 			*why = "want: clamp on|off";

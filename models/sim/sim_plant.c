@@ -29,6 +29,7 @@ struct sim_plant {
 	double clamp_deg[SIM_MAX_ARMS]; /* each shaft's angle when the clamp closed */
 	double clamp_nm[SIM_MAX_ARMS];
 	uint64_t rx, tx, replies, silenced, late, skipped, step_ns_max;
+	uint32_t medium_changes;
 };
 
 void sim_config_default(struct sim_config *c)
@@ -86,7 +87,7 @@ int sim_config_check(const struct sim_config *c, const char **why)
 		w = "baud: want 9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000 or 4500000";
 	} else if (!(c->initial_c >= -20 && c->initial_c <= 60)) {
 		w = "initial temperature: want [-20, 60] degC";
-	} else if (!(c->ambient_c >= -20 && c->ambient_c <= 50)) {
+	} else if (!(c->ambient_c >= SIM_AMBIENT_MIN_C && c->ambient_c <= SIM_AMBIENT_MAX_C)) {
 		w = "ambient: want [-20, 50] degC";
 	} else if (!(c->medium <= SIM_MEDIUM_ROWING) || !(c->body <= SIM_BODY_PLANAR)) {
 		w = "medium air|water|rowing, body rail|held|planar";
@@ -102,6 +103,22 @@ int sim_config_check(const struct sim_config *c, const char **why)
 	return -EINVAL;
 }
 
+static double medium_h(enum sim_medium m)
+{
+	return m == SIM_MEDIUM_AIR ? TMODEL_H_AIR : m == SIM_MEDIUM_WATER ? TMODEL_H_WATER
+									   : TMODEL_H_ROWING;
+}
+
+static double medium_rho(enum sim_medium m)
+{
+	struct hydro_params hp;
+
+	if (m == SIM_MEDIUM_AIR)
+		return AIR_RHO_KG_M3;
+	hydro_params_default(&hp);
+	return hp.rho_kg_m3;
+}
+
 static void swim_setup(struct swim_config *sc, const struct sim_config *c)
 {
 	swim_config_default(sc);
@@ -115,14 +132,34 @@ static void swim_setup(struct swim_config *sc, const struct sim_config *c)
 	}
 }
 
+/* The robot moved into medium @m at @ambient_c: the joints keep their heat
+ * and phase, the arms and the body their motion; what surrounds them takes
+ * the values sim_plant_new() would have given them. swim copied its
+ * config's fluid into the body models at init, so each copy is set. */
+static void medium_set(struct sim_plant *p, enum sim_medium m, double ambient_c)
+{
+	double rho = medium_rho(m);
+
+	p->cfg.medium = m;
+	p->cfg.ambient_c = ambient_c;
+	for (unsigned z = 0; z < p->cfg.n_zones; z++) {
+		p->zone[z].cfg.h_w_m2k = medium_h(m);
+		p->zone[z].cfg.ambient_c = ambient_c;
+	}
+	p->swim.cfg.hydro.rho_kg_m3 = rho;
+	p->swim.cfg.bodyp.surge.rho_kg_m3 = rho;
+	p->swim.rail.p.rho_kg_m3 = rho;
+	p->swim.planar.p.surge.rho_kg_m3 = rho;
+	p->medium_changes++;
+}
+
 static void zone_setup(struct tmodel *m, const struct sim_config *c)
 {
 	struct tmodel_config tc;
 
 	tmodel_config_default(&tc);
 	tc.ambient_c = c->ambient_c;
-	tc.h_w_m2k = c->medium == SIM_MEDIUM_AIR ? TMODEL_H_AIR
-		     : c->medium == SIM_MEDIUM_WATER ? TMODEL_H_WATER : TMODEL_H_ROWING;
+	tc.h_w_m2k = medium_h(c->medium);
 	tc.start_c = c->initial_c;
 	tc.start_liquid = c->initial_c > TMODEL_MELT_C ? 1.0 : 0.0;
 	tmodel_init(m, &tc);
@@ -363,6 +400,15 @@ int sim_plant_command(struct sim_plant *p, const struct sim_cmd *c, const char *
 {
 	uint32_t flag = zone_flag(c->kind);
 
+	if (c->kind == SIM_CMD_MEDIUM) {
+		if (!(c->medium <= SIM_MEDIUM_ROWING) ||
+		    !(c->ambient_c >= SIM_AMBIENT_MIN_C && c->ambient_c <= SIM_AMBIENT_MAX_C)) {
+			*why = "medium air|water|rowing, ambient -20..50 degC";
+			return -EINVAL;
+		}
+		medium_set(p, c->medium, c->ambient_c);
+		return 0;
+	}
 	if (c->kind == SIM_CMD_CLAMP) {
 		/* Closing a closed clamp keeps the angles it closed at. */
 		if (c->on && !p->clamped)
@@ -462,6 +508,9 @@ void sim_plant_truth(const struct sim_plant *p, struct sim_truth *out)
 	}
 	out->body_speed_mps = swim_speed_mps(s);
 	out->body_fx_n = s->fx_n;
+	out->medium = p->cfg.medium;
+	out->medium_changes = p->medium_changes;
+	out->ambient_c = p->cfg.ambient_c;
 	out->bus_rx_bytes = p->rx;
 	out->bus_tx_bytes = p->tx;
 	out->bus_replies = p->replies;

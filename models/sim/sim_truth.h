@@ -16,7 +16,7 @@
 
 #include <stdint.h>
 
-#define SIM_TRUTH_VERSION 2u
+#define SIM_TRUTH_VERSION 3u
 #define SIM_TRUTH_REGION_ID 1u
 #define SIM_TRUTH_DEFAULT_SHM "/aalr-sim"
 #define SIM_TRUTH_ARMS 4
@@ -72,6 +72,9 @@ struct sim_truth {
 	double body_x_m, body_y_m, body_psi_rad; /* the pool's frame (rail: x only) */
 	double body_speed_mps;    /* surge */
 	double body_fx_n;         /* the arms' force on the body, surge */
+	uint32_t medium;          /* enum sim_medium now: 0 air, 1 water, 2 rowing */
+	uint32_t medium_changes;  /* medium commands applied */
+	double ambient_c;         /* the medium's temperature now */
 	uint64_t bus_rx_bytes, bus_tx_bytes, bus_replies, bus_replies_silenced;
 	struct sim_truth_arm arm[SIM_TRUTH_ARMS];
 	struct sim_truth_zone zone[SIM_TRUTH_ZONES];

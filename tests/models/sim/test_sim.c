@@ -669,6 +669,163 @@ static void commands_act_on_the_plant_or_change_nothing(void **state)
 	sim_plant_free(p);
 }
 
+static void medium_commands_are_parsed_strictly(void **state)
+{
+	static const struct {
+		const char *line;
+		enum sim_medium medium;
+		int32_t ambient_c;
+	} good[] = {
+		{"medium water 5", SIM_MEDIUM_WATER, 5},
+		{"medium air 20\n", SIM_MEDIUM_AIR, 20},
+		{"medium rowing -10", SIM_MEDIUM_ROWING, -10},
+		{"medium air 0", SIM_MEDIUM_AIR, 0},
+		{"medium water 50", SIM_MEDIUM_WATER, 50},
+		{"medium air -20", SIM_MEDIUM_AIR, -20},
+		{"medium\twater\t15", SIM_MEDIUM_WATER, 15},
+	};
+	static const char *const bad[] = {
+		"medium", "medium water", "medium water 5 x", "medium sea 5", "medium WATER 5",
+		"MEDIUM water 5", "medium water 5.0", "medium water 5.5", "medium water 51",
+		"medium water -21", "medium water nan", "medium water inf", "medium water -inf",
+		"medium water +5", "medium water 05", "medium water -0", "medium water 0x10",
+		"medium water 1e1", "medium water -", "medium water 5 ", "medium  water 5",
+		"medium water 1000", "medium water 5C", "medium 5 water", "medium air on",
+		"medium water 5\r", "medium water 5\nmedium air 20",
+	};
+	const struct sim_cmd sentinel = {.kind = SIM_CMD_SENSOR_CRC, .target = 77, .bits = 9,
+					 .medium = SIM_MEDIUM_ROWING, .ambient_c = 33};
+
+	(void)state;
+	for (size_t i = 0; i < sizeof(good) / sizeof(good[0]); i++) {
+		struct sim_cmd c = sentinel;
+		const char *why = NULL;
+
+		assert_int_equal(sim_cmd_parse(good[i].line, &c, &why), 0);
+		assert_int_equal(c.kind, SIM_CMD_MEDIUM);
+		assert_int_equal(c.medium, good[i].medium);
+		assert_int_equal(c.ambient_c, good[i].ambient_c);
+	}
+	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+		struct sim_cmd c = sentinel;
+		const char *why = NULL;
+
+		if (sim_cmd_parse(bad[i], &c, &why) != -EINVAL)
+			fail_msg("accepted: '%s'", bad[i]);
+		assert_non_null(why);
+		assert_memory_equal(&c, &sentinel, sizeof(c));
+	}
+}
+
+static void medium(struct sim_plant *p, const char *line)
+{
+	struct sim_cmd cmd;
+	const char *why = NULL;
+
+	assert_int_equal(sim_cmd_parse(line, &cmd, &why), 0);
+	assert_int_equal(sim_plant_command(p, &cmd, &why), 0);
+}
+
+/* Seconds of unheated steps until zone 1 is solid (liquid < 0.01), at most @max_s; -1 never. */
+static double seconds_to_solid(struct sim_plant *p, double max_s)
+{
+	struct sim_truth t;
+
+	for (long k = 1; k <= lround(max_s / SIM_STEP_S); k++) {
+		sim_plant_step(p, NULL, NULL);
+		if (k % 100 == 0) {
+			sim_plant_truth(p, &t);
+			if (t.zone[0].liquid < 0.01)
+				return k * SIM_STEP_S;
+		}
+	}
+	return -1;
+}
+
+/* models.md 3: melted gallium in 20 degC water does not refreeze without
+ * a seed, in 5 degC water it is solid about 85 s after the heater goes
+ * off. The command moves a melted joint from air into the water: its heat
+ * and phase come along, only the surroundings change. */
+static void the_medium_command_puts_a_melted_joint_in_water_where_only_cold_water_freezes_it(
+	void **state)
+{
+	struct sim_config c;
+	struct sim_plant *p;
+	struct sim_truth t;
+	double solid_s;
+
+	(void)state;
+	config(&c, SIM_MEDIUM_AIR, 1);
+	c.initial_c = 40;
+	p = plant_new(&c);
+	sim_plant_truth(p, &t);
+	assert_int_equal(t.medium, SIM_MEDIUM_AIR);
+	assert_int_equal(t.medium_changes, 0);
+	assert_float_equal(t.ambient_c, 20.0, 0);
+	medium(p, "medium water 20");
+	sim_plant_truth(p, &t);
+	assert_int_equal(t.medium, SIM_MEDIUM_WATER);
+	assert_int_equal(t.medium_changes, 1);
+	assert_float_equal(t.zone[0].liquid, 1.0, 0);   /* the phase came along */
+	assert_float_equal(t.zone[0].gallium_c, 40.0, 1e-9);
+	assert_true(seconds_to_solid(p, 300) < 0);      /* supercooled, not frozen */
+	sim_plant_truth(p, &t);
+	assert_float_equal(t.zone[0].gallium_c, 20.0, 0.5);
+	assert_float_equal(t.zone[0].liquid, 1.0, 0);
+	sim_plant_free(p);
+
+	p = plant_new(&c);
+	medium(p, "medium water 5");
+	solid_s = seconds_to_solid(p, 300);
+	print_message("40 degC liquid joint into 5 degC water: solid after %.1f s\n", solid_s);
+	assert_true(solid_s > 40 && solid_s < 150);
+	sim_plant_truth(p, &t);
+	assert_float_equal(t.ambient_c, 5.0, 0);
+	/* out of the water: air again, the same joint */
+	medium(p, "medium air 20");
+	sim_plant_truth(p, &t);
+	assert_int_equal(t.medium, SIM_MEDIUM_AIR);
+	assert_int_equal(t.medium_changes, 2);
+	assert_true(t.zone[0].liquid < 0.01);
+	sim_plant_free(p);
+}
+
+/* The arms' fluid follows: a plant started in air and put in water loads
+ * the servo as one started in water does. A command sim_cmd_parse would
+ * refuse changes nothing. */
+static void the_medium_command_gives_the_arms_water_and_a_bad_one_changes_nothing(void **state)
+{
+	struct sim_config c;
+	struct sim_plant *p;
+	struct sim_truth t, before;
+	struct sim_cmd bad = {.kind = SIM_CMD_MEDIUM, .medium = SIM_MEDIUM_WATER, .ambient_c = 51};
+	const char *why = NULL;
+	double load = 0;
+
+	(void)state;
+	config(&c, SIM_MEDIUM_AIR, 1);
+	p = plant_new(&c);
+	sim_plant_truth(p, &before);
+	assert_int_equal(sim_plant_command(p, &bad, &why), -EINVAL);
+	assert_non_null(why);
+	bad.ambient_c = 5;
+	bad.medium = (enum sim_medium)3;
+	assert_int_equal(sim_plant_command(p, &bad, &why), -EINVAL);
+	sim_plant_truth(p, &t);
+	assert_memory_equal(&t, &before, sizeof(t));
+	medium(p, "medium water 20");
+	write_reg(p, 1, DXL_ADDR_TORQUE_ENABLE, 1, 1);
+	write_reg(p, 1, DXL_ADDR_GOAL_POSITION, 2048 + 455, 4); /* +40 deg */
+	for (int k = 0; k < 150; k++) {
+		sim_plant_step(p, NULL, NULL);
+		sim_plant_truth(p, &t);
+		if (fabs(t.arm[0].load_nm) > fabs(load))
+			load = t.arm[0].load_nm;
+	}
+	assert_true(load < -0.05); /* as the_water_loads_the_emulated_servo_and_pushes_the_body's water */
+	sim_plant_free(p);
+}
+
 static void the_wire_takes_ten_bits_a_byte_and_the_latency_timer(void **state)
 {
 	struct sim_wire w;
@@ -755,7 +912,7 @@ static void stepping_never_allocates(void **state)
 	struct sim_config c;
 	struct sim_plant *p;
 	struct sim_truth t;
-	struct sim_cmd cmd, clamp;
+	struct sim_cmd cmd, clamp, water;
 	const char *why;
 	const bool on[4] = {true, false, true, false}, alive[4] = {true, true, true, true};
 	uint8_t tx[32], rx[256];
@@ -766,6 +923,7 @@ static void stepping_never_allocates(void **state)
 	p = plant_new(&c);
 	assert_int_equal(sim_cmd_parse("servo-silent 4 on", &cmd, &why), 0);
 	assert_int_equal(sim_cmd_parse("clamp on", &clamp, &why), 0);
+	assert_int_equal(sim_cmd_parse("medium water 5", &water, &why), 0);
 	write_reg(p, 1, DXL_ADDR_TORQUE_ENABLE, 1, 1);
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
 	aalr_nomalloc_begin();
@@ -775,6 +933,7 @@ static void stepping_never_allocates(void **state)
 	}
 	sim_plant_command(p, &cmd, &why);
 	sim_plant_command(p, &clamp, &why);
+	assert_int_equal(sim_plant_command(p, &water, &why), 0);
 	for (int k = 0; k < 200; k++)
 		sim_plant_step(p, on, alive);
 	bus(p, tx, dxl_build_ping(tx, sizeof(tx), 4), rx, sizeof(rx), &sil);
@@ -849,6 +1008,9 @@ int main(void)
 		cmocka_unit_test(a_frozen_sensor_file_hangs_its_reader_until_released),
 		cmocka_unit_test(fault_commands_are_parsed_strictly),
 		cmocka_unit_test(commands_act_on_the_plant_or_change_nothing),
+		cmocka_unit_test(medium_commands_are_parsed_strictly),
+		cmocka_unit_test(the_medium_command_puts_a_melted_joint_in_water_where_only_cold_water_freezes_it),
+		cmocka_unit_test(the_medium_command_gives_the_arms_water_and_a_bad_one_changes_nothing),
 		cmocka_unit_test(the_wire_takes_ten_bits_a_byte_and_the_latency_timer),
 		cmocka_unit_test(the_adapter_sends_at_its_latency_timer_or_a_full_packet),
 		cmocka_unit_test(stepping_never_allocates),

@@ -290,6 +290,49 @@ static void a_hardware_error_shows_in_the_servos_status(void **state)
 	assert_int_equal(v, 0);
 }
 
+/* The truth once it counts @changes medium commands (the plant publishes
+ * it after its next step), bounded. */
+static void truth_after_medium(struct sim_truth *t, uint32_t changes)
+{
+	struct timespec t0;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do
+		truth(t);
+	while (t->medium_changes != changes && ms_since(&t0) < WAIT_MS && usleep(1000) == 0);
+	assert_int_equal(t->medium_changes, changes);
+}
+
+/* The lab assistant's command: the robot into 5 degC water and out again,
+ * acknowledged on stdout and shown in the truth; a bad line is refused
+ * with its reason and changes nothing. */
+static void the_medium_command_moves_the_robot_and_the_truth_says_where(void **state)
+{
+	struct sim_truth t;
+
+	(void)state;
+	start(NULL);
+	attach_truth();
+	truth(&t);
+	assert_int_equal(t.medium, 0); /* sim.ini: air */
+	assert_int_equal(t.medium_changes, 0);
+	assert_int_equal(aalr_sim_proc_command(&rig.sim, "medium water 5"), 0);
+	truth_after_medium(&t, 1);
+	assert_int_equal(t.medium, 1);
+	assert_float_equal(t.ambient_c, 5.0, 0);
+	assert_int_equal(aalr_sim_proc_command(&rig.sim, "medium water 5.5"), 1);
+	assert_non_null(strstr(rig.sim.line, "ambient: want a whole number of degC in -20..50"));
+	assert_int_equal(aalr_sim_proc_command(&rig.sim, "medium sea 5"), 1);
+	assert_non_null(strstr(rig.sim.line, "want: medium air|water|rowing AMBIENT_C"));
+	truth(&t);
+	assert_int_equal(t.medium_changes, 1);
+	assert_float_equal(t.ambient_c, 5.0, 0);
+	assert_int_equal(aalr_sim_proc_command(&rig.sim, "medium air 20"), 0);
+	truth_after_medium(&t, 2);
+	assert_int_equal(t.medium, 0);
+	assert_float_equal(t.ambient_c, 20.0, 0);
+}
+
 /* Run aalr-sim on @config to its end (bounded); its exit code, its stderr
  * in @err. */
 static int run_sim(const char *config, char *const extra[], char *err, size_t len)
@@ -418,6 +461,8 @@ int main(void)
 						fresh, cleanup),
 		cmocka_unit_test_setup_teardown(
 			a_silenced_servo_stays_silent_when_replies_come_in_pieces, fresh, cleanup),
+		cmocka_unit_test_setup_teardown(
+			the_medium_command_moves_the_robot_and_the_truth_says_where, fresh, cleanup),
 		cmocka_unit_test_setup_teardown(a_hardware_error_shows_in_the_servos_status, fresh,
 						cleanup),
 		cmocka_unit_test_setup_teardown(a_second_simulator_on_its_state_dir_or_link_is_refused,
