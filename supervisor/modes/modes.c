@@ -426,6 +426,7 @@ static enum modes_in rt_kind(uint32_t kind)
 	case AALR_EV_RESET_REFUSED: return MODES_IN_RT_REJECTED;
 	case AALR_EV_STATE: return MODES_IN_RT_STATE;
 	case AALR_EV_UNREACHABLE: return MODES_IN_RT_UNREACHABLE;
+	case AALR_EV_INFO: return MODES_IN_RT_INFO;
 	default: return MODES_IN_RT_OTHER;
 	}
 }
@@ -479,6 +480,7 @@ static const char *const in_names[MODES_IN_COUNT] = {
 	[MODES_IN_RT_REJECTED] = "rt-rejected",
 	[MODES_IN_RT_STATE] = "rt-state",
 	[MODES_IN_RT_UNREACHABLE] = "rt-unreachable",
+	[MODES_IN_RT_INFO] = "rt-info",
 	[MODES_IN_RT_OTHER] = "rt-other",
 	[MODES_IN_REQ_AQUATIC] = "req-aquatic",
 	[MODES_IN_REQ_AERIAL] = "req-aerial",

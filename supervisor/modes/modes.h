@@ -21,7 +21,9 @@
  *                stroke end (when rowing), AQUATIC_HALTED (no rowing;
  *                mode aerial, or mode aquatic to melt again)
  *   TO_AERIAL    STOPPING (STOP at a stroke end) -> HOMING (torque on if
- *                off, HOME to the centre at the homing speed) -> COOLING
+ *                off, HOME to the centre at the homing speed; RT's INFO
+ *                that the torque on failed -> FAULT at once, not after
+ *                the home timeout) -> COOLING
  *                (heater off; every zone frozen for the dwell) ->
  *                PROBING (optional) -> AERIAL
  *   FAULT        from any RT fault (its event, or a status that reads one:
@@ -99,6 +101,7 @@ enum modes_in {
 	MODES_IN_RT_REJECTED,    /* .event: AALR_EV_REJECTED or _RESET_REFUSED */
 	MODES_IN_RT_STATE,       /* .event: AALR_EV_STATE */
 	MODES_IN_RT_UNREACHABLE, /* .event: AALR_EV_UNREACHABLE */
+	MODES_IN_RT_INFO,        /* .event: AALR_EV_INFO (a torque on that failed matters) */
 	MODES_IN_RT_OTHER,       /* .event: any other kind (ignored) */
 	MODES_IN_REQ_AQUATIC,
 	MODES_IN_REQ_AERIAL,

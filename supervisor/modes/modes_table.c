@@ -106,6 +106,25 @@ static bool g_torque_ready(const struct modes *m, const struct modes_input *in)
 	       m->rt_state == AALR_STATE_HOLD;
 }
 
+/* RT's INFO that a torque on asked for here ended with the torque off
+ * (rt/ctrl: "torque on failed: ...", "torque on dropped: ...", "...:
+ * torque stays off", "...: torque off again"): after the TORQUE was
+ * accepted, so not an older attempt's. The INFO event has no code: its
+ * text is RT's contract here. */
+static bool g_torque_failed(const struct modes *m, const struct modes_input *in)
+{
+	const char *r = in->event->reason;
+	char text[sizeof(in->event->reason) + 1];
+
+	if (!(m->homing_torque && m->wait_seq && m->wait_acc_ns >= 0 &&
+	      in->event->t_mono_ns >= m->wait_acc_ns))
+		return false;
+	memcpy(text, r, sizeof(in->event->reason));
+	text[sizeof(in->event->reason)] = '\0';
+	return strstr(text, "torque on failed") || strstr(text, "torque on dropped") ||
+	       strstr(text, "torque stays off") || strstr(text, "torque off again");
+}
+
 static bool g_homed(const struct modes *m, const struct modes_input *in)
 {
 	(void)in;
@@ -483,6 +502,18 @@ static void a_rt_refused(struct modes *m, const struct modes_input *in)
 		   (int)sizeof(ev->field), ev->field, (int)sizeof(ev->reason), ev->reason);
 }
 
+static void a_torque_failed(struct modes *m, const struct modes_input *in)
+{
+	const struct aalr_abi_event *ev = in->event;
+
+	wait_for(m, NULL);
+	m->homing_torque = false;
+	if (ev->index >= 0)
+		modes__why(m, "arm %d: %.*s", ev->index + 1, (int)sizeof(ev->reason), ev->reason);
+	else
+		modes__why(m, "%.*s", (int)sizeof(ev->reason), ev->reason);
+}
+
 static void a_home_timeout(struct modes *m, const struct modes_input *in)
 {
 	(void)in;
@@ -712,6 +743,8 @@ const struct modes__row modes__rows[] = {
 	    MODES_TMO_FREEZE, "homed: heater off"),
 	ROW(MODES_TO_AERIAL_HOMING, MODES_IN_RT_REJECTED, g_waited, a_rt_refused, MODES_FAULT, 0,
 	    "TORQUE or HOME refused"),
+	ROW(MODES_TO_AERIAL_HOMING, MODES_IN_RT_INFO, g_torque_failed, a_torque_failed,
+	    MODES_FAULT, 0, "RT says the torque on failed: no wait for the home timeout"),
 	ROW(MODES_TO_AERIAL_HOMING, MODES_IN_TIMEOUT, NULL, a_home_timeout, MODES_FAULT, 0,
 	    "not homed in time: HOLD"),
 

@@ -40,6 +40,7 @@ struct fake {
 	bool silent;            /* setpoints are not answered */
 	bool reset_refused;     /* the fault's cause persists */
 	uint32_t refuse_kind;   /* REJECTED for this kind, 0 none */
+	bool torque_fails;      /* TORQUE on: ACCEPTED, then RT's INFO, torque stays off */
 	uint32_t n_sp;
 	struct aalr_abi_setpoint sp[256];
 	bool heat_on[AALR_ABI_MAX_ZONES];
@@ -103,6 +104,13 @@ static void fake_apply(struct fake *f, const struct aalr_abi_setpoint *sp)
 		st->state = AALR_STATE_HOLD;
 		break;
 	case AALR_SP_TORQUE:
+		if (sp->on && f->torque_fails) {
+			fake_event(f, AALR_EV_ACCEPTED, 0, sp->seq, "ok");
+			fake_event(f, AALR_EV_INFO, 0, 0,
+				   "torque on failed: no good reply to switch it on at (it stays off)");
+			f->ev[f->n_ev - 1].index = 1;
+			return;
+		}
 		for (uint32_t i = 0; i < st->n_arms; i++)
 			if (sp->arm_mask & (1u << i))
 				st->arms[i].now.torque_on = (uint8_t)sp->on;
@@ -187,6 +195,7 @@ static uint32_t in_kind(uint32_t ev_kind)
 	case AALR_EV_RESET_REFUSED: return MODES_IN_RT_REJECTED;
 	case AALR_EV_STATE: return MODES_IN_RT_STATE;
 	case AALR_EV_UNREACHABLE: return MODES_IN_RT_UNREACHABLE;
+	case AALR_EV_INFO: return MODES_IN_RT_INFO;
 	default: return MODES_IN_RT_OTHER;
 	}
 }
@@ -547,6 +556,53 @@ static void homing_switches_torque_on_first_when_it_is_off(void **state)
 	assert_true(logged(&h, "TO_AERIAL.HOMING: torque on; homing to 0 deg\n"));
 	cycle(&h, 100 * MS);
 	assert_int_equal(h.m.state, MODES_TO_AERIAL_COOLING);
+}
+
+/* RT's INFO that the torque on failed ends HOMING at once: before, the
+ * machine waited out the 60 s home timeout for a hold that could not
+ * come. An INFO that says something else, or one from before the TORQUE
+ * was accepted, changes nothing. */
+static void a_torque_on_that_rt_says_failed_faults_without_waiting_for_the_timeout(void **state)
+{
+	struct h h;
+	struct aalr_abi_event other;
+
+	(void)state;
+	setup_h(&h, 2, 1, NULL);
+	h.rt.st.state = AALR_STATE_IDLE;
+	h.rt.st.arms[0].now.torque_on = 0;
+	h.rt.st.arms[1].now.torque_on = 0;
+	status(&h);
+	/* an unrelated INFO while the torque is asked for: no row */
+	memset(&other, 0, sizeof(other));
+	other.kind = AALR_EV_INFO;
+	other.index = -1;
+	snprintf(other.reason, sizeof(other.reason), "the Bus Watchdog is armed");
+	h.rt.torque_fails = true;
+	cycle(&h, 100 * MS);
+	assert_int_equal(h.m.state, MODES_FAULT);
+	assert_int_equal(last_sp(&h, AALR_SP_TORQUE)->on, 1);
+	assert_null(last_sp(&h, AALR_SP_HOME));
+	assert_true(logged(&h, "TO_AERIAL.HOMING -> FAULT: arm 2: torque on failed: no good reply to switch it on at (it stays off)\n"));
+
+	setup_h(&h, 1, 1, NULL);
+	h.rt.st.state = AALR_STATE_IDLE;
+	h.rt.st.arms[0].now.torque_on = 0;
+	h.rt.silent = true; /* the TORQUE is not accepted yet */
+	status(&h);
+	cycle(&h, 100 * MS);
+	assert_int_equal(h.m.state, MODES_TO_AERIAL_HOMING);
+	other.t_mono_ns = h.rt.now_ns;
+	{
+		struct modes_input in = { .kind = MODES_IN_RT_INFO, .event = &other };
+
+		feed(&h, &in);
+		assert_int_equal(h.m.state, MODES_TO_AERIAL_HOMING);
+		assert_int_equal(h.m.last_row, -1);
+		snprintf(other.reason, sizeof(other.reason), "torque on failed: it stays off");
+		feed(&h, &in); /* before the ACCEPTED: an older attempt's */
+		assert_int_equal(h.m.state, MODES_TO_AERIAL_HOMING);
+	}
 }
 
 static void a_status_older_than_the_home_acceptance_does_not_count_as_homed(void **state)
@@ -1444,6 +1500,7 @@ int main(void)
 		cmocka_unit_test(start_takes_the_way_to_aerial_and_a_restart_is_proved_by_the_probe),
 		cmocka_unit_test(start_with_a_latched_fault_goes_to_fault),
 		cmocka_unit_test(homing_switches_torque_on_first_when_it_is_off),
+		cmocka_unit_test(a_torque_on_that_rt_says_failed_faults_without_waiting_for_the_timeout),
 		cmocka_unit_test(a_status_older_than_the_home_acceptance_does_not_count_as_homed),
 		cmocka_unit_test(aerial_refuses_rowing_and_answers_the_no_ops),
 		cmocka_unit_test(to_aquatic_heats_every_zone_and_waits_for_the_dwell_above_the_margin),
