@@ -52,10 +52,8 @@ int sup_app_config_from(struct sup_app_config *out, const struct aalr_conf *conf
 				 "supervisor.tick_hz: %g Hz renews the lease fewer than 4 times in "
 				 "lease.timeout_ms %u",
 				 conf->supervisor.tick_hz, conf->lease.timeout_ms);
-	if (conf->supervisor.probe_on)
-		return aalr_fail(err, errlen, -EINVAL,
-				 "supervisor.probe_on: the stiffness probe (supervisor/probe) is not "
-				 "in this build: set probe_on = false");
+	if (sup_app_probe_config(&c.probe, &conf->supervisor, err, errlen) != 0)
+		return -EINVAL;
 	if (strchr(conf->supervisor.name, '/'))
 		return aalr_fail(err, errlen, -EINVAL, "supervisor.name %s: want a name without '/'",
 				 conf->supervisor.name);

@@ -90,19 +90,31 @@ static int h_heat(void *ctx, uint32_t zone_mask, double target_c)
 	return sup_app__heat(a, zone_mask, target_c);
 }
 
-/* supervisor/probe is not in this build (probe_on = false is enforced). */
+/* In AERIAL only: the arms are homed to the probe's held angle and the
+ * joints should be rigid; elsewhere a probe would fight the machine. */
 static int h_probe_begin(void *ctx)
 {
-	(void)ctx;
-	return -ENOTSUP;
+	struct sup_app *a = ctx;
+
+	if (a->m.state != MODES_AERIAL || a->probe_owner != SUP_APP__PROBE_NONE) {
+		sup_app__say(a, "script", "probe_stiffness refused: only in AERIAL, none running");
+		return -EBUSY;
+	}
+	sup_app__probe_want(a, SUP_APP__PROBE_SCRIPT);
+	return 0;
 }
 
 static int h_probe_poll(void *ctx, double *k_nm_rad, bool *rigid)
 {
-	(void)ctx;
-	(void)k_nm_rad;
-	(void)rigid;
-	return -ENOTSUP;
+	struct sup_app *a = ctx;
+
+	if (a->probe_rc == 0 && a->probe_owner != SUP_APP__PROBE_SCRIPT)
+		return -EIO; /* taken away before it ended */
+	if (a->probe_rc != 1)
+		return a->probe_rc;
+	*k_nm_rad = a->probe_k;
+	*rigid = a->probe_rigid;
+	return 1;
 }
 
 /* sample().mode: the machine's states in sup_script_sample's 15 characters. */

@@ -9,6 +9,7 @@
 #include "sim_truth.h"
 #include "sup_app.h"
 #include "sup_logger.h"
+#include "sup_probe.h"
 #include "sup_socket.h"
 #include "swim.h"
 
@@ -57,6 +58,14 @@ struct sup_app {
 	/* the script */
 	struct sup_script *script;
 	int script_mode;           /* the mode() asked: enum sup_script_mode, -1 none */
+	/* the stiffness probe (app_probe.c) */
+	struct sup_probe probe;
+	int probe_owner;           /* enum sup_app__probe_owner */
+	bool probe_started;        /* sup_probe_begin() took the arms */
+	int64_t probe_wanted_ns;
+	int probe_rc;              /* a script's: 0 running, 1 done, -errno */
+	double probe_k;            /* a script's answer: the weakest arm's K_J */
+	bool probe_rigid;
 	int exit_code;
 	struct sup_app_counts counts;
 };
@@ -89,6 +98,16 @@ int sup_app__rpc_open(struct sup_app *a, char *err, size_t errlen);
 void sup_app__rpc_event(struct sup_app *a, const struct aalr_abi_event *ev);
 void sup_app__rpc_line(struct sup_app *a, const char *text);
 void sup_app__rpc_tick(struct sup_app *a);
+
+/* app_probe.c: who asked for the probe that runs. */
+enum sup_app__probe_owner {
+	SUP_APP__PROBE_NONE = 0,
+	SUP_APP__PROBE_MODES,  /* TO_AERIAL.PROBING; its result goes to the machine */
+	SUP_APP__PROBE_SCRIPT, /* probe_stiffness(); its result to the script */
+};
+void sup_app__probe_want(struct sup_app *a, enum sup_app__probe_owner owner);
+/* Once per tick, after the status was read: begin, step, push, finish. */
+void sup_app__probe_tick(struct sup_app *a);
 
 /* app_host.c */
 const char *sup_app__mode_name(uint32_t state);

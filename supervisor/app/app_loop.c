@@ -87,7 +87,7 @@ void sup_app__handle_out(struct sup_app *a)
 	if (o->logs_dropped)
 		sup_app__say(a, "mode", "%" PRIu32 " more line(s) dropped", o->logs_dropped);
 	if (o->probe_wanted)
-		sup_app__say(a, "mode", "the stiffness probe is not in this build: none runs");
+		sup_app__probe_want(a, SUP_APP__PROBE_MODES);
 	o->n_setpoints = o->n_logs = o->logs_dropped = 0;
 	o->probe_wanted = false;
 }
@@ -127,6 +127,7 @@ static void tick(struct sup_app *a)
 		sup_app__rpc_event(a, &ev);
 		sup_app__handle_out(a);
 	}
+	sup_app__probe_tick(a);
 	sup_app__drain(a);
 	sup_app__rpc_tick(a);
 }

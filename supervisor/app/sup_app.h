@@ -57,6 +57,7 @@
 #include "aalr_abi.h"
 #include "aalr_conf.h"
 #include "modes.h"
+#include "sup_probe.h"
 #include "sup_script.h"
 #include "swim.h"
 
@@ -75,6 +76,7 @@ struct sup_app_config {
 	struct aalr_conf conf;       /* the INI file, loaded */
 	struct modes_config modes;   /* from conf.supervisor */
 	struct sup_script_config script;
+	struct sup_probe_config probe; /* from conf.supervisor.probe_* (sup_app_probe_config) */
 	const char *name;            /* --name (NULL: conf.supervisor.name) */
 	const char *config_text;     /* the INI's text, for meta.json (NULL none) */
 	bool no_log;                 /* no run log: the loop drains the ring itself */
@@ -83,13 +85,33 @@ struct sup_app_config {
 
 /*
  * [init] @out from the loaded @conf: the mode machine's fields, the
- * script's heat_max_c (the zones' lowest target_max_c). 0, or -EINVAL with
- * the reason: modes_config_check()'s, a tick that does not renew the lease
- * at least 4 times per lease.timeout_ms, probe_on = true (supervisor/probe
- * is not in this build).
+ * stiffness probe's (sup_app_probe_config()), the script's heat_max_c (the
+ * zones' lowest target_max_c). 0, or -EINVAL with the reason:
+ * modes_config_check()'s, sup_probe_config_check()'s, a tick that does not
+ * renew the lease at least 4 times per lease.timeout_ms.
  */
 int sup_app_config_from(struct sup_app_config *out, const struct aalr_conf *conf, char *err,
 			size_t errlen);
+
+/*
+ * [init] The stiffness probe's config from [supervisor]: probe_deflection_deg,
+ * _settle_s, _measure_s, _kt_nm_a, probe_rigid_nm_rad; held_deg =
+ * home_centre_deg (the machine homes the arms there before it probes);
+ * its own timeout 0.9 x probe_timeout_s (at most 600 s), so the probe
+ * says why it gave up before the machine's timeout faults without a
+ * reason. 0, or -EINVAL with sup_probe_config_check()'s reason.
+ *
+ * In the loop the probe runs when the machine enters TO_AERIAL.PROBING
+ * (its result, K_J per arm, goes back as MODES_IN_PROBE: rigid -> AERIAL,
+ * else FAULT) and for a script's probe_stiffness() in AERIAL (the weakest
+ * arm's K_J and whether every arm is rigid; -EBUSY elsewhere). Each is
+ * said on stdout and in events.log: "probe: K_J (N m/rad): arm 1 0.0537,
+ * ...; rigid" or "probe: failed: why". The joints must be in a stiffness
+ * fixture (aalr-sim: [sim] clamp or the FIFO's clamp on): whoever runs the
+ * cycle closes it; the supervisor cannot.
+ */
+int sup_app_probe_config(struct sup_probe_config *out, const struct aalr_conf_supervisor *s,
+			 char *err, size_t errlen);
 
 /* A trial's prefix sums, per telemetry record. */
 struct sup_app_acc {

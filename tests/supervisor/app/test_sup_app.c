@@ -41,17 +41,35 @@ static void the_config_defaults_are_the_mode_machines_defaults(void **state)
 	assert_true(c.supervisor.probe_on);
 }
 
-static void probe_on_is_refused_while_the_probe_is_not_in_the_build(void **state)
+static void probe_on_is_taken_and_the_probe_config_comes_from_the_supervisor_section(void **state)
 {
+	static const double bad[] = {NAN, INFINITY, -INFINITY, 0.5, 16};
 	struct aalr_conf c;
 	struct sup_app_config cfg;
 	char err[256] = "";
 
 	(void)state;
 	aalr_conf_default(&c);
-	assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), -EINVAL);
-	assert_string_equal(err, "supervisor.probe_on: the stiffness probe (supervisor/probe) is "
-				 "not in this build: set probe_on = false");
+	c.supervisor.home_centre_deg = 2;
+	c.supervisor.probe_timeout_s = 60;
+	c.supervisor.probe_rigid_nm_rad = 0.02;
+	assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), 0);
+	assert_int_equal(cfg.modes.probe_on, 1);
+	assert_float_equal(cfg.probe.held_deg, 2, 0);          /* where modes homes the arms */
+	assert_float_equal(cfg.probe.timeout_s, 54, 1e-9);     /* before the machine's 60 s */
+	assert_float_equal(cfg.probe.rigid_nm_rad, 0.02, 0);   /* the machine's threshold */
+	assert_float_equal(cfg.probe.deflection_deg, c.supervisor.probe_deflection_deg, 0);
+	assert_float_equal(cfg.probe.kt_nm_a, c.supervisor.probe_kt_nm_a, 0);
+	c.supervisor.probe_timeout_s = 3600;
+	assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), 0);
+	assert_float_equal(cfg.probe.timeout_s, 600, 0);
+	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+		aalr_conf_default(&c);
+		c.supervisor.probe_deflection_deg = bad[i];
+		err[0] = '\0';
+		assert_int_equal(sup_app_config_from(&cfg, &c, err, sizeof(err)), -EINVAL);
+		assert_non_null(strstr(err, "supervisor.probe_*: "));
+	}
 }
 
 static void a_tick_that_renews_the_lease_fewer_than_4_times_is_refused(void **state)
@@ -378,7 +396,7 @@ int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(the_config_defaults_are_the_mode_machines_defaults),
-		cmocka_unit_test(probe_on_is_refused_while_the_probe_is_not_in_the_build),
+		cmocka_unit_test(probe_on_is_taken_and_the_probe_config_comes_from_the_supervisor_section),
 		cmocka_unit_test(a_tick_that_renews_the_lease_fewer_than_4_times_is_refused),
 		cmocka_unit_test(a_mode_machine_number_nan_or_inf_is_refused_by_name),
 		cmocka_unit_test(heat_max_is_the_lowest_zone_target_max),

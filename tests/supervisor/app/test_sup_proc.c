@@ -170,6 +170,9 @@ static int setup(void **state)
 	 * must; a loaded machine stalls the sim past sim.ini's 100 ms */
 	set("bus", "watchdog_ms", "1000");
 	set("sim", "initial_c", "28");
+	/* these scenarios are about the machine without the stiffness fixture
+	 * (test_sup_e2e closes it and probes) */
+	set("supervisor", "probe_on", "false");
 	set("supervisor", "truth_shm", F.sim.truth_shm);
 	set("supervisor", "runs_dir", F.runs);
 	snprintf(F.sock, sizeof(F.sock), "%s/sup.sock", F.sim.dir);
@@ -598,7 +601,7 @@ static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fa
 
 /*
  * The end to end as far as the mode machine goes on this sim: from START it
- * takes the way to AERIAL, and with the probe off (no supervisor/probe yet)
+ * takes the way to AERIAL, and with the probe off (this fixture's config)
  * joints it never saw melted cannot be proved frozen, so it never reaches
  * AERIAL, and mode("aquatic") is refused in TO_AERIAL: the script fails at
  * its line, in the script-abort safe state, and the run ends aborted (exit 1).
