@@ -220,11 +220,7 @@ static const char *preemption(const struct utsname *u)
 			rt[0] = '\0';
 		fclose(f);
 	}
-	if (rt[0] == '1' || strstr(u->version, "PREEMPT_RT"))
-		return "PREEMPT_RT";
-	if (strstr(u->version, "PREEMPT_DYNAMIC"))
-		return "PREEMPT_DYNAMIC";
-	return strstr(u->version, "PREEMPT") ? "PREEMPT" : "none or voluntary";
+	return sup_app_preemption_model(u->version, rt[0] == '1');
 }
 
 /* The run log: RT's facts from its status block (the first one is written
@@ -233,6 +229,9 @@ static void open_log(struct sup_app *a)
 {
 	const struct aalr_conf *c = &a->cfg.conf;
 	struct aalr_abi_status st;
+	struct aalr_shm_info info;
+	struct sup_app_rt_thread th;
+	bool have_th;
 	struct utsname u;
 	char err[256];
 	int rc = -EAGAIN;
@@ -243,6 +242,9 @@ static void open_log(struct sup_app *a)
 		memset(&st, 0, sizeof(st));
 	if (uname(&u) != 0)
 		memset(&u, 0, sizeof(u));
+	/* the segment's creator is aalr-rt; its RT thread as the kernel has it */
+	aalr_shm_info(a->cl.shm, &info);
+	have_th = sup_app_rt_thread_find(info.creator_pid, &th) == 0;
 	const struct sup_log_config lc = {
 		.runs_dir = c->supervisor.runs_dir[0] ? c->supervisor.runs_dir : NULL,
 		.name = a->cfg.name && a->cfg.name[0] ? a->cfg.name : NULL,
@@ -251,8 +253,11 @@ static void open_log(struct sup_app *a)
 		.config_text = a->cfg.config_text,
 		.backend = SUP_LOG_BACKEND_AUTO,
 		.rt = {
-			.policy = NULL, /* not in the status block */
-			.cpu = -1,
+			.policy = have_th ? th.policy : NULL,
+			.priority = have_th ? th.priority : -1,
+			.affinity = have_th && th.affinity[0] ? th.affinity : NULL,
+			.tid = have_th ? th.tid : 0,
+			.cpu = have_th ? th.cpu : -1,
 			.kernel = u.release[0] ? u.release : NULL,
 			.preemption = preemption(&u),
 			.degraded = st.degraded != 0,

@@ -176,6 +176,39 @@ static int m_heat(void *ctx, const struct sup_sock_peer *peer, const json_t *par
 	return *result ? 0 : -ENOMEM;
 }
 
+/* {"medium": "air" | "water" | "rowing"}: RT's heater safety judges the
+ * heat loss by the medium (tsafe), and neither RT nor the mode machine can
+ * tell air from water: whoever puts the robot in the water says so. */
+static int m_medium(void *ctx, const struct sup_sock_peer *peer, const json_t *params,
+		    json_t **result, struct sup_rpc_error *err)
+{
+	static const char *const names[] = {"medium", NULL};
+	static const char *const media[] = {
+		[AALR_MEDIUM_AIR] = "air", [AALR_MEDIUM_WATER] = "water",
+		[AALR_MEDIUM_ROWING] = "rowing"};
+	struct aalr_abi_setpoint sp = {.kind = AALR_SP_MEDIUM};
+	const char *m = NULL;
+	uint32_t i = 0;
+	int rc;
+
+	(void)peer;
+	if (sup_rpc_params_only(params, names, err) ||
+	    sup_rpc_param_string(params, "medium", true, 16, &m, err) < 0)
+		return -EINVAL;
+	while (i < sizeof(media) / sizeof(media[0]) && strcmp(m, media[i]) != 0)
+		i++;
+	if (i == sizeof(media) / sizeof(media[0]))
+		return sup_rpc_fail(err, SUP_RPC_INVALID_PARAMS,
+				    "invalid params: medium: want \"air\", \"water\" or \"rowing\"");
+	sp.medium = i;
+	rc = sup_app__push_own(ctx, &sp);
+	if (rc)
+		return refused(err, rc, "medium");
+	sup_app__say(ctx, "rt", "medium %s (setpoint %llu)", media[i], (unsigned long long)sp.seq);
+	*result = json_pack("{s:s, s:I}", "medium", media[i], "seq", (json_int_t)sp.seq);
+	return *result ? 0 : -ENOMEM;
+}
+
 /* {"path": FILE} or {"text": LUA, "name": NAME}: one of path and text. */
 static int m_run(void *ctx, const struct sup_sock_peer *peer, const json_t *params,
 		 json_t **result, struct sup_rpc_error *err)
@@ -304,7 +337,7 @@ static const struct sup_rpc_method methods[] = {
 	{"status", m_status}, {"mode", m_mode},     {"row", m_row},
 	{"stop", m_stop},     {"heat", m_heat},     {"run", m_run},
 	{"abort", m_abort},   {"reset", m_reset},   {"estop", m_estop},
-	{"trials", m_trials}, {"runs", m_runs},
+	{"trials", m_trials}, {"runs", m_runs},     {"medium", m_medium},
 };
 
 /* telemetry at most 50 Hz a client (the loop's tick sends the latest);

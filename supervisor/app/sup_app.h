@@ -24,7 +24,9 @@
  * that cannot be made refuses the start): JSON-RPC 2.0 lines, methods
  * status, mode {mode}, row {amplitude, freq, accel?, offset?}, stop, heat
  * {zone: "all" | 1..n, target_c}, run {path} | {text, name?}, abort,
- * reset, estop, trials, runs, and subscribe to "events" (RT's events and
+ * reset, estop, trials, runs, medium {medium: "air" | "water" | "rowing"}
+ * (a MEDIUM setpoint: RT's heater safety judges the loss by it, and only
+ * whoever moves the robot knows it), and subscribe to "events" (RT's events and
  * every printed line, unthrottled) or "telemetry" (the latest record's
  * seq, mode, rowing, fault, at most 50 Hz). A bad param: -32602 naming it,
  * nothing changed; a refusal by the machine or the script host: code 1,
@@ -53,6 +55,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <sys/types.h>
 
 #include "aalr_abi.h"
 #include "aalr_conf.h"
@@ -112,6 +115,29 @@ int sup_app_config_from(struct sup_app_config *out, const struct aalr_conf *conf
  */
 int sup_app_probe_config(struct sup_probe_config *out, const struct aalr_conf_supervisor *s,
 			 char *err, size_t errlen);
+
+/* aalr-rt's RT thread as the kernel has it, for meta.json's RT report. */
+struct sup_app_rt_thread {
+	int32_t tid;
+	char policy[16];       /* "SCHED_FIFO", "SCHED_OTHER", ... */
+	int32_t priority;      /* sched_param's: 1..99 under SCHED_FIFO, 0 otherwise */
+	char affinity[64];     /* the CPUs it may run on, "1" or "0-1"; "" too many to list */
+	int32_t cpu;           /* the one CPU it is pinned to; -1 more than one */
+};
+
+/*
+ * [init] Process @pid's RT thread, among the threads in /proc/PID/task
+ * (sched_getscheduler, sched_getparam, sched_getaffinity on each): the
+ * SCHED_FIFO or SCHED_RR one of the highest priority; with none (a
+ * degraded run), the main thread. 0, or -EINVAL (@pid not positive),
+ * -ESRCH (no such process, or no thread readable), -errno of /proc.
+ */
+int sup_app_rt_thread_find(pid_t pid, struct sup_app_rt_thread *out);
+
+/* [any] The preemption model from uname's version string and whether
+ * /sys/kernel/realtime reads 1: "PREEMPT_RT", "PREEMPT_DYNAMIC",
+ * "PREEMPT" or "none or voluntary" (static). */
+const char *sup_app_preemption_model(const char *uname_version, bool sys_kernel_realtime);
 
 /* A trial's prefix sums, per telemetry record. */
 struct sup_app_acc {

@@ -57,7 +57,7 @@ struct sup_log__ops {
 struct sup_log {
 	struct sup_log_config cfg;
 	char *runs_dir, *name, *config_text;
-	char *policy, *kernel, *preemption;
+	char *policy, *kernel, *preemption, *affinity;
 	struct aalr_ring *ring;
 	const struct sup_log__ops *ops;
 	void *backend;              /* the backend's own state */

@@ -42,7 +42,9 @@ static json_t *when(const struct timespec *utc, const struct timespec *mono)
 
 static json_t *rt_report(const struct sup_log *l)
 {
-	return json_pack("{s:o, s:i, s:o, s:o, s:b, s:I, s:I}", "policy", str_or_null(l->policy),
+	return json_pack("{s:o, s:i, s:o, s:i, s:i, s:o, s:o, s:b, s:I, s:I}", "policy",
+			 str_or_null(l->policy), "priority", (int)l->cfg.rt.priority, "affinity",
+			 str_or_null(l->affinity), "tid", (int)l->cfg.rt.tid,
 			 "cpu", (int)l->cfg.rt.cpu, "kernel", str_or_null(l->kernel), "preemption",
 			 str_or_null(l->preemption), "degraded", l->cfg.rt.degraded, "period_ns",
 			 (json_int_t)l->cfg.rt.period_ns, "instance", (json_int_t)l->cfg.rt.instance);

@@ -241,6 +241,7 @@ static void free_strings(struct sup_log *l)
 	free(l->policy);
 	free(l->kernel);
 	free(l->preemption);
+	free(l->affinity);
 	free(l->script_name);
 	free(l->script_text);
 }
@@ -299,6 +300,7 @@ static int handle_new(struct sup_log **out, const struct sup_log_config *cfg,
 	l->policy = dup_or_null(cfg->rt.policy, &ok);
 	l->kernel = dup_or_null(cfg->rt.kernel, &ok);
 	l->preemption = dup_or_null(cfg->rt.preemption, &ok);
+	l->affinity = dup_or_null(cfg->rt.affinity, &ok);
 	l->mem = aligned_alloc(4096, (size_t)SUP_LOG_BUFFERS * SUP_LOG_BUFFER_BYTES);
 	l->efd = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
 	for (int i = 0; i < SUP_LOG__NFILES; i++)

@@ -93,8 +93,11 @@ enum sup_log_state {
 /* RT as the caller sees it (aalr-rt --status --json, struct aalr_abi_status);
  * copied into meta.json. Strings may be NULL (written as null). */
 struct sup_log_rt_report {
-	const char *policy;         /* "SCHED_FIFO 80", "SCHED_OTHER", ... */
-	int32_t cpu;                /* -1 unknown */
+	const char *policy;         /* "SCHED_FIFO", "SCHED_OTHER", ...; NULL unknown */
+	int32_t priority;           /* the policy's priority; -1 unknown */
+	const char *affinity;       /* the CPUs the RT thread may run on, "1", "0-1"; NULL unknown */
+	int32_t tid;                /* the RT thread; 0 unknown */
+	int32_t cpu;                /* the one CPU it is pinned to; -1 unknown or several */
 	const char *kernel;         /* uname -r */
 	const char *preemption;     /* "PREEMPT_RT", "PREEMPT_DYNAMIC", ... */
 	bool degraded;

@@ -2,6 +2,10 @@
 /* sup_app's pure parts: the config, the script's stroke as the ABI means
  * it, a trial's means over the telemetry history, the trial line. */
 #include <errno.h>
+#include <pthread.h>
+#include <sched.h>
+#include <unistd.h>
+#include <sys/wait.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -392,11 +396,106 @@ static void the_per_record_and_per_call_parts_allocate_nothing(void **state)
 	free(m);
 }
 
+static void the_preemption_model_is_read_from_the_kernels_version(void **state)
+{
+	(void)state;
+	assert_string_equal(sup_app_preemption_model("#1 SMP PREEMPT_RT Debian 6.1.0-rt", false),
+			    "PREEMPT_RT");
+	assert_string_equal(sup_app_preemption_model("#1 SMP PREEMPT_DYNAMIC Debian 6.1.119", false),
+			    "PREEMPT_DYNAMIC");
+	assert_string_equal(sup_app_preemption_model("#1 SMP PREEMPT Thu Jan 1", false), "PREEMPT");
+	assert_string_equal(sup_app_preemption_model("#1 SMP Debian 6.1.119", false),
+			    "none or voluntary");
+	assert_string_equal(sup_app_preemption_model("#1 SMP Debian 6.1.119", true), "PREEMPT_RT");
+	assert_string_equal(sup_app_preemption_model(NULL, false), "none or voluntary");
+}
+
+struct rt_thread_arg {
+	int fd; /* read end: the thread ends when it closes */
+	pid_t tid;
+	pthread_mutex_t lock;
+	pthread_cond_t ready;
+};
+
+static void *rt_thread(void *p)
+{
+	struct rt_thread_arg *a = p;
+	char c;
+
+	pthread_mutex_lock(&a->lock);
+	a->tid = gettid();
+	pthread_cond_signal(&a->ready);
+	pthread_mutex_unlock(&a->lock);
+	(void)read(a->fd, &c, 1);
+	return NULL;
+}
+
+/* The report names the SCHED_FIFO thread among a process's threads, with
+ * its priority and affinity as the kernel has them; without one, the main
+ * thread (a degraded run's policy). */
+static void the_rt_thread_is_found_among_the_processes_threads(void **state)
+{
+	struct rt_thread_arg a = {.lock = PTHREAD_MUTEX_INITIALIZER, .ready = PTHREAD_COND_INITIALIZER};
+	struct sup_app_rt_thread t;
+	struct sched_param sp = {.sched_priority = 7};
+	cpu_set_t one;
+	pthread_t th;
+	int fds[2], rc;
+	pid_t gone;
+
+	(void)state;
+	assert_int_equal(sup_app_rt_thread_find(0, &t), -EINVAL);
+	gone = fork();
+	if (gone == 0)
+		_exit(0);
+	assert_int_equal(waitpid(gone, NULL, 0), gone);
+	assert_int_equal(sup_app_rt_thread_find(gone, &t), -ESRCH);
+
+	memset(&t, 0, sizeof(t));
+	assert_int_equal(sup_app_rt_thread_find(getpid(), &t), 0);
+	if (sched_getscheduler(0) == SCHED_OTHER) {
+		assert_int_equal(t.tid, getpid());
+		assert_string_equal(t.policy, "SCHED_OTHER");
+		assert_int_equal(t.priority, 0);
+	}
+	assert_true(t.affinity[0] != '\0');
+
+	assert_int_equal(pipe(fds), 0);
+	a.fd = fds[0];
+	assert_int_equal(pthread_create(&th, NULL, rt_thread, &a), 0);
+	pthread_mutex_lock(&a.lock);
+	while (a.tid == 0)
+		pthread_cond_wait(&a.ready, &a.lock);
+	pthread_mutex_unlock(&a.lock);
+	CPU_ZERO(&one);
+	CPU_SET(0, &one);
+	rc = pthread_setschedparam(th, SCHED_FIFO, &sp);
+	if (rc == 0)
+		rc = pthread_setaffinity_np(th, sizeof(one), &one);
+	if (rc == 0)
+		rc = sup_app_rt_thread_find(getpid(), &t);
+	close(fds[1]);
+	pthread_join(th, NULL);
+	close(fds[0]);
+	if (rc == EPERM) {
+		print_message("SCHED_FIFO not permitted here: the RT case not run\n");
+		skip();
+	}
+	assert_int_equal(rc, 0);
+	assert_int_equal(t.tid, a.tid);
+	assert_string_equal(t.policy, "SCHED_FIFO");
+	assert_int_equal(t.priority, 7);
+	assert_string_equal(t.affinity, "0");
+	assert_int_equal(t.cpu, 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(the_config_defaults_are_the_mode_machines_defaults),
 		cmocka_unit_test(probe_on_is_taken_and_the_probe_config_comes_from_the_supervisor_section),
+		cmocka_unit_test(the_preemption_model_is_read_from_the_kernels_version),
+		cmocka_unit_test(the_rt_thread_is_found_among_the_processes_threads),
 		cmocka_unit_test(a_tick_that_renews_the_lease_fewer_than_4_times_is_refused),
 		cmocka_unit_test(a_mode_machine_number_nan_or_inf_is_refused_by_name),
 		cmocka_unit_test(heat_max_is_the_lowest_zone_target_max),
