@@ -5,7 +5,8 @@
  * test_sup_proc runs them): a script takes the robot from AERIAL through
  * TO_AQUATIC (melting in air), a 2 x 2 sweep in the water, and back
  * through TO_AERIAL (stop, home, heater off, frozen in 5 degC water, the
- * stiffness probe reads rigid) to AERIAL; then trials.csv, telemetry.csv,
+ * stiffness probe reads rigid) to AERIAL, and there its own
+ * probe_stiffness(); then trials.csv, telemetry.csv,
  * events.log and meta.json of its run folder are read back.
  *
  * This test is the orchestrator, the lab assistant the supervisor cannot
@@ -527,6 +528,8 @@ static void a_script_melts_sweeps_in_the_water_freezes_and_the_probe_proves_it_a
 		     "sweep{amplitude = {60, 80}, freq = {0.5, 0.8}, settle = 1, measure = 2, "
 		     "rest = 1}\n"
 		     "mode('aerial')\n"
+		     "local k, rigid = probe_stiffness()\n"
+		     "log(string.format('probe k %.3f rigid %s', k, tostring(rigid)))\n"
 		     "log('e2e done')\n");
 	start_plant_and_rt();
 	{
@@ -563,6 +566,9 @@ static void a_script_melts_sweeps_in_the_water_freezes_and_the_probe_proves_it_a
 	assert_true(rc != -1 && WIFEXITED(rc));
 	assert_int_equal(WEXITSTATUS(rc), 0);
 	assert_non_null(strstr(F.sup.log, "script: log e2e done\n"));
+	/* the script's own probe, in AERIAL, of the same clamped solid joints */
+	if (!strstr(F.sup.log, "script: log probe k 0.0") || !strstr(F.sup.log, " rigid true\n"))
+		fail_msg("no rigid probe_stiffness() in the script's log");
 	assert_non_null(strstr(F.sup.log, "probe: K_J (N m/rad): arm 1 "));
 	assert_null(strstr(F.sup.log, "-> FAULT"));
 	/* the plant agrees: every joint solid, in the cold water */
