@@ -87,7 +87,7 @@ void sup_app__handle_out(struct sup_app *a)
 	if (o->logs_dropped)
 		sup_app__say(a, "mode", "%" PRIu32 " more line(s) dropped", o->logs_dropped);
 	if (o->probe_wanted)
-		sup_app__say(a, "mode", "the stiffness probe is not in this build: none runs");
+		sup_app__probe_want(a, SUP_APP__PROBE_MODES);
 	o->n_setpoints = o->n_logs = o->logs_dropped = 0;
 	o->probe_wanted = false;
 }
@@ -127,6 +127,7 @@ static void tick(struct sup_app *a)
 		sup_app__rpc_event(a, &ev);
 		sup_app__handle_out(a);
 	}
+	sup_app__probe_tick(a);
 	sup_app__drain(a);
 	sup_app__rpc_tick(a);
 }
@@ -219,11 +220,7 @@ static const char *preemption(const struct utsname *u)
 			rt[0] = '\0';
 		fclose(f);
 	}
-	if (rt[0] == '1' || strstr(u->version, "PREEMPT_RT"))
-		return "PREEMPT_RT";
-	if (strstr(u->version, "PREEMPT_DYNAMIC"))
-		return "PREEMPT_DYNAMIC";
-	return strstr(u->version, "PREEMPT") ? "PREEMPT" : "none or voluntary";
+	return sup_app_preemption_model(u->version, rt[0] == '1');
 }
 
 /* The run log: RT's facts from its status block (the first one is written
@@ -232,6 +229,9 @@ static void open_log(struct sup_app *a)
 {
 	const struct aalr_conf *c = &a->cfg.conf;
 	struct aalr_abi_status st;
+	struct aalr_shm_info info;
+	struct sup_app_rt_thread th;
+	bool have_th;
 	struct utsname u;
 	char err[256];
 	int rc = -EAGAIN;
@@ -242,6 +242,9 @@ static void open_log(struct sup_app *a)
 		memset(&st, 0, sizeof(st));
 	if (uname(&u) != 0)
 		memset(&u, 0, sizeof(u));
+	/* the segment's creator is aalr-rt; its RT thread as the kernel has it */
+	aalr_shm_info(a->cl.shm, &info);
+	have_th = sup_app_rt_thread_find(info.creator_pid, &th) == 0;
 	const struct sup_log_config lc = {
 		.runs_dir = c->supervisor.runs_dir[0] ? c->supervisor.runs_dir : NULL,
 		.name = a->cfg.name && a->cfg.name[0] ? a->cfg.name : NULL,
@@ -250,8 +253,11 @@ static void open_log(struct sup_app *a)
 		.config_text = a->cfg.config_text,
 		.backend = SUP_LOG_BACKEND_AUTO,
 		.rt = {
-			.policy = NULL, /* not in the status block */
-			.cpu = -1,
+			.policy = have_th ? th.policy : NULL,
+			.priority = have_th ? th.priority : -1,
+			.affinity = have_th && th.affinity[0] ? th.affinity : NULL,
+			.tid = have_th ? th.tid : 0,
+			.cpu = have_th ? th.cpu : -1,
 			.kernel = u.release[0] ? u.release : NULL,
 			.preemption = preemption(&u),
 			.degraded = st.degraded != 0,

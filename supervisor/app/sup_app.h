@@ -25,7 +25,9 @@
  * status (the mode, RT's state, loop timing, stroke, arms and zones, the
  * melt targets, the trials recorded, the run log), mode {mode}, row {amplitude, freq, accel?, offset?}, stop, heat
  * {zone: "all" | 1..n, target_c}, run {path} | {text, name?}, abort,
- * reset, estop, trials, runs, and subscribe to "events" (RT's events and
+ * reset, estop, trials, runs, medium {medium: "air" | "water" | "rowing"}
+ * (a MEDIUM setpoint: RT's heater safety judges the loss by it, and only
+ * whoever moves the robot knows it), and subscribe to "events" (RT's events and
  * every printed line, unthrottled) or "telemetry" (the latest record's
  * seq, mode, rowing, fault, at most 50 Hz). A bad param: -32602 naming it,
  * nothing changed; a refusal by the machine or the script host: code 1,
@@ -54,10 +56,12 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <sys/types.h>
 
 #include "aalr_abi.h"
 #include "aalr_conf.h"
 #include "modes.h"
+#include "sup_probe.h"
 #include "sup_script.h"
 #include "swim.h"
 
@@ -76,6 +80,7 @@ struct sup_app_config {
 	struct aalr_conf conf;       /* the INI file, loaded */
 	struct modes_config modes;   /* from conf.supervisor */
 	struct sup_script_config script;
+	struct sup_probe_config probe; /* from conf.supervisor.probe_* (sup_app_probe_config) */
 	const char *name;            /* --name (NULL: conf.supervisor.name) */
 	const char *config_text;     /* the INI's text, for meta.json (NULL none) */
 	bool no_log;                 /* no run log: the loop drains the ring itself */
@@ -84,13 +89,56 @@ struct sup_app_config {
 
 /*
  * [init] @out from the loaded @conf: the mode machine's fields, the
- * script's heat_max_c (the zones' lowest target_max_c). 0, or -EINVAL with
- * the reason: modes_config_check()'s, a tick that does not renew the lease
- * at least 4 times per lease.timeout_ms, probe_on = true (supervisor/probe
- * is not in this build).
+ * stiffness probe's (sup_app_probe_config()), the script's heat_max_c (the
+ * zones' lowest target_max_c). 0, or -EINVAL with the reason:
+ * modes_config_check()'s, sup_probe_config_check()'s, a tick that does not
+ * renew the lease at least 4 times per lease.timeout_ms.
  */
 int sup_app_config_from(struct sup_app_config *out, const struct aalr_conf *conf, char *err,
 			size_t errlen);
+
+/*
+ * [init] The stiffness probe's config from [supervisor]: probe_deflection_deg,
+ * _settle_s, _measure_s, _kt_nm_a, probe_rigid_nm_rad; held_deg =
+ * home_centre_deg (the machine homes the arms there before it probes);
+ * its own timeout 0.9 x probe_timeout_s (at most 600 s), so the probe
+ * says why it gave up before the machine's timeout faults without a
+ * reason. 0, or -EINVAL with sup_probe_config_check()'s reason.
+ *
+ * In the loop the probe runs when the machine enters TO_AERIAL.PROBING
+ * (its result, K_J per arm, goes back as MODES_IN_PROBE: rigid -> AERIAL,
+ * else FAULT) and for a script's probe_stiffness() in AERIAL (the weakest
+ * arm's K_J and whether every arm is rigid; -EBUSY elsewhere). Each is
+ * said on stdout and in events.log: "probe: K_J (N m/rad): arm 1 0.0537,
+ * ...; rigid" or "probe: failed: why". The joints must be in a stiffness
+ * fixture (aalr-sim: [sim] clamp or the FIFO's clamp on): whoever runs the
+ * cycle closes it; the supervisor cannot.
+ */
+int sup_app_probe_config(struct sup_probe_config *out, const struct aalr_conf_supervisor *s,
+			 char *err, size_t errlen);
+
+/* aalr-rt's RT thread as the kernel has it, for meta.json's RT report. */
+struct sup_app_rt_thread {
+	int32_t tid;
+	char policy[16];       /* "SCHED_FIFO", "SCHED_OTHER", ... */
+	int32_t priority;      /* sched_param's: 1..99 under SCHED_FIFO, 0 otherwise */
+	char affinity[64];     /* the CPUs it may run on, "1" or "0-1"; "" too many to list */
+	int32_t cpu;           /* the one CPU it is pinned to; -1 more than one */
+};
+
+/*
+ * [init] Process @pid's RT thread, among the threads in /proc/PID/task
+ * (sched_getscheduler, sched_getparam, sched_getaffinity on each): the
+ * SCHED_FIFO or SCHED_RR one of the highest priority; with none (a
+ * degraded run), the main thread. 0, or -EINVAL (@pid not positive),
+ * -ESRCH (no such process, or no thread readable), -errno of /proc.
+ */
+int sup_app_rt_thread_find(pid_t pid, struct sup_app_rt_thread *out);
+
+/* [any] The preemption model from uname's version string and whether
+ * /sys/kernel/realtime reads 1: "PREEMPT_RT", "PREEMPT_DYNAMIC",
+ * "PREEMPT" or "none or voluntary" (static). */
+const char *sup_app_preemption_model(const char *uname_version, bool sys_kernel_realtime);
 
 /* A trial's prefix sums, per telemetry record. */
 struct sup_app_acc {
