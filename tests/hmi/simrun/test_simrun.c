@@ -1,0 +1,323 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * `aalr sim` as a process, on a per-test copy of config/sim.ini (every
+ * /tmp/aalr-sim path, the segments and the socket the test's own; the
+ * load-tolerant keys of test_sup_proc): a child that cannot start is named
+ * with its last line, a script that fails makes it exit 1 with its run
+ * folder written, and SIGINT during a run stops every child with the
+ * heaters off. Every wait is for a line or an exit, bounded; a child left
+ * behind by a failed assertion is found by its config copy's path and
+ * killed in the teardown.
+ */
+#include <dirent.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "aalr_sim_proc.h"
+
+#define RUN_MS 120000   /* a whole aalr sim of these tests */
+
+struct aalr {
+	pid_t pid;
+	int out;
+	char err_path[160];
+	char log[65536];     /* its stdout so far */
+	char work[64];       /* its temp dir, from its first line */
+};
+
+struct fx {
+	struct aalr_sim_proc sim;
+	struct aalr a;
+	char shm[64];
+	char runs[160];
+	char script[160];
+	char err[8192];
+};
+
+static struct fx F;
+
+static void set(const char *section, const char *key, const char *value)
+{
+	if (aalr_sim_proc_set(&F.sim, section, key, value) != 0)
+		fail_msg("could not set %s.%s in %s", section, key, F.sim.config);
+}
+
+static int setup(void **state)
+{
+	char sock[160];
+
+	(void)state;
+	memset(&F, 0, sizeof(F));
+	F.sim.out = -1;
+	F.a.out = -1;
+	if (aalr_sim_proc_config(&F.sim, AALR_CONFIG_DIR "/sim.ini") != 0)
+		return -1;
+	snprintf(F.shm, sizeof(F.shm), "/aalr-simrun-%d-%.6s", (int)getpid(),
+		 F.sim.dir + strlen("/tmp/aalr-sim-t-"));
+	snprintf(F.a.err_path, sizeof(F.a.err_path), "%s/aalr.err", F.sim.dir);
+	snprintf(F.runs, sizeof(F.runs), "%s/runs", F.sim.dir);
+	snprintf(F.script, sizeof(F.script), "%s/t.lua", F.sim.dir);
+	snprintf(sock, sizeof(sock), "%s/sup.sock", F.sim.dir);
+	set("shm", "name", F.shm);
+	set("rt", "overrun_fault_count", "1000");
+	set("lease", "timeout_ms", "2000");
+	set("bus", "servo_timeout_ms", "1000");
+	set("bus", "watchdog_ms", "1000");
+	set("supervisor", "truth_shm", F.sim.truth_shm);
+	set("supervisor", "socket", sock);
+	return 0;
+}
+
+/* Any process whose command line names @needle: killed (a teardown after a
+ * failed assertion). The number found. */
+static int kill_named(const char *needle, int sig)
+{
+	DIR *d = opendir("/proc");
+	struct dirent *e;
+	int found = 0;
+
+	if (!d || !needle[0])
+		return d ? (closedir(d), 0) : 0;
+	while ((e = readdir(d))) {
+		char path[300], cmd[4096];
+		pid_t pid = (pid_t)atoi(e->d_name);
+		ssize_t n;
+		int fd;
+
+		if (pid <= 0 || pid == getpid())
+			continue;
+		snprintf(path, sizeof(path), "/proc/%s/cmdline", e->d_name);
+		fd = open(path, O_RDONLY | O_CLOEXEC);
+		if (fd < 0)
+			continue;
+		n = read(fd, cmd, sizeof(cmd) - 1);
+		close(fd);
+		for (ssize_t i = 0; i < n; i++)
+			if (!cmd[i])
+				cmd[i] = ' ';
+		cmd[n > 0 ? n : 0] = '\0';
+		if (strstr(cmd, needle)) {
+			found++;
+			if (sig)
+				kill(pid, sig);
+		}
+	}
+	closedir(d);
+	return found;
+}
+
+static int teardown(void **state)
+{
+	char cmd[200], path[96];
+
+	(void)state;
+	if (F.a.pid > 0) {
+		kill(F.a.pid, SIGKILL);
+		(void)aalr_reap_within(F.a.pid, 5000);
+	}
+	if (F.a.out >= 0)
+		close(F.a.out);
+	if (F.a.work[0]) {
+		(void)kill_named(F.a.work, SIGKILL);
+		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", F.a.work);
+		(void)system(cmd);
+	}
+	aalr_sim_proc_cleanup(&F.sim);
+	snprintf(path, sizeof(path), "/dev/shm%s", F.shm);
+	(void)unlink(path);
+	return 0;
+}
+
+static void write_script(const char *text)
+{
+	FILE *f = fopen(F.script, "w");
+
+	assert_non_null(f);
+	assert_true(fputs(text, f) >= 0);
+	assert_int_equal(fclose(f), 0);
+}
+
+static void start_aalr(const char *config)
+{
+	char *argv[] = {AALR_BIN, "sim", F.script, "--config", (char *)config, "--runs", F.runs,
+			"--keep", NULL};
+	pid_t parent = getpid();
+	int out[2];
+
+	assert_int_equal(pipe(out), 0);
+	F.a.pid = fork();
+	if (F.a.pid == 0) {
+		int e = open(F.a.err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+
+		close(out[0]);
+		if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent)
+			_exit(125);
+		if (e < 0 || dup2(out[1], 1) < 0 || dup2(e, 2) < 0)
+			_exit(126);
+		execv(argv[0], argv);
+		_exit(127);
+	}
+	close(out[1]);
+	assert_true(F.a.pid > 0);
+	F.a.out = out[0];
+}
+
+/* Its stdout until a line holds @want (0), or its end / the bound (-1);
+ * the temp dir noted from the first line. */
+static int await_line(const char *want, long ms)
+{
+	struct timespec t0;
+	char line[1024];
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	for (;;) {
+		long left = ms - aalr_ms_since(&t0);
+		size_t n = strlen(F.a.log);
+		const char *w;
+
+		if (left <= 0 || aalr_read_line(F.a.out, line, sizeof(line), left) != 0)
+			return -1;
+		snprintf(F.a.log + n, sizeof(F.a.log) - n, "%s\n", line);
+		w = strstr(line, "(copy /tmp/aalr-sim-run-");
+		if (w && !F.a.work[0])
+			snprintf(F.a.work, sizeof(F.a.work), "%.*s", (int)strlen("/tmp/aalr-sim-run-XXXXXX"),
+				 w + strlen("(copy "));
+		if (want && strstr(line, want))
+			return 0;
+	}
+}
+
+static void read_text(const char *path, char *buf, size_t cap)
+{
+	FILE *f = fopen(path, "r");
+	size_t n;
+
+	buf[0] = '\0';
+	if (!f)
+		return;
+	n = fread(buf, 1, cap - 1, f);
+	buf[n] = '\0';
+	fclose(f);
+}
+
+/* Its exit code within the bound (the rest of its stdout read), else fail. */
+static int finish(void)
+{
+	int status;
+
+	(void)await_line(NULL, RUN_MS);
+	status = aalr_reap_within(F.a.pid, 30000);
+	read_text(F.a.err_path, F.err, sizeof(F.err));
+	if (status == -1)
+		fail_msg("aalr sim did not end:\n%s\nstderr:\n%s", F.a.log, F.err);
+	F.a.pid = 0;
+	if (!WIFEXITED(status))
+		fail_msg("aalr sim: wait status 0x%x\n%s\nstderr:\n%s", (unsigned)status, F.a.log, F.err);
+	return WEXITSTATUS(status);
+}
+
+/* aalr-rt refuses rt.cpu 7 on this machine (aalr-sim ignores [rt]): aalr sim
+ * names it with its last line, stops aalr-sim and exits 1. */
+static void a_child_that_cannot_start_is_named_with_its_last_line(void **state)
+{
+	(void)state;
+	set("rt", "cpu", "7");
+	write_script("mark('never')\n");
+	start_aalr(F.sim.config);
+	assert_int_equal(finish(), 1);
+	if (!strstr(F.err, "aalr: aalr-rt exited with status 2 before it was ready; its last lines:\n"
+			   "  | aalr-rt: ") || !strstr(F.err, "rt.cpu 7: no such CPU"))
+		fail_msg("stderr:\n%s", F.err);
+	assert_non_null(strstr(F.a.log, "aalr-sim: 4 servo(s) on "));
+	assert_null(strstr(F.a.log, "script: "));
+	assert_int_equal(kill_named(F.a.work, 0), 0);
+}
+
+/* A script that fails: the supervisor aborts it, aalr sim says so, leaves the
+ * run folder with its four files and exits 1. */
+static void a_failing_script_exits_1_with_its_run_folder(void **state)
+{
+	static const char *const files[] = {"telemetry.csv", "events.log", "trials.csv",
+					    "meta.json"};
+	const char *p;
+	char dir[400], path[500];
+
+	(void)state;
+	write_script("mark('here')\nerror('on purpose')\n");
+	start_aalr(F.sim.config);
+	assert_int_equal(finish(), 1);
+	assert_non_null(strstr(F.a.log, "] script: mark here\n"));
+	assert_non_null(strstr(F.a.log, "] script: aborted: "));
+	assert_non_null(strstr(F.err, "aalr: the script was aborted\n"));
+	p = strstr(F.a.log, "run folder: ");
+	assert_non_null(p);
+	assert_int_equal(sscanf(p, "run folder: %399s", dir), 1);
+	assert_true(strncmp(dir, F.runs, strlen(F.runs)) == 0 && strstr(dir, "-t.lua"));
+	for (size_t i = 0; i < sizeof(files) / sizeof(files[0]); i++) {
+		snprintf(path, sizeof(path), "%s/%s", dir, files[i]);
+		if (access(path, R_OK) != 0)
+			fail_msg("%s: missing", path);
+	}
+	assert_int_equal(kill_named(F.a.work, 0), 0);
+}
+
+/* Ctrl-C with the heaters on: the script aborted into its safe state, every
+ * child gone, every heater line off (the file backend's "0"), exit 1. */
+static void sigint_during_a_run_stops_every_child_with_the_heaters_off(void **state)
+{
+	char path[200], text[16];
+	struct timespec t0;
+
+	(void)state;
+	/* again and again: on its way to AERIAL the mode machine turns them off */
+	write_script("while true do\n  heat('all', 40)\n  mark('heating')\n  wait(0.2)\nend\n");
+	start_aalr(F.sim.config);
+	if (await_line("] script: mark heating", RUN_MS) != 0) {
+		read_text(F.a.err_path, F.err, sizeof(F.err));
+		fail_msg("no mark:\n%s\nstderr:\n%s", F.a.log, F.err);
+	}
+	assert_true(F.a.work[0] != '\0');
+	assert_true(kill_named(F.a.work, 0) >= 2); /* aalr-rt and the supervisor */
+	snprintf(path, sizeof(path), "%s/heater.1", F.sim.dir);
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do { /* the PID turns the line on at its next period */
+		usleep(10000);
+		read_text(path, text, sizeof(text));
+	} while (text[0] != '1' && aalr_ms_since(&t0) < RUN_MS);
+	if (text[0] != '1')
+		fail_msg("%s: '%s': the heater never came on\n%s", path, text, F.a.log);
+	assert_int_equal(kill(F.a.pid, SIGINT), 0);
+	assert_int_equal(finish(), 1);
+	assert_non_null(strstr(F.a.log, "aalr sim: Interrupt: the robot to its safe state"));
+	assert_non_null(strstr(F.a.log, "] script: aborted: "));
+	assert_non_null(strstr(F.a.log, "] script: safe state: stop at a stroke end, every zone off"));
+	assert_non_null(strstr(F.err, "aalr: interrupted\n"));
+	assert_null(strstr(F.err, "killed"));
+	assert_int_equal(kill_named(F.a.work, 0), 0);
+	assert_int_equal(kill_named(F.sim.truth_shm, 0), 0);
+	for (int z = 1; z <= 4; z++) {
+		snprintf(path, sizeof(path), "%s/heater.%d", F.sim.dir, z);
+		read_text(path, text, sizeof(text));
+		if (text[0] != '0')
+			fail_msg("%s: '%s', want 0 (off)", path, text);
+	}
+}
+
+int main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test_setup_teardown(a_child_that_cannot_start_is_named_with_its_last_line,
+						setup, teardown),
+		cmocka_unit_test_setup_teardown(a_failing_script_exits_1_with_its_run_folder, setup,
+						teardown),
+		cmocka_unit_test_setup_teardown(sigint_during_a_run_stops_every_child_with_the_heaters_off,
+						setup, teardown),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
