@@ -35,9 +35,11 @@ build: configure
 test: build
 	cd $(BUILD) && $(CTEST) -j $(JOBS)
 
-# The simulated robot's switch to aquatic mode with what exists so far (tools/demo.sh).
+# The paper's experiment on the simulated robot, in real time (<= 5 min): aalr-sim, aalr-rt
+# and aalr-supervisor as processes, experiments/paper-quick.lua through them, the table of
+# mean speeds beside the paper's, the run folder (runs/) and its plots.
 demo: build
-	./tools/demo.sh $(BUILD)
+	$(BUILD)/bin/aalr sim experiments/paper-quick.lua
 
 # ASan + UBSan: every test.
 test-asan: deps

@@ -58,13 +58,5 @@ else()
                   "(tools/debian-packages.txt lists clang; make deps installs it)")
 endif()
 
-# `make demo` stays working: the script's three steps, end to end.
-if(CMAKE_CROSSCOMPILING)
-  add_test(NAME make_demo COMMAND ${AALR_QEMU_TEST} --native make_demo
-           sh ${CMAKE_SOURCE_DIR}/tools/demo.sh ${CMAKE_BINARY_DIR})
-  set_tests_properties(make_demo PROPERTIES SKIP_RETURN_CODE 77)
-else()
-  add_test(NAME make_demo COMMAND sh ${CMAKE_SOURCE_DIR}/tools/demo.sh ${CMAKE_BINARY_DIR})
-endif()
-set_tests_properties(make_demo PROPERTIES LABELS "integration" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "cover at 40 degC 19[0-9] s.*model 1180 \\(XW540-T140\\).*= 60\\.029 deg.* 6[01]\\.[0-9][0-9] .*mean speed 4[6-9]\\.[0-9] mm/s.*the paper: 46 mm/s")
+# `make demo` (aalr sim experiments/paper-quick.lua): its parts are tests/hmi/simrun's, the
+# script's trials test_script's.

@@ -307,27 +307,35 @@ static void a_trial_rows_settles_measures_and_returns_its_record(void **state)
 	assert_string_equal(fake.calls, "row:90/0.5/0/10 ");
 }
 
-static void the_quick_protocol_parses_and_runs_four_trials_corner_by_corner(void **state)
+static void the_quick_protocol_parses_and_runs_its_corners_then_the_best_two(void **state)
 {
 	struct sup_script_result res;
 	char err[256];
 	const char *text = read_experiment("paper-quick.lua");
-	static const double want[4][2] = {{60, 0.3}, {60, 1.0}, {120, 0.3}, {120, 1.0}};
+	/* the grid's corners, then the paper's best accelerated and best offset points */
+	static const double want[6][4] = {{60, 0.3, 0, 0},   {60, 1.0, 0, 0},
+					  {120, 0.3, 0, 0},  {120, 1.0, 0, 0},
+					  {110, 1.0, 2145.77, 0}, {110, 1.0, 0, 20}};
 
 	(void)state;
 	assert_int_equal(sup_script_check("paper-quick.lua", text, strlen(text), NULL, err, sizeof(err)), 0);
 	assert_int_equal(run("paper-quick.lua", text, NULL, &res), 0);
-	assert_int_equal(res.trials, 4);
-	assert_int_equal(fake.trials_n, 4);
-	for (int i = 0; i < 4; i++) {
+	assert_int_equal(res.trials, 6);
+	assert_int_equal(fake.trials_n, 6);
+	for (int i = 0; i < 6; i++) {
 		assert_int_equal(fake.trials[i].index, i);
 		assert_true(fake.trials[i].p.amplitude_deg == want[i][0]);
 		assert_true(fake.trials[i].p.freq_hz == want[i][1]);
+		assert_true(fake.trials[i].p.accel_dps2 == want[i][2]);
+		assert_true(fake.trials[i].p.offset_deg == want[i][3]);
 	}
 	assert_string_equal(fake.trials[3].label, "a120 f1 x0 o0 r1");
-	/* three rests between four trials, the sweep's stop at the end */
-	assert_int_equal(fake.rests, 4);
-	assert_non_null(strstr(fake.calls, "log:paper-quick: 4 trials mode:aerial "));
+	assert_string_equal(fake.trials[4].label, "accelerated");
+	assert_string_equal(fake.trials[5].label, "offset");
+	/* three rests between the sweep's four trials, its stop at the end, one
+	 * rest before each of the two single trials */
+	assert_int_equal(fake.rests, 6);
+	assert_non_null(strstr(fake.calls, "log:paper-quick: 6 trials mode:aerial "));
 }
 
 static void the_full_protocol_runs_1680_trials_in_its_documented_order(void **state)
@@ -844,7 +852,7 @@ int main(void)
 		cmocka_unit_test_setup(every_api_call_reaches_the_host_in_order_with_its_arguments, setup),
 		cmocka_unit_test_setup(wait_runs_on_the_hosts_clock, setup),
 		cmocka_unit_test_setup(a_trial_rows_settles_measures_and_returns_its_record, setup),
-		cmocka_unit_test_setup(the_quick_protocol_parses_and_runs_four_trials_corner_by_corner, setup),
+		cmocka_unit_test_setup(the_quick_protocol_parses_and_runs_its_corners_then_the_best_two, setup),
 		cmocka_unit_test_setup(the_full_protocol_runs_1680_trials_in_its_documented_order, setup),
 		cmocka_unit_test_setup(bad_arguments_raise_script_line_errors_naming_the_argument, setup),
 		cmocka_unit_test_setup(a_zone_is_a_whole_number_written_either_way, setup),
