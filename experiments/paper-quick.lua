@@ -5,13 +5,19 @@
 -- (110 deg, 1.0 Hz, alpha = 100: 46 mm/s) and its best offset point (110
 -- deg, 1.0 Hz, 20 deg: 77 mm/s), once each; then back to aerial through the
 -- freeze and the stiffness probe. Short settle/measure times: a demo, not
--- the protocol (paper-full.lua is).
+-- the protocol (paper-full.lua is). A fresh start's joints are of unknown
+-- phase: the supervisor takes them to aerial first (homed, frozen, probed).
+mode("aerial")
 mode("aquatic")
-local n = sweep{amplitude = {60, 120}, freq = {0.3, 1.0}, rest = 2, settle = 4, measure = 6}
-rest(2)
-trial{amplitude = 110, freq = 1.0, accel = 2145.77, settle = 4, measure = 6,
+-- aalr sim's tank is warm (32 degC): the joints stay liquid without the
+-- heater. (aalr-rt is not told the medium yet, and its heater safety takes
+-- a joint that cools at full duty for a failed heater.)
+heat("all", 0)
+local n = sweep{amplitude = {60, 120}, freq = {0.3, 1.0}, rest = 1, settle = 3, measure = 5}
+rest(1)
+trial{amplitude = 110, freq = 1.0, accel = 2145.77, settle = 3, measure = 5,
       label = "accelerated"}
-rest(2)
-trial{amplitude = 110, freq = 1.0, offset = 20, settle = 4, measure = 6, label = "offset"}
+rest(1)
+trial{amplitude = 110, freq = 1.0, offset = 20, settle = 3, measure = 5, label = "offset"}
 log("paper-quick:", n + 2, "trials")
 mode("aerial")

@@ -28,12 +28,25 @@
 #include "aalr_simrun.h"
 #include "simrun_internal.h"
 
-/* A start near gallium's melting point (29.76 degC) keeps the demo short:
- * the melt itself (latent heat) then takes ~128 s at full duty. */
-#define START_NEAR_MELT_C 29.0
-/* The lab's water: in 5 degC water melted gallium is solid ~85 s after the
- * heater goes off; in 20 degC water it stays supercooled (no seed). */
-#define WATER_C 5.0
+/* The default start: 1 K under the supervisor's freeze_below_c (26 degC),
+ * so the start's way to aerial may leave the joints it never saw melted to
+ * the probe at once (above it, it waits for 20 degC air to cool them: ~2
+ * min from 29 degC), and ~5 K under gallium's melting point, so the melt
+ * (mostly latent heat: ~128 s from 29 degC at full duty) stays short. */
+#define START_BELOW_FREEZE_K 1.0
+/*
+ * The lab's water. The trials swim in a warm tank, above gallium's melting
+ * point, where the joints stay liquid with the heater off (the demo's
+ * script turns it off): the supervisor does not tell aalr-rt the medium
+ * (no AALR_SP_MEDIUM), so RT's heater safety bounds the losses as in air,
+ * and a joint that cools in water at full duty trips it ("heating-failed",
+ * seen at 32 degC: 37.0 -> 36.3 degC in 10 s). The freeze needs cold water: melted
+ * gallium is solid ~85 s after the heater goes off in 5 degC water, and
+ * stays supercooled in 20 degC water (no seed), so once the heater is off
+ * (TO_AERIAL.COOLING) the robot goes into the cold tank.
+ */
+#define WARM_WATER_C 32.0
+#define COLD_WATER_C 5.0
 #define SIM_READY_MS 20000
 #define RT_READY_MS 20000
 #define SUP_READY_MS 30000
@@ -51,15 +64,20 @@ enum { SIM, RT, SUP, N_CHILDREN };
 
 static const struct aalr_cli_doc doc = {
 	.summary = "sim: the simulated robot's three processes, an experiment script, the run folder",
-	.usage = "sim [SCRIPT] [--cold] [--config FILE] [--runs DIR] [--keep]",
+	.usage = "sim [SCRIPT] [--cold] [--relaxed] [--config FILE] [--runs DIR] [--keep]",
 	.options =
 	"  SCRIPT              the Lua experiment (default experiments/paper-quick.lua, found\n"
 	"                      in the working directory, the source tree or share/aalr/)\n"
-	"      --cold          start the joints at [sim] ambient_c (default: 29 degC, just\n"
-	"                      under gallium's melting point, to keep the run short)\n"
+	"      --cold          start the joints at [sim] ambient_c (default: 1 K under\n"
+	"                      [supervisor] freeze_below_c, 25 degC, to keep the run short)\n"
 	"      --config FILE   the simulated robot's configuration (default config/sim.ini)\n"
 	"      --runs DIR      where the run folders go (default: the config's\n"
 	"                      [supervisor] runs_dir, runs/)\n"
+	"      --relaxed       a loaded development machine's timing, as the system tests\n"
+	"                      run it: servo timeout 1 s, Bus Watchdog 2.54 s, 1000 overruns\n"
+	"                      in a row before the overrun fault, a 2 s lease (make demo\n"
+	"                      uses it: on a shared 2-core VM the shipped 60 ms / 100 ms\n"
+	"                      latch SERVO_COMM within seconds)\n"
 	"      --keep          keep the processes' logs and the config copy (a temp dir)\n"
 	"                      after a good run too (a failed run always keeps them)\n",
 	.example =
@@ -70,8 +88,10 @@ static const struct aalr_cli_doc doc = {
 	"waited for by its ready line; runs SCRIPT through the supervisor, printing the\n"
 	"mode transitions and each trial's row as it finishes; then the table of mean\n"
 	"speeds beside the paper's, `aalr plot` of the run folder, and the folder's path.\n"
-	"The lab assistant: once the mode is AQUATIC the robot goes into 5 degC water\n"
-	"(aalr-sim's `medium water 5`); the stiffness fixture closes while the probe runs.\n"
+	"The lab assistant (aalr-sim's FIFO): once AQUATIC the robot goes into a 32 degC\n"
+	"tank (`medium water 32`), once the heater is off for aerial into a 5 degC one\n"
+	"(the freeze), with the stiffness fixture closed for the probe (`clamp on`), and\n"
+	"out of the water once AERIAL.\n"
 	"Shutdown in order: supervisor, aalr-rt (ends a stroke, heaters off), aalr-sim;\n"
 	"Ctrl-C first aborts the script into its safe state. Exit status: 0 the script\n"
 	"done with every trial unfaulted, 1 anything failed (a child that did not come up\n"
@@ -80,7 +100,7 @@ static const struct aalr_cli_doc doc = {
 
 struct opts {
 	const char *script, *config, *runs;
-	bool cold, keep;
+	bool cold, keep, relaxed;
 };
 
 struct simrun {
@@ -130,12 +150,13 @@ static void say(const struct simrun *r, const char *fmt, ...)
 
 static int parse(int argc, char **argv, struct opts *o)
 {
-	enum { OPT_COLD = 256, OPT_CONFIG, OPT_RUNS, OPT_KEEP, OPT_VERSION };
+	enum { OPT_COLD = 256, OPT_CONFIG, OPT_RUNS, OPT_KEEP, OPT_VERSION, OPT_RELAXED };
 	static const struct option longs[] = {
 		{"cold", no_argument, NULL, OPT_COLD},
 		{"config", required_argument, NULL, OPT_CONFIG},
 		{"runs", required_argument, NULL, OPT_RUNS},
 		{"keep", no_argument, NULL, OPT_KEEP},
+		{"relaxed", no_argument, NULL, OPT_RELAXED},
 		{"help", no_argument, NULL, 'h'},
 		{"version", no_argument, NULL, OPT_VERSION},
 		{NULL, 0, NULL, 0},
@@ -150,6 +171,7 @@ static int parse(int argc, char **argv, struct opts *o)
 		case OPT_CONFIG: o->config = optarg; break;
 		case OPT_RUNS: o->runs = optarg; break;
 		case OPT_KEEP: o->keep = true; break;
+		case OPT_RELAXED: o->relaxed = true; break;
 		case 'h': return aalr_cli_help(&doc) - 100;
 		case OPT_VERSION: return aalr_cli_version() - 100;
 		default: return aalr_cli_bad_option(argv[optind - 1]);
@@ -195,7 +217,16 @@ static int prepare(struct simrun *r)
 		return aalr_cli_usage("experiments/paper-quick.lua: not found (give SCRIPT)");
 	if (access(r->script, R_OK) != 0)
 		return aalr_cli_usage("%s: %s", r->script, strerror(errno));
-	r->conf.sim.initial_c = r->o.cold ? r->conf.sim.ambient_c : START_NEAR_MELT_C;
+	r->conf.sim.initial_c = r->o.cold ? r->conf.sim.ambient_c
+					  : r->conf.supervisor.freeze_below_c - START_BELOW_FREEZE_K;
+	if (r->o.relaxed) {
+		/* test_rt_sim's and test_sup_proc's values: a stall of a loaded
+		 * machine is not taken for a dead servo or supervisor */
+		r->conf.bus.servo_timeout_ms = 1000;
+		r->conf.bus.watchdog_ms = 2540; /* its longest: the servo's 20 ms x 127 */
+		r->conf.rt.overrun_fault_count = 1000;
+		r->conf.lease.timeout_ms = 2000;
+	}
 	if (r->o.runs)
 		snprintf(r->conf.supervisor.runs_dir, sizeof(r->conf.supervisor.runs_dir), "%s",
 			 r->o.runs);
@@ -208,9 +239,10 @@ static int prepare(struct simrun *r)
 	return 0;
 }
 
+/* aalr-sim's words for [sim] medium */
 static const char *medium_name(int m)
 {
-	return m == 0 ? "air" : m == 1 ? "water" : "rowing water";
+	return m == 0 ? "air" : m == 1 ? "water" : "rowing";
 }
 
 static void conditions(const struct simrun *r)
@@ -222,16 +254,28 @@ static void conditions(const struct simrun *r)
 		printf("world: the joints start cold, at the ambient %.1f degC (--cold)\n",
 		       s->initial_c);
 	else
-		printf("world: the joints start at %.1f degC, just under gallium's melting point "
-		       "(29.8 degC), to keep the run short (--cold: at the ambient %.1f degC)\n",
-		       s->initial_c, s->ambient_c);
-	printf("world: the robot starts in %s at %.1f degC; once aquatic the lab puts it into "
-	       "%.0f degC water,\n"
-	       "       where melted gallium is solid again ~85 s after the heater goes off (in "
-	       "20 degC water\n"
-	       "       it would stay supercooled: no seed); the stiffness fixture closes for the "
-	       "probe\n",
-	       medium_name((int)s->medium), s->ambient_c, WATER_C);
+		printf("world: the joints start solid at %.1f degC, 1 K under the supervisor's "
+		       "freeze_below_c and %.1f K under\n"
+		       "       gallium's melting point, to keep the run short (--cold: at the "
+		       "ambient %.1f degC)\n",
+		       s->initial_c, r->conf.supervisor.melt_c - s->initial_c, s->ambient_c);
+	if (r->o.relaxed)
+		printf("timing: --relaxed: servo timeout %u ms, Bus Watchdog %u ms, overrun fault "
+		       "after %u in a row, lease %u ms (a loaded machine's stalls are not faults)\n",
+		       r->conf.bus.servo_timeout_ms, r->conf.bus.watchdog_ms,
+		       r->conf.rt.overrun_fault_count, r->conf.lease.timeout_ms);
+	printf("world: the robot starts in %s at %.1f degC; once aquatic the lab puts it into a "
+	       "%.0f degC tank\n"
+	       "       (above the melting point: the joints stay liquid with the heater off; "
+	       "aalr-rt is not told\n"
+	       "       the medium, and its heater safety takes a joint cooling at full duty for a "
+	       "failed heater),\n"
+	       "       and once the heater is off for aerial into a %.0f degC tank, where melted "
+	       "gallium is solid\n"
+	       "       ~85 s later (in 20 degC water it would stay supercooled: no seed); the "
+	       "stiffness fixture\n"
+	       "       closes for the probe, and the robot leaves the water once aerial\n",
+	       medium_name((int)s->medium), s->ambient_c, WARM_WATER_C, COLD_WATER_C);
 	fflush(stdout);
 }
 
@@ -253,24 +297,45 @@ static void lab(struct simrun *r, const char *cmd)
 		close(fd);
 }
 
+/*
+ * What a lab assistant does at each transition: the fixture closed once the
+ * arms are homed for the freeze (the probe that follows needs it: a free arm
+ * loads the servo too little to read) and opened after the probe; the robot
+ * into the cold water once aquatic, out of it (back to the start's air) once
+ * aerial, so a second cycle can melt the joints again.
+ */
 static void lab_react(struct simrun *r, const char *mode_line)
 {
 	char cmd[64];
 
 	if (!r->in_water && strstr(mode_line, "-> AQUATIC:")) {
 		r->in_water = true;
-		snprintf(cmd, sizeof(cmd), "medium water %g", WATER_C);
-		say(r, "lab: the robot is aquatic: into %.0f degC water", WATER_C);
+		snprintf(cmd, sizeof(cmd), "medium water %g", WARM_WATER_C);
+		say(r, "lab: the robot is aquatic: into the %.0f degC tank", WARM_WATER_C);
 		lab(r, cmd);
 	}
-	if (!r->clamped && strstr(mode_line, "-> TO_AERIAL.PROBING:")) {
+	if (!r->clamped && strstr(mode_line, "-> TO_AERIAL.COOLING:")) {
 		r->clamped = true;
-		say(r, "lab: the probe runs: the arms into the stiffness fixture");
+		if (r->in_water) {
+			snprintf(cmd, sizeof(cmd), "medium water %g", COLD_WATER_C);
+			say(r, "lab: the heater is off: into the %.0f degC tank for the freeze",
+			    COLD_WATER_C);
+			lab(r, cmd);
+		}
+		say(r, "lab: homed for the freeze: the arms into the stiffness fixture");
 		lab(r, "clamp on");
-	} else if (r->clamped && strstr(mode_line, "TO_AERIAL.PROBING -> ")) {
+	} else if (r->clamped && (strstr(mode_line, "TO_AERIAL.PROBING -> ") ||
+				  strstr(mode_line, "-> FAULT:"))) {
 		r->clamped = false;
 		say(r, "lab: the probe is done: the arms out of the fixture");
 		lab(r, "clamp off");
+	}
+	if (r->in_water && strstr(mode_line, "-> AERIAL:")) {
+		r->in_water = false;
+		snprintf(cmd, sizeof(cmd), "medium %s %g", medium_name((int)r->conf.sim.medium),
+			 r->conf.sim.ambient_c);
+		say(r, "lab: the robot is aerial: out of the water");
+		lab(r, cmd);
 	}
 }
 

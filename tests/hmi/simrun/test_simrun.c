@@ -21,6 +21,7 @@
 #include "aalr_sim_proc.h"
 
 #define RUN_MS 120000   /* a whole aalr sim of these tests */
+#define DEMO_MS 360000  /* the short demo: the start's probe, a melt (~2.5 min), trials */
 
 struct aalr {
 	pid_t pid;
@@ -205,12 +206,12 @@ static void read_text(const char *path, char *buf, size_t cap)
 	fclose(f);
 }
 
-/* Its exit code within the bound (the rest of its stdout read), else fail. */
-static int finish(void)
+/* Its exit code within @ms (the rest of its stdout read), else fail. */
+static int finish_within(long ms)
 {
 	int status;
 
-	(void)await_line(NULL, RUN_MS);
+	(void)await_line(NULL, ms);
 	status = aalr_reap_within(F.a.pid, 30000);
 	read_text(F.a.err_path, F.err, sizeof(F.err));
 	if (status == -1)
@@ -219,6 +220,45 @@ static int finish(void)
 	if (!WIFEXITED(status))
 		fail_msg("aalr sim: wait status 0x%x\n%s\nstderr:\n%s", (unsigned)status, F.a.log, F.err);
 	return WEXITSTATUS(status);
+}
+
+static int finish(void)
+{
+	return finish_within(RUN_MS);
+}
+
+/* The folder's trials.csv: its data rows' speed_truth_mm_s into @v (up to
+ * @cap); the row count. */
+static int truth_speeds(const char *dir, double *v, int cap)
+{
+	char path[500], line[2048];
+	FILE *f;
+	int col = -1, n = 0;
+
+	snprintf(path, sizeof(path), "%s/trials.csv", dir);
+	f = fopen(path, "r");
+	if (!f)
+		fail_msg("%s: %s", path, strerror(errno));
+	if (fgets(line, sizeof(line), f)) {
+		char *save = NULL, *tok = strtok_r(line, ",\n", &save);
+
+		for (int i = 0; tok; i++, tok = strtok_r(NULL, ",\n", &save))
+			if (!strcmp(tok, "speed_truth_mm_s"))
+				col = i;
+	}
+	if (col < 0)
+		fail_msg("%s: no speed_truth_mm_s column", path);
+	while (fgets(line, sizeof(line), f) && n < cap) {
+		char *p = line;
+
+		for (int i = 0; i < col && p; i++) {
+			p = strchr(p, ',');
+			p = p ? p + 1 : NULL;
+		}
+		v[n++] = p && *p != ',' ? strtod(p, NULL) : NAN;
+	}
+	fclose(f);
+	return n;
 }
 
 /* aalr-rt refuses rt.cpu 7 on this machine (aalr-sim ignores [rt]): aalr sim
@@ -308,6 +348,53 @@ static void sigint_during_a_run_stops_every_child_with_the_heaters_off(void **st
 	}
 }
 
+/*
+ * make demo's script, shortened: the start's way to aerial (the fixture for
+ * the probe), aquatic (the melt, then into the water), two short trials.
+ * Exit 0, both trials' rows printed and in trials.csv with finite true
+ * speeds, the table, the run folder's four files.
+ */
+static void the_short_demo_records_its_trials_with_speeds_and_a_complete_run_folder(void **state)
+{
+	static const char *const files[] = {"telemetry.csv", "events.log", "trials.csv",
+					    "meta.json"};
+	char dir[400], path[500];
+	double v[4];
+	const char *p;
+	int rc;
+
+	(void)state;
+	write_script("mode('aerial')\n"
+		     "mode('aquatic')\n"
+		     "heat('all', 0)\n"
+		     "trial{amplitude = 110, freq = 1.0, settle = 2, measure = 3}\n"
+		     "trial{amplitude = 110, freq = 1.0, accel = 2145.77, settle = 2, measure = 3}\n");
+	start_aalr(F.sim.config);
+	rc = finish_within(DEMO_MS);
+	if (rc != 0)
+		fail_msg("exit %d:\n%s\nstderr:\n%s", rc, F.a.log, F.err);
+	assert_non_null(strstr(F.a.log, "] lab: clamp on\n"));
+	assert_non_null(strstr(F.a.log, "] lab: aalr-sim: ok: medium water 32\n"));
+	assert_non_null(strstr(F.a.log, "] trial 0: 110 deg, 1.00 Hz, accel 0 deg/s^2, offset 0 deg: "));
+	assert_non_null(strstr(F.a.log, "] trial 1: 110 deg, 1.00 Hz, accel 2145.77 deg/s^2, "
+					"offset 0 deg: "));
+	assert_non_null(strstr(F.a.log, "Mean swim speed per trial"));
+	p = strstr(F.a.log, "run folder: ");
+	assert_non_null(p);
+	assert_int_equal(sscanf(p, "run folder: %399s", dir), 1);
+	for (size_t i = 0; i < sizeof(files) / sizeof(files[0]); i++) {
+		snprintf(path, sizeof(path), "%s/%s", dir, files[i]);
+		if (access(path, R_OK) != 0)
+			fail_msg("%s: missing", path);
+	}
+	assert_int_equal(truth_speeds(dir, v, 4), 2);
+	for (int i = 0; i < 2; i++)
+		if (!(isfinite(v[i]) && v[i] > 0))
+			fail_msg("trial %d: speed_truth_mm_s %g, want finite and > 0\n%s", i, v[i],
+				 F.a.log);
+	assert_int_equal(kill_named(F.a.work, 0), 0);
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -317,6 +404,9 @@ int main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(sigint_during_a_run_stops_every_child_with_the_heaters_off,
 						setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			the_short_demo_records_its_trials_with_speeds_and_a_complete_run_folder, setup,
+			teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
