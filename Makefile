@@ -37,9 +37,11 @@ test: build
 
 # The paper's experiment on the simulated robot, in real time (<= 5 min): aalr-sim, aalr-rt
 # and aalr-supervisor as processes, experiments/paper-quick.lua through them, the table of
-# mean speeds beside the paper's, the run folder (runs/) and its plots.
+# mean speeds beside the paper's, the run folder (runs/) and its plots. --relaxed: the
+# system tests' timing (servo timeout 1 s, Bus Watchdog 2.54 s, lease 2 s), since on a shared
+# 2-core VM config/sim.ini's own 60 ms latched SERVO_COMM within a second.
 demo: build
-	$(BUILD)/bin/aalr sim experiments/paper-quick.lua
+	$(BUILD)/bin/aalr sim experiments/paper-quick.lua --relaxed
 
 # ASan + UBSan: every test.
 test-asan: deps
