@@ -194,6 +194,9 @@ static int setup(void **state)
 	set("bus", "servo_timeout_ms", "1000");
 	set("bus", "watchdog_ms", "1000");
 	set("sim", "initial_c", "28");
+	/* the commands against the machine without the stiffness fixture, as
+	 * test_sup_proc's (test_sup_e2e and aalr sim close it and probe) */
+	set("supervisor", "probe_on", "false");
 	set("supervisor", "truth_shm", F.sim.truth_shm);
 	set("supervisor", "runs_dir", F.runs);
 	set("supervisor", "socket", F.sock);
