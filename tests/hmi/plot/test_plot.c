@@ -22,6 +22,7 @@
 #include <cmocka.h>
 
 #include "aalr_abi.h"
+#include "aalr_emu.h"
 #include "aalr_reap.h"
 #include "logger_internal.h"
 #include "plot_internal.h"
@@ -224,7 +225,7 @@ static int run_plot(struct fx *f, ...)
 		if (chdir(f->dir) != 0 || !freopen(f->so, "w", stdout) ||
 		    !freopen(f->se, "w", stderr))
 			_exit(126);
-		execv(AALR_BIN, (char *const *)argv);
+		aalr_emu_execv(AALR_BIN, (char *const *)argv);
 		_exit(127);
 	}
 	st = aalr_reap_within(pid, 120000);
