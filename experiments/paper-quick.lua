@@ -13,11 +13,11 @@ mode("aquatic")
 -- heater. (aalr-rt is not told the medium yet, and its heater safety takes
 -- a joint that cools at full duty for a failed heater.)
 heat("all", 0)
-local n = sweep{amplitude = {60, 120}, freq = {0.3, 1.0}, rest = 1, settle = 3, measure = 5}
+local n = sweep{amplitude = {60, 120}, freq = {0.3, 1.0}, rest = 1, settle = 3, measure = 4}
 rest(1)
-trial{amplitude = 110, freq = 1.0, accel = 2145.77, settle = 3, measure = 5,
+trial{amplitude = 110, freq = 1.0, accel = 2145.77, settle = 3, measure = 4,
       label = "accelerated"}
 rest(1)
-trial{amplitude = 110, freq = 1.0, offset = 20, settle = 3, measure = 5, label = "offset"}
+trial{amplitude = 110, freq = 1.0, offset = 20, settle = 3, measure = 4, label = "offset"}
 log("paper-quick:", n + 2, "trials")
 mode("aerial")

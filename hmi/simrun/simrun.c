@@ -37,16 +37,21 @@
 /*
  * The lab's water. The trials swim in a warm tank, above gallium's melting
  * point, where the joints stay liquid with the heater off (the demo's
- * script turns it off): the supervisor does not tell aalr-rt the medium
- * (no AALR_SP_MEDIUM), so RT's heater safety bounds the losses as in air,
+ * script turns it off): aalr sim does not call the socket's `medium` method
+ * (no AALR_SP_MEDIUM reaches aalr-rt), so RT's heater safety bounds the losses as in air,
  * and a joint that cools in water at full duty trips it ("heating-failed",
  * seen at 32 degC: 37.0 -> 36.3 degC in 10 s). The freeze needs cold water: melted
  * gallium is solid ~85 s after the heater goes off in 5 degC water, and
  * stays supercooled in 20 degC water (no seed), so once the heater is off
- * (TO_AERIAL.COOLING) the robot goes into the cold tank.
+ * (TO_AERIAL.COOLING) the robot goes into the cold tank: an ice bath at
+ * 2 degC, which keeps make demo within its five minutes.
  */
+/* The supervisor's dwell above the melted / below the frozen threshold in
+ * aalr sim's copy, when the file's is longer: 10 s each in sim.ini, 5 s
+ * here keep make demo within its five minutes (said on stdout). */
+#define DEMO_DWELL_S 5.0
 #define WARM_WATER_C 32.0
-#define COLD_WATER_C 5.0
+#define COLD_WATER_C 2.0
 #define SIM_READY_MS 20000
 #define RT_READY_MS 20000
 #define SUP_READY_MS 30000
@@ -89,7 +94,7 @@ static const struct aalr_cli_doc doc = {
 	"mode transitions and each trial's row as it finishes; then the table of mean\n"
 	"speeds beside the paper's, `aalr plot` of the run folder, and the folder's path.\n"
 	"The lab assistant (aalr-sim's FIFO): once AQUATIC the robot goes into a 32 degC\n"
-	"tank (`medium water 32`), once the heater is off for aerial into a 5 degC one\n"
+	"tank (`medium water 32`), once the heater is off for aerial into a 2 degC one\n"
 	"(the freeze), with the stiffness fixture closed for the probe (`clamp on`), and\n"
 	"out of the water once AERIAL.\n"
 	"Shutdown in order: supervisor, aalr-rt (ends a stroke, heaters off), aalr-sim;\n"
@@ -219,6 +224,10 @@ static int prepare(struct simrun *r)
 		return aalr_cli_usage("%s: %s", r->script, strerror(errno));
 	r->conf.sim.initial_c = r->o.cold ? r->conf.sim.ambient_c
 					  : r->conf.supervisor.freeze_below_c - START_BELOW_FREEZE_K;
+	if (r->conf.supervisor.melted_dwell_s > DEMO_DWELL_S)
+		r->conf.supervisor.melted_dwell_s = DEMO_DWELL_S;
+	if (r->conf.supervisor.frozen_dwell_s > DEMO_DWELL_S)
+		r->conf.supervisor.frozen_dwell_s = DEMO_DWELL_S;
 	if (r->o.relaxed) {
 		/* test_rt_sim's and test_sup_proc's values: a stall of a loaded
 		 * machine is not taken for a dead servo or supervisor */
@@ -259,6 +268,9 @@ static void conditions(const struct simrun *r)
 		       "       gallium's melting point, to keep the run short (--cold: at the "
 		       "ambient %.1f degC)\n",
 		       s->initial_c, r->conf.supervisor.melt_c - s->initial_c, s->ambient_c);
+	printf("dwell: melted and frozen each held %.0f s / %.0f s before the supervisor "
+	       "moves on (at most %.0f s here, to keep the run short)\n",
+	       r->conf.supervisor.melted_dwell_s, r->conf.supervisor.frozen_dwell_s, DEMO_DWELL_S);
 	if (r->o.relaxed)
 		printf("timing: --relaxed: servo timeout %u ms, Bus Watchdog %u ms, overrun fault "
 		       "after %u in a row, lease %u ms (a loaded machine's stalls are not faults)\n",
@@ -272,7 +284,7 @@ static void conditions(const struct simrun *r)
 	       "failed heater),\n"
 	       "       and once the heater is off for aerial into a %.0f degC tank, where melted "
 	       "gallium is solid\n"
-	       "       ~85 s later (in 20 degC water it would stay supercooled: no seed); the "
+	       "       about a minute and a half later (in 20 degC water it would stay supercooled: no seed); the "
 	       "stiffness fixture\n"
 	       "       closes for the probe, and the robot leaves the water once aerial\n",
 	       medium_name((int)s->medium), s->ambient_c, WARM_WATER_C, COLD_WATER_C);
