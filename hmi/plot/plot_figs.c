@@ -89,6 +89,30 @@ static FILE *data_open(const struct plot__job *j, const char *name, char *path, 
 	return fopen(path, "w");
 }
 
+/* A figure whose files cannot be made: -EIO with the temp dir named. */
+static int no_write(struct plot__result *r, const struct plot__job *j)
+{
+	return aalr_fail(r->what, sizeof(r->what), -EIO, "cannot write in %s", j->tmpdir);
+}
+
+/* A figure's data file NAME.dat and its script, both or neither: 0, or
+ * no_write()'s -EIO with nothing left open. */
+static int fig_open(const struct plot__job *j, const char *name, struct plot__result *r,
+		    char *data, size_t dlen, char *gp, size_t glen, FILE **d, FILE **f)
+{
+	char dat[64];
+
+	snprintf(dat, sizeof(dat), "%s.dat", name);
+	*d = data_open(j, dat, data, dlen);
+	*f = *d ? script_begin(j, name, r, gp, glen) : NULL;
+	if (*f)
+		return 0;
+	if (*d)
+		fclose(*d);
+	*d = NULL;
+	return no_write(r, j);
+}
+
 static void title(FILE *f, const char *what, const struct plot__job *j)
 {
 	char t[512];
@@ -203,13 +227,9 @@ int plot__fig_speed(const struct plot__job *j, const struct plot__trials *t,
 			      : "no trials in trials.csv");
 		return 0;
 	}
-	d = data_open(j, "speed.dat", data, sizeof(data));
-	f = d ? script_begin(j, "speed_vs_freq", r, gp, sizeof(gp)) : NULL;
-	if (!f) {
-		if (d)
-			fclose(d);
+	if (fig_open(j, "speed_vs_freq", r, data, sizeof(data), gp, sizeof(gp), &d, &f) != 0) {
 		free(sel);
-		return aalr_fail(r->what, sizeof(r->what), -EIO, "cannot write in %s", j->tmpdir);
+		return -EIO;
 	}
 	title(f, "swim speed vs stroke frequency, per amplitude", j);
 	fputs("set xlabel 'stroke frequency (Hz)'\nset ylabel 'mean swim speed (mm/s)'\n", f);
@@ -284,13 +304,9 @@ int plot__fig_offset(const struct plot__job *j, const struct plot__trials *t,
 		snprintf(r->what, sizeof(r->what), "no offset trials");
 		return 0;
 	}
-	d = data_open(j, "offset.dat", data, sizeof(data));
-	f = d ? script_begin(j, "offset", r, gp, sizeof(gp)) : NULL;
-	if (!f) {
-		if (d)
-			fclose(d);
+	if (fig_open(j, "offset", r, data, sizeof(data), gp, sizeof(gp), &d, &f) != 0) {
 		free(sel);
-		return aalr_fail(r->what, sizeof(r->what), -EIO, "cannot write in %s", j->tmpdir);
+		return -EIO;
 	}
 	title(f, "the offset effect: swim speed vs stroke offset", j);
 	fputs("set xlabel 'stroke offset, power/recovery asymmetry (deg)'\n"
@@ -360,13 +376,8 @@ int plot__fig_accel(const struct plot__job *j, const struct plot__trials *t,
 		snprintf(r->what, sizeof(r->what), "no accelerated trials");
 		return 0;
 	}
-	d = data_open(j, "accel.dat", data, sizeof(data));
-	f = d ? script_begin(j, "accel", r, gp, sizeof(gp)) : NULL;
-	if (!f) {
-		if (d)
-			fclose(d);
-		return aalr_fail(r->what, sizeof(r->what), -EIO, "cannot write in %s", j->tmpdir);
-	}
+	if (fig_open(j, "accel", r, data, sizeof(data), gp, sizeof(gp), &d, &f) != 0)
+		return -EIO;
 	title(f, "the acceleration effect: constant-speed vs accelerated strokes", j);
 	fputs("set ylabel 'mean swim speed (mm/s)'\nset xlabel 'stroke (amplitude, frequency, "
 	      "acceleration)'\nset boxwidth 0.35\nset style fill solid 0.6\nset xtics (",
@@ -439,7 +450,7 @@ int plot__fig_thermal(const struct plot__job *j, const struct plot__tel *tel, co
 	}
 	f = script_begin(j, "thermal", r, gp, sizeof(gp));
 	if (!f)
-		return aalr_fail(r->what, sizeof(r->what), -EIO, "cannot write in %s", j->tmpdir);
+		return no_write(r, j);
 	fputs("set multiplot\n", f);
 	set_frame(f, &plot__frame_temp);
 	title(f, "heating and cooling: joint temperatures and heater duty", j);
@@ -503,7 +514,7 @@ int plot__fig_tracking(const struct plot__job *j, const struct plot__tel *tel,
 	}
 	f = script_begin(j, "tracking", r, gp, sizeof(gp));
 	if (!f)
-		return aalr_fail(r->what, sizeof(r->what), -EIO, "cannot write in %s", j->tmpdir);
+		return no_write(r, j);
 	snprintf(what, sizeof(what), "servo tracking, trial %g (%g deg, %g Hz): goal vs present",
 		 trial->index, trial->amplitude_deg, trial->freq_hz);
 	title(f, what, j);
@@ -540,7 +551,7 @@ int plot__fig_latency(const struct plot__job *j, const struct plot__hist *h, con
 	}
 	d = data_open(j, "latency.dat", data, sizeof(data));
 	if (!d)
-		return aalr_fail(r->what, sizeof(r->what), -EIO, "cannot write in %s", j->tmpdir);
+		return no_write(r, j);
 	for (size_t i = 0; i < h->bins; i++) {
 		if (!h->counts[i])
 			continue;
@@ -552,7 +563,7 @@ int plot__fig_latency(const struct plot__job *j, const struct plot__hist *h, con
 		return aalr_fail(r->what, sizeof(r->what), -EIO, "%s: cannot write it", data);
 	f = script_begin(j, "latency", r, gp, sizeof(gp));
 	if (!f)
-		return aalr_fail(r->what, sizeof(r->what), -EIO, "cannot write in %s", j->tmpdir);
+		return no_write(r, j);
 	snprintf(what, sizeof(what),
 		 "RT loop wake latency, %s: %llu samples, p99 %llu us, max %llu us, "
 		 "%llu beyond the histogram",
