@@ -353,19 +353,6 @@ static void lab_react(struct simrun *r, const char *mode_line)
 
 /* ---- the children's lines ---- */
 
-static void script_started(struct simrun *r)
-{
-	char latest[AALR_CONF_PATH_SIZE + 8], target[PATH_MAX / 2];
-	ssize_t n;
-
-	snprintf(latest, sizeof(latest), "%s/latest", r->conf.supervisor.runs_dir);
-	n = readlink(latest, target, sizeof(target) - 1);
-	if (n <= 0)
-		return;
-	target[n] = '\0';
-	snprintf(r->run_dir, sizeof(r->run_dir), "%s/%s", r->conf.supervisor.runs_dir, target);
-}
-
 static void on_trial(struct simrun *r, const char *line)
 {
 	struct simrun_trial t;
@@ -407,7 +394,8 @@ static void on_sup_line(struct simrun *r, const char *line)
 	if (!strncmp(text, "mode: ", 6))
 		lab_react(r, text);
 	if (!strncmp(text, "script: started ", 16))
-		script_started(r);
+		(void)simrun__run_dir(r->conf.supervisor.runs_dir, text + 16, r->run_dir,
+				      sizeof(r->run_dir));
 	if (!strncmp(text, "script: done: ", 14))
 		r->script_done = true;
 	if (!strncmp(text, "script: aborted", 15))
@@ -745,7 +733,7 @@ static void report(struct simrun *r)
 	}
 	if (!r->run_dir[0]) {
 		if (r->ch[SUP].ready && !r->signals) {
-			fprintf(stderr, "%s: the script's run folder is unknown (no %s/latest)\n",
+			fprintf(stderr, "%s: the script's run folder is unknown (none in %s)\n",
 				aalr_cli_name(), r->conf.supervisor.runs_dir);
 			r->failed = true;
 		}

@@ -71,6 +71,14 @@ int simrun__find(const char *rel, const char *bindir, char *out, size_t len);
  * 0 or -errno with the reason. */
 int simrun__config_copy(struct aalr_conf *c, const char *path, char *err, size_t errlen);
 
+/* The folder aalr-supervisor opened under @runs_dir for the script it named
+ * @name ("script: started NAME"): `latest` when it names one of @name's
+ * ("<UTC>-NAME"), else the newest "<UTC>-NAME" (a script that ended before
+ * we looked has moved `latest` on to the next session's folder). 0 and
+ * "RUNS_DIR/FOLDER" in @out (@len bytes); -ENOENT (none), -ENAMETOOLONG
+ * (longer than @len), with @out empty. */
+int simrun__run_dir(const char *runs_dir, const char *name, char *out, size_t len);
+
 /* ---- trials ---- */
 
 struct simrun_trial {

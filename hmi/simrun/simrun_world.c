@@ -1,9 +1,11 @@
 /* SPDX-License-Identifier: MIT */
 /* Where `aalr sim` finds its files, and the configuration copy it runs. */
+#include <dirent.h>
 #include <errno.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
+#include <limits.h>
 #include <unistd.h>
 
 #include "aalr_err.h"
@@ -43,5 +45,47 @@ int simrun__config_copy(struct aalr_conf *c, const char *path, char *err, size_t
 		rc = -EIO;
 	if (rc)
 		return aalr_fail(err, errlen, rc, "%s: a write failed", path);
+	return 0;
+}
+
+/* A run folder of script @name: "<UTC>-NAME", the UTC part starting with a
+ * digit (the supervisor's "20261217T043643Z-"). */
+static bool run_of(const char *folder, const char *name)
+{
+	size_t f = strlen(folder), n = strlen(name);
+
+	return folder[0] >= '0' && folder[0] <= '9' && f > n + 1 && folder[f - n - 1] == '-' &&
+	       strcmp(folder + f - n, name) == 0;
+}
+
+int simrun__run_dir(const char *runs_dir, const char *name, char *out, size_t len)
+{
+	char link[PATH_MAX], best[256] = "";
+	struct dirent *e;
+	ssize_t n;
+	DIR *d;
+
+	snprintf(link, sizeof(link), "%s/latest", runs_dir);
+	n = readlink(link, best, sizeof(best) - 1);
+	best[n > 0 ? n : 0] = '\0';
+	if (!run_of(best, name)) {
+		/* the script ended before we looked: latest names the session
+		 * folder that followed it, and its own is the newest of its name */
+		best[0] = '\0';
+		d = opendir(runs_dir);
+		while (d && (e = readdir(d)))
+			if (run_of(e->d_name, name) && strcmp(e->d_name, best) > 0 &&
+			    strlen(e->d_name) < sizeof(best))
+				snprintf(best, sizeof(best), "%s", e->d_name);
+		if (d)
+			closedir(d);
+	}
+	out[0] = '\0';
+	if (!best[0])
+		return -ENOENT;
+	if (snprintf(out, len, "%s/%s", runs_dir, best) >= (int)len) {
+		out[0] = '\0';
+		return -ENAMETOOLONG;
+	}
 	return 0;
 }
