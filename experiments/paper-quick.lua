@@ -1,5 +1,6 @@
 -- make demo: the paper's experiment in a few minutes. Aquatic (the joints
--- melted), a small amplitude x frequency grid at the corners of the
+-- melted in air; aalr sim then puts the robot into a 20 degC tank, heaters
+-- on), a small amplitude x frequency grid at the corners of the
 -- paper's (60 and 120 deg, 0.3 and 1.0 Hz: its baseline, 13 mm/s, and the
 -- best of its constant-speed grid, 42 mm/s), its best accelerated point
 -- (110 deg, 1.0 Hz, alpha = 100: 46 mm/s) and its best offset point (110
@@ -9,10 +10,6 @@
 -- phase: the supervisor takes them to aerial first (homed, frozen, probed).
 mode("aerial")
 mode("aquatic")
--- aalr sim's tank is warm (32 degC): the joints stay liquid without the
--- heater. (aalr-rt is not told the medium yet, and its heater safety takes
--- a joint that cools at full duty for a failed heater.)
-heat("all", 0)
 local n = sweep{amplitude = {60, 120}, freq = {0.3, 1.0}, rest = 1, settle = 3, measure = 4}
 rest(1)
 trial{amplitude = 110, freq = 1.0, accel = 2145.77, settle = 3, measure = 4,

@@ -2,9 +2,10 @@
 /*
  * `aalr sim`: the simulated robot as three real processes (aalr-sim, aalr-rt,
  * aalr-supervisor), one experiment script through the supervisor, and aalr
- * itself as the lab assistant: it puts the robot into water once it is
- * aquatic and closes the stiffness fixture while the probe runs, through
- * aalr-sim's command FIFO.
+ * itself as the lab assistant: it moves the robot between air, a tank and
+ * an ice bath and closes the stiffness fixture while the probe runs,
+ * through aalr-sim's command FIFO, telling the supervisor each medium
+ * through its control socket.
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -23,10 +24,14 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <jansson.h>
+
 #include "aalr_cli.h"
 #include "aalr_conf.h"
+#include "aalr_err.h"
 #include "aalr_simrun.h"
 #include "simrun_internal.h"
+#include "sup_socket.h"
 
 /* The default start: 1 K under the supervisor's freeze_below_c (26 degC),
  * so the start's way to aerial may leave the joints it never saw melted to
@@ -34,24 +39,28 @@
  * min from 29 degC), and ~5 K under gallium's melting point, so the melt
  * (mostly latent heat: ~128 s from 29 degC at full duty) stays short. */
 #define START_BELOW_FREEZE_K 1.0
-/*
- * The lab's water. The trials swim in a warm tank, above gallium's melting
- * point, where the joints stay liquid with the heater off (the demo's
- * script turns it off): aalr sim does not call the socket's `medium` method
- * (no AALR_SP_MEDIUM reaches aalr-rt), so RT's heater safety bounds the losses as in air,
- * and a joint that cools in water at full duty trips it ("heating-failed",
- * seen at 32 degC: 37.0 -> 36.3 degC in 10 s). The freeze needs cold water: melted
- * gallium is solid ~85 s after the heater goes off in 5 degC water, and
- * stays supercooled in 20 degC water (no seed), so once the heater is off
- * (TO_AERIAL.COOLING) the robot goes into the cold tank: an ice bath at
- * 2 degC, which keeps make demo within its five minutes.
- */
 /* The supervisor's dwell above the melted / below the frozen threshold in
  * aalr sim's copy, when the file's is longer: 10 s each in sim.ini, 5 s
  * here keep make demo within its five minutes (said on stdout). */
 #define DEMO_DWELL_S 5.0
-#define WARM_WATER_C 32.0
-#define COLD_WATER_C 2.0
+/*
+ * The lab's water. The trials swim in a tank at 20 degC, the coldest
+ * ambient aalr-rt's heater safety credits (tsafe's, its bound 1 K colder
+ * still), with the heaters on at the supervisor's aquatic target: the lab
+ * tells the supervisor (the socket's `medium`) before each change it makes
+ * on aalr-sim's FIFO, since in water a joint cools at full duty, which
+ * tsafe takes for a failed heater while it believes the robot in air. Full
+ * power holds the gallium at ~29.4 degC in that tank, under its melting
+ * point but liquid (fully melted gallium supercools: nothing seeds it), so
+ * the freeze needs colder water: once the heater is off for aerial
+ * (TO_AERIAL.COOLING) the robot goes into an ice bath at 2 degC, where
+ * the gallium reaches its nucleation point (~20 K under the melting point)
+ * and freezes.
+ */
+#define TANK_WATER_C 20.0
+#define ICE_BATH_C 2.0
+/* each call on the supervisor's socket: a connect, a request, its answer */
+#define LAB_SOCKET_MS 5000
 #define SIM_READY_MS 20000
 #define RT_READY_MS 20000
 #define SUP_READY_MS 30000
@@ -93,10 +102,12 @@ static const struct aalr_cli_doc doc = {
 	"waited for by its ready line; runs SCRIPT through the supervisor, printing the\n"
 	"mode transitions and each trial's row as it finishes; then the table of mean\n"
 	"speeds beside the paper's, `aalr plot` of the run folder, and the folder's path.\n"
-	"The lab assistant (aalr-sim's FIFO): once AQUATIC the robot goes into a 32 degC\n"
-	"tank (`medium water 32`), once the heater is off for aerial into a 2 degC one\n"
-	"(the freeze), with the stiffness fixture closed for the probe (`clamp on`), and\n"
-	"out of the water once AERIAL.\n"
+	"The lab assistant: once AQUATIC the robot goes into a 20 degC tank with the\n"
+	"heaters on (`medium water 20` on aalr-sim's FIFO), once the heater is off for\n"
+	"aerial into a 2 degC ice bath (the freeze), with the stiffness fixture closed\n"
+	"for the probe (`clamp on`), and out of the water once frozen; before each\n"
+	"change of medium it tells the supervisor (the socket's `medium`: aalr-rt's\n"
+	"heater safety judges the joints' losses by it).\n"
 	"Shutdown in order: supervisor, aalr-rt (ends a stroke, heaters off), aalr-sim;\n"
 	"Ctrl-C first aborts the script into its safe state. Exit status: 0 the script\n"
 	"done with every trial unfaulted, 1 anything failed (a child that did not come up\n"
@@ -123,6 +134,10 @@ struct simrun {
 	int signals;
 	bool failed, script_done, script_aborted;
 	bool in_water, clamped;
+	bool lab_stop;              /* the lab could not go on: the run ends */
+	const char *untold;         /* a medium the supervisor did not answer, since untold_t0 */
+	struct timespec untold_t0;
+	struct sup_sock_client *cli; /* the supervisor's socket, once the lab used it */
 	struct simrun_trial *trials;
 	size_t n_trials;
 	unsigned faulted;
@@ -278,20 +293,22 @@ static void conditions(const struct simrun *r)
 		       r->conf.rt.overrun_fault_count, r->conf.lease.timeout_ms);
 	printf("world: the robot starts in %s at %.1f degC; once aquatic the lab puts it into a "
 	       "%.0f degC tank\n"
-	       "       (above the melting point: the joints stay liquid with the heater off; "
-	       "aalr-rt is not told\n"
-	       "       the medium, and its heater safety takes a joint cooling at full duty for a "
-	       "failed heater),\n"
-	       "       and once the heater is off for aerial into a %.0f degC tank, where melted "
-	       "gallium is solid\n"
-	       "       about a minute and a half later (in 20 degC water it would stay supercooled: no seed); the "
-	       "stiffness fixture\n"
-	       "       closes for the probe, and the robot leaves the water once aerial\n",
-	       medium_name((int)s->medium), s->ambient_c, WARM_WATER_C, COLD_WATER_C);
+	       "       with the heaters on at the aquatic target (full power cannot hold the "
+	       "gallium above its\n"
+	       "       melting point there; it stays liquid, supercooled: nothing seeds it), and "
+	       "once the heater\n"
+	       "       is off for aerial into a %.0f degC ice bath, where the gallium reaches its "
+	       "nucleation point\n"
+	       "       and freezes; the stiffness fixture closes for the probe, and the robot "
+	       "leaves the water\n"
+	       "       once frozen. The lab tells the supervisor each change of medium (aalr-rt's "
+	       "heater safety\n"
+	       "       judges the joints' losses by it)\n",
+	       medium_name((int)s->medium), s->ambient_c, TANK_WATER_C, ICE_BATH_C);
 	fflush(stdout);
 }
 
-/* ---- the lab assistant: aalr-sim's command FIFO ---- */
+/* ---- the lab assistant: the supervisor's socket, aalr-sim's command FIFO ---- */
 
 static void lab(struct simrun *r, const char *cmd)
 {
@@ -309,45 +326,111 @@ static void lab(struct simrun *r, const char *cmd)
 		close(fd);
 }
 
+/* The socket's `medium` {"medium": @medium}: 0, or -errno with the
+ * reason in @err (the supervisor's refusal in its words). */
+static int tell_supervisor(struct simrun *r, const char *medium, char *err, size_t errlen)
+{
+	struct sup_rpc_error e = {0};
+	json_t *params, *res = NULL;
+	int rc;
+
+	if (!r->cli) {
+		rc = sup_sock_client_open(&r->cli, r->conf.supervisor.socket, LAB_SOCKET_MS, err,
+					  errlen);
+		if (rc)
+			return rc;
+	}
+	params = json_pack("{s:s}", "medium", medium);
+	if (!params)
+		return aalr_fail(err, errlen, -ENOMEM, "%s", strerror(ENOMEM));
+	rc = sup_sock_client_call(r->cli, "medium", params, LAB_SOCKET_MS, &res, &e);
+	json_decref(params);
+	json_decref(res);
+	if (rc == -EREMOTEIO)
+		return aalr_fail(err, errlen, rc, "refused: %s", e.message);
+	if (rc == -ETIMEDOUT)
+		return aalr_fail(err, errlen, rc, "no answer within %d s", LAB_SOCKET_MS / 1000);
+	if (rc)
+		return aalr_fail(err, errlen, rc, "%s", strerror(-rc));
+	return 0;
+}
+
+/*
+ * The robot into @medium at @ambient_c (@plant false: where it is already):
+ * the supervisor told first (RT's heater safety must take the new medium's
+ * losses before the joints feel them; leaving the water, its
+ * medium_grace_ns credits the lossier one), then aalr-sim. A refusal ends
+ * the run with the plant unchanged: a robot in water that RT believes in
+ * air trips its heater safety. A lost connection is judged later
+ * (lab_owed()): a supervisor whose script has just ended exits without
+ * answering.
+ */
+static void lab_medium(struct simrun *r, const char *medium, double ambient_c, bool plant)
+{
+	char cmd[64], err[256];
+	int rc;
+
+	if (r->lab_stop || r->untold)
+		return;
+	rc = tell_supervisor(r, medium, err, sizeof(err));
+	if (rc == -EREMOTEIO) {
+		fprintf(stderr, "%s: aalr-supervisor %s (medium %s): the robot stays where it is "
+			"and the run ends\n", aalr_cli_name(), err, medium);
+		r->failed = true;
+		r->lab_stop = true;
+		return;
+	}
+	if (rc) {
+		say(r, "lab: aalr-supervisor did not answer 'medium %s' (%s: %s): the robot stays "
+		       "where it is", medium, r->conf.supervisor.socket, err);
+		r->untold = medium;
+		clock_gettime(CLOCK_MONOTONIC, &r->untold_t0);
+		return;
+	}
+	say(r, "lab: aalr-supervisor told: medium %s", medium);
+	if (!plant)
+		return;
+	snprintf(cmd, sizeof(cmd), "medium %s %g", medium, ambient_c);
+	lab(r, cmd);
+}
+
 /*
  * What a lab assistant does at each transition: the fixture closed once the
  * arms are homed for the freeze (the probe that follows needs it: a free arm
  * loads the servo too little to read) and opened after the probe; the robot
- * into the cold water once aquatic, out of it (back to the start's air) once
- * aerial, so a second cycle can melt the joints again.
+ * into the tank once aquatic, into the ice bath once the heater is off for
+ * aerial, and out of the water (back to the start's medium) once frozen,
+ * before the probe: so a second cycle can melt the joints again, and so the
+ * supervisor, still running its script's mode("aerial"), hears it.
  */
 static void lab_react(struct simrun *r, const char *mode_line)
 {
-	char cmd[64];
-
 	if (!r->in_water && strstr(mode_line, "-> AQUATIC:")) {
 		r->in_water = true;
-		snprintf(cmd, sizeof(cmd), "medium water %g", WARM_WATER_C);
-		say(r, "lab: the robot is aquatic: into the %.0f degC tank", WARM_WATER_C);
-		lab(r, cmd);
+		say(r, "lab: the robot is aquatic: into the %.0f degC tank", TANK_WATER_C);
+		lab_medium(r, "water", TANK_WATER_C, true);
 	}
 	if (!r->clamped && strstr(mode_line, "-> TO_AERIAL.COOLING:")) {
 		r->clamped = true;
 		if (r->in_water) {
-			snprintf(cmd, sizeof(cmd), "medium water %g", COLD_WATER_C);
-			say(r, "lab: the heater is off: into the %.0f degC tank for the freeze",
-			    COLD_WATER_C);
-			lab(r, cmd);
+			say(r, "lab: the heater is off: into the %.0f degC ice bath for the freeze",
+			    ICE_BATH_C);
+			lab_medium(r, "water", ICE_BATH_C, true);
 		}
 		say(r, "lab: homed for the freeze: the arms into the stiffness fixture");
 		lab(r, "clamp on");
-	} else if (r->clamped && (strstr(mode_line, "TO_AERIAL.PROBING -> ") ||
-				  strstr(mode_line, "-> FAULT:"))) {
+	}
+	if (r->in_water && (strstr(mode_line, "TO_AERIAL.COOLING -> ") ||
+			    strstr(mode_line, "-> AERIAL:"))) {
+		r->in_water = false;
+		say(r, "lab: the joints are frozen: out of the water");
+		lab_medium(r, medium_name((int)r->conf.sim.medium), r->conf.sim.ambient_c, true);
+	}
+	if (r->clamped && (strstr(mode_line, "TO_AERIAL.PROBING -> ") ||
+			   strstr(mode_line, "-> FAULT:"))) {
 		r->clamped = false;
 		say(r, "lab: the probe is done: the arms out of the fixture");
 		lab(r, "clamp off");
-	}
-	if (r->in_water && strstr(mode_line, "-> AERIAL:")) {
-		r->in_water = false;
-		snprintf(cmd, sizeof(cmd), "medium %s %g", medium_name((int)r->conf.sim.medium),
-			 r->conf.sim.ambient_c);
-		say(r, "lab: the robot is aerial: out of the water");
-		lab(r, cmd);
 	}
 }
 
@@ -435,6 +518,28 @@ static long ms_since(const struct timespec *t0)
 	return (long)(t.tv_sec - t0->tv_sec) * 1000 + (t.tv_nsec - t0->tv_nsec) / 1000000;
 }
 
+
+/* A medium the supervisor did not answer: no failure once it has ended
+ * with its script (no one is left to tell), one when it still runs
+ * LAB_SOCKET_MS later. True when the run must end. */
+static bool lab_owed(struct simrun *r)
+{
+	if (!r->untold)
+		return false;
+	if (r->ch[SUP].reaped && r->script_done) {
+		say(r, "lab: aalr-supervisor ended with its script before it heard 'medium %s'",
+		    r->untold);
+		r->untold = NULL;
+		return false;
+	}
+	if (r->ch[SUP].reaped || ms_since(&r->untold_t0) < LAB_SOCKET_MS)
+		return false;
+	fprintf(stderr, "%s: aalr-supervisor runs on but could not be told the medium %s: the "
+		"run ends\n", aalr_cli_name(), r->untold);
+	r->untold = NULL;
+	r->failed = true;
+	return true;
+}
 
 static void on_signals(struct simrun *r)
 {
@@ -587,14 +692,18 @@ static int start_all(struct simrun *r)
 	if (start(r, SUP, sup_argv) != 0 || await_ready(r, SUP, SUP_READY_MS, false) != 0)
 		return -1;
 	say(r, "aalr-supervisor: ready: the script runs");
-	return 0;
+	/* where the robot starts (RT assumes air until told); it also proves
+	 * the socket before the long melt */
+	lab_medium(r, medium_name((int)r->conf.sim.medium), r->conf.sim.ambient_c, false);
+	return r->lab_stop ? -1 : 0;
 }
 
 /* Until the supervisor ends (the script with it), a child dies or a signal. */
 static void run_script(struct simrun *r)
 {
-	while (!r->ch[SUP].reaped && !r->signals && !died(r))
+	while (!r->ch[SUP].reaped && !r->signals && !r->lab_stop && !died(r) && !lab_owed(r))
 		pump(r, 200);
+	(void)lab_owed(r);
 }
 
 /* Pump until child @i is reaped or @ms passed: true when reaped. */
@@ -633,6 +742,8 @@ static void shutdown_all(struct simrun *r)
 {
 	char how[128];
 
+	sup_sock_client_close(r->cli);
+	r->cli = NULL;
 	stop(r, SUP, SIGINT, SUP_STOP_MS);
 	stop(r, RT, SIGTERM, RT_STOP_MS);
 	stop(r, SIM, SIGTERM, SIM_STOP_MS);

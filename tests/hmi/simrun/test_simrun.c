@@ -4,8 +4,10 @@
  * /tmp/aalr-sim path, the segments and the socket the test's own; the
  * load-tolerant keys of test_sup_proc): a child that cannot start is named
  * with its last line, a script that fails makes it exit 1 with its run
- * folder written, and SIGINT during a run stops every child with the
- * heaters off. Every wait is for a line or an exit, bounded; a child left
+ * folder written, SIGINT during a run stops every child with the heaters
+ * off, and the short demo rows in the 20 degC tank with the heaters on,
+ * the supervisor told of each medium. Every wait is for a line or an exit,
+ * bounded; a child left
  * behind by a failed assertion is found by its config copy's path and
  * killed in the teardown.
  */
@@ -261,6 +263,15 @@ static int truth_speeds(const char *dir, double *v, int cap)
 	return n;
 }
 
+/* The run folder aalr sim printed, into @dir (400 bytes). */
+static void run_folder(char *dir)
+{
+	const char *p = strstr(F.a.log, "run folder: ");
+
+	if (!p || sscanf(p, "run folder: %399s", dir) != 1)
+		fail_msg("no run folder:\n%s\nstderr:\n%s", F.a.log, F.err);
+}
+
 /* aalr-rt refuses rt.cpu 7 on this machine (aalr-sim ignores [rt]): aalr sim
  * names it with its last line, stops aalr-sim and exits 1. */
 static void a_child_that_cannot_start_is_named_with_its_last_line(void **state)
@@ -348,40 +359,142 @@ static void sigint_during_a_run_stops_every_child_with_the_heaters_off(void **st
 	}
 }
 
+/* Column @name's index in the CSV header @line, or -1. */
+static int csv_col(const char *line, const char *name)
+{
+	size_t n = strlen(name);
+	int i = 0;
+
+	for (const char *p = line; p; p = strchr(p, ','), p = p ? p + 1 : NULL, i++)
+		if (!strncmp(p, name, n) && (p[n] == ',' || p[n] == '\n' || p[n] == '\0'))
+			return i;
+	return -1;
+}
+
+/* Cell @col of the CSV @line as a number (NaN when empty or absent). */
+static double csv_num(const char *line, int col)
+{
+	const char *p = line;
+
+	for (int i = 0; i < col && p; i++) {
+		p = strchr(p, ',');
+		p = p ? p + 1 : NULL;
+	}
+	return p && *p != ',' && *p != '\n' ? strtod(p, NULL) : NAN;
+}
+
+/*
+ * Every zone's heater on at @target_c through each of the folder's @n
+ * trials: in every telemetry row of a trial's seq range the zone's target
+ * is @target_c and, over the range, its mean duty above zero.
+ */
+static void heaters_on_in_trials(const char *dir, int n, double target_c)
+{
+	static char line[8192];
+	double first[4], last[4], duty[4][4] = {{0}};
+	int rows[4] = {0}, tgt[4], dut[4], c_first, c_last, c_seq, k = 0;
+	char path[500];
+	FILE *f;
+
+	assert_true(n <= 4);
+	snprintf(path, sizeof(path), "%s/trials.csv", dir);
+	f = fopen(path, "r");
+	assert_non_null(f);
+	assert_non_null(fgets(line, sizeof(line), f));
+	c_first = csv_col(line, "seq_first");
+	c_last = csv_col(line, "seq_last");
+	assert_true(c_first >= 0 && c_last >= 0);
+	while (k < n && fgets(line, sizeof(line), f)) {
+		first[k] = csv_num(line, c_first);
+		last[k] = csv_num(line, c_last);
+		k++;
+	}
+	fclose(f);
+	assert_int_equal(k, n);
+	snprintf(path, sizeof(path), "%s/telemetry.csv", dir);
+	f = fopen(path, "r");
+	assert_non_null(f);
+	assert_non_null(fgets(line, sizeof(line), f));
+	c_seq = csv_col(line, "seq");
+	for (int z = 0; z < 4; z++) {
+		char name[32];
+
+		snprintf(name, sizeof(name), "zone%d_target_degC", z + 1);
+		tgt[z] = csv_col(line, name);
+		snprintf(name, sizeof(name), "zone%d_duty_permille", z + 1);
+		dut[z] = csv_col(line, name);
+		assert_true(tgt[z] >= 0 && dut[z] >= 0);
+	}
+	while (fgets(line, sizeof(line), f)) {
+		double seq = csv_num(line, c_seq);
+
+		for (int t = 0; t < n; t++) {
+			if (!(seq >= first[t] && seq <= last[t]))
+				continue;
+			rows[t]++;
+			for (int z = 0; z < 4; z++) {
+				if (csv_num(line, tgt[z]) != target_c)
+					fail_msg("trial %d, seq %.0f: zone %d's target %g, want %g", t,
+						 seq, z + 1, csv_num(line, tgt[z]), target_c);
+				duty[t][z] += csv_num(line, dut[z]);
+			}
+		}
+	}
+	fclose(f);
+	for (int t = 0; t < n; t++) {
+		assert_true(rows[t] > 0);
+		for (int z = 0; z < 4; z++)
+			if (!(duty[t][z] / rows[t] > 0))
+				fail_msg("trial %d: zone %d's mean duty %g permille, want > 0", t, z + 1,
+					 duty[t][z] / rows[t]);
+	}
+}
+
 /*
  * make demo's script, shortened: the start's way to aerial (the fixture for
- * the probe), aquatic (the melt, then into the water), two short trials.
- * Exit 0, both trials' rows printed and in trials.csv with finite true
+ * the probe), aquatic (the melt, then into the 20 degC tank, the supervisor
+ * told first), two short trials with the heaters on at the aquatic target.
+ * Exit 0 (no trial faulted: aalr-rt's heater safety took the water's
+ * losses), both trials' rows printed and in trials.csv with finite true
  * speeds, the table, the run folder's four files.
  */
-static void the_short_demo_records_its_trials_with_speeds_and_a_complete_run_folder(void **state)
+static void the_short_demo_rows_in_the_20_degc_tank_with_the_heaters_on_and_a_complete_run_folder(
+	void **state)
 {
 	static const char *const files[] = {"telemetry.csv", "events.log", "trials.csv",
 					    "meta.json"};
+	const char *told_water, *sim_water;
 	char dir[400], path[500];
 	double v[4];
-	const char *p;
 	int rc;
 
 	(void)state;
 	write_script("mode('aerial')\n"
 		     "mode('aquatic')\n"
-		     "heat('all', 0)\n"
 		     "trial{amplitude = 110, freq = 1.0, settle = 2, measure = 3}\n"
 		     "trial{amplitude = 110, freq = 1.0, accel = 2145.77, settle = 2, measure = 3}\n");
 	start_aalr(F.sim.config);
 	rc = finish_within(DEMO_MS);
-	if (rc != 0)
-		fail_msg("exit %d:\n%s\nstderr:\n%s", rc, F.a.log, F.err);
+	if (rc != 0) {
+		print_message("%s\nstderr:\n%s\n", F.a.log, F.err); /* fail_msg() cuts it short */
+		fail_msg("exit %d", rc);
+	}
 	assert_non_null(strstr(F.a.log, "] lab: clamp on\n"));
-	assert_non_null(strstr(F.a.log, "] lab: aalr-sim: ok: medium water 32\n"));
+	/* where it starts, before the script's first mode change */
+	told_water = strstr(F.a.log, "] lab: aalr-supervisor told: medium air\n");
+	if (!told_water || told_water > strstr(F.a.log, "] mode: AERIAL -> TO_AQUATIC"))
+		fail_msg("want the supervisor told 'air' at the start:\n%s", F.a.log);
+	told_water = strstr(F.a.log, "] lab: aalr-supervisor told: medium water\n");
+	sim_water = strstr(F.a.log, "] lab: medium water 20\n");
+	if (!(told_water && sim_water && told_water < sim_water))
+		fail_msg("want the supervisor told before aalr-sim's FIFO:\n%s", F.a.log);
+	assert_non_null(strstr(F.a.log, "] rt: medium water (setpoint "));
+	assert_non_null(strstr(F.a.log, "] lab: aalr-sim: ok: medium water 20\n"));
 	assert_non_null(strstr(F.a.log, "] trial 0: 110 deg, 1.00 Hz, accel 0 deg/s^2, offset 0 deg: "));
 	assert_non_null(strstr(F.a.log, "] trial 1: 110 deg, 1.00 Hz, accel 2145.77 deg/s^2, "
 					"offset 0 deg: "));
 	assert_non_null(strstr(F.a.log, "Mean swim speed per trial"));
-	p = strstr(F.a.log, "run folder: ");
-	assert_non_null(p);
-	assert_int_equal(sscanf(p, "run folder: %399s", dir), 1);
+	run_folder(dir);
 	for (size_t i = 0; i < sizeof(files) / sizeof(files[0]); i++) {
 		snprintf(path, sizeof(path), "%s/%s", dir, files[i]);
 		if (access(path, R_OK) != 0)
@@ -392,6 +505,7 @@ static void the_short_demo_records_its_trials_with_speeds_and_a_complete_run_fol
 		if (!(isfinite(v[i]) && v[i] > 0))
 			fail_msg("trial %d: speed_truth_mm_s %g, want finite and > 0\n%s", i, v[i],
 				 F.a.log);
+	heaters_on_in_trials(dir, 2, 40.0);
 	assert_int_equal(kill_named(F.a.work, 0), 0);
 }
 
@@ -405,8 +519,8 @@ int main(void)
 		cmocka_unit_test_setup_teardown(sigint_during_a_run_stops_every_child_with_the_heaters_off,
 						setup, teardown),
 		cmocka_unit_test_setup_teardown(
-			the_short_demo_records_its_trials_with_speeds_and_a_complete_run_folder, setup,
-			teardown),
+			the_short_demo_rows_in_the_20_degc_tank_with_the_heaters_on_and_a_complete_run_folder,
+			setup, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
