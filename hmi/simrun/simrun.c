@@ -107,7 +107,9 @@ static const struct aalr_cli_doc doc = {
 	"aerial into a 2 degC ice bath (the freeze), with the stiffness fixture closed\n"
 	"for the probe (`clamp on`), and out of the water once frozen; before each\n"
 	"change of medium it tells the supervisor (the socket's `medium`: aalr-rt's\n"
-	"heater safety judges the joints' losses by it).\n"
+	"heater safety judges the joints' losses by it). The children's logs are\n"
+	"copied into the run folder (aalr-sim.log, aalr-rt.log, aalr-supervisor.log),\n"
+	"also when the run fails or is interrupted.\n"
 	"Shutdown in order: supervisor, aalr-rt (ends a stroke, heaters off), aalr-sim;\n"
 	"Ctrl-C first aborts the script into its safe state. Exit status: 0 the script\n"
 	"done with every trial unfaulted, 1 anything failed (a child that did not come up\n"
@@ -767,10 +769,26 @@ static void shutdown_all(struct simrun *r)
 
 /* ---- after the run ---- */
 
+/* The children's logs into the run folder, once they have ended (complete);
+ * one that could not be copied is said here and named by the folder's
+ * check. */
+static void logs_to_run(struct simrun *r)
+{
+	char to[PATH_MAX + 32], err[2 * PATH_MAX];
+
+	for (int i = 0; i < N_CHILDREN; i++) {
+		snprintf(to, sizeof(to), "%s/%s.log", r->run_dir, child_names[i]);
+		if (simrun__file_copy(r->ch[i].log_path, to, err, sizeof(err)) != 0)
+			fprintf(stderr, "%s: %s's log: %s\n", aalr_cli_name(), child_names[i], err);
+	}
+}
+
+/* The supervisor's four files and the children's three logs. */
 static bool folder_complete(struct simrun *r)
 {
 	static const char *const files[] = {"telemetry.csv", "events.log", "trials.csv",
-					    "meta.json"};
+					    "meta.json", "aalr-sim.log", "aalr-rt.log",
+					    "aalr-supervisor.log"};
 	char path[PATH_MAX + 32];
 	bool ok = true;
 
@@ -849,6 +867,7 @@ static void report(struct simrun *r)
 			r->failed = true;
 		}
 	} else {
+		logs_to_run(r);
 		if (!folder_complete(r))
 			r->failed = true;
 		else if (!r->signals && r->script_done)

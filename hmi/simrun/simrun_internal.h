@@ -79,6 +79,10 @@ int simrun__config_copy(struct aalr_conf *c, const char *path, char *err, size_t
  * (longer than @len), with @out empty. */
 int simrun__run_dir(const char *runs_dir, const char *name, char *out, size_t len);
 
+/* @from's bytes into @to (created 0644, or truncated): 0 or -errno with
+ * the reason naming the file. */
+int simrun__file_copy(const char *from, const char *to, char *err, size_t errlen);
+
 /* ---- trials ---- */
 
 struct simrun_trial {

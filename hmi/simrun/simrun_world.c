@@ -2,6 +2,7 @@
 /* Where `aalr sim` finds its files, and the configuration copy it runs. */
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
@@ -46,6 +47,42 @@ int simrun__config_copy(struct aalr_conf *c, const char *path, char *err, size_t
 	if (rc)
 		return aalr_fail(err, errlen, rc, "%s: a write failed", path);
 	return 0;
+}
+
+int simrun__file_copy(const char *from, const char *to, char *err, size_t errlen)
+{
+	char buf[65536];
+	int in = open(from, O_RDONLY | O_CLOEXEC), out = -1, rc = 0;
+	ssize_t n;
+
+	if (in < 0)
+		return aalr_fail(err, errlen, -errno, "%s: %s", from, strerror(errno));
+	out = open(to, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+	if (out < 0) {
+		rc = aalr_fail(err, errlen, -errno, "%s: %s", to, strerror(errno));
+		goto err_close_in;
+	}
+	while ((n = read(in, buf, sizeof(buf))) > 0)
+		for (ssize_t at = 0; at < n;) {
+			ssize_t w = write(out, buf + at, (size_t)(n - at));
+
+			if (w < 0 && errno == EINTR)
+				continue;
+			if (w <= 0) {
+				rc = aalr_fail(err, errlen, w < 0 ? -errno : -EIO, "%s: %s", to,
+					       strerror(w < 0 ? errno : EIO));
+				goto err_close_out;
+			}
+			at += w;
+		}
+	if (n < 0)
+		rc = aalr_fail(err, errlen, -errno, "%s: %s", from, strerror(errno));
+err_close_out:
+	if (close(out) != 0 && !rc)
+		rc = aalr_fail(err, errlen, -errno, "%s: %s", to, strerror(errno));
+err_close_in:
+	close(in);
+	return rc;
 }
 
 /* A run folder of script @name: "<UTC>-NAME", the UTC part starting with a

@@ -2,7 +2,7 @@
 # Its reading of the supervisor's trial lines and the paper's points, without processes.
 aalr_add_test(test_simrun_trial SOURCES test_simrun_trial.c LIBS aalr_hmi_simrun aalr_conf m
               LABELS "unit")
-# Its files: the script's run folder found under the runs dir.
+# Its files: the script's run folder found under the runs dir, a child's log copied.
 aalr_add_test(test_simrun_world SOURCES test_simrun_world.c LIBS aalr_hmi_simrun aalr_conf m
               LABELS "unit")
 # `aalr sim` as a process: a child that cannot start, a failing script, SIGINT mid-run.

@@ -5,9 +5,9 @@
  * load-tolerant keys of test_sup_proc): a child that cannot start is named
  * with its last line, a script that fails makes it exit 1 with its run
  * folder written, SIGINT during a run stops every child with the heaters
- * off, and the short demo rows in the 20 degC tank with the heaters on,
- * the supervisor told of each medium. Every wait is for a line or an exit,
- * bounded; a child left
+ * off, the children's logs end in the run folder in both cases, and the
+ * short demo rows in the 20 degC tank with the heaters on, the supervisor
+ * told of each medium. Every wait is for a line or an exit, bounded; a child left
  * behind by a failed assertion is found by its config copy's path and
  * killed in the teardown.
  */
@@ -272,6 +272,26 @@ static void run_folder(char *dir)
 		fail_msg("no run folder:\n%s\nstderr:\n%s", F.a.log, F.err);
 }
 
+/* The folder's copy of each child's log, each holding a line that child
+ * says: what it wrote, not an empty file. */
+static void logs_are_in(const char *dir)
+{
+	static const char *const logs[][2] = {
+		{"aalr-sim.log", " servo(s) on "},
+		{"aalr-rt.log", "aalr-rt: running at "},
+		{"aalr-supervisor.log", "aalr-supervisor: ready: "},
+	};
+	static char text[1 << 16];
+	char path[500];
+
+	for (size_t i = 0; i < sizeof(logs) / sizeof(logs[0]); i++) {
+		snprintf(path, sizeof(path), "%s/%s", dir, logs[i][0]);
+		read_text(path, text, sizeof(text));
+		if (!strstr(text, logs[i][1]))
+			fail_msg("%s: no '%s' in it:\n%s", path, logs[i][1], text);
+	}
+}
+
 /* aalr-rt refuses rt.cpu 7 on this machine (aalr-sim ignores [rt]): aalr sim
  * names it with its last line, stops aalr-sim and exits 1. */
 static void a_child_that_cannot_start_is_named_with_its_last_line(void **state)
@@ -290,12 +310,12 @@ static void a_child_that_cannot_start_is_named_with_its_last_line(void **state)
 }
 
 /* A script that fails: the supervisor aborts it, aalr sim says so, leaves the
- * run folder with its four files and exits 1. */
-static void a_failing_script_exits_1_with_its_run_folder(void **state)
+ * run folder with its four files and the children's logs, and exits 1. */
+static void a_failing_script_exits_1_with_its_run_folder_and_the_childrens_logs(void **state)
 {
 	static const char *const files[] = {"telemetry.csv", "events.log", "trials.csv",
 					    "meta.json"};
-	const char *p;
+	static char text[1 << 16];
 	char dir[400], path[500];
 
 	(void)state;
@@ -305,23 +325,27 @@ static void a_failing_script_exits_1_with_its_run_folder(void **state)
 	assert_non_null(strstr(F.a.log, "] script: mark here\n"));
 	assert_non_null(strstr(F.a.log, "] script: aborted: "));
 	assert_non_null(strstr(F.err, "aalr: the script was aborted\n"));
-	p = strstr(F.a.log, "run folder: ");
-	assert_non_null(p);
-	assert_int_equal(sscanf(p, "run folder: %399s", dir), 1);
+	run_folder(dir);
 	assert_true(strncmp(dir, F.runs, strlen(F.runs)) == 0 && strstr(dir, "-t.lua"));
 	for (size_t i = 0; i < sizeof(files) / sizeof(files[0]); i++) {
 		snprintf(path, sizeof(path), "%s/%s", dir, files[i]);
 		if (access(path, R_OK) != 0)
 			fail_msg("%s: missing", path);
 	}
+	logs_are_in(dir);
+	snprintf(path, sizeof(path), "%s/aalr-supervisor.log", dir);
+	read_text(path, text, sizeof(text));
+	assert_non_null(strstr(text, "script: aborted: "));
 	assert_int_equal(kill_named(F.a.work, 0), 0);
 }
 
 /* Ctrl-C with the heaters on: the script aborted into its safe state, every
- * child gone, every heater line off (the file backend's "0"), exit 1. */
-static void sigint_during_a_run_stops_every_child_with_the_heaters_off(void **state)
+ * child gone, every heater line off (the file backend's "0"), the children's
+ * logs in the run folder, exit 1. */
+static void sigint_during_a_run_stops_every_child_with_the_heaters_off_and_keeps_their_logs(
+	void **state)
 {
-	char path[200], text[16];
+	char path[200], text[16], dir[400];
 	struct timespec t0;
 
 	(void)state;
@@ -357,6 +381,8 @@ static void sigint_during_a_run_stops_every_child_with_the_heaters_off(void **st
 		if (text[0] != '0')
 			fail_msg("%s: '%s', want 0 (off)", path, text);
 	}
+	run_folder(dir);
+	logs_are_in(dir);
 }
 
 /* Column @name's index in the CSV header @line, or -1. */
@@ -456,7 +482,7 @@ static void heaters_on_in_trials(const char *dir, int n, double target_c)
  * told first), two short trials with the heaters on at the aquatic target.
  * Exit 0 (no trial faulted: aalr-rt's heater safety took the water's
  * losses), both trials' rows printed and in trials.csv with finite true
- * speeds, the table, the run folder's four files.
+ * speeds, the table, the run folder's four files and the children's logs.
  */
 static void the_short_demo_rows_in_the_20_degc_tank_with_the_heaters_on_and_a_complete_run_folder(
 	void **state)
@@ -476,7 +502,8 @@ static void the_short_demo_rows_in_the_20_degc_tank_with_the_heaters_on_and_a_co
 	start_aalr(F.sim.config);
 	rc = finish_within(DEMO_MS);
 	if (rc != 0) {
-		print_message("%s\nstderr:\n%s\n", F.a.log, F.err); /* fail_msg() cuts it short */
+		/* whole: print_message() and fail_msg() cut at 1 KiB */
+		fprintf(stderr, "%s\nstderr:\n%s\n", F.a.log, F.err);
 		fail_msg("exit %d", rc);
 	}
 	assert_non_null(strstr(F.a.log, "] lab: clamp on\n"));
@@ -500,6 +527,7 @@ static void the_short_demo_rows_in_the_20_degc_tank_with_the_heaters_on_and_a_co
 		if (access(path, R_OK) != 0)
 			fail_msg("%s: missing", path);
 	}
+	logs_are_in(dir);
 	assert_int_equal(truth_speeds(dir, v, 4), 2);
 	for (int i = 0; i < 2; i++)
 		if (!(isfinite(v[i]) && v[i] > 0))
@@ -514,10 +542,12 @@ int main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test_setup_teardown(a_child_that_cannot_start_is_named_with_its_last_line,
 						setup, teardown),
-		cmocka_unit_test_setup_teardown(a_failing_script_exits_1_with_its_run_folder, setup,
-						teardown),
-		cmocka_unit_test_setup_teardown(sigint_during_a_run_stops_every_child_with_the_heaters_off,
-						setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			a_failing_script_exits_1_with_its_run_folder_and_the_childrens_logs, setup,
+			teardown),
+		cmocka_unit_test_setup_teardown(
+			sigint_during_a_run_stops_every_child_with_the_heaters_off_and_keeps_their_logs,
+			setup, teardown),
 		cmocka_unit_test_setup_teardown(
 			the_short_demo_rows_in_the_20_degc_tank_with_the_heaters_on_and_a_complete_run_folder,
 			setup, teardown),

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* hmi/simrun's files: the script's run folder found. */
+/* hmi/simrun's files: the script's run folder found, a log copied. */
 #include <errno.h>
 #include <fcntl.h>
 #include <setjmp.h>
@@ -51,6 +51,15 @@ static void latest(const char *target)
 	assert_int_equal(symlink(target, path), 0);
 }
 
+static void write_file(const char *path, const char *text, size_t n)
+{
+	int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+
+	assert_true(fd >= 0);
+	assert_int_equal(write(fd, text, n), (ssize_t)n);
+	assert_int_equal(close(fd), 0);
+}
+
 static void latest_names_the_scripts_folder_while_it_runs(void **state)
 {
 	char out[256], want[256];
@@ -100,6 +109,48 @@ static void no_folder_of_the_script_is_enoent(void **state)
 	assert_string_equal(out, "");
 }
 
+/* Bytes, not lines: a log longer than the copy's buffer and without a final
+ * newline arrives whole. */
+static void a_log_is_copied_byte_for_byte(void **state)
+{
+	static char text[200000], back[200001];
+	char from[128], to[128], err[256];
+	FILE *f;
+	size_t n;
+
+	(void)state;
+	for (size_t i = 0; i < sizeof(text); i++)
+		text[i] = (char)('a' + i % 26);
+	text[1000] = '\n';
+	snprintf(from, sizeof(from), "%s/aalr-rt.log", dir);
+	snprintf(to, sizeof(to), "%s/copy.log", dir);
+	write_file(from, text, sizeof(text));
+	write_file(to, "old and longer than nothing", 27);
+	assert_int_equal(simrun__file_copy(from, to, err, sizeof(err)), 0);
+	f = fopen(to, "r");
+	assert_non_null(f);
+	n = fread(back, 1, sizeof(back), f);
+	fclose(f);
+	assert_int_equal(n, sizeof(text));
+	assert_memory_equal(back, text, sizeof(text));
+}
+
+static void a_copy_that_cannot_be_made_names_the_file(void **state)
+{
+	char from[128], to[160], err[256];
+
+	(void)state;
+	snprintf(from, sizeof(from), "%s/absent.log", dir);
+	snprintf(to, sizeof(to), "%s/copy.log", dir);
+	assert_int_equal(simrun__file_copy(from, to, err, sizeof(err)), -ENOENT);
+	assert_non_null(strstr(err, "absent.log: No such file or directory"));
+	assert_int_equal(access(to, F_OK), -1);
+	write_file(from, "x\n", 2);
+	snprintf(to, sizeof(to), "%s/no-such-dir/copy.log", dir);
+	assert_int_equal(simrun__file_copy(from, to, err, sizeof(err)), -ENOENT);
+	assert_non_null(strstr(err, "no-such-dir/copy.log: No such file or directory"));
+}
+
 int main(void)
 {
 	const struct CMUnitTest tests[] = {
@@ -108,6 +159,9 @@ int main(void)
 		cmocka_unit_test_setup_teardown(
 			a_script_that_ended_before_we_looked_is_its_newest_folder, setup, teardown),
 		cmocka_unit_test_setup_teardown(no_folder_of_the_script_is_enoent, setup, teardown),
+		cmocka_unit_test_setup_teardown(a_log_is_copied_byte_for_byte, setup, teardown),
+		cmocka_unit_test_setup_teardown(a_copy_that_cannot_be_made_names_the_file, setup,
+						teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
