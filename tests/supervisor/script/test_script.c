@@ -312,9 +312,10 @@ static void the_quick_protocol_parses_and_runs_its_corners_then_the_best_two(voi
 	struct sup_script_result res;
 	char err[256];
 	const char *text = read_experiment("paper-quick.lua");
-	/* the grid's corners, then the paper's best accelerated and best offset points */
-	static const double want[6][4] = {{60, 0.3, 0, 0},   {60, 1.0, 0, 0},
-					  {120, 0.3, 0, 0},  {120, 1.0, 0, 0},
+	/* the grid's corners, slow ones first, then the paper's best accelerated
+	 * and best offset points */
+	static const double want[6][4] = {{60, 0.3, 0, 0},   {120, 0.3, 0, 0},
+					  {120, 1.0, 0, 0},  {60, 1.0, 0, 0},
 					  {110, 1.0, 2145.77, 0}, {110, 1.0, 0, 20}};
 
 	(void)state;
@@ -323,18 +324,26 @@ static void the_quick_protocol_parses_and_runs_its_corners_then_the_best_two(voi
 	assert_int_equal(res.trials, 6);
 	assert_int_equal(fake.trials_n, 6);
 	for (int i = 0; i < 6; i++) {
-		assert_int_equal(fake.trials[i].index, i);
-		assert_true(fake.trials[i].p.amplitude_deg == want[i][0]);
-		assert_true(fake.trials[i].p.freq_hz == want[i][1]);
-		assert_true(fake.trials[i].p.accel_dps2 == want[i][2]);
-		assert_true(fake.trials[i].p.offset_deg == want[i][3]);
+		const struct sup_script_trial *t = &fake.trials[i];
+		double cycles = t->measure_s * t->p.freq_hz;
+
+		assert_int_equal(t->index, i);
+		assert_true(t->p.amplitude_deg == want[i][0]);
+		assert_true(t->p.freq_hz == want[i][1]);
+		assert_true(t->p.accel_dps2 == want[i][2]);
+		assert_true(t->p.offset_deg == want[i][3]);
+		/* whole cycles measured, after at least one whole cycle of settle */
+		if (!(fabs(cycles - round(cycles)) < 1e-9 && cycles >= 1 &&
+		      t->settle_s * t->p.freq_hz >= 1))
+			fail_msg("trial %d: settle %g s, measure %g s at %g Hz", i, t->settle_s,
+				 t->measure_s, t->p.freq_hz);
 	}
-	assert_string_equal(fake.trials[3].label, "a120 f1 x0 o0 r1");
+	assert_string_equal(fake.trials[3].label, "grid");
 	assert_string_equal(fake.trials[4].label, "accelerated");
 	assert_string_equal(fake.trials[5].label, "offset");
-	/* three rests between the sweep's four trials, its stop at the end, one
-	 * rest before each of the two single trials */
-	assert_int_equal(fake.rests, 6);
+	/* the robot rows on from trial to trial: a stop would leave the arms at
+	 * a stroke end, and the next approach would eat the settle */
+	assert_int_equal(fake.rests, 0);
 	assert_non_null(strstr(fake.calls, "log:paper-quick: 6 trials mode:aerial "));
 }
 
