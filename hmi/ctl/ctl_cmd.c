@@ -100,8 +100,9 @@ static double coldest_c(const json_t *st)
 	return m;
 }
 
-/* The heating line: every zone against the target, and the time left at
- * the rate the coldest zone rose since the last line. */
+/* The heating line: every zone against the target, and the time left:
+ * the supervisor's thermal model's (melt_left_s), or without one the rate
+ * the coldest zone rose since the last line. */
 struct heat_rate {
 	int64_t t0_ns;
 	double c0;
@@ -123,11 +124,15 @@ static void progress(const json_t *st, const char *mode, struct heat_rate *hr)
 					      ctl__num(z, "temp_c"));
 	}
 	if (strcmp(mode, "to_aquatic") == 0) {
-		double rate = NAN;
+		double rate = NAN, model = ctl__num(st, "melt_left_s");
 
 		if (hr->t0_ns && now > hr->t0_ns + 2000000000LL)
 			rate = (cold - hr->c0) / ((double)(now - hr->t0_ns) / 1e9);
-		if (n < sizeof(line) && isfinite(rate) && rate > 0 && cold < want)
+		if (n < sizeof(line) && isfinite(model))
+			n += (size_t)snprintf(line + n, sizeof(line) - n,
+					      " degC, melted at %.1f: about %.0f s left (model)", want,
+					      model);
+		else if (n < sizeof(line) && isfinite(rate) && rate > 0 && cold < want)
 			n += (size_t)snprintf(line + n, sizeof(line) - n,
 					      " degC, melted at %.1f: about %.0f s left", want,
 					      (want - cold) / rate);
@@ -272,16 +277,20 @@ static int print_new_trials(struct ctl *g, struct sup_sock_client *c, uint64_t *
 	uint64_t now;
 	size_t n, i;
 	int rc = ctl__call(g, c, "status", NULL, &st);
+	const json_t *sw;
 
 	if (rc)
 		return rc;
 	now = (uint64_t)ctl__num(st, "trials");
-	json_decref(st);
-	if (now <= *seen)
+	if (now <= *seen) {
+		json_decref(st);
 		return 0;
+	}
 	rc = ctl__call(g, c, "trials", NULL, &arr);
-	if (rc)
+	if (rc) {
+		json_decref(st);
 		return rc;
+	}
 	n = json_array_size(arr);
 	json_array_foreach(arr, i, t) {
 		if (i + (now - *seen) < n)
@@ -291,6 +300,14 @@ static int print_new_trials(struct ctl *g, struct sup_sock_client *c, uint64_t *
 		else
 			ctl__show_trial(t);
 	}
+	/* where the sweep is (the status was read before the trials: it may lag
+	 * them by the one that just ended, never run ahead) */
+	sw = json_object_get(st, "sweep");
+	if (!g->json && json_is_object(sw))
+		printf("       sweep: %d of %d trials done, about %.0f s left; next %s\n",
+		       (int)ctl__num(sw, "done"), (int)ctl__num(sw, "total"), ctl__num(sw, "left_s"),
+		       ctl__str(sw, "label"));
+	json_decref(st);
 	json_decref(arr);
 	*seen = now;
 	return rc;

@@ -45,12 +45,15 @@ static void show_zones(const json_t *st)
 
 	json_array_foreach(json_object_get(st, "zones"), i, z) {
 		double t = ctl__num(z, "temp_c"), target = ctl__num(z, "target_c");
-		char a[32], b[32];
+		double left = ctl__num(z, "left_s");
+		char a[32], b[32], c[48] = "";
 
-		printf("zone %-5d %s degC, target %s, %s the melting point (%.2f), duty %.1f %%, "
+		if (isfinite(left))
+			snprintf(c, sizeof(c), " (about %.0f s to it)", left);
+		printf("zone %-5d %s degC, target %s%s, %s the melting point (%.2f), duty %.1f %%, "
 		       "heater %s, fault %s\n",
 		       (int)ctl__num(z, "zone"), fmt_num(a, sizeof(a), 2, "", t),
-		       target > 0 ? fmt_num(b, sizeof(b), 2, " degC", target) : "off",
+		       target > 0 ? fmt_num(b, sizeof(b), 2, " degC", target) : "off", c,
 		       !isfinite(t) ? "?" : t >= melt ? "above" : "below", melt,
 		       ctl__num(z, "duty_permille") / 10.0,
 		       json_is_true(json_object_get(z, "heater_on")) ? "on" : "off",
@@ -79,8 +82,20 @@ void ctl__show_status(const json_t *st)
 	const json_t *stroke = json_object_get(st, "stroke"), *log = json_object_get(st, "log");
 	double period_ns = ctl__num(loop, "period_ns");
 
+	const json_t *sw = json_object_get(st, "sweep");
+
 	printf("mode       %s (script running: %s, trials recorded: %d)\n", ctl__str(st, "mode"),
 	       yes(st, "script"), (int)ctl__num(st, "trials"));
+	if (isfinite(ctl__num(st, "melt_left_s")))
+		printf("melting    about %.0f s until every zone is above %.1f degC (the thermal "
+		       "model), then %.0f s held\n",
+		       ctl__num(st, "melt_left_s"),
+		       ctl__num(st, "melt_c") + ctl__num(st, "melted_margin_k"),
+		       ctl__num(st, "melted_dwell_s"));
+	if (json_is_object(sw))
+		printf("sweep      %d of %d trials done, about %.0f s left; now %s\n",
+		       (int)ctl__num(sw, "done"), (int)ctl__num(sw, "total"), ctl__num(sw, "left_s"),
+		       ctl__str(sw, "label"));
 	printf("rt         %s, fault %s%s%s, lease age %d ms, degraded %s\n",
 	       ctl__str(loop, "state_name"), ctl__str(loop, "fault_name"),
 	       ctl__str(rt, "fault_reason")[0] ? ": " : "", ctl__str(rt, "fault_reason"),

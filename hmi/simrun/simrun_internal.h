@@ -78,10 +78,14 @@ struct simrun_trial {
 	double amplitude_deg, freq_hz, accel_dps2, offset_deg;
 	double speed_truth_mm_s, speed_pred_mm_s;
 	unsigned faults;
+	unsigned sweep_k, sweep_n;   /* a sweep's trial K of N; 0 of 0 for a trial{} */
+	double sweep_left_s;         /* the script's seconds left in the sweep after it */
 };
 
 /* Parse the supervisor's trial line ("... trial: trial N label=... ");
- * 0, or -EINVAL when a field is missing. NaN speeds parse (as "nan"). */
+ * 0, or -EINVAL when a field is missing or a sweep=K/N is malformed
+ * (K in 1..N; without one the trial is not a sweep's). NaN speeds parse
+ * (as "nan"). */
 int simrun__trial_parse(const char *line, struct simrun_trial *t);
 
 /* The paper's reported mean speed at @t's point (mm/s), or NaN where it

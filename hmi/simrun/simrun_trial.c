@@ -24,6 +24,32 @@ static int field(const char *line, const char *key, double *out)
 	return end == p ? -EINVAL : 0;
 }
 
+/* " sweep=K/N sweep_left_s=S", or none of it. */
+static int sweep_parse(const char *line, struct simrun_trial *t)
+{
+	const char *p = strstr(line, " sweep=");
+	unsigned long k, n;
+	char *end;
+
+	t->sweep_k = t->sweep_n = 0;
+	t->sweep_left_s = 0;
+	if (!p)
+		return 0;
+	p += strlen(" sweep=");
+	k = strtoul(p, &end, 10);
+	if (end == p || *end != '/')
+		return -EINVAL;
+	p = end + 1;
+	n = strtoul(p, &end, 10);
+	if (end == p || !(k >= 1 && k <= n && n <= 1000000) ||
+	    field(line, "sweep_left_s", &t->sweep_left_s) ||
+	    !(t->sweep_left_s >= 0 && t->sweep_left_s < 1e9))
+		return -EINVAL;
+	t->sweep_k = (unsigned)k;
+	t->sweep_n = (unsigned)n;
+	return 0;
+}
+
 int simrun__trial_parse(const char *line, struct simrun_trial *t)
 {
 	const char *p = strstr(line, "trial: trial ");
@@ -43,7 +69,7 @@ int simrun__trial_parse(const char *line, struct simrun_trial *t)
 		return -EINVAL;
 	t->index = (unsigned)index;
 	t->faults = (unsigned)faults;
-	return 0;
+	return sweep_parse(line, t);
 }
 
 static bool near(double a, double b, double tol)
@@ -81,16 +107,19 @@ double simrun__trial_paper_mm_s(const struct simrun_trial *t)
 void simrun__trial_row(const struct simrun_trial *t, char *buf, size_t len)
 {
 	double paper = simrun__trial_paper_mm_s(t);
-	char p[32] = "";
+	char p[32] = "", sw[64] = "";
 
 	if (isfinite(paper))
 		snprintf(p, sizeof(p), ", paper %.0f", paper);
+	if (t->sweep_n)
+		snprintf(sw, sizeof(sw), " [sweep %u of %u, about %.0f s left]", t->sweep_k,
+			 t->sweep_n, t->sweep_left_s);
 	snprintf(buf, len,
 		 "trial %u: %g deg, %.2f Hz, accel %g deg/s^2, offset %g deg: %.1f mm/s "
-		 "(model %.1f%s)%s",
+		 "(model %.1f%s)%s%s",
 		 t->index, t->amplitude_deg, t->freq_hz, t->accel_dps2, t->offset_deg,
 		 t->speed_truth_mm_s, t->speed_pred_mm_s, p,
-		 t->faults ? ", FAULTED" : "");
+		 t->faults ? ", FAULTED" : "", sw);
 }
 
 void simrun__trial_table(const struct simrun_trial *t, size_t n, FILE *f)

@@ -201,6 +201,17 @@ static int h_trial(void *ctx, struct sup_script_trial *t)
 	return 0;
 }
 
+/* A sweep's progress, kept for the status; its end clears it. */
+static int h_progress(void *ctx, const struct sup_script_progress *p)
+{
+	struct sup_app *a = ctx;
+
+	a->sweep = *p;
+	a->sweep_ns = h_now(ctx);
+	a->sweep_on = p->done < p->total;
+	return 0;
+}
+
 void sup_app__abort_safe(struct sup_app *a, const char *reason)
 {
 	bool off = a->cfg.conf.supervisor.abort_heat == AALR_CONF_ABORT_HEAT_OFF;
@@ -235,6 +246,7 @@ void sup_app__host(struct sup_app *a, struct sup_script_host *h)
 		.mark = h_mark,
 		.log = h_log,
 		.trial = h_trial,
+		.progress = h_progress,
 		.on_abort = h_on_abort,
 	};
 }

@@ -48,6 +48,12 @@ struct sup_app {
 	struct sup_app_acc sum;    /* the running sums */
 	/* the plant model, driven by the measured angles */
 	struct sup_app_model model;
+	/* the joints' thermal model, driven by the PID's duty (time left) */
+	struct sup_app_heat heat;
+	/* the sweep under way (sweep_on), as its last progress said at sweep_ns */
+	struct sup_script_progress sweep;
+	bool sweep_on;
+	int64_t sweep_ns;
 	/* fault events' times, for the trials */
 	int64_t fault_t[SUP_APP__FAULT_TIMES];
 	uint32_t n_fault_t;

@@ -112,6 +112,7 @@ static void tick(struct sup_app *a)
 	if (aalr_client_status(&a->cl, &a->st) == 0 && a->st.abi_version == AALR_ABI_VERSION) {
 		a->have_status = true;
 		a->counts.statuses++;
+		sup_app_heat_medium(&a->heat, a->st.medium, NAN);
 		(void)modes_status(&a->m, &a->st, now, &a->out);
 	} else {
 		(void)modes_request(&a->m, MODES_IN_TICK, now, &a->out);
@@ -302,6 +303,7 @@ int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *e
 	attach_truth(a);
 	aalr_seq_reset_any(&a->seq);
 	sup_app_model_init(&a->model, &a->cfg.conf);
+	sup_app_heat_init(&a->heat);
 	rc = setup_fds(a, err, errlen);
 	if (rc)
 		goto err_free;
@@ -412,6 +414,8 @@ void sup_app__script_end(struct sup_app *a)
 {
 	const struct sup_script_result *r = sup_script_result(a->script);
 	bool aborted = r->state == SUP_SCRIPT_ABORTED;
+
+	a->sweep_on = false;
 	char err[256];
 
 	sup_app__say(a, "script", "%s: %" PRIu32 " trial(s), %" PRIu32 " request(s)%s%s",

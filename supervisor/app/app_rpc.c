@@ -37,7 +37,46 @@ static json_t *num(double v);
  * timing, the stroke in force, each arm and each zone (temperatures in
  * degC, angles in deg; a zone without a reading has temp_c null); and how
  * far the mode machine's targets are (melt_c, the aquatic target), so a
- * client can show heating progress without reading the config. */
+ * client can show heating progress without reading the config; the thermal
+ * model's time left (each zone to its target, every zone melted in
+ * to_aquatic) and the sweep under way. */
+static json_t *zone_left(const struct sup_app *a, uint32_t z, const struct aalr_abi_zone_sample *s)
+{
+	if (!(s->target_mc > 0 && s->temp_mc != INT32_MAX && s->temp_mc < s->target_mc))
+		return json_null();
+	return num(sup_app_heat_left_s(&a->heat, z, s->target_mc / 1000.0));
+}
+
+/* The slowest zone's time to melt_c + melted_margin_k; null outside
+ * to_aquatic or when a zone cannot tell. */
+static json_t *melt_left(const struct sup_app *a)
+{
+	const struct aalr_conf_supervisor *c = &a->cfg.conf.supervisor;
+	double worst = 0;
+
+	if (!(a->have_status && a->m.state == MODES_TO_AQUATIC && a->st.n_zones > 0))
+		return json_null();
+	for (uint32_t z = 0; z < a->st.n_zones && z < AALR_ABI_MAX_ZONES; z++) {
+		double s = sup_app_heat_left_s(&a->heat, z, c->melt_c + c->melted_margin_k);
+
+		if (!isfinite(s))
+			return json_null();
+		worst = s > worst ? s : worst;
+	}
+	return json_real(worst);
+}
+
+static json_t *sweep_status(const struct sup_app *a)
+{
+	double left;
+
+	if (!a->sweep_on)
+		return json_null();
+	left = a->sweep.left_s - (double)(aalr_mono_ns() - a->sweep_ns) / 1e9;
+	return json_pack("{s:i, s:i, s:f, s:s}", "done", (int)a->sweep.done, "total",
+			 (int)a->sweep.total, "left_s", left > 0 ? left : 0.0, "label", a->sweep.label);
+}
+
 static json_t *status_detail(const struct sup_app *a)
 {
 	const struct aalr_abi_status *st = &a->st;
@@ -59,15 +98,16 @@ static json_t *status_detail(const struct sup_app *a)
 		const struct aalr_abi_zone_sample *s = &st->zones[i].now;
 
 		json_array_append_new(
-			zones, json_pack("{s:i, s:o, s:f, s:i, s:b, s:i, s:s}", "zone", (int)i + 1,
+			zones, json_pack("{s:i, s:o, s:f, s:i, s:b, s:i, s:s, s:o}", "zone", (int)i + 1,
 					 "temp_c", s->temp_mc == INT32_MAX ? json_null()
 									   : num(s->temp_mc / 1000.0),
 					 "target_c", s->target_mc / 1000.0, "duty_permille",
 					 (int)s->duty_permille, "heater_on", s->heater_on != 0, "fault",
-					 (int)s->fault, "fault_name", aalr_abi_fault_name(s->fault)));
+					 (int)s->fault, "fault_name", aalr_abi_fault_name(s->fault),
+					 "left_s", zone_left(a, i, s)));
 	}
 	d = json_pack("{s:{s:s, s:s, s:I, s:I, s:i, s:i, s:i, s:i, s:i, s:I, s:I}, "
-		      "s:{s:f, s:f, s:f, s:i, s:i}, s:o, s:o, s:f, s:f, s:f, s:f, s:i}",
+		      "s:{s:f, s:f, s:f, s:i, s:i}, s:o, s:o, s:f, s:f, s:f, s:f, s:i, s:o, s:o}",
 		      "loop", "state_name", aalr_abi_state_name(st->state), "fault_name",
 		      aalr_abi_fault_name(st->fault), "cycles", (json_int_t)st->cycles, "overruns",
 		      (json_int_t)st->overruns, "period_ns", (int)st->period_ns, "wake_p99_ns",
@@ -79,7 +119,8 @@ static json_t *status_detail(const struct sup_app *a)
 		      (int)st->strokes, "arms", arms ? arms : json_array(), "zones",
 		      zones ? zones : json_array(), "melt_c", c->melt_c, "melted_margin_k",
 		      c->melted_margin_k, "melted_dwell_s", c->melted_dwell_s, "aquatic_target_c",
-		      c->aquatic_target_c, "trials", (int)a->n_trials);
+		      c->aquatic_target_c, "trials", (int)a->n_trials, "melt_left_s", melt_left(a),
+		      "sweep", sweep_status(a));
 	return d;
 }
 
@@ -232,24 +273,28 @@ static int m_heat(void *ctx, const struct sup_sock_peer *peer, const json_t *par
 	return *result ? 0 : -ENOMEM;
 }
 
-/* {"medium": "air" | "water" | "rowing"}: RT's heater safety judges the
- * heat loss by the medium (tsafe), and neither RT nor the mode machine can
- * tell air from water: whoever puts the robot in the water says so. */
+/* {"medium": "air" | "water" | "rowing", "ambient_c"?: -20..50}: RT's
+ * heater safety judges the heat loss by the medium (tsafe), and neither RT
+ * nor the mode machine can tell air from water: whoever puts the robot in
+ * the water says so, and how warm it is (the thermal model's time left). */
 static int m_medium(void *ctx, const struct sup_sock_peer *peer, const json_t *params,
 		    json_t **result, struct sup_rpc_error *err)
 {
-	static const char *const names[] = {"medium", NULL};
+	static const char *const names[] = {"medium", "ambient_c", NULL};
 	static const char *const media[] = {
 		[AALR_MEDIUM_AIR] = "air", [AALR_MEDIUM_WATER] = "water",
 		[AALR_MEDIUM_ROWING] = "rowing"};
 	struct aalr_abi_setpoint sp = {.kind = AALR_SP_MEDIUM};
+	struct sup_app *a = ctx;
 	const char *m = NULL;
+	double ambient_c = NAN;
 	uint32_t i = 0;
 	int rc;
 
 	(void)peer;
 	if (sup_rpc_params_only(params, names, err) ||
-	    sup_rpc_param_string(params, "medium", true, 16, &m, err) < 0)
+	    sup_rpc_param_string(params, "medium", true, 16, &m, err) < 0 ||
+	    sup_rpc_param_double(params, "ambient_c", false, -20, 50, &ambient_c, err) < 0)
 		return -EINVAL;
 	while (i < sizeof(media) / sizeof(media[0]) && strcmp(m, media[i]) != 0)
 		i++;
@@ -260,8 +305,15 @@ static int m_medium(void *ctx, const struct sup_sock_peer *peer, const json_t *p
 	rc = sup_app__push_own(ctx, &sp);
 	if (rc)
 		return refused(err, rc, "medium");
-	sup_app__say(ctx, "rt", "medium %s (setpoint %llu)", media[i], (unsigned long long)sp.seq);
-	*result = json_pack("{s:s, s:I}", "medium", media[i], "seq", (json_int_t)sp.seq);
+	sup_app_heat_medium(&a->heat, i, ambient_c);
+	if (isfinite(ambient_c))
+		sup_app__say(ctx, "rt", "medium %s at %.1f degC (setpoint %llu)", media[i], ambient_c,
+			     (unsigned long long)sp.seq);
+	else
+		sup_app__say(ctx, "rt", "medium %s (setpoint %llu)", media[i],
+			     (unsigned long long)sp.seq);
+	*result = json_pack("{s:s, s:I, s:f}", "medium", media[i], "seq", (json_int_t)sp.seq,
+			    "ambient_c", a->heat.ambient_c);
 	return *result ? 0 : -ENOMEM;
 }
 
@@ -317,6 +369,17 @@ static json_t *num(double v)
 	return isfinite(v) ? json_real(v) : json_null();
 }
 
+/* A sweep's trial: which of how many, and the script's seconds left after
+ * it; null for a trial{}. */
+static void sweep_fields(json_t *o, const struct sup_script_trial *t)
+{
+	if (!o)
+		return;
+	json_object_set_new(o, "sweep_k", t->sweep_n ? json_integer(t->sweep_k) : json_null());
+	json_object_set_new(o, "sweep_n", t->sweep_n ? json_integer(t->sweep_n) : json_null());
+	json_object_set_new(o, "sweep_left_s", t->sweep_n ? json_real(t->sweep_left_s) : json_null());
+}
+
 static int m_trials(void *ctx, const struct sup_sock_peer *peer, const json_t *params,
 		    json_t **result, struct sup_rpc_error *err)
 {
@@ -341,6 +404,7 @@ static int m_trials(void *ctx, const struct sup_sock_peer *peer, const json_t *p
 				       "speed_truth_mm_s", num(t->speed_truth_mm_s),
 				       "speed_pred_mm_s", num(t->speed_pred_mm_s), "faults",
 				       (int)t->faults));
+		sweep_fields(json_array_get(arr, json_array_size(arr) - 1), t);
 	}
 	*result = arr;
 	return 0;

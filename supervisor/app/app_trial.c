@@ -73,6 +73,8 @@ static void account(struct sup_app *a, const struct aalr_abi_telemetry *t)
 	struct sup_app_acc *s = &a->sum;
 	double pred = sup_app_model_step(&a->model, t);
 
+	sup_app_heat_take(&a->heat, t, a->cfg.conf.n_zones);
+
 	s->seq = t->seq;
 	s->n += 1;
 	if (isfinite(a->truth_speed_mps)) {
@@ -201,13 +203,18 @@ int sup_app_trial_means(const struct sup_app_acc *h, uint32_t n_zones, struct su
 
 void sup_app_trial_line(const struct sup_script_trial *t, char *buf, size_t len)
 {
+	char sweep[64] = "";
 	size_t n;
 
+	if (t->sweep_n)
+		snprintf(sweep, sizeof(sweep), " sweep=%" PRIu32 "/%" PRIu32 " sweep_left_s=%.0f",
+			 t->sweep_k, t->sweep_n, t->sweep_left_s);
+
 	n = (size_t)snprintf(buf, len,
-			     "trial %" PRIu32 " label=%s amplitude_deg=%g freq_hz=%g accel_dps2=%g "
+			     "trial %" PRIu32 " label=%s%s amplitude_deg=%g freq_hz=%g accel_dps2=%g "
 			     "offset_deg=%g settle_s=%g measure_s=%g seq=%" PRIu64 "..%" PRIu64
 			     " speed_truth_mm_s=%.3f speed_pred_mm_s=%.3f faults=%" PRIu32 " temp_c=",
-			     t->index, t->label[0] ? t->label : "-", t->p.amplitude_deg, t->p.freq_hz,
+			     t->index, t->label[0] ? t->label : "-", sweep, t->p.amplitude_deg, t->p.freq_hz,
 			     t->p.accel_dps2, t->p.offset_deg, t->settle_s, t->measure_s, t->seq_first,
 			     t->seq_last, t->speed_truth_mm_s, t->speed_pred_mm_s, t->faults);
 	for (uint32_t z = 0; z < t->n_zones && n < len; z++)

@@ -22,12 +22,14 @@
  *
  * The control socket ([supervisor] socket, mode 0660, socket_group; one
  * that cannot be made refuses the start): JSON-RPC 2.0 lines, methods
- * status (the mode, RT's state, loop timing, stroke, arms and zones, the
- * melt targets, the trials recorded, the run log), mode {mode}, row {amplitude, freq, accel?, offset?}, stop, heat
+ * status (the mode, RT's state, loop timing, stroke, arms and zones with
+ * the thermal model's time to each target, the melt targets and the melt's
+ * time left, the sweep under way, the trials recorded, the run log), mode {mode}, row {amplitude, freq, accel?, offset?}, stop, heat
  * {zone: "all" | 1..n, target_c}, run {path} | {text, name?}, abort,
- * reset, estop, trials, runs, medium {medium: "air" | "water" | "rowing"}
- * (a MEDIUM setpoint: RT's heater safety judges the loss by it, and only
- * whoever moves the robot knows it), and subscribe to "events" (RT's events and
+ * reset, estop, trials, runs, medium {medium: "air" | "water" | "rowing",
+ * ambient_c?} (a MEDIUM setpoint: RT's heater safety judges the loss by it,
+ * and only whoever moves the robot knows it; the ambient is the thermal
+ * model's), and subscribe to "events" (RT's events and
  * every printed line, unthrottled) or "telemetry" (the latest record's
  * seq, mode, rowing, fault, at most 50 Hz). A bad param: -32602 naming it,
  * nothing changed; a refusal by the machine or the script host: code 1,
@@ -64,6 +66,7 @@
 #include "sup_probe.h"
 #include "sup_script.h"
 #include "swim.h"
+#include "tmodel.h"
 
 /* Profile Acceleration's unit in deg/s^2 (214.577 rev/min^2, the XW540's
  * control table; rt/ctl/stroke.h's STROKE_ACCEL_REG_DPS2, which the
@@ -236,5 +239,46 @@ int sup_app_trial_means(const struct sup_app_acc *h, uint32_t n_zones, struct su
 
 /* [any] One trial as one line (no newline) into @buf. */
 void sup_app_trial_line(const struct sup_script_trial *t, char *buf, size_t len);
+
+/*
+ * The heating's time left, from the joints' thermal model (models/thermal,
+ * the plant aalr-sim runs): one model per zone, stepped with the PID's duty
+ * of every telemetry record, so its hidden nodes (heater layer, gallium)
+ * follow what the cover's sensor cannot show. A model whose sensor drifts
+ * more than SUP_APP_HEAT_RESYNC_K from the reading (a start, a gap, a plant
+ * unlike the model) starts again at the reading, every node there and the
+ * gallium's phase by the reading's side of the melting point. The medium
+ * is RT's (its status block), the ambient the operator's (the socket's
+ * medium, ambient_c; SUP_APP_HEAT_AMBIENT_C until said).
+ */
+#define SUP_APP_HEAT_RESYNC_K 1.5
+#define SUP_APP_HEAT_AMBIENT_C 20.0
+#define SUP_APP_HEAT_MAX_S 3600.0
+
+struct sup_app_heat {
+	struct tmodel m[AALR_ABI_MAX_ZONES];
+	bool synced[AALR_ABI_MAX_ZONES];
+	int64_t t_ns[AALR_ABI_MAX_ZONES]; /* the model's time: its last record's clock */
+	uint32_t resyncs[AALR_ABI_MAX_ZONES];
+	uint32_t medium;               /* enum aalr_abi_medium */
+	double ambient_c;
+};
+
+/* [init] Every zone unsynced, in air at SUP_APP_HEAT_AMBIENT_C. */
+void sup_app_heat_init(struct sup_app_heat *h);
+
+/* [any] The medium (enum aalr_abi_medium; others leave it) and the ambient
+ * (finite, -20..50 degC; otherwise left) the models lose heat to. */
+void sup_app_heat_medium(struct sup_app_heat *h, uint32_t medium, double ambient_c);
+
+/* [any] One telemetry record: each of its first @n_zones zones with a
+ * reading steps its model to the record's time at the record's duty. */
+void sup_app_heat_take(struct sup_app_heat *h, const struct aalr_abi_telemetry *t, uint32_t n_zones);
+
+/* [any] Seconds until zone @z's sensor reads @target_c at full power from
+ * the model's state now: 0 when it already does, NaN when the zone has no
+ * model yet, @target_c is not finite, or full power cannot get there within
+ * SUP_APP_HEAT_MAX_S in this medium. */
+double sup_app_heat_left_s(const struct sup_app_heat *h, uint32_t z, double target_c);
 
 #endif /* SUP_APP_H */

@@ -209,7 +209,9 @@ static void serve_trial(struct sup_script *s)
 
 	t->label[sizeof(t->label) - 1] = '\0';
 	if (sup_script__row_check(&t->p, &why) || sup_script__wait_check(t->settle_s, &why) ||
-	    sup_script__wait_check(t->measure_s, &why)) {
+	    sup_script__wait_check(t->measure_s, &why) ||
+	    !(t->sweep_k <= t->sweep_n && (t->sweep_n == 0 || t->sweep_k >= 1)) ||
+	    !(t->sweep_left_s >= 0 && t->sweep_left_s < INFINITY)) {
 		answer(s, -EINVAL);
 		return;
 	}
@@ -283,6 +285,11 @@ static void serve(struct sup_script *s)
 		return serve_trial(s);
 	case SUP_SCRIPT__LOG:
 		return answer(s, h->log(h->ctx, m->text));
+	case SUP_SCRIPT__PROGRESS:
+		m->u.progress.label[sizeof(m->u.progress.label) - 1] = '\0';
+		if (sup_script__progress_check(&m->u.progress, &why))
+			return answer(s, -EINVAL);
+		return answer(s, h->progress ? h->progress(h->ctx, &m->u.progress) : 0);
 	case SUP_SCRIPT__DONE:
 		return finish(s, SUP_SCRIPT_DONE, NULL);
 	case SUP_SCRIPT__FAIL:

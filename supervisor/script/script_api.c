@@ -452,6 +452,26 @@ static void sweep_label(struct sup_script_trial *t, unsigned rep)
 	t->label[n] = '\0';
 }
 
+/* The script's own seconds left once @done of @n trials are over: a rest
+ * before every trial but the first, then settle and measure. */
+static double sweep_left_s(unsigned done, unsigned n, double rest, double settle, double measure)
+{
+	unsigned left = n - done, rests = done > 0 ? left : left - 1;
+
+	return left * (settle + measure) + rests * rest;
+}
+
+static void sweep_progress(lua_State *L, unsigned done, unsigned n, const char *label, double left_s)
+{
+	struct sup_script__msg m = {.op = SUP_SCRIPT__PROGRESS};
+
+	m.u.progress.done = done;
+	m.u.progress.total = n;
+	m.u.progress.left_s = left_s;
+	snprintf(m.u.progress.label, sizeof(m.u.progress.label), "%s", label);
+	api_request(L, &m, "sweep");
+}
+
 /* sweep{}: every combination checked before the first trial, so a bad
  * value anywhere changes nothing. Order: accel, offset, amplitude, freq,
  * then the repetitions back to back (innermost); rest between trials. */
@@ -489,7 +509,7 @@ static int l_sweep(lua_State *L)
 
 					row_ranges(L, "sweep", &r);
 				}
-	unsigned done = 0;
+	unsigned done = 0, n = (unsigned)total;
 
 	for (size_t a = 0; a < ac->n; a++)
 		for (size_t o = 0; o < of->n; o++)
@@ -498,17 +518,24 @@ static int l_sweep(lua_State *L)
 					for (unsigned k = 0; k < (unsigned)reps; k++) {
 						struct sup_script_trial t;
 
-						if (done > 0 && rest > 0)
-							call_wait(L, SUP_SCRIPT__REST, rest, "sweep");
 						memset(&t, 0, sizeof(t));
 						t.p = (struct sup_script_row){amp->list[i], fr->list[j],
 									      ac->list[a], of->list[o]};
 						t.settle_s = settle;
 						t.measure_s = measure;
+						t.sweep_k = done + 1;
+						t.sweep_n = n;
+						t.sweep_left_s = sweep_left_s(done + 1, n, rest, settle,
+									      measure);
 						sweep_label(&t, k + 1);
+						sweep_progress(L, done, n, t.label,
+							       sweep_left_s(done, n, rest, settle, measure));
+						if (done > 0 && rest > 0)
+							call_wait(L, SUP_SCRIPT__REST, rest, "sweep");
 						trial_run(L, "sweep", &t);
 						done++;
 					}
+	sweep_progress(L, done, n, "", 0);
 	api_simple(L, SUP_SCRIPT__STOP, "sweep");
 	lua_pushinteger(L, (lua_Integer)done);
 	return 1;

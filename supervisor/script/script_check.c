@@ -50,3 +50,18 @@ int sup_script__heat_check(uint32_t zone_mask, double target_c, double max_c, co
 	}
 	return 0;
 }
+
+int sup_script__progress_check(const struct sup_script_progress *p, const char **why)
+{
+	const char *w = NULL;
+
+	if (!(p->total >= 1 && p->total <= SUP_SCRIPT_MAX_TRIALS))
+		w = "progress total must be in [1, 100000]";
+	else if (!(p->done <= p->total))
+		w = "progress done must be in [0, total]";
+	else if (!(p->left_s >= 0.0 && p->left_s < INFINITY))
+		w = "progress left_s must be a finite number >= 0";
+	if (w && why)
+		*why = w;
+	return w ? -EINVAL : 0;
+}

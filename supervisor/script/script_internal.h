@@ -24,6 +24,7 @@ enum sup_script__op {
 	SUP_SCRIPT__PROBE,
 	SUP_SCRIPT__TRIAL,
 	SUP_SCRIPT__LOG,
+	SUP_SCRIPT__PROGRESS,
 	SUP_SCRIPT__DONE,
 	SUP_SCRIPT__FAIL,  /* text: the reason */
 	SUP_SCRIPT__OP_END,
@@ -48,6 +49,7 @@ struct sup_script__msg {
 		} probe;                         /* PROBE's answer */
 		struct sup_script_sample sample; /* SAMPLE's answer */
 		struct sup_script_trial trial;   /* TRIAL, both ways */
+		struct sup_script_progress progress; /* PROGRESS */
 	} u;
 	char text[SUP_SCRIPT_TEXT_LEN];          /* MARK, LOG, FAIL */
 };
@@ -89,6 +91,8 @@ void sup_script__fail_exit(int fd, const char *fmt, ...)
 int sup_script__row_check(const struct sup_script_row *r, const char **why);
 int sup_script__wait_check(double s, const char **why);
 int sup_script__heat_check(uint32_t zone_mask, double target_c, double max_c, const char **why);
+/* done <= total, total in [1, SUP_SCRIPT_MAX_TRIALS], left_s finite >= 0. */
+int sup_script__progress_check(const struct sup_script_progress *p, const char **why);
 
 /* Child side: send @m, wait for its answer in @m; its rc. A parent that
  * is gone ends the child. */

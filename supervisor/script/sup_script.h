@@ -103,12 +103,25 @@ struct sup_script_trial {
 	int64_t end_ns;
 	uint64_t seq_first;
 	uint64_t seq_last;
+	uint32_t sweep_k;      /* a sweep's trial: 1 .. sweep_n; 0 for trial{} */
+	uint32_t sweep_n;      /* the sweep's trials; 0 for trial{} */
+	double sweep_left_s;   /* a sweep's: the script's own seconds left after this
+				* trial (as struct sup_script_progress counts them); 0 */
 	/* filled by host->trial() */
 	double speed_truth_mm_s; /* mean, simulator ground truth; NaN none */
 	double speed_pred_mm_s;  /* the plant model on the measured angle trace; NaN none */
 	uint32_t n_zones;
 	double temp_c[SUP_SCRIPT_MAX_ZONES]; /* means */
 	uint32_t faults;         /* fault events within the span */
+};
+
+/* A sweep's progress, said before each of its trials and once at its end. */
+struct sup_script_progress {
+	uint32_t done;         /* trials of the sweep finished */
+	uint32_t total;        /* trials in the sweep, >= 1; done == total: over */
+	double left_s;         /* the script's own time left in the sweep (rests,
+				* settles, measures; a row's ramp not counted), >= 0 */
+	char label[SUP_SCRIPT_LABEL_LEN]; /* the trial starting; "" at the end */
 };
 
 /*
@@ -140,6 +153,8 @@ struct sup_script_host {
 	int (*log)(void *ctx, const char *text);
 	/* Fill @t's host fields over its telemetry range and record it. */
 	int (*trial)(void *ctx, struct sup_script_trial *t);
+	/* A sweep's progress (may be NULL: then it is only checked). */
+	int (*progress)(void *ctx, const struct sup_script_progress *p);
 	/* The script-abort safe state: stop at a stroke end, heat held or off
 	 * per the supervisor's config. Called once per aborted run. */
 	void (*on_abort)(void *ctx, const char *reason);

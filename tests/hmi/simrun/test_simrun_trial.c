@@ -44,6 +44,37 @@ static void a_trial_without_truth_reads_nan_and_its_faults_count(void **state)
 	assert_int_equal(t.faults, 2);
 }
 
+/* A sweep's trial: K of N and the seconds left after it, shown on its row;
+ * a malformed sweep= is refused, none at all is a trial{}. */
+#define SWEEP_LINE(sweep)                                                                         \
+	"2026-12-17T01:02:03.456Z trial: trial 5 label=a60 f1 x0 o0 r1" sweep " amplitude_deg=60"  \
+	" freq_hz=1 accel_dps2=0 offset_deg=0 settle_s=3 measure_s=4 seq=1..2"                    \
+	" speed_truth_mm_s=31.900 speed_pred_mm_s=31.100 faults=0 temp_c=35.10"
+
+static void a_sweeps_trial_line_gives_k_of_n_and_the_time_left(void **state)
+{
+	struct simrun_trial t;
+	char row[256];
+
+	(void)state;
+	assert_int_equal(simrun__trial_parse(SWEEP_LINE(" sweep=2/4 sweep_left_s=16"), &t), 0);
+	assert_int_equal(t.sweep_k, 2);
+	assert_int_equal(t.sweep_n, 4);
+	assert_true(t.sweep_left_s == 16);
+	simrun__trial_row(&t, row, sizeof(row));
+	assert_string_equal(row, "trial 5: 60 deg, 1.00 Hz, accel 0 deg/s^2, offset 0 deg: 31.9 mm/s "
+				 "(model 31.1) [sweep 2 of 4, about 16 s left]");
+	assert_int_equal(simrun__trial_parse(SWEEP_LINE(""), &t), 0);
+	assert_int_equal(t.sweep_n, 0);
+	simrun__trial_row(&t, row, sizeof(row));
+	assert_null(strstr(row, "sweep"));
+	assert_int_equal(simrun__trial_parse(SWEEP_LINE(" sweep=5/4 sweep_left_s=0"), &t), -EINVAL);
+	assert_int_equal(simrun__trial_parse(SWEEP_LINE(" sweep=0/4 sweep_left_s=0"), &t), -EINVAL);
+	assert_int_equal(simrun__trial_parse(SWEEP_LINE(" sweep=2-4 sweep_left_s=0"), &t), -EINVAL);
+	assert_int_equal(simrun__trial_parse(SWEEP_LINE(" sweep=2/4"), &t), -EINVAL);
+	assert_int_equal(simrun__trial_parse(SWEEP_LINE(" sweep=2/4 sweep_left_s=nan"), &t), -EINVAL);
+}
+
 static void a_line_missing_a_field_is_refused(void **state)
 {
 	struct simrun_trial t;
@@ -104,6 +135,7 @@ int main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(a_trial_line_gives_its_stroke_speeds_and_faults),
 		cmocka_unit_test(a_trial_without_truth_reads_nan_and_its_faults_count),
+		cmocka_unit_test(a_sweeps_trial_line_gives_k_of_n_and_the_time_left),
 		cmocka_unit_test(a_line_missing_a_field_is_refused),
 		cmocka_unit_test(the_paper_reports_four_points_and_no_other),
 		cmocka_unit_test(a_row_names_the_point_and_the_paper_beside_it),

@@ -274,6 +274,155 @@ static void a_trial_is_one_line_of_key_value_pairs(void **state)
 				  "temp_c=40.13,39.50");
 }
 
+/* A sweep's trial says which of how many it is. */
+static void a_sweeps_trial_line_says_k_of_n(void **state)
+{
+	struct sup_script_trial t = {
+		.index = 7, .label = "a60 f1 x0 o0 r1", .p = {.amplitude_deg = 60, .freq_hz = 1},
+		.settle_s = 3, .measure_s = 4, .seq_first = 1, .seq_last = 2, .sweep_k = 2,
+		.sweep_n = 4, .sweep_left_s = 12, .speed_truth_mm_s = NAN, .speed_pred_mm_s = NAN,
+	};
+	char line[512];
+
+	(void)state;
+	sup_app_trial_line(&t, line, sizeof(line));
+	assert_string_equal(line, "trial 7 label=a60 f1 x0 o0 r1 sweep=2/4 sweep_left_s=12 amplitude_deg=60 freq_hz=1 "
+				  "accel_dps2=0 offset_deg=0 settle_s=3 measure_s=4 seq=1..2 "
+				  "speed_truth_mm_s=nan speed_pred_mm_s=nan faults=0 temp_c=");
+}
+
+/* ---- the heating's time left (the thermal model) ---- */
+
+/* A DS18B20 as aalr-sim serves it: a new 1/16 degC reading every 750 ms. */
+struct heat_rig {
+	struct tmodel plant;
+	struct sup_app_heat *h;
+	struct aalr_abi_telemetry r;
+	int32_t reading_mc;
+	uint64_t seq;
+};
+
+static void rig_run(struct heat_rig *g, double duty, double secs)
+{
+	for (int64_t n = (int64_t)(secs * 250); n > 0; n--) {
+		g->seq++;
+		tmodel_step(&g->plant, duty, 0.004);
+		if (g->seq % 188 == 1)
+			g->reading_mc = (int32_t)lround(g->plant.sensor_c * 16) * 1000 / 16;
+		memset(&g->r, 0, sizeof(g->r));
+		g->r.seq = g->seq;
+		g->r.t_mono_ns = (int64_t)g->seq * 4000000;
+		g->r.zones[0].temp_mc = g->reading_mc;
+		g->r.zones[0].duty_permille = (uint16_t)lround(duty * 1000);
+		sup_app_heat_take(g->h, &g->r, 1);
+	}
+}
+
+static void rig_init(struct heat_rig *g, double start_c, double ambient_c, double h_w_m2k)
+{
+	struct tmodel_config c;
+
+	memset(g, 0, sizeof(*g));
+	tmodel_config_default(&c);
+	c.start_c = start_c;
+	c.ambient_c = ambient_c;
+	c.h_w_m2k = h_w_m2k;
+	tmodel_init(&g->plant, &c);
+	g->reading_mc = (int32_t)lround(start_c * 1000);
+	g->h = calloc(1, sizeof(*g->h));
+	assert_non_null(g->h);
+	sup_app_heat_init(g->h);
+}
+
+/* The plant's own time from now to @target_c at full power. */
+static double plant_left_s(const struct tmodel *p, double target_c)
+{
+	struct tmodel m = *p;
+
+	for (double t = 0; t < 3600; t += 0.004) {
+		if (m.sensor_c >= target_c)
+			return t;
+		tmodel_step(&m, 1.0, 0.004);
+	}
+	return NAN;
+}
+
+/* Half a minute into a melt in air from 25 degC the forecast to 31.8 degC
+ * (the melted threshold: the latent heat still ahead) is the plant's own
+ * to within 3 %, though the sensor has shown only the cover's first rise. */
+static void the_model_forecasts_a_melts_time_left_from_the_duty_and_the_readings(void **state)
+{
+	struct heat_rig g;
+	double want, got;
+
+	(void)state;
+	rig_init(&g, 25.0, 20.0, TMODEL_H_AIR);
+	rig_run(&g, 1.0, 30);
+	want = plant_left_s(&g.plant, 31.8);
+	got = sup_app_heat_left_s(g.h, 0, 31.8);
+	print_message("plant %.1f s, forecast %.1f s, resyncs %u\n", want, got, g.h->resyncs[0]);
+	assert_true(want > 60);
+	assert_true(fabs(got - want) <= 0.03 * want);
+	assert_int_equal(g.h->resyncs[0], 1); /* the first reading only */
+	/* a zone at its target: 0; a NaN target, a zone never read: NaN */
+	assert_true(sup_app_heat_left_s(g.h, 0, 20.0) == 0);
+	assert_true(isnan(sup_app_heat_left_s(g.h, 0, NAN)));
+	assert_true(isnan(sup_app_heat_left_s(g.h, 1, 31.8)));
+	assert_true(isnan(sup_app_heat_left_s(g.h, AALR_ABI_MAX_ZONES, 31.8)));
+	free(g.h);
+}
+
+/* In 20 degC water while rowing full power holds the cover far below 40:
+ * out of reach is NaN (not an hour), and in air it is reachable again. */
+static void a_target_full_power_cannot_reach_in_this_medium_has_no_time_left(void **state)
+{
+	struct heat_rig g;
+
+	(void)state;
+	rig_init(&g, 35.0, 20.0, TMODEL_H_ROWING);
+	sup_app_heat_medium(g.h, AALR_MEDIUM_ROWING, 20.0);
+	rig_run(&g, 1.0, 2);
+	assert_true(isnan(sup_app_heat_left_s(g.h, 0, 40.0)));
+	sup_app_heat_medium(g.h, AALR_MEDIUM_AIR, NAN);
+	assert_true(sup_app_heat_left_s(g.h, 0, 40.0) > 0);
+	/* a medium or an ambient out of range leaves what was said */
+	sup_app_heat_medium(g.h, 7, 80.0);
+	assert_int_equal(g.h->medium, AALR_MEDIUM_AIR);
+	assert_true(g.h->ambient_c == 20.0);
+	sup_app_heat_medium(g.h, AALR_MEDIUM_WATER, INFINITY);
+	assert_int_equal(g.h->medium, AALR_MEDIUM_WATER);
+	assert_true(g.h->ambient_c == 20.0);
+	free(g.h);
+}
+
+/* A reading the model does not expect (here the plant dropped into cold
+ * water the model was not told of) restarts the model at the reading; a
+ * gap of more than 5 s does too; a zone without a reading is left alone. */
+static void a_reading_far_from_the_model_or_after_a_gap_restarts_it_there(void **state)
+{
+	struct heat_rig g;
+
+	(void)state;
+	rig_init(&g, 35.0, 20.0, TMODEL_H_AIR);
+	rig_run(&g, 0.0, 1);
+	assert_int_equal(g.h->resyncs[0], 1);
+	g.plant.cfg.h_w_m2k = TMODEL_H_ROWING;
+	g.plant.cfg.ambient_c = 2.0;
+	rig_run(&g, 0.0, 30);
+	assert_true(g.h->resyncs[0] >= 2);
+	assert_true(fabs(g.h->m[0].sensor_c - g.reading_mc / 1000.0) <= SUP_APP_HEAT_RESYNC_K);
+	uint32_t before = g.h->resyncs[0];
+
+	g.seq += 250 * 6; /* 6 s without a record */
+	rig_run(&g, 0.0, 0.004);
+	assert_int_equal(g.h->resyncs[0], before + 1);
+	g.r.zones[0].temp_mc = INT32_MAX;
+	g.r.t_mono_ns += 4000000;
+	sup_app_heat_take(g.h, &g.r, 1);
+	assert_int_equal(g.h->resyncs[0], before + 1);
+	free(g.h);
+}
+
 /* sim.ini's four arms: directions 1, -1, 1, -1 at zero 180 deg. */
 static void four_arms(struct aalr_conf *c)
 {
@@ -369,6 +518,7 @@ static void the_per_record_and_per_call_parts_allocate_nothing(void **state)
 {
 	struct aalr_conf c;
 	struct sup_app_model *m = calloc(1, sizeof(*m));
+	struct sup_app_heat *hm = calloc(1, sizeof(*hm));
 	struct sup_app_acc *h = history();
 	struct aalr_abi_telemetry r;
 	struct aalr_conf_envelope e = env();
@@ -380,6 +530,8 @@ static void the_per_record_and_per_call_parts_allocate_nothing(void **state)
 
 	(void)state;
 	assert_non_null(m);
+	assert_non_null(hm);
+	sup_app_heat_init(hm);
 	four_arms(&c);
 	sup_app_model_init(m, &c);
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
@@ -391,7 +543,16 @@ static void the_per_record_and_per_call_parts_allocate_nothing(void **state)
 	(void)sup_app_row_params(&row, &e, &p, &why);
 	(void)sup_app_trial_means(h, 1, &t);
 	sup_app_trial_line(&t, line, sizeof(line));
+	for (uint64_t k = 0; k < 1000; k++) {
+		r.seq = k + 1;
+		r.t_mono_ns = (int64_t)k * 4000000;
+		r.zones[0].temp_mc = 25000 + (int32_t)k;
+		r.zones[0].duty_permille = 1000;
+		sup_app_heat_take(hm, &r, 1);
+	}
+	(void)sup_app_heat_left_s(hm, 0, 31.8);
 	assert_int_equal(aalr_nomalloc_end(), 0);
+	free(hm);
 	free(h);
 	free(m);
 }
@@ -505,6 +666,10 @@ int main(void)
 		cmocka_unit_test(a_trials_means_are_over_its_own_records),
 		cmocka_unit_test(a_trial_outside_the_history_gets_nan_and_erange),
 		cmocka_unit_test(a_trial_is_one_line_of_key_value_pairs),
+		cmocka_unit_test(a_sweeps_trial_line_says_k_of_n),
+		cmocka_unit_test(the_model_forecasts_a_melts_time_left_from_the_duty_and_the_readings),
+		cmocka_unit_test(a_target_full_power_cannot_reach_in_this_medium_has_no_time_left),
+		cmocka_unit_test(a_reading_far_from_the_model_or_after_a_gap_restarts_it_there),
 		cmocka_unit_test(the_model_predicts_a_finite_speed_from_a_measured_rowing_trace),
 		cmocka_unit_test(the_model_says_nan_for_a_missing_reply_and_restarts_after_a_gap),
 		cmocka_unit_test(the_per_record_and_per_call_parts_allocate_nothing),

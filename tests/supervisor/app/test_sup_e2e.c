@@ -322,7 +322,7 @@ static void sim_command(const char *cmd)
 
 /* The supervisor told the medium over its control socket (RT's heater
  * safety judges the heat loss by it); a bad name refused first, as -32602. */
-static void sup_medium(const char *medium)
+static void sup_medium(const char *medium, double ambient_c)
 {
 	struct sup_rpc_error e;
 	json_t *params, *res = NULL;
@@ -338,13 +338,76 @@ static void sup_medium(const char *medium)
 	res = NULL;
 	assert_int_equal(rc, -EREMOTEIO);
 	assert_int_equal(e.code, SUP_RPC_INVALID_PARAMS);
-	params = json_pack("{s:s}", "medium", medium);
+	params = json_pack("{s:s, s:f}", "medium", medium, "ambient_c", 80.0);
+	rc = sup_sock_client_call(F.cli, "medium", params, WAIT_MS, &res, &e);
+	json_decref(params);
+	json_decref(res);
+	res = NULL;
+	assert_int_equal(rc, -EREMOTEIO);
+	assert_int_equal(e.code, SUP_RPC_INVALID_PARAMS);
+	params = json_pack("{s:s, s:f}", "medium", medium, "ambient_c", ambient_c);
 	rc = sup_sock_client_call(F.cli, "medium", params, WAIT_MS, &res, &e);
 	json_decref(params);
 	if (rc != 0)
 		fail_msg("medium %s: %d %s", medium, rc, rc == -EREMOTEIO ? e.message : "");
 	assert_string_equal(json_string_value(json_object_get(res, "medium")), medium);
+	assert_true(json_number_value(json_object_get(res, "ambient_c")) == ambient_c);
 	json_decref(res);
+}
+
+static json_t *sup_status(void)
+{
+	struct sup_rpc_error e;
+	json_t *res = NULL;
+	char err[256];
+	int rc;
+
+	if (!F.cli && sup_sock_client_open(&F.cli, F.sock, WAIT_MS, err, sizeof(err)) != 0)
+		fail_msg("control socket %s: %s", F.sock, err);
+	rc = sup_sock_client_call(F.cli, "status", NULL, WAIT_MS, &res, &e);
+	if (rc != 0)
+		fail_msg("status: %d %s", rc, rc == -EREMOTEIO ? e.message : "");
+	return res;
+}
+
+/* The thermal model's forecast of the melt, once the machine is melting:
+ * a number of seconds (the model has a reading of every zone by then). */
+static double melt_forecast_s(void)
+{
+	struct timespec t0;
+	json_t *r, *v;
+	double s = NAN;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do {
+		r = sup_status();
+		v = json_object_get(r, "melt_left_s");
+		if (json_is_number(v))
+			s = json_number_value(v);
+		json_decref(r);
+	} while (!isfinite(s) && aalr_ms_since(&t0) < WAIT_MS && usleep(50000) == 0);
+	if (!(s > 0))
+		fail_msg("status: melt_left_s %g while melting", s);
+	return s;
+}
+
+/* Right after the sweep's first trial: trial 1 of 4 done (2 or 3 on a slow
+ * machine: the next ones take 4 s each), its time left, the next label. */
+static void sweep_status_says_k_of_4(void)
+{
+	json_t *r = sup_status(), *sw = json_object_get(r, "sweep");
+	long long done = json_integer_value(json_object_get(sw, "done"));
+	double left = json_number_value(json_object_get(sw, "left_s"));
+
+	if (!json_is_object(sw))
+		fail_msg("status: no sweep while it runs");
+	assert_int_equal(json_integer_value(json_object_get(sw, "total")), 4);
+	assert_true(done >= 1 && done <= 3);
+	assert_true(left > 0 && left <= 12);
+	if (done == 1)
+		assert_string_equal(json_string_value(json_object_get(sw, "label")), "a60 f0.8 x0 o0 r1");
+	print_message("e2e: status sweep %lld/4, %.1f s left\n", done, left);
+	json_decref(r);
 }
 
 static void write_script(const char *text)
@@ -514,7 +577,7 @@ static void a_script_melts_sweeps_in_the_water_freezes_and_the_probe_proves_it_a
 	void **state)
 {
 	char folder[256], *events;
-	double t_aerial, t_melting, t_aquatic, t_cooling, t_probe, t_done;
+	double t_aerial, t_melting, t_aquatic, t_cooling, t_probe, t_done, forecast;
 	struct timespec t0;
 	struct sim_truth t;
 	uint64_t rows;
@@ -547,9 +610,12 @@ static void a_script_melts_sweeps_in_the_water_freezes_and_the_probe_proves_it_a
 	t_aerial = await_line("mode: TO_AERIAL.PROBING -> AERIAL", PHASE_MS, &t0);
 	t_melting = await_line("-> TO_AQUATIC", PHASE_MS, &t0);
 	sim_command("clamp off");
+	forecast = melt_forecast_s();
 	t_aquatic = await_line("TO_AQUATIC -> AQUATIC", PHASE_MS, &t0);
-	sup_medium("water");
+	sup_medium("water", 20.0);
 	sim_command("medium water 20");
+	(void)await_line(" sweep=1/4 ", PHASE_MS, &t0);
+	sweep_status_says_k_of_4();
 	t_cooling = await_line("-> TO_AERIAL.COOLING", PHASE_MS, &t0);
 	sim_command("medium water 5");
 	sim_command("clamp on");
@@ -557,9 +623,10 @@ static void a_script_melts_sweeps_in_the_water_freezes_and_the_probe_proves_it_a
 	(void)await_line("mode: TO_AERIAL.PROBING -> AERIAL", PHASE_MS, &t0);
 	t_done = await_line("script: done: 4 trial(s)", PHASE_MS, &t0);
 	print_message("e2e: AERIAL (probed) at %.0f s, TO_AQUATIC at %.0f s, AQUATIC at %.0f s "
-		      "(melt %.0f s), sweep until COOLING at %.0f s, frozen in 5 degC water at "
-		      "%.0f s (%.0f s), done at %.0f s\n",
-		      t_aerial, t_melting, t_aquatic, t_aquatic - t_melting, t_cooling, t_probe,
+		      "(melt %.0f s; the model forecast %.0f s to melted, then the dwell), sweep "
+		      "until COOLING at %.0f s, frozen in 5 degC water at %.0f s (%.0f s), done at "
+		      "%.0f s\n",
+		      t_aerial, t_melting, t_aquatic, t_aquatic - t_melting, forecast, t_cooling, t_probe,
 		      t_probe - t_cooling, t_done);
 	rc = sup_reap(&F.sup, WAIT_MS);
 	(void)sup_await(&F.sup, "\x01never", 5000);

@@ -20,6 +20,7 @@
 
 #include "aalr_reap.h"
 #include "sup_script.h"
+#include "script_internal.h" /* the parent's message checks */
 
 #define MAX_TRIALS 2000
 
@@ -34,6 +35,8 @@ struct fake {
 	char abort_reason[SUP_SCRIPT_REASON_LEN];
 	struct sup_script_trial trials[MAX_TRIALS];
 	int rests;               /* stop() calls */
+	struct sup_script_progress progress[16];
+	int progress_n;
 	bool real_slow;          /* the clock: real time / 10 instead of steps */
 };
 
@@ -160,6 +163,17 @@ static int fk_trial(void *ctx, struct sup_script_trial *t)
 	return 0;
 }
 
+static int fk_progress(void *ctx, const struct sup_script_progress *p)
+{
+	struct fake *f = ctx;
+
+	if (f->progress_n < 16)
+		f->progress[f->progress_n] = *p;
+	f->progress_n++;
+	note(f, "progress:%u/%u ", p->done, p->total);
+	return 0;
+}
+
 static void fk_abort(void *ctx, const char *reason)
 {
 	struct fake *f = ctx;
@@ -176,7 +190,7 @@ static struct sup_script_host host_of(struct fake *f)
 		.ctx = f, .now_ns = fk_now, .mode_begin = fk_mode_begin, .mode_poll = fk_mode_poll,
 		.row = fk_row, .stop = fk_stop, .heat = fk_heat, .probe_begin = fk_probe_begin,
 		.probe_poll = fk_probe_poll, .sample = fk_sample, .mark = fk_mark, .log = fk_log,
-		.trial = fk_trial, .on_abort = fk_abort,
+		.trial = fk_trial, .progress = fk_progress, .on_abort = fk_abort,
 	};
 }
 
@@ -371,6 +385,66 @@ static void the_full_protocol_runs_1680_trials_in_its_documented_order(void **st
 					}
 	assert_string_equal(fake.trials[1679].label, "a120 f1 x2145.77 o20 r5");
 	assert_int_equal(fake.rests, 1680); /* 1679 rests and the final stop */
+}
+
+/* A sweep says where it is before each trial (done, total, the script's
+ * own seconds left, the label starting) and once at its end; its trials
+ * carry k of n; a trial{} carries 0 of 0 and says no progress. */
+static void a_sweep_says_trial_k_of_n_and_its_time_left_before_each_trial(void **state)
+{
+	static const char text[] = "sweep{amplitude = {60, 120}, freq = {0.3, 1.0}, rest = 1, settle = 2,"
+				   " measure = 3}\n"
+				   "trial{amplitude = 110, freq = 1, measure = 4}\n";
+	static const double left[] = {23, 18, 12, 6, 0};
+	static const char *const labels[] = {"a60 f0.3 x0 o0 r1", "a60 f1 x0 o0 r1", "a120 f0.3 x0 o0 r1",
+					     "a120 f1 x0 o0 r1", ""};
+	struct sup_script_result res;
+
+	(void)state;
+	assert_int_equal(run("progress", text, NULL, &res), 0);
+	assert_int_equal(fake.progress_n, 5);
+	for (int i = 0; i < 5; i++) {
+		assert_int_equal(fake.progress[i].done, i);
+		assert_int_equal(fake.progress[i].total, 4);
+		assert_true(fake.progress[i].left_s == left[i]);
+		assert_string_equal(fake.progress[i].label, labels[i]);
+	}
+	assert_int_equal(fake.trials_n, 5);
+	for (int i = 0; i < 4; i++) {
+		assert_int_equal(fake.trials[i].sweep_k, i + 1);
+		assert_int_equal(fake.trials[i].sweep_n, 4);
+		assert_true(fake.trials[i].sweep_left_s == left[i + 1]);
+	}
+	assert_int_equal(fake.trials[4].sweep_k, 0);
+	assert_int_equal(fake.trials[4].sweep_n, 0);
+	/* progress before the rest that precedes the trial it announces */
+	assert_non_null(strstr(fake.calls, "progress:1/4 stop "));
+}
+
+/* done > total, total 0 or above the cap, a left_s NaN/Inf/negative: each
+ * refused by the parent's check. */
+static void a_progress_message_out_of_range_is_refused(void **state)
+{
+	struct sup_script_progress ok = {.done = 0, .total = 4, .left_s = 23}, p;
+	const char *why = NULL;
+
+	(void)state;
+	assert_int_equal(sup_script__progress_check(&ok, &why), 0);
+	p = ok, p.done = 5;
+	assert_int_equal(sup_script__progress_check(&p, &why), -EINVAL);
+	assert_string_equal(why, "progress done must be in [0, total]");
+	p = ok, p.total = 0, p.done = 0;
+	assert_int_equal(sup_script__progress_check(&p, &why), -EINVAL);
+	p = ok, p.total = SUP_SCRIPT_MAX_TRIALS + 1;
+	assert_int_equal(sup_script__progress_check(&p, &why), -EINVAL);
+	assert_string_equal(why, "progress total must be in [1, 100000]");
+	p = ok, p.left_s = NAN;
+	assert_int_equal(sup_script__progress_check(&p, &why), -EINVAL);
+	p = ok, p.left_s = INFINITY;
+	assert_int_equal(sup_script__progress_check(&p, &why), -EINVAL);
+	p = ok, p.left_s = -1;
+	assert_int_equal(sup_script__progress_check(&p, &why), -EINVAL);
+	assert_string_equal(why, "progress left_s must be a finite number >= 0");
 }
 
 /* ---- bad arguments: a clear error, nothing reaches the robot ------------- */
@@ -854,6 +928,8 @@ int main(void)
 		cmocka_unit_test_setup(a_trial_rows_settles_measures_and_returns_its_record, setup),
 		cmocka_unit_test_setup(the_quick_protocol_parses_and_runs_its_corners_then_the_best_two, setup),
 		cmocka_unit_test_setup(the_full_protocol_runs_1680_trials_in_its_documented_order, setup),
+		cmocka_unit_test_setup(a_sweep_says_trial_k_of_n_and_its_time_left_before_each_trial, setup),
+		cmocka_unit_test_setup(a_progress_message_out_of_range_is_refused, setup),
 		cmocka_unit_test_setup(bad_arguments_raise_script_line_errors_naming_the_argument, setup),
 		cmocka_unit_test_setup(a_zone_is_a_whole_number_written_either_way, setup),
 		cmocka_unit_test_setup(a_refusal_by_the_robot_is_an_error_the_script_may_catch, setup),
