@@ -25,7 +25,7 @@ target_compile_definitions(test_rt_sim PRIVATE AALR_RT="$<TARGET_FILE:aalr-rt>"
                            AALR_DXL_SIM="$<TARGET_FILE:aalr-dxl-sim>"
                            AALR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 add_dependencies(test_rt_sim aalr-rt aalr-sim aalr-dxl-sim)
-target_include_directories(test_rt_sim PRIVATE ${PROJECT_SOURCE_DIR}/models/sim) # sim_truth.h
+target_include_directories(test_rt_sim PRIVATE ${PROJECT_SOURCE_DIR}/models/sim ${CMAKE_CURRENT_SOURCE_DIR}) # sim_truth.h, rt_proc.h (for aalr_stack.h)
 # The joints' melt under the PID (about two minutes of plant time): its own ctest.
 add_test(NAME test_rt_sim_heat COMMAND test_rt_sim heat)
 set_tests_properties(test_rt_sim_heat PROPERTIES TIMEOUT 400 LABELS "integration" SKIP_RETURN_CODE 77)

@@ -26,6 +26,7 @@
 #include "aalr_sim_proc.h"
 #include "aalr_status.h"
 #include "dxl.h"
+#include "aalr_stack.h"
 #include "rt_proc.h"
 #include "sim_truth.h"
 #include "tmodel.h"
@@ -64,19 +65,6 @@ static struct fx F;
 static struct aalr_abi_telemetry tel[MAX_RECORDS];
 
 /* ---- fixture ---- */
-
-static void read_text(const char *path, char *buf, size_t cap)
-{
-	FILE *f = fopen(path, "r");
-	size_t n;
-
-	buf[0] = '\0';
-	if (!f)
-		return;
-	n = fread(buf, 1, cap - 1, f);
-	buf[n] = '\0';
-	fclose(f);
-}
 
 static void set(const char *section, const char *key, const char *value)
 {
@@ -134,36 +122,17 @@ static int teardown(void **state)
 
 static void attach_truth(void)
 {
-	const struct aalr_shm_region_spec spec = {
-		.id = SIM_TRUTH_REGION_ID, .kind = AALR_SHM_KIND_STATUS,
-		.size = aalr_status_footprint(sizeof(struct sim_truth)),
-	};
-	const struct aalr_shm_config cfg = {.name = F.sim.truth_shm, .regions = &spec,
-					    .n_regions = 1};
 	char err[256] = "";
-	size_t size;
-	void *mem;
 
-	if (aalr_shm_attach(&F.truth_shm, &cfg, AALR_SHM_READ_ONLY, err, sizeof(err)) != 0)
+	if (aalr_stack_truth_attach(F.sim.truth_shm, &F.truth_shm, &F.truth, err, sizeof(err)) != 0)
 		fail_msg("truth: %s", err);
-	mem = aalr_shm_region(F.truth_shm, SIM_TRUTH_REGION_ID, &size);
-	assert_non_null(mem);
-	assert_int_equal(aalr_status_attach(&F.truth, mem, size, sizeof(struct sim_truth)), 0);
 }
 
 /* The plant's latest truth; a writer preempted mid-write makes a read give
  * up with -EAGAIN: again, bounded. */
 static void truth(struct sim_truth *t)
 {
-	struct timespec t0;
-	int ret;
-
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	while ((ret = aalr_status_read(&F.truth, t, 0, NULL)) == -EAGAIN &&
-	       rt_proc__ms_since(&t0) < WAIT_MS)
-		usleep(1000);
-	assert_int_equal(ret, 0);
-	assert_int_equal(t->version, SIM_TRUTH_VERSION);
+	assert_int_equal(aalr_stack_truth(&F.truth, t, WAIT_MS), 0);
 }
 
 /* aalr-sim, then aalr-rt on the same file, attached with every role. The
@@ -179,19 +148,8 @@ static void start(void)
 
 	assert_int_equal(aalr_sim_proc_start(&F.sim, AALR_SIM, sim_extra), 0);
 	attach_truth();
-	/* aalr-rt refuses to start when a servo does not answer its pings or
-	 * settings in time, rightly; on a loaded machine the sim can miss
-	 * them, and a supervisor (systemd's Restart=) starts it again: so does
-	 * this, four times at most, and only for those refusals. */
-	for (int attempt = 0;; attempt++) {
-		if (rt_proc_start(&F.rt, argv) == 0)
-			break;
-		read_text(F.rt.err_path, err, sizeof(err));
-		if (attempt == 4 ||
-		    !(strstr(err, " did not answer") || strstr(err, ": Connection timed out")))
-			fail_msg("aalr-rt did not start: %s", err);
-		print_message("aalr-rt refused to start, again: %s", err);
-	}
+	if (aalr_stack_start_rt(&F.rt, argv, 5, err, sizeof(err)) != 0)
+		fail_msg("aalr-rt did not start: %s", err);
 	assert_int_equal(aalr_client_attach(&F.cl, &w,
 					    AALR_CLIENT_SETPOINTS | AALR_CLIENT_EVENTS |
 						    AALR_CLIENT_TELEMETRY,

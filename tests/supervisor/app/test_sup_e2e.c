@@ -47,6 +47,8 @@
 #include "aalr_shm.h"
 #include "aalr_sim_proc.h"
 #include "aalr_status.h"
+#include "aalr_sup_proc.h"
+#include "aalr_stack.h"
 #include "rt_proc.h"
 #include "sim_truth.h"
 #include "sup_socket.h"
@@ -54,17 +56,10 @@
 #define WAIT_MS 30000
 #define PHASE_MS 400000 /* a melt or a freeze on a loaded machine, against a hang */
 
-struct sup_proc {
-	pid_t pid;
-	int out;
-	char err_path[160];
-	char log[262144];
-};
-
 struct fx {
 	struct aalr_sim_proc sim;
 	struct rt_proc rt;
-	struct sup_proc sup;
+	struct aalr_sup_proc sup;
 	struct aalr_client cl; /* read-only: RT's words in a failure's message */
 	bool attached;
 	struct aalr_shm *truth_shm;
@@ -77,79 +72,6 @@ struct fx {
 };
 
 static struct fx F;
-
-/* ---- aalr-supervisor as a child (test_sup_proc's) ---- */
-
-static int sup_start(struct sup_proc *s, char *const argv[])
-{
-	int out[2];
-	pid_t parent = getpid();
-
-	s->log[0] = '\0';
-	if (pipe(out) != 0)
-		return -1;
-	s->pid = fork();
-	if (s->pid == 0) {
-		int e = open(s->err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-
-		close(out[0]);
-		if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent)
-			_exit(125);
-		if (e < 0 || dup2(out[1], 1) < 0 || dup2(e, 2) < 0)
-			_exit(126);
-		close(out[1]);
-		execv(argv[0], argv);
-		_exit(127);
-	}
-	close(out[1]);
-	s->out = out[0];
-	return s->pid > 0 ? 0 : -1;
-}
-
-static int sup_await(struct sup_proc *s, const char *want, long ms)
-{
-	struct timespec t0;
-	char line[1024];
-
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	for (;;) {
-		long left = ms - aalr_ms_since(&t0);
-		size_t n = strlen(s->log);
-
-		if (left <= 0 || aalr_read_line(s->out, line, sizeof(line), left) != 0)
-			return -1;
-		snprintf(s->log + n, sizeof(s->log) - n, "%s\n", line);
-		if (strstr(line, want))
-			return 0;
-	}
-}
-
-static int sup_reap(struct sup_proc *s, long ms)
-{
-	int status;
-
-	if (s->pid <= 0)
-		return -1;
-	status = aalr_reap_within(s->pid, ms);
-	if (status == -1) {
-		kill(s->pid, SIGKILL);
-		(void)aalr_reap_within(s->pid, 5000);
-	}
-	s->pid = 0;
-	return status;
-}
-
-static void sup_cleanup(struct sup_proc *s)
-{
-	if (s->pid > 0) {
-		kill(s->pid, SIGKILL);
-		(void)aalr_reap_within(s->pid, 5000);
-		s->pid = 0;
-	}
-	if (s->out >= 0)
-		close(s->out);
-	s->out = -1;
-}
 
 /* ---- fixture ---- */
 
@@ -199,7 +121,7 @@ static int teardown(void **state)
 	(void)state;
 	sup_sock_client_close(F.cli);
 	F.cli = NULL;
-	sup_cleanup(&F.sup);
+	aalr_sup_proc_cleanup(&F.sup);
 	if (F.attached)
 		aalr_client_close(&F.cl);
 	F.attached = false;
@@ -212,49 +134,17 @@ static int teardown(void **state)
 	return 0;
 }
 
-static void read_text(const char *path, char *buf, size_t cap)
-{
-	FILE *f = fopen(path, "r");
-	size_t n;
-
-	buf[0] = '\0';
-	if (!f)
-		return;
-	n = fread(buf, 1, cap - 1, f);
-	buf[n] = '\0';
-	fclose(f);
-}
-
 static void attach_truth(void)
 {
-	const struct aalr_shm_region_spec spec = {
-		.id = SIM_TRUTH_REGION_ID, .kind = AALR_SHM_KIND_STATUS,
-		.size = aalr_status_footprint(sizeof(struct sim_truth)),
-	};
-	const struct aalr_shm_config cfg = {.name = F.sim.truth_shm, .regions = &spec,
-					    .n_regions = 1};
 	char err[256] = "";
-	size_t size;
-	void *mem;
 
-	if (aalr_shm_attach(&F.truth_shm, &cfg, AALR_SHM_READ_ONLY, err, sizeof(err)) != 0)
+	if (aalr_stack_truth_attach(F.sim.truth_shm, &F.truth_shm, &F.truth, err, sizeof(err)) != 0)
 		fail_msg("truth: %s", err);
-	mem = aalr_shm_region(F.truth_shm, SIM_TRUTH_REGION_ID, &size);
-	assert_non_null(mem);
-	assert_int_equal(aalr_status_attach(&F.truth, mem, size, sizeof(struct sim_truth)), 0);
 }
 
 static void truth(struct sim_truth *t)
 {
-	struct timespec t0;
-	int ret;
-
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	while ((ret = aalr_status_read(&F.truth, t, 0, NULL)) == -EAGAIN &&
-	       aalr_ms_since(&t0) < WAIT_MS)
-		usleep(1000);
-	assert_int_equal(ret, 0);
-	assert_int_equal(t->version, SIM_TRUTH_VERSION);
+	assert_int_equal(aalr_stack_truth(&F.truth, t, WAIT_MS), 0);
 }
 
 static void start_plant_and_rt(void)
@@ -266,15 +156,8 @@ static void start_plant_and_rt(void)
 
 	assert_int_equal(aalr_sim_proc_start(&F.sim, AALR_SIM, sim_extra), 0);
 	attach_truth();
-	for (int attempt = 0;; attempt++) {
-		if (rt_proc_start(&F.rt, argv) == 0)
-			break;
-		read_text(F.rt.err_path, err, sizeof(err));
-		if (attempt == 4 ||
-		    !(strstr(err, " did not answer") || strstr(err, ": Connection timed out")))
-			fail_msg("aalr-rt did not start: %s", err);
-		print_message("aalr-rt refused to start, again: %s", err);
-	}
+	if (aalr_stack_start_rt(&F.rt, argv, 5, err, sizeof(err)) != 0)
+		fail_msg("aalr-rt did not start: %s", err);
 	assert_int_equal(aalr_client_attach(&F.cl, &w, 0, err, sizeof(err)), 0);
 	F.attached = true;
 }
@@ -306,7 +189,7 @@ static double await_line(const char *want, long ms, const struct timespec *t0)
 {
 	char rt[512];
 
-	if (sup_await(&F.sup, want, ms) != 0) {
+	if (aalr_sup_proc_await(&F.sup, want, ms) != 0) {
 		rt_says(rt, sizeof(rt));
 		print_log();
 		fail_msg("no line '%s' from aalr-supervisor; %s", want, rt);
@@ -600,9 +483,9 @@ static void a_script_melts_sweeps_in_the_water_freezes_and_the_probe_proves_it_a
 				"--exit-after-run", NULL};
 		char err[512];
 
-		assert_int_equal(sup_start(&F.sup, argv), 0);
-		if (sup_await(&F.sup, "aalr-supervisor: ready: shm ", WAIT_MS) != 0) {
-			read_text(F.sup.err_path, err, sizeof(err));
+		assert_int_equal(aalr_sup_proc_start(&F.sup, argv), 0);
+		if (aalr_sup_proc_await(&F.sup, "aalr-supervisor: ready: shm ", WAIT_MS) != 0) {
+			aalr_stack_read_text(F.sup.err_path, err, sizeof(err));
 			fail_msg("aalr-supervisor not ready: %s\n%s", err, F.sup.log);
 		}
 	}
@@ -628,8 +511,8 @@ static void a_script_melts_sweeps_in_the_water_freezes_and_the_probe_proves_it_a
 		      "%.0f s\n",
 		      t_aerial, t_melting, t_aquatic, t_aquatic - t_melting, forecast, t_cooling, t_probe,
 		      t_probe - t_cooling, t_done);
-	rc = sup_reap(&F.sup, WAIT_MS);
-	(void)sup_await(&F.sup, "\x01never", 5000);
+	rc = aalr_sup_proc_reap(&F.sup, WAIT_MS);
+	aalr_sup_proc_read_rest(&F.sup);
 	assert_true(rc != -1 && WIFEXITED(rc));
 	assert_int_equal(WEXITSTATUS(rc), 0);
 	assert_non_null(strstr(F.sup.log, "script: log e2e done\n"));

@@ -24,6 +24,8 @@
 #include "aalr_shm.h"
 #include "aalr_sim_proc.h"
 #include "aalr_status.h"
+#include "aalr_sup_proc.h"
+#include "aalr_stack.h"
 #include "rt_proc.h"
 #include "sim_truth.h"
 #include "sup_socket.h"
@@ -31,17 +33,10 @@
 #define WAIT_MS 30000
 #define LEASE_MS 2000 /* the test's lease.timeout_ms */
 
-struct sup_proc {
-	pid_t pid;
-	int out;                /* its stdout, read end */
-	char err_path[160];
-	char log[65536];        /* every line read so far */
-};
-
 struct fx {
 	struct aalr_sim_proc sim;
 	struct rt_proc rt;
-	struct sup_proc sup;
+	struct aalr_sup_proc sup;
 	struct aalr_client cl; /* read-only */
 	bool attached;
 	struct aalr_shm *truth_shm;
@@ -56,87 +51,6 @@ struct fx {
 };
 
 static struct fx F;
-
-/* ---- aalr-supervisor as a child ---- */
-
-static int sup_start(struct sup_proc *s, char *const argv[])
-{
-	int out[2];
-	pid_t parent = getpid();
-
-	s->log[0] = '\0';
-	if (pipe(out) != 0)
-		return -1;
-	s->pid = fork();
-	if (s->pid == 0) {
-		int e = open(s->err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-
-		close(out[0]);
-		if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent)
-			_exit(125);
-		if (e < 0 || dup2(out[1], 1) < 0 || dup2(e, 2) < 0)
-			_exit(126);
-		close(out[1]);
-		execv(argv[0], argv);
-		_exit(127);
-	}
-	close(out[1]);
-	s->out = out[0];
-	return s->pid > 0 ? 0 : -1;
-}
-
-/* Lines until one contains @want (0) or EOF / the bound (-1); all kept in log. */
-static int sup_await(struct sup_proc *s, const char *want, long ms)
-{
-	struct timespec t0;
-	char line[1024];
-
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	for (;;) {
-		long left = ms - aalr_ms_since(&t0);
-		size_t n = strlen(s->log);
-
-		if (left <= 0 || aalr_read_line(s->out, line, sizeof(line), left) != 0)
-			return -1;
-		snprintf(s->log + n, sizeof(s->log) - n, "%s\n", line);
-		if (strstr(line, want))
-			return 0;
-	}
-}
-
-/* Its exit status within the bound, SIGKILL after it (-1). */
-static int sup_reap(struct sup_proc *s, long ms)
-{
-	int status;
-
-	if (s->pid <= 0)
-		return -1;
-	status = aalr_reap_within(s->pid, ms);
-	if (status == -1) {
-		kill(s->pid, SIGKILL);
-		(void)aalr_reap_within(s->pid, 5000);
-	}
-	s->pid = 0;
-	return status;
-}
-
-static void sup_cleanup(struct sup_proc *s)
-{
-	if (s->pid > 0) {
-		kill(s->pid, SIGKILL);
-		(void)aalr_reap_within(s->pid, 5000);
-		s->pid = 0;
-	}
-	if (s->out >= 0)
-		close(s->out);
-	s->out = -1;
-}
-
-/* The rest of its stdout after it ended (EOF), into log. */
-static void sup_read_rest(struct sup_proc *s)
-{
-	(void)sup_await(s, "\x01never", 5000);
-}
 
 /* ---- fixture ---- */
 
@@ -187,7 +101,7 @@ static int teardown(void **state)
 	(void)state;
 	for (int i = 0; i < 2; i++)
 		sup_sock_client_close(F.cli[i]);
-	sup_cleanup(&F.sup);
+	aalr_sup_proc_cleanup(&F.sup);
 	if (F.mounted)
 		(void)umount2(F.small, MNT_DETACH);
 	F.mounted = false;
@@ -203,48 +117,17 @@ static int teardown(void **state)
 	return 0;
 }
 
-static void read_text(const char *path, char *buf, size_t cap)
-{
-	FILE *f = fopen(path, "r");
-	size_t n;
-
-	buf[0] = '\0';
-	if (!f)
-		return;
-	n = fread(buf, 1, cap - 1, f);
-	buf[n] = '\0';
-	fclose(f);
-}
-
 static void attach_truth(void)
 {
-	const struct aalr_shm_region_spec spec = {
-		.id = SIM_TRUTH_REGION_ID, .kind = AALR_SHM_KIND_STATUS,
-		.size = aalr_status_footprint(sizeof(struct sim_truth)),
-	};
-	const struct aalr_shm_config cfg = {.name = F.sim.truth_shm, .regions = &spec,
-					    .n_regions = 1};
 	char err[256] = "";
-	size_t size;
-	void *mem;
 
-	if (aalr_shm_attach(&F.truth_shm, &cfg, AALR_SHM_READ_ONLY, err, sizeof(err)) != 0)
+	if (aalr_stack_truth_attach(F.sim.truth_shm, &F.truth_shm, &F.truth, err, sizeof(err)) != 0)
 		fail_msg("truth: %s", err);
-	mem = aalr_shm_region(F.truth_shm, SIM_TRUTH_REGION_ID, &size);
-	assert_non_null(mem);
-	assert_int_equal(aalr_status_attach(&F.truth, mem, size, sizeof(struct sim_truth)), 0);
 }
 
 static void truth(struct sim_truth *t)
 {
-	struct timespec t0;
-	int ret;
-
-	clock_gettime(CLOCK_MONOTONIC, &t0);
-	while ((ret = aalr_status_read(&F.truth, t, 0, NULL)) == -EAGAIN &&
-	       aalr_ms_since(&t0) < WAIT_MS)
-		usleep(1000);
-	assert_int_equal(ret, 0);
+	assert_int_equal(aalr_stack_truth(&F.truth, t, WAIT_MS), 0);
 }
 
 /* aalr-sim, then aalr-rt (again on a start-up refusal of a starved sim, as
@@ -258,15 +141,8 @@ static void start_plant_and_rt(void)
 
 	assert_int_equal(aalr_sim_proc_start(&F.sim, AALR_SIM, sim_extra), 0);
 	attach_truth();
-	for (int attempt = 0;; attempt++) {
-		if (rt_proc_start(&F.rt, argv) == 0)
-			break;
-		read_text(F.rt.err_path, err, sizeof(err));
-		if (attempt == 4 ||
-		    !(strstr(err, " did not answer") || strstr(err, ": Connection timed out")))
-			fail_msg("aalr-rt did not start: %s", err);
-		print_message("aalr-rt refused to start, again: %s", err);
-	}
+	if (aalr_stack_start_rt(&F.rt, argv, 5, err, sizeof(err)) != 0)
+		fail_msg("aalr-rt did not start: %s", err);
 	assert_int_equal(aalr_client_attach(&F.cl, &w, 0, err, sizeof(err)), 0);
 	F.attached = true;
 }
@@ -290,9 +166,9 @@ static void start_sup(const char *run)
 
 	if (!run)
 		argv[3] = NULL;
-	assert_int_equal(sup_start(&F.sup, argv), 0);
-	if (sup_await(&F.sup, "aalr-supervisor: ready: shm ", WAIT_MS) != 0) {
-		read_text(F.sup.err_path, err, sizeof(err));
+	assert_int_equal(aalr_sup_proc_start(&F.sup, argv), 0);
+	if (aalr_sup_proc_await(&F.sup, "aalr-supervisor: ready: shm ", WAIT_MS) != 0) {
+		aalr_stack_read_text(F.sup.err_path, err, sizeof(err));
 		fail_msg("aalr-supervisor not ready: %s\n%s", err, F.sup.log);
 	}
 }
@@ -318,7 +194,7 @@ static void await_line(const char *want)
 {
 	char rt[512];
 
-	if (sup_await(&F.sup, want, WAIT_MS) != 0) {
+	if (aalr_sup_proc_await(&F.sup, want, WAIT_MS) != 0) {
 		rt_says(rt, sizeof(rt));
 		fail_msg("no line '%s' from aalr-supervisor:\n%s%s", want, F.sup.log, rt);
 	}
@@ -475,11 +351,11 @@ static void sup_stop(void)
 	int rc;
 
 	kill(F.sup.pid, SIGTERM);
-	rc = sup_reap(&F.sup, WAIT_MS);
-	sup_read_rest(&F.sup);
+	rc = aalr_sup_proc_reap(&F.sup, WAIT_MS);
+	aalr_sup_proc_read_rest(&F.sup);
 	assert_true(rc != -1 && WIFEXITED(rc));
 	assert_int_equal(WEXITSTATUS(rc), 0);
-	sup_cleanup(&F.sup);
+	aalr_sup_proc_cleanup(&F.sup);
 }
 
 /* ---- tests ---- */
@@ -495,11 +371,11 @@ static void it_refuses_in_one_line_when_aalr_rt_is_not_running(void **state)
 	st = rt_proc_run(argv, out_path, F.sup.err_path, WAIT_MS);
 	assert_true(st != -1 && WIFEXITED(st));
 	assert_int_equal(WEXITSTATUS(st), 1);
-	read_text(F.sup.err_path, err, sizeof(err));
+	aalr_stack_read_text(F.sup.err_path, err, sizeof(err));
 	snprintf(want, sizeof(want), "aalr-supervisor: aalr-rt is not running (no segment %s)\n",
 		 F.shm);
 	assert_string_equal(err, want);
-	read_text(out_path, out, sizeof(out));
+	aalr_stack_read_text(out_path, out, sizeof(out));
 	assert_string_equal(out, "");
 }
 
@@ -523,10 +399,10 @@ static void it_keeps_the_lease_and_stops_cleanly_on_sigterm(void **state)
 		assert_int_equal(st.lease_expired, 0);
 	} while (st.now_mono_ns - t0 < 3LL * LEASE_MS * 1000000);
 	kill(F.sup.pid, SIGTERM);
-	rc = sup_reap(&F.sup, WAIT_MS);
+	rc = aalr_sup_proc_reap(&F.sup, WAIT_MS);
 	assert_true(rc != -1 && WIFEXITED(rc));
 	assert_int_equal(WEXITSTATUS(rc), 0);
-	sup_read_rest(&F.sup);
+	aalr_sup_proc_read_rest(&F.sup);
 	assert_non_null(strstr(F.sup.log, "supervisor: signal Terminated: stopping"));
 	/* RT's ring holds 65 s: nothing of this run is lost */
 	assert_non_null(strstr(F.sup.log, " lost in 0 gap(s), 0 stale; "));
@@ -569,9 +445,9 @@ static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fa
 		fail_msg("no zone heats:\n%s%s", F.sup.log, rt);
 	}
 	kill(F.sup.pid, SIGKILL);
-	rc = sup_reap(&F.sup, WAIT_MS);
+	rc = aalr_sup_proc_reap(&F.sup, WAIT_MS);
 	assert_true(rc != -1 && WIFSIGNALED(rc));
-	sup_cleanup(&F.sup);
+	aalr_sup_proc_cleanup(&F.sup);
 	clock_gettime(CLOCK_MONOTONIC, &t0);
 	do {
 		usleep(20000);
@@ -592,8 +468,8 @@ static void a_killed_supervisor_leaves_rt_in_lease_fault_and_a_restart_enters_fa
 	start_sup(NULL);
 	assert_non_null(strstr(F.sup.log, "mode: START -> FAULT: RT reads fault lease latched"));
 	kill(F.sup.pid, SIGTERM);
-	rc = sup_reap(&F.sup, WAIT_MS);
-	sup_read_rest(&F.sup);
+	rc = aalr_sup_proc_reap(&F.sup, WAIT_MS);
+	aalr_sup_proc_read_rest(&F.sup);
 	assert_true(rc != -1 && WIFEXITED(rc));
 	assert_int_equal(WEXITSTATUS(rc), 0);
 	assert_null(strstr(F.sup.log, "script: "));
@@ -643,8 +519,8 @@ static void a_script_asking_aquatic_on_the_way_to_aerial_is_refused_at_its_line(
 		     "mode('aerial')\n");
 	start_plant_and_rt();
 	start_sup(F.script);
-	rc = sup_reap(&F.sup, WAIT_MS);
-	sup_read_rest(&F.sup);
+	rc = aalr_sup_proc_reap(&F.sup, WAIT_MS);
+	aalr_sup_proc_read_rest(&F.sup);
 	assert_true(rc != -1 && WIFEXITED(rc));
 	assert_int_equal(WEXITSTATUS(rc), 1);
 	assert_non_null(strstr(F.sup.log, "script: log e2e\n"));
@@ -669,8 +545,8 @@ static void sigterm_aborts_a_running_script_and_exits_0(void **state)
 	start_sup(F.script);
 	await_line("script: mark waiting");
 	kill(F.sup.pid, SIGTERM);
-	rc = sup_reap(&F.sup, WAIT_MS);
-	sup_read_rest(&F.sup);
+	rc = aalr_sup_proc_reap(&F.sup, WAIT_MS);
+	aalr_sup_proc_read_rest(&F.sup);
 	assert_true(rc != -1 && WIFEXITED(rc));
 	/* a signal is a stop, not the script's failure: exit 0 */
 	assert_int_equal(WEXITSTATUS(rc), 0);
@@ -748,9 +624,9 @@ static void a_kill_9_and_a_restart_log_every_seq_exactly_once_over_both_folders(
 	start_sup(NULL);
 	rt_cycles(500);
 	kill(F.sup.pid, SIGKILL);
-	rc = sup_reap(&F.sup, WAIT_MS);
+	rc = aalr_sup_proc_reap(&F.sup, WAIT_MS);
 	assert_true(rc != -1 && WIFSIGNALED(rc));
-	sup_cleanup(&F.sup);
+	aalr_sup_proc_cleanup(&F.sup);
 	start_sup(NULL);
 	rt_cycles(500);
 	sup_stop();
