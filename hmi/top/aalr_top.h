@@ -23,6 +23,7 @@
 #define AALR_TOP_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "aalr_abi.h"
@@ -63,6 +64,49 @@ struct aalr_top_sup {
  * "script: started NAME" line also sets script_name. [any] */
 void aalr_top_sup_event(struct aalr_top_sup *s, const char *text);
 
+/*
+ * The machine's steal time: what the hypervisor took from every CPU, from
+ * /proc/stat's cpu line (its 8th counter, the sum over the CPUs, in ticks
+ * of USER_HZ, sysconf(_SC_CLK_TCK)). The caller reads the file at each
+ * refresh and hands the count to aalr_top_steal_sample(); the loop line
+ * shows the last interval's steal in ms per s and the total since the
+ * first sample. A tick is 10 ms at USER_HZ 100, so a refresh's figure is
+ * coarse and says nothing about one late wake.
+ */
+struct aalr_top_steal {
+	uint32_t tick_hz;     /* USER_HZ; 0: not initialised, nothing is counted */
+	bool have;            /* a sample taken: last_ticks, last_ns hold it */
+	uint64_t last_ticks;
+	int64_t last_ns;      /* CLOCK_MONOTONIC */
+	double ms_per_s;      /* over the last interval; NaN: no data for it */
+	uint64_t total_ticks; /* since the first sample, a step backwards left out */
+};
+
+/*
+ * The steal counter of @text, the first @len bytes of /proc/stat (need not
+ * be NUL-terminated). 0 and *@steal_ticks, or -EINVAL when the first line
+ * is not a whole "cpu " line (up to its newline) of at least 8 decimal
+ * counters of 64 bits: then *@steal_ticks is untouched. [any]
+ */
+int aalr_top_steal_parse(const char *text, size_t len, uint64_t *steal_ticks);
+
+/* Start @s for ticks of @tick_hz a second; 0, or -EINVAL (@tick_hz not in
+ * 1 .. 1000000, e.g. sysconf's -1: @s untouched). [any] */
+int aalr_top_steal_init(struct aalr_top_steal *s, long tick_hz);
+
+/*
+ * Take the count @ticks read at @now_ns. The interval since the last
+ * sample gets its steal in ms per s and adds to the total; a count below
+ * the last (a CPU gone offline takes its share with it) is no data for
+ * the interval and the new baseline; the first sample, or one at the same
+ * time as the last, has no interval (ms_per_s NaN). [any]
+ */
+void aalr_top_steal_sample(struct aalr_top_steal *s, uint64_t ticks, int64_t now_ns);
+
+/* This refresh had no reading (the file unreadable, its line refused): no
+ * data for it; the next sample measures from the last good one. [any] */
+void aalr_top_steal_none(struct aalr_top_steal *s);
+
 enum aalr_top_phase {
 	AALR_TOP_PHASE_UNKNOWN = 0,
 	AALR_TOP_PHASE_SOLID = 1,
@@ -76,6 +120,8 @@ struct aalr_top_model {
 	double rate_c_s[AALR_ABI_MAX_ZONES];     /* smoothed dT/dt, NaN before two samples */
 	int32_t last_temp_mc[AALR_ABI_MAX_ZONES];
 	int64_t last_mono_ns[AALR_ABI_MAX_ZONES];/* when last_temp_mc was taken, 0 none */
+	struct aalr_top_steal steal;             /* tick_hz 0 until the caller's
+						  * aalr_top_steal_init() */
 	struct aalr_top_line lines[AALR_TOP_LINES];
 	uint32_t n_lines;
 };

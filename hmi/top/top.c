@@ -2,6 +2,7 @@
 /* `aalr top`: the terminal, the keys, the signals and aalr-rt's status block. */
 #include <curses.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -30,6 +31,10 @@ static const struct aalr_cli_doc doc = {
 	.example = "  build/bin/aalr top --config config/sim.ini\n",
 	.notes =
 	"Keys: q quits, r redraws (a resized terminal is redrawn by itself).\n"
+	"steal (the loop line) is the machine's: the time the hypervisor took from all its\n"
+	"CPUs together (/proc/stat), over the last refresh in ms per s and in all since top\n"
+	"started. The kernel counts it in ticks (10 ms at USER_HZ 100), so one refresh's\n"
+	"figure is coarse, and it cannot say whether a single late wake was the hypervisor's.\n"
 	"It only looks: the status block is mapped read-only and every socket call is bounded\n"
 	"(300 ms), so it never holds aalr-rt or the supervisor. Without the supervisor the RT\n"
 	"part still shows and a line says why the supervisor is not there. It needs a terminal\n"
@@ -139,6 +144,27 @@ static void rt_refresh(struct rt_view *r, int64_t now_ns)
 		rt_why(r, "aalr-rt has not written its status yet");
 }
 
+/* ---- the machine's steal ---- */
+
+/* One read of /proc/stat's head a refresh (the cpu line comes first);
+ * no stdio, so nothing is allocated. */
+static void steal_refresh(struct aalr_top_steal *s, int64_t now_ns)
+{
+	char buf[512];
+	uint64_t ticks;
+	ssize_t n = -1;
+	int fd = open("/proc/stat", O_RDONLY | O_CLOEXEC);
+
+	if (fd >= 0) {
+		n = read(fd, buf, sizeof(buf));
+		close(fd);
+	}
+	if (n > 0 && aalr_top_steal_parse(buf, (size_t)n, &ticks) == 0)
+		aalr_top_steal_sample(s, ticks, now_ns);
+	else
+		aalr_top_steal_none(s);
+}
+
 /* ---- the terminal ---- */
 
 static volatile sig_atomic_t stop_signal;
@@ -210,6 +236,8 @@ static int run(const struct opts *o, const struct aalr_conf *conf)
 	if (aalr_top_model_init(&model, conf->supervisor.melt_c, conf->supervisor.nucleation_c))
 		return aalr_cli_fail("top: melt_c %g, nucleation_c %g: want nucleation below melt",
 				     conf->supervisor.melt_c, conf->supervisor.nucleation_c);
+	/* a USER_HZ sysconf cannot tell leaves steal shown as "-" */
+	(void)aalr_top_steal_init(&model.steal, sysconf(_SC_CLK_TCK));
 	rt.where = (struct aalr_client_where){
 		.name = conf->shm.name[0] ? conf->shm.name : NULL,
 		.transport = conf->shm.transport == AALR_CONF_SHM_SEALED ? AALR_SHM_SEALED
@@ -229,6 +257,7 @@ static int run(const struct opts *o, const struct aalr_conf *conf)
 		int key;
 
 		rt_refresh(&rt, now);
+		steal_refresh(&model.steal, now);
 		top_sup__refresh(&sup, now);
 		aalr_top_model_build(&model, rt.have ? &rt.st : NULL, rt.why, &sup.view,
 				     aalr_mono_ns());

@@ -133,9 +133,22 @@ static void temp_text(char *buf, size_t len, int32_t mc)
 		snprintf(buf, len, "-");
 }
 
+static void steal_text(char *buf, size_t len, const struct aalr_top_steal *s)
+{
+	char rate[24] = "-";
+
+	if (!s->tick_hz || !s->have) {
+		snprintf(buf, len, "-");
+		return;
+	}
+	if (isfinite(s->ms_per_s))
+		snprintf(rate, sizeof(rate), "%.0f", s->ms_per_s);
+	snprintf(buf, len, "%s ms/s, %.2f s total", rate, (double)s->total_ticks / s->tick_hz);
+}
+
 static void rt_lines(struct aalr_top_model *m, const struct aalr_abi_status *st, int64_t now)
 {
-	char reason[AALR_ABI_REASON_LEN];
+	char reason[AALR_ABI_REASON_LEN], steal[48];
 	int64_t age = now - st->now_mono_ns;
 	double hz = st->period_ns ? 1e9 / st->period_ns : 0;
 
@@ -151,11 +164,12 @@ static void rt_lines(struct aalr_top_model *m, const struct aalr_abi_status *st,
 	if (age > STALE_NS)
 		add(m, AALR_TOP_WARN,
 		    "rt     STALE: the last status is %.1f s old (aalr-rt stalled or gone)", age / 1e9);
+	steal_text(steal, sizeof(steal), &m->steal);
 	add(m, st->overruns ? AALR_TOP_WARN : AALR_TOP_PLAIN,
-	    "loop   %.0f Hz  cycles %llu  wake p99 %.0f us max %.0f us  step p99 %.0f us max %.0f us"
-	    "  overruns %llu",
+	    "loop   %.0f Hz  cycles %llu  wake p99/max %.0f/%.0f us  step p99/max %.0f/%.0f us"
+	    "  overruns %llu  steal %s",
 	    hz, (unsigned long long)st->cycles, st->wake_p99_ns / 1e3, st->wake_max_ns / 1e3,
-	    st->step_p99_ns / 1e3, st->step_max_ns / 1e3, (unsigned long long)st->overruns);
+	    st->step_p99_ns / 1e3, st->step_max_ns / 1e3, (unsigned long long)st->overruns, steal);
 	add(m, st->telemetry_drops || st->event_drops ? AALR_TOP_WARN : AALR_TOP_PLAIN,
 	    "drops  telemetry %llu  events %llu   setpoints applied %llu rejected %llu   lease %s",
 	    (unsigned long long)st->telemetry_drops, (unsigned long long)st->event_drops,

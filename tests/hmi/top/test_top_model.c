@@ -91,8 +91,8 @@ static void a_status_record_shows_every_part_with_its_units(void **state)
 	assert_string_equal(M.lines[0].text, "aalr top   mode aquatic   (q quits, r redraws)");
 	assert_int_equal(M.lines[0].attr, AALR_TOP_TITLE);
 	assert_string_equal(line("rt "), "rt     rowing    fault none  medium water");
-	assert_string_equal(line("loop "), "loop   250 Hz  cycles 123456  wake p99 85 us max 1234 us"
-					   "  step p99 300 us max 900 us  overruns 0");
+	assert_string_equal(line("loop "), "loop   250 Hz  cycles 123456  wake p99/max 85/1234 us"
+					   "  step p99/max 300/900 us  overruns 0  steal -");
 	assert_string_equal(line("drops "), "drops  telemetry 0  events 0   setpoints applied 0 "
 					    "rejected 0   lease ok");
 	assert_string_equal(line("stroke "), "stroke amplitude 60.0 deg  freq 1.00 Hz  offset 0.0 "
@@ -324,6 +324,152 @@ static void the_last_trial_is_summarised_with_its_speed(void **state)
 	json_decref(t);
 }
 
+/* The first @len bytes of a /proc/stat: the steal counter, or the refusal. */
+static int parse(const char *text, uint64_t *ticks)
+{
+	return aalr_top_steal_parse(text, strlen(text), ticks);
+}
+
+static void the_steal_is_the_cpu_lines_eighth_counter(void **state)
+{
+	/* this machine's head of /proc/stat, steal made non-zero */
+	static const char stat[] = "cpu  3995794 44632 2900573 3328628 20697 0 46022 1234 0 0\n"
+				   "cpu0 1961271 20727 1426033 1735710 4499 0 19616 999 0 0\n"
+				   "intr 1 2 3";
+	uint64_t ticks = 77;
+
+	(void)state;
+	assert_int_equal(parse(stat, &ticks), 0);
+	assert_int_equal(ticks, 1234);
+	/* a kernel without guest counters: the eight are enough */
+	assert_int_equal(parse("cpu 1 2 3 4 5 6 7 8\n", &ticks), 0);
+	assert_int_equal(ticks, 8);
+	assert_int_equal(parse("cpu 0 0 0 0 0 0 0 18446744073709551615 0\n", &ticks), 0);
+	assert_true(ticks == UINT64_MAX);
+	/* the buffer need not end in a NUL: its length bounds the line */
+	assert_int_equal(aalr_top_steal_parse("cpu 1 2 3 4 5 6 7 9\nXX", 20, &ticks), 0);
+	assert_int_equal(ticks, 9);
+}
+
+static void a_bad_or_short_stat_line_is_refused_and_changes_nothing(void **state)
+{
+	static const char *const bad[] = {
+		"",
+		"\n",
+		"cpu\n",
+		"cpu \n",
+		"cpu 1 2 3 4 5 6 7\n",           /* no steal counter */
+		"cpu 1 2 3 4 5 6 7 8",            /* cut before its end: 8 may be 80 */
+		"cpu0 1 2 3 4 5 6 7 8\n",        /* one CPU's, not the machine's */
+		"intr 1 2 3 4 5 6 7 8\n",
+		"cpu 1 2 3 4 5 6 7 x8\n",
+		"cpu 1 2 3 4 5 6 7 -8\n",
+		"cpu 1 2 3 4 5 6 7 8.5\n",
+		"cpu 1 2 3 4 5 6 7 nan\n",
+		"cpu 1 2 3 4 5 6 7 inf\n",
+		"cpu 1 2 3 4 5 6 7 8 nan\n",     /* a later counter that is none */
+		"cpu 1 2 3 4 5 6 7 18446744073709551616\n", /* beyond 64 bits */
+		"cpu\t1 2 3 4 5 6 7 8\n",
+	};
+	uint64_t ticks = 77;
+
+	(void)state;
+	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+		if (parse(bad[i], &ticks) != -EINVAL)
+			fail_msg("'%s' was not refused", bad[i]);
+		assert_int_equal(ticks, 77);
+	}
+	/* the newline beyond the length given is not there */
+	assert_int_equal(aalr_top_steal_parse("cpu 1 2 3 4 5 6 7 8\n", 19, &ticks), -EINVAL);
+	assert_int_equal(ticks, 77);
+}
+
+static void the_steal_clock_rate_must_be_a_positive_count_of_ticks(void **state)
+{
+	struct aalr_top_steal s;
+
+	(void)state;
+	memset(&s, 0x5a, sizeof(s));
+	assert_int_equal(aalr_top_steal_init(&s, -1), -EINVAL); /* sysconf's failure */
+	assert_int_equal(aalr_top_steal_init(&s, 0), -EINVAL);
+	assert_int_equal(aalr_top_steal_init(&s, 1000001), -EINVAL);
+	assert_int_equal(((unsigned char *)&s)[0], 0x5a);
+	assert_int_equal(aalr_top_steal_init(&s, 100), 0);
+	assert_int_equal(s.tick_hz, 100);
+	assert_false(s.have);
+	assert_true(isnan(s.ms_per_s));
+}
+
+static const char *loop_line(struct aalr_abi_status *st, int64_t now_ns)
+{
+	st->now_mono_ns = now_ns;
+	aalr_top_model_build(&M, st, NULL, NULL, now_ns);
+	return strstr(line("loop "), "steal ");
+}
+
+static void the_loop_line_shows_the_last_intervals_steal_and_the_total(void **state)
+{
+	struct aalr_abi_status st;
+	int64_t t = 100 * S_NS;
+
+	(void)state;
+	record(&st);
+	/* never initialised (sysconf failed): nothing to say */
+	aalr_top_steal_sample(&M.steal, 1000, t);
+	assert_string_equal(loop_line(&st, t), "steal -");
+	assert_int_equal(aalr_top_steal_init(&M.steal, 100), 0);
+	assert_string_equal(loop_line(&st, t), "steal -");
+	/* the first sample: a baseline, no interval yet */
+	aalr_top_steal_sample(&M.steal, 1000, t);
+	assert_string_equal(loop_line(&st, t), "steal - ms/s, 0.00 s total");
+	/* 10 ticks (100 ms) in 0.25 s */
+	t += S_NS / 4;
+	aalr_top_steal_sample(&M.steal, 1010, t);
+	assert_string_equal(loop_line(&st, t), "steal 400 ms/s, 0.10 s total");
+	/* none in the next 0.5 s */
+	t += S_NS / 2;
+	aalr_top_steal_sample(&M.steal, 1010, t);
+	assert_string_equal(loop_line(&st, t), "steal 0 ms/s, 0.10 s total");
+	/* two CPUs' worth: 2 s of steal in 1 s */
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 1210, t);
+	assert_string_equal(loop_line(&st, t), "steal 2000 ms/s, 2.10 s total");
+}
+
+static void a_steal_count_that_goes_backwards_or_is_missing_is_no_data(void **state)
+{
+	struct aalr_abi_status st;
+	int64_t t = 100 * S_NS;
+
+	(void)state;
+	record(&st);
+	assert_int_equal(aalr_top_steal_init(&M.steal, 100), 0);
+	aalr_top_steal_sample(&M.steal, 1000, t);
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 1010, t);
+	assert_string_equal(loop_line(&st, t), "steal 100 ms/s, 0.10 s total");
+	/* backwards: no data, the total kept, and a new baseline */
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 500, t);
+	assert_string_equal(loop_line(&st, t), "steal - ms/s, 0.10 s total");
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 505, t);
+	assert_string_equal(loop_line(&st, t), "steal 50 ms/s, 0.15 s total");
+	/* a refresh without a reading: no data; the next spans both intervals */
+	t += S_NS;
+	aalr_top_steal_none(&M.steal);
+	assert_string_equal(loop_line(&st, t), "steal - ms/s, 0.15 s total");
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 525, t);
+	assert_string_equal(loop_line(&st, t), "steal 100 ms/s, 0.35 s total");
+	/* a sample at the last one's time: no interval, its ticks wait for the next */
+	aalr_top_steal_sample(&M.steal, 530, t);
+	assert_string_equal(loop_line(&st, t), "steal - ms/s, 0.35 s total");
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 530, t);
+	assert_string_equal(loop_line(&st, t), "steal 50 ms/s, 0.40 s total");
+}
+
 static void building_the_view_allocates_nothing(void **state)
 {
 	static struct aalr_top_sup sup = {.up = true, .mode = "aquatic", .last_trial = "#1"};
@@ -335,9 +481,18 @@ static void building_the_view_allocates_nothing(void **state)
 	st.n_arms = 4;
 	st.fault = AALR_FAULT_RUNAWAY;
 	aalr_top_sup_event(&sup, "warm-up");
+	assert_int_equal(aalr_top_steal_init(&M.steal, 100), 0);
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
 	aalr_nomalloc_begin();
 	for (int i = 0; i < 100; i++) {
+		char stat[64];
+		uint64_t ticks = 0;
+
+		snprintf(stat, sizeof(stat), "cpu  1 2 3 4 5 6 7 %d 0 0\n", i % 50);
+		if (aalr_top_steal_parse(stat, strlen(stat), &ticks) == 0)
+			aalr_top_steal_sample(&M.steal, ticks, st.now_mono_ns);
+		else
+			aalr_top_steal_none(&M.steal);
 		st.now_mono_ns += S_NS;
 		st.zones[0].now.temp_mc += 10;
 		aalr_top_sup_event(&sup, "script: started x.lua");
@@ -365,6 +520,13 @@ int main(void)
 			events_keep_the_last_eight_newest_last_without_control_bytes, setup),
 		cmocka_unit_test(notifications_become_event_lines_and_strokes_are_left_out),
 		cmocka_unit_test(the_last_trial_is_summarised_with_its_speed),
+		cmocka_unit_test(the_steal_is_the_cpu_lines_eighth_counter),
+		cmocka_unit_test(a_bad_or_short_stat_line_is_refused_and_changes_nothing),
+		cmocka_unit_test(the_steal_clock_rate_must_be_a_positive_count_of_ticks),
+		cmocka_unit_test_setup(the_loop_line_shows_the_last_intervals_steal_and_the_total,
+				       setup),
+		cmocka_unit_test_setup(a_steal_count_that_goes_backwards_or_is_missing_is_no_data,
+				       setup),
 		cmocka_unit_test_setup(building_the_view_allocates_nothing, setup),
 	};
 

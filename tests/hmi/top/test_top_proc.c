@@ -363,6 +363,11 @@ static void top_shows_rt_then_the_supervisor_updates_survives_a_resize_and_quits
 	assert_int_equal(tmux("resize-window", "-t", "top", "-x", "140", "-y", "45", NULL), 0);
 	expect_screen("top", "events (newest last)");
 	assert_int_equal(strncmp(F.screen, "aalr top   mode ", 16), 0);
+	/* the machine's steal, read from /proc/stat at each refresh: wide
+	 * enough now for the loop line's end */
+	expect_screen("top", " ms/s, ");
+	assert_non_null(strstr(F.screen, "  steal "));
+	assert_non_null(strstr(F.screen, " s total\n"));
 	/* q: exit 0, the terminal as it was */
 	assert_int_equal(tmux("send-keys", "-t", "top", "q", NULL), 0);
 	expect_exit_restored("top");
