@@ -127,13 +127,16 @@ static const struct command commands[] = {
 	  .usage = "trials [RUN] [OPTIONS]",
 	  .options = GLOBAL_OPTIONS,
 	  .example = "  aalr trials\n  aalr trials runs/session-20260101T120000Z --json\n",
-	  .notes = "RUN: a run folder's name (in the supervisor's runs_dir) or a path (with a\n"
-		   "'/': read without asking the supervisor); default the latest.\n"
+	  .notes = "RUN: a run folder's name (in the supervisor's runs_dir, which it names as an\n"
+		   "absolute path: found from any working directory) or a path (with a '/': read\n"
+		   "as given, without asking the supervisor); default the latest.\n"
 		   "--json: {\"run\": PATH, \"trials\": [{the trials.csv columns}]}.\n"}},
 	{"runs", 0, 0, ctl__simple,
 	 {.summary = "runs: the run folders, and the one being written",
 	  .usage = "runs [OPTIONS]", .options = GLOBAL_OPTIONS, .example = "  aalr runs\n",
-	  .notes = "--json: {\"runs_dir\", \"runs\": [NAME], \"current\": PATH|null}.\n"}},
+	  .notes = "--json: {\"runs_dir\", \"runs\": [NAME], \"current\": PATH|null}; runs_dir and\n"
+		   "current are absolute (a relative [supervisor] runs_dir is the supervisor's\n"
+		   "working directory's at its start).\n"}},
 };
 
 enum {

@@ -438,7 +438,8 @@ int ctl__log(struct ctl *g)
 /* ---- trials ---- */
 
 /* The folder: a path as given, else a name in the supervisor's runs_dir
- * (default its "latest" link, else the last name). */
+ * (default its "latest" link, else the last name), which the supervisor
+ * names as an absolute path. */
 static int run_folder(struct ctl *g, char *path, size_t len)
 {
 	json_t *r = NULL, *runs;
@@ -459,7 +460,13 @@ static int run_folder(struct ctl *g, char *path, size_t len)
 	dir = ctl__str(r, "runs_dir");
 	runs = json_object_get(r, "runs");
 	n = json_array_size(runs);
-	if (g->operand) {
+	/* relative to the supervisor's working directory, not ours: reading
+	 * it here could show another folder's trials */
+	if (dir[0] != '/')
+		rc = aalr_cli_fail("trials: the supervisor's runs_dir '%s' is not absolute (an "
+				   "older aalr-supervisor?): give the run folder's path",
+				   dir);
+	else if (g->operand) {
 		snprintf(path, len, "%s/%s", dir, g->operand);
 	} else {
 		snprintf(path, len, "%s/latest", dir);

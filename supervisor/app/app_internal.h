@@ -3,6 +3,8 @@
 #ifndef SUP_APP_INTERNAL_H
 #define SUP_APP_INTERNAL_H
 
+#include <limits.h>
+
 #include "aalr_client.h"
 #include "aalr_seq.h"
 #include "aalr_status.h"
@@ -19,6 +21,10 @@
 
 struct sup_app {
 	struct sup_app_config cfg;
+	/* [supervisor] runs_dir made absolute at start-up: what the logger
+	 * writes in and what the socket names (runs, status' log.dir), so a
+	 * client in another working directory finds those folders */
+	char runs_dir[PATH_MAX];
 	struct aalr_client cl;
 	bool attached;
 	int epfd, tfd, sfd;

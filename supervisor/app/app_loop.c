@@ -246,7 +246,7 @@ static void open_log(struct sup_app *a)
 	aalr_shm_info(a->cl.shm, &info);
 	have_th = sup_app_rt_thread_find(info.creator_pid, &th) == 0;
 	const struct sup_log_config lc = {
-		.runs_dir = c->supervisor.runs_dir[0] ? c->supervisor.runs_dir : NULL,
+		.runs_dir = a->runs_dir,
 		.name = a->cfg.name && a->cfg.name[0] ? a->cfg.name : NULL,
 		.n_arms = c->n_arms,
 		.n_zones = c->n_zones,
@@ -276,6 +276,28 @@ static void open_log(struct sup_app *a)
 	sup_log_set_observer(a->log, sup_app__take, a);
 }
 
+/* A relative runs_dir is the supervisor's working directory's, which no
+ * client shares: it is fixed here, once, against this process's. */
+static int runs_dir_abs(struct sup_app *a, char *err, size_t errlen)
+{
+	const char *d = a->cfg.conf.supervisor.runs_dir[0] ? a->cfg.conf.supervisor.runs_dir
+							    : "runs";
+	char cwd[PATH_MAX];
+	int n;
+
+	if (d[0] == '/')
+		n = snprintf(a->runs_dir, sizeof(a->runs_dir), "%s", d);
+	else if (!getcwd(cwd, sizeof(cwd)))
+		return aalr_fail(err, errlen, -errno, "runs_dir %s: the working directory: %s", d,
+				 strerror(errno));
+	else
+		n = snprintf(a->runs_dir, sizeof(a->runs_dir), "%s/%s",
+			     strcmp(cwd, "/") == 0 ? "" : cwd, d);
+	if (n < 0 || (size_t)n >= sizeof(a->runs_dir))
+		return aalr_fail(err, errlen, -ENAMETOOLONG, "runs_dir %s: path too long", d);
+	return 0;
+}
+
 int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *err,
 		 size_t errlen)
 {
@@ -288,6 +310,9 @@ int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *e
 	a->epfd = a->tfd = a->sfd = -1;
 	a->script_mode = -1;
 	a->tick_ns = (int64_t)llround(1e9 / cfg->conf.supervisor.tick_hz);
+	rc = runs_dir_abs(a, err, errlen);
+	if (rc)
+		goto err_free;
 	a->hist = calloc(SUP_APP_HISTORY, sizeof(*a->hist));
 	if (!a->hist) {
 		rc = aalr_fail(err, errlen, -ENOMEM, "out of memory");

@@ -351,13 +351,13 @@ static int by_name(const void *x, const void *y)
 	return strcmp(*(char *const *)x, *(char *const *)y);
 }
 
-/* The run folders' names (at most 1000, sorted) and the one being written. */
+/* The run folders' names (at most 1000, sorted) and the one being written,
+ * under runs_dir as an absolute path. */
 static int m_runs(void *ctx, const struct sup_sock_peer *peer, const json_t *params,
 		  json_t **result, struct sup_rpc_error *err)
 {
 	struct sup_app *a = ctx;
-	const char *dir = a->cfg.conf.supervisor.runs_dir[0] ? a->cfg.conf.supervisor.runs_dir
-							      : "runs";
+	const char *dir = a->runs_dir;
 	char *names[1000];
 	size_t n = 0;
 	struct sup_log_status ls;

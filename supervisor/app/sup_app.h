@@ -11,6 +11,9 @@
  * accounting) and steps the script.
  *
  * The run log: sup_app_open() opens it in cfg.conf.supervisor.runs_dir
+ * (a relative one made absolute against the working directory first, and
+ * so named by the socket's runs and status: -ENAMETOOLONG, or getcwd's
+ * error, refuses the start)
  * with the session's name, the config's text and what RT's status block
  * says (instance = started_mono_ns, so a restarted supervisor resumes the
  * dead one's folder without loss); every RT event goes to events.log after

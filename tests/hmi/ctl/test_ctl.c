@@ -9,6 +9,7 @@
  * machine cannot reach on the sim (AERIAL, then AQUATIC: the stiffness
  * probe is not in the loop) is tested by its refusals.
  */
+#include <limits.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -44,6 +45,8 @@ struct fx {
 	char out_path[160], err_path[160], in_path[160];
 	char out[65536], err[8192];
 	pid_t bg;              /* an `aalr` in the background (log) */
+	const char *aalr_cwd;  /* where `aalr` runs; NULL: the test's directory */
+	const char *sup_cwd;   /* where aalr-supervisor runs; NULL: the test's */
 };
 
 static struct fx F;
@@ -94,7 +97,8 @@ static pid_t spawn(const char *in, const char *const *args)
 		int e = open(F.err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
 
 		prctl(PR_SET_PDEATHSIG, SIGKILL);
-		if (i < 0 || o < 0 || e < 0 || dup2(i, 0) < 0 || dup2(o, 1) < 0 || dup2(e, 2) < 0)
+		if (i < 0 || o < 0 || e < 0 || dup2(i, 0) < 0 || dup2(o, 1) < 0 || dup2(e, 2) < 0 ||
+		    (F.aalr_cwd && chdir(F.aalr_cwd) != 0))
 			_exit(126);
 		execv(argv[0], argv);
 		_exit(127);
@@ -147,6 +151,14 @@ static json_t *out_json(void)
 	if (!j)
 		fail_msg("stdout is not one JSON value: %s: %s", je.text, F.out);
 	return j;
+}
+
+/* A string member of @o, "" when absent. */
+static const char *ctl_str(const json_t *o, const char *key)
+{
+	const char *v = json_string_value(json_object_get(o, key));
+
+	return v ? v : "";
 }
 
 static void expect(int rc, int want)
@@ -276,7 +288,8 @@ static void start_stack(void)
 		close(out[0]);
 		if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != parent)
 			_exit(125);
-		if (e < 0 || dup2(out[1], 1) < 0 || dup2(e, 2) < 0)
+		if (e < 0 || dup2(out[1], 1) < 0 || dup2(e, 2) < 0 ||
+		    (F.sup_cwd && chdir(F.sup_cwd) != 0))
 			_exit(126);
 		execv(sup_argv[0], sup_argv);
 		_exit(127);
@@ -591,6 +604,71 @@ static void trials_reads_a_run_folder_by_path_by_name_and_the_latest(void **stat
 	assert_non_null(strstr(F.err, "no-such-run/trials.csv: No such file or directory"));
 }
 
+static void write_trials(const char *dir, const char *rows)
+{
+	char csv[PATH_MAX + 16];
+
+	assert_int_equal(mkdir(dir, 0700), 0);
+	snprintf(csv, sizeof(csv), "%s/trials.csv", dir);
+	write_text(csv, rows);
+}
+
+/*
+ * A relative runs_dir is the supervisor's working directory's. `aalr
+ * trials` run from another directory (which holds a runs/ of its own with
+ * a folder of the same name) reads the run the supervisor wrote, by name
+ * and the latest, and `aalr runs` names the folders absolute.
+ */
+static void trials_finds_the_supervisors_run_from_another_working_directory(void **state)
+{
+	char elsewhere[200], dir[300], real[PATH_MAX], runs[PATH_MAX + 8], want[PATH_MAX + 64];
+	json_t *j;
+
+	(void)state;
+	set("supervisor", "runs_dir", "runs");
+	snprintf(elsewhere, sizeof(elsewhere), "%s/elsewhere", F.sim.dir);
+	assert_int_equal(mkdir(elsewhere, 0700), 0);
+	snprintf(dir, sizeof(dir), "%s/runs", elsewhere);
+	assert_int_equal(mkdir(dir, 0700), 0);
+	snprintf(dir, sizeof(dir), "%s/runs/zz-recorded", elsewhere);
+	write_trials(dir, "index,label,amplitude_deg,freq_hz\n0,\"decoy\",1,1\n");
+	F.sup_cwd = F.sim.dir;
+	F.aalr_cwd = elsewhere;
+	start_stack();
+	assert_non_null(realpath(F.sim.dir, real));
+	snprintf(runs, sizeof(runs), "%s/runs", real);
+	snprintf(dir, sizeof(dir), "%s/runs/zz-recorded", F.sim.dir);
+	write_trials(dir, "index,label,amplitude_deg,freq_hz\n0,\"a110\",110,1\n"
+			  "1,\"a60\",60,0.5\n");
+
+	expect(aalr("trials", "zz-recorded", "--json"), 0);
+	j = out_json();
+	snprintf(want, sizeof(want), "%s/zz-recorded", runs);
+	assert_string_equal(json_string_value(json_object_get(j, "run")), want);
+	assert_int_equal(json_array_size(json_object_get(j, "trials")), 2);
+	assert_string_equal(ctl_str(json_array_get(json_object_get(j, "trials"), 0), "label"),
+			    "a110");
+	json_decref(j);
+	expect(aalr("trials", "zz-recorded"), 0);
+	snprintf(want, sizeof(want), "%s/zz-recorded: 2 trial(s)\n", runs);
+	assert_int_equal(strncmp(F.out, want, strlen(want)), 0);
+
+	/* the latest: the supervisor's session folder, no trial yet */
+	expect(aalr("trials", "--json"), 0);
+	j = out_json();
+	snprintf(want, sizeof(want), "%s/latest", runs);
+	assert_string_equal(json_string_value(json_object_get(j, "run")), want);
+	assert_int_equal(json_array_size(json_object_get(j, "trials")), 0);
+	json_decref(j);
+
+	expect(aalr("runs", "--json"), 0);
+	j = out_json();
+	assert_string_equal(json_string_value(json_object_get(j, "runs_dir")), runs);
+	assert_int_equal(strncmp(ctl_str(j, "current"), runs, strlen(runs)), 0);
+	assert_int_equal(ctl_str(j, "current")[strlen(runs)], '/');
+	json_decref(j);
+}
+
 /*
  * The whole wait of a transition: joints started liquid in 5 degC water
  * supercool, recalesce and freeze, so the way to AERIAL completes (about
@@ -638,6 +716,9 @@ int main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(
 			trials_reads_a_run_folder_by_path_by_name_and_the_latest, setup, teardown),
+		cmocka_unit_test_setup_teardown(
+			trials_finds_the_supervisors_run_from_another_working_directory, setup,
+			teardown),
 		cmocka_unit_test_setup_teardown(
 			mode_waits_for_aerial_then_names_the_fault_that_ends_aquatic, setup,
 			teardown),
