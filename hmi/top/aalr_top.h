@@ -58,6 +58,22 @@ struct aalr_top_sup {
 	char last_trial[AALR_TOP_COLS];/* the last one, summarised; "" none */
 	char events[AALR_TOP_EVENTS][AALR_TOP_COLS]; /* ring, oldest overwritten */
 	uint32_t n_events;             /* events received so far (the ring's head) */
+	/* Progress, from the last status (shown only while up; each part
+	 * false when the status had none or one out of shape): */
+	bool sweep;                    /* a script's sweep{} runs */
+	uint32_t sweep_done;           /* its trials finished, 0 .. sweep_total */
+	uint32_t sweep_total;          /* its trials, at least 1 */
+	double sweep_left_s;           /* the script's estimate of the seconds left */
+	char sweep_label[64];          /* the trial under way, as sent (the model
+					* blanks control bytes) */
+	bool has_zone_left[AALR_ABI_MAX_ZONES];
+	double zone_left_s[AALR_ABI_MAX_ZONES]; /* the thermal model's seconds to each
+						 * zone's target at full power */
+	bool has_melt_left;
+	double melt_left_s;            /* to_aquatic: the model's seconds until every
+					* zone is melted, the dwell not included */
+	bool has_melt_dwell;
+	double melt_dwell_s;           /* the dwell held after it */
 };
 
 /* Add @text (an event or a supervisor line, clipped) to @s's ring; a
@@ -139,7 +155,10 @@ int aalr_top_model_init(struct aalr_top_model *m, double melt_c, double nucleati
  * (CLOCK_MONOTONIC, to judge the status's age). Every number of the record
  * is shown as it is, bounded first: an n_arms or n_zones above the ABI's
  * maximum is clipped, a temperature outside the sensors' range (or the
- * "none" marker) shows as "-", a reason without its NUL is cut. Returns the
+ * "none" marker) shows as "-", a reason without its NUL is cut. A zone's
+ * time to its target is the supervisor's thermal model's when it has one
+ * ("~N s (model)"), else the observed heating rate's ("~N s (rate)"); the
+ * sweep under way and the melt's time left get a line each. Returns the
  * number of lines. [any]
  */
 uint32_t aalr_top_model_build(struct aalr_top_model *m, const struct aalr_abi_status *st,

@@ -39,6 +39,16 @@ void top_sup__close(struct top_sup *s);
  * line (a stroke boundary: the stroke count is on screen), -EINVAL for
  * params of another shape. [any] */
 int top_sup__event_text(const json_t *params, char *buf, size_t len);
+/* The progress parts of a status result (@status, an object) into @v:
+ * "sweep" ({"done", "total", "left_s", "label"} or null), each
+ * "zones"[i]."left_s", "melt_left_s" and "melted_dwell_s" (a number or
+ * null). Each part is checked on its own (counts whole, 0 <= done <= total,
+ * 1 <= total <= TOP_SUP_MAX_TRIALS, seconds in 0 .. TOP_SUP_MAX_S); a part
+ * that is null, absent or out of shape is set to none and the rest is
+ * kept. 0, or -EINVAL when some part was refused. [any] */
+int top_sup__progress(const json_t *status, struct aalr_top_sup *v);
+#define TOP_SUP_MAX_TRIALS 1000000u
+#define TOP_SUP_MAX_S 1e7 /* 116 days: beyond it a number is no estimate */
 /* The last trial of a trials result (an array), summarised; 0, -ENOENT (none),
  * -EINVAL (not an array of objects). [any] */
 int top_sup__trial_text(const json_t *trials, char *buf, size_t len, uint32_t *n);

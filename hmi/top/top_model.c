@@ -110,19 +110,23 @@ static const char *phase_name(uint8_t p)
 	}
 }
 
-/* "~N s" to the target at the current rate, "-" when off, there, or not
- * heading for it. */
+/* "~N s (model)" from the supervisor's thermal model; without it "~N s
+ * (rate)" at the current rate, "-" when off, there, or not heading for it. */
 static void eta_text(char *buf, size_t len, const struct aalr_top_model *m, unsigned z,
-		     int32_t temp_mc, int32_t target_mc)
+		     int32_t temp_mc, int32_t target_mc, const struct aalr_top_sup *sup)
 {
 	double gap = (target_mc - temp_mc) / 1000.0, rate = m->rate_c_s[z], s;
 
 	snprintf(buf, len, "-");
+	if (sup && sup->up && sup->has_zone_left[z]) {
+		snprintf(buf, len, "~%.0f s (model)", sup->zone_left_s[z]);
+		return;
+	}
 	if (target_mc <= 0 || !temp_ok(temp_mc) || fabs(gap) < 0.25 || !isfinite(rate))
 		return;
 	s = gap / rate;
 	if (s > 0 && s < 86400 && fabs(rate) > 0.002)
-		snprintf(buf, len, "~%.0f s", s);
+		snprintf(buf, len, "~%.0f s (rate)", s);
 }
 
 static void temp_text(char *buf, size_t len, int32_t mc)
@@ -182,7 +186,8 @@ static void rt_lines(struct aalr_top_model *m, const struct aalr_abi_status *st,
 	    st->strokes);
 }
 
-static void zone_lines(struct aalr_top_model *m, const struct aalr_abi_status *st)
+static void zone_lines(struct aalr_top_model *m, const struct aalr_abi_status *st,
+		       const struct aalr_top_sup *sup)
 {
 	uint32_t n = st->n_zones < AALR_ABI_MAX_ZONES ? st->n_zones : AALR_ABI_MAX_ZONES;
 
@@ -190,7 +195,7 @@ static void zone_lines(struct aalr_top_model *m, const struct aalr_abi_status *s
 	    "zone  temp C   target C  phase        duty    heater  fault           to target");
 	for (unsigned z = 0; z < n; z++) {
 		const struct aalr_abi_zone_sample *s = &st->zones[z].now;
-		char t[16], tg[16], eta[24];
+		char t[16], tg[16], eta[32];
 
 		if (temp_ok(s->temp_mc)) {
 			phase_step(m, z, s->temp_mc);
@@ -201,7 +206,7 @@ static void zone_lines(struct aalr_top_model *m, const struct aalr_abi_status *s
 			temp_text(tg, sizeof(tg), s->target_mc);
 		else
 			snprintf(tg, sizeof(tg), "off");
-		eta_text(eta, sizeof(eta), m, z, s->temp_mc, s->target_mc);
+		eta_text(eta, sizeof(eta), m, z, s->temp_mc, s->target_mc, sup);
 		add(m, s->fault ? AALR_TOP_BAD : AALR_TOP_PLAIN,
 		    "%-4u  %-7s  %-8s  %-11s  %5.1f%%  %-6s  %-14s  %s", z + 1, t, tg,
 		    phase_name(m->phase[z]), s->duty_permille / 10.0, s->heater_on ? "on" : "off",
@@ -227,6 +232,27 @@ static void arm_lines(struct aalr_top_model *m, const struct aalr_abi_status *st
 	}
 }
 
+/* The sweep (trial K of N is the one under way) and the melt's time left. */
+static void progress_lines(struct aalr_top_model *m, const struct aalr_top_sup *sup)
+{
+	char label[sizeof(sup->sweep_label)], dwell[48] = "";
+
+	if (sup->sweep && sup->sweep_done < sup->sweep_total) {
+		clip_copy(label, sizeof(label), sup->sweep_label, sizeof(sup->sweep_label));
+		add(m, AALR_TOP_PLAIN, "sweep       trial %u of %u (%u done), ~%.0f s left, now %s",
+		    sup->sweep_done + 1, sup->sweep_total, sup->sweep_done, sup->sweep_left_s,
+		    label[0] ? label : "-");
+	} else if (sup->sweep) {
+		add(m, AALR_TOP_PLAIN, "sweep       all %u trials done, ~%.0f s left",
+		    sup->sweep_total, sup->sweep_left_s);
+	}
+	if (sup->has_melt_dwell)
+		snprintf(dwell, sizeof(dwell), ", then held %.0f s", sup->melt_dwell_s);
+	if (sup->has_melt_left)
+		add(m, AALR_TOP_PLAIN, "melting     every zone melted in ~%.0f s (the thermal model)%s",
+		    sup->melt_left_s, dwell);
+}
+
 static void sup_lines(struct aalr_top_model *m, const struct aalr_top_sup *sup)
 {
 	if (!sup)
@@ -238,6 +264,7 @@ static void sup_lines(struct aalr_top_model *m, const struct aalr_top_sup *sup)
 		    sup->mode[0] ? sup->mode : "?", sup->script ? "running" : "none",
 		    sup->script && sup->script_name[0] ? " " : "",
 		    sup->script ? sup->script_name : "", sup->trials);
+		progress_lines(m, sup);
 		if (sup->last_trial[0])
 			add(m, AALR_TOP_PLAIN, "last trial  %s", sup->last_trial);
 	}
@@ -259,7 +286,7 @@ uint32_t aalr_top_model_build(struct aalr_top_model *m, const struct aalr_abi_st
 	    sup && sup->up && sup->mode[0] ? sup->mode : "-");
 	if (st) {
 		rt_lines(m, st, now_mono_ns);
-		zone_lines(m, st);
+		zone_lines(m, st, sup);
 		arm_lines(m, st);
 	} else {
 		add(m, AALR_TOP_WARN, "rt     %s", rt_why && rt_why[0] ? rt_why : "not attached");

@@ -84,6 +84,83 @@ int top_sup__trial_text(const json_t *trials, char *buf, size_t len, uint32_t *n
 	return 0;
 }
 
+/* A number member in 0 .. TOP_SUP_MAX_S: 1 and *@out; 0 when null or
+ * absent; -EINVAL for anything else. */
+static int seconds(const json_t *o, const char *key, double *out)
+{
+	const json_t *j = json_object_get(o, key);
+	double v;
+
+	if (!j || json_is_null(j))
+		return 0;
+	if (!json_is_number(j))
+		return -EINVAL;
+	v = json_number_value(j);
+	if (!(v >= 0 && v <= TOP_SUP_MAX_S))
+		return -EINVAL;
+	*out = v;
+	return 1;
+}
+
+/* A whole count member in 0 .. TOP_SUP_MAX_TRIALS: 0 and *@out, or -EINVAL. */
+static int count(const json_t *o, const char *key, uint32_t *out)
+{
+	const json_t *j = json_object_get(o, key);
+	json_int_t v;
+
+	if (!json_is_integer(j))
+		return -EINVAL;
+	v = json_integer_value(j);
+	if (!(v >= 0 && v <= (json_int_t)TOP_SUP_MAX_TRIALS))
+		return -EINVAL;
+	*out = (uint32_t)v;
+	return 0;
+}
+
+static int sweep_part(const json_t *sw, struct aalr_top_sup *v)
+{
+	const char *label = json_string_value(json_object_get(sw, "label"));
+	uint32_t done, total;
+	double left;
+
+	v->sweep = false;
+	if (!sw || json_is_null(sw))
+		return 0;
+	if (!json_is_object(sw) || count(sw, "done", &done) || count(sw, "total", &total) ||
+	    !(total >= 1 && done <= total) || seconds(sw, "left_s", &left) != 1 || !label)
+		return -EINVAL;
+	v->sweep = true;
+	v->sweep_done = done;
+	v->sweep_total = total;
+	v->sweep_left_s = left;
+	snprintf(v->sweep_label, sizeof(v->sweep_label), "%s", label);
+	return 0;
+}
+
+int top_sup__progress(const json_t *status, struct aalr_top_sup *v)
+{
+	const json_t *zones = json_object_get(status, "zones");
+	bool bad = sweep_part(json_object_get(status, "sweep"), v) != 0 || !json_is_object(status);
+	int rc;
+
+	for (unsigned z = 0; z < AALR_ABI_MAX_ZONES; z++) {
+		const json_t *zo = json_array_get(zones, z);
+
+		rc = zo ? seconds(zo, "left_s", &v->zone_left_s[z]) : 0;
+		v->has_zone_left[z] = rc == 1;
+		bad = bad || rc < 0 || (zo && !json_is_object(zo));
+	}
+	if (zones && !json_is_array(zones))
+		bad = true;
+	rc = seconds(status, "melt_left_s", &v->melt_left_s);
+	v->has_melt_left = rc == 1;
+	bad = bad || rc < 0;
+	rc = seconds(status, "melted_dwell_s", &v->melt_dwell_s);
+	v->has_melt_dwell = rc == 1;
+	bad = bad || rc < 0;
+	return bad ? -EINVAL : 0;
+}
+
 void top_sup__init(struct top_sup *s, const char *path)
 {
 	memset(s, 0, sizeof(*s));
@@ -183,6 +260,7 @@ static int ask_status(struct top_sup *s)
 	mode = json_string_value(json_object_get(r, "mode"));
 	snprintf(s->view.mode, sizeof(s->view.mode), "%s", mode ? mode : "?");
 	s->view.script = json_is_true(json_object_get(r, "script"));
+	(void)top_sup__progress(r, &s->view); /* a part out of shape is not shown */
 	json_decref(r);
 	return 0;
 }

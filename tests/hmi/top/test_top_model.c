@@ -470,9 +470,200 @@ static void a_steal_count_that_goes_backwards_or_is_missing_is_no_data(void **st
 	assert_string_equal(loop_line(&st, t), "steal 50 ms/s, 0.40 s total");
 }
 
+static json_t *loads(const char *text)
+{
+	json_error_t je;
+	json_t *j = json_loads(text, 0, &je);
+
+	if (!j)
+		fail_msg("bad JSON in the test: %s: %s", je.text, text);
+	return j;
+}
+
+/* The status result's progress parts as the supervisor sends them. */
+static const char progress_json[] =
+	"{\"mode\": \"to_aquatic\", \"script\": true,"
+	" \"sweep\": {\"done\": 2, \"total\": 12, \"left_s\": 95.4,"
+	" \"label\": \"a110 f1 x0 o0 r1\"},"
+	" \"zones\": [{\"zone\": 1, \"temp_c\": 25.5, \"left_s\": 120.2},"
+	" {\"zone\": 2, \"temp_c\": 25.5, \"left_s\": null}],"
+	" \"melt_left_s\": 148.0, \"melted_dwell_s\": 10.0}";
+
+static void the_sweep_and_the_models_times_left_are_read_from_the_status(void **state)
+{
+	static struct aalr_top_sup sup = {.up = true, .mode = "to_aquatic"};
+	json_t *j = loads(progress_json);
+
+	(void)state;
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	assert_true(sup.sweep);
+	assert_int_equal(sup.sweep_done, 2);
+	assert_int_equal(sup.sweep_total, 12);
+	assert_true(sup.sweep_left_s == 95.4);
+	assert_string_equal(sup.sweep_label, "a110 f1 x0 o0 r1");
+	assert_true(sup.has_zone_left[0] && sup.zone_left_s[0] == 120.2);
+	assert_false(sup.has_zone_left[1]);
+	assert_false(sup.has_zone_left[2]);
+	assert_true(sup.has_melt_left && sup.melt_left_s == 148.0);
+	assert_true(sup.has_melt_dwell && sup.melt_dwell_s == 10.0);
+	/* no sweep, nothing left to say: each part back to none */
+	j = loads("{\"sweep\": null, \"zones\": [{\"left_s\": null}], \"melt_left_s\": null}");
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	assert_false(sup.sweep);
+	assert_false(sup.has_zone_left[0]);
+	assert_false(sup.has_melt_left);
+	assert_false(sup.has_melt_dwell);
+	/* a supervisor of before the progress fields: none of them */
+	j = loads("{\"mode\": \"aerial\", \"zones\": [{\"zone\": 1}]}");
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	assert_false(sup.sweep || sup.has_zone_left[0] || sup.has_melt_left);
+}
+
+static void progress_out_of_shape_is_not_shown_and_the_rest_is_kept(void **state)
+{
+	static const char *const bad_sweeps[] = {
+		"{\"done\": 13, \"total\": 12, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": 0, \"total\": 0, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": -1, \"total\": 12, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": 1.5, \"total\": 12, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 2000000, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": -0.5, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": 1.7e308, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": \"95\", \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": null, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": 1}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": 1, \"label\": 7}",
+		"\"trial 2 of 12\"",
+		"[2, 12]",
+	};
+	/* below 0, beyond TOP_SUP_MAX_S (1e7), not a number */
+	static const char *const bad_seconds[] = {"-1", "-1e-9", "10000000.5", "1.7e308",
+						  "\"120\"", "true", "{}", "[1]"};
+	static struct aalr_top_sup sup;
+	char text[512], doc[256];
+	json_t *j;
+
+	(void)state;
+	for (size_t i = 0; i < sizeof(bad_sweeps) / sizeof(bad_sweeps[0]); i++) {
+		snprintf(text, sizeof(text),
+			 "{\"sweep\": %s, \"zones\": [{\"left_s\": 30}], \"melt_left_s\": 40}",
+			 bad_sweeps[i]);
+		sup.sweep = true;
+		j = loads(text);
+		if (top_sup__progress(j, &sup) != -EINVAL)
+			fail_msg("sweep %s was not refused", bad_sweeps[i]);
+		json_decref(j);
+		assert_false(sup.sweep);
+		assert_true(sup.has_zone_left[0] && sup.zone_left_s[0] == 30);
+		assert_true(sup.has_melt_left && sup.melt_left_s == 40);
+	}
+	for (size_t i = 0; i < sizeof(bad_seconds) / sizeof(bad_seconds[0]); i++) {
+		snprintf(doc, sizeof(doc),
+			 "{\"zones\": [{\"left_s\": %s}, {\"left_s\": 5}], \"melt_left_s\": 40}",
+			 bad_seconds[i]);
+		j = loads(doc);
+		assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+		json_decref(j);
+		assert_false(sup.has_zone_left[0]);
+		assert_true(sup.has_zone_left[1] && sup.zone_left_s[1] == 5);
+		assert_true(sup.has_melt_left);
+		snprintf(doc, sizeof(doc), "{\"zones\": [{\"left_s\": 5}], \"melt_left_s\": %s}",
+			 bad_seconds[i]);
+		j = loads(doc);
+		assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+		json_decref(j);
+		assert_false(sup.has_melt_left);
+		assert_true(sup.has_zone_left[0]);
+	}
+	/* the bounds themselves are in */
+	j = loads("{\"zones\": [{\"left_s\": 0}], \"melt_left_s\": 1e7}");
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	assert_true(sup.has_zone_left[0] && sup.zone_left_s[0] == 0);
+	assert_true(sup.has_melt_left && sup.melt_left_s == 1e7);
+	/* NaN and Inf cannot arrive: jansson refuses them as JSON (and a real
+	 * cannot be made of them), so the socket's line is a parse error */
+	assert_null(json_loads("{\"melt_left_s\": NaN}", 0, NULL));
+	assert_null(json_loads("{\"melt_left_s\": Infinity}", 0, NULL));
+	assert_null(json_loads("{\"melt_left_s\": 1e999}", 0, NULL));
+	assert_null(json_real(NAN));
+	assert_null(json_real(INFINITY));
+	/* zones of another shape, a status that is no object */
+	j = loads("{\"zones\": {\"left_s\": 5}, \"melt_left_s\": 40}");
+	assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+	json_decref(j);
+	assert_false(sup.has_zone_left[0]);
+	assert_true(sup.has_melt_left);
+	j = loads("{\"zones\": [7, {\"left_s\": 5}]}");
+	assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+	json_decref(j);
+	assert_false(sup.has_zone_left[0]);
+	assert_true(sup.has_zone_left[1]);
+	j = loads("[1]");
+	assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+	json_decref(j);
+	assert_false(sup.sweep || sup.has_zone_left[1] || sup.has_melt_left);
+}
+
+static void the_view_shows_the_sweep_the_models_eta_and_the_melts_time_left(void **state)
+{
+	static struct aalr_top_sup sup = {.up = true, .mode = "to_aquatic", .script = true};
+	struct aalr_abi_status st;
+	json_t *j = loads(progress_json);
+
+	(void)state;
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	record(&st);
+	st.n_zones = 2;
+	st.zones[0].now = (struct aalr_abi_zone_sample){.temp_mc = 25500, .target_mc = 40000};
+	st.zones[1].now = (struct aalr_abi_zone_sample){.temp_mc = 25500, .target_mc = 40000};
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	/* +0.5 K/s seen in both zones: zone 2 has no model estimate, so the rate */
+	st.now_mono_ns += S_NS;
+	st.zones[0].now.temp_mc = st.zones[1].now.temp_mc = 26000;
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	assert_string_equal(line("1     26"), "1     26.00    40.00     solid          0.0%  off   "
+					      "  -               ~120 s (model)");
+	assert_string_equal(line("2     26"), "2     26.00    40.00     solid          0.0%  off   "
+					      "  -               ~28 s (rate)");
+	assert_string_equal(line("sweep "), "sweep       trial 3 of 12 (2 done), ~95 s left, now "
+					    "a110 f1 x0 o0 r1");
+	assert_string_equal(line("melting "), "melting     every zone melted in ~148 s (the "
+					      "thermal model), then held 10 s");
+	/* the supervisor line, then the progress, then the last trial */
+	assert_ptr_equal(line("sweep "), line("supervisor ") + sizeof(M.lines[0]));
+	/* the sweep's last trial done; a label with control bytes blanked */
+	sup.sweep_done = 12;
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	assert_string_equal(line("sweep "), "sweep       all 12 trials done, ~95 s left");
+	sup.sweep_done = 0;
+	snprintf(sup.sweep_label, sizeof(sup.sweep_label), "a1\x1b[2J\n");
+	sup.has_melt_dwell = false;
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	assert_string_equal(line("sweep "), "sweep       trial 1 of 12 (0 done), ~95 s left, now "
+					    "a1 [2J ");
+	assert_string_equal(line("melting "), "melting     every zone melted in ~148 s (the "
+					      "thermal model)");
+	/* the supervisor gone: what it said last is not shown as if current */
+	sup.up = false;
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	assert_false(has_line("sweep "));
+	assert_false(has_line("melting "));
+	assert_non_null(strstr(line("1     26"), "~28 s (rate)"));
+}
+
 static void building_the_view_allocates_nothing(void **state)
 {
-	static struct aalr_top_sup sup = {.up = true, .mode = "aquatic", .last_trial = "#1"};
+	static struct aalr_top_sup sup = {.up = true, .mode = "aquatic", .last_trial = "#1",
+					  .sweep = true, .sweep_done = 1, .sweep_total = 4,
+					  .sweep_left_s = 30, .sweep_label = "a60 f1",
+					  .has_zone_left = {true, false, true}, .zone_left_s = {12},
+					  .has_melt_left = true, .melt_left_s = 40,
+					  .has_melt_dwell = true, .melt_dwell_s = 10};
 	struct aalr_abi_status st;
 
 	(void)state;
@@ -527,6 +718,10 @@ int main(void)
 				       setup),
 		cmocka_unit_test_setup(a_steal_count_that_goes_backwards_or_is_missing_is_no_data,
 				       setup),
+		cmocka_unit_test(the_sweep_and_the_models_times_left_are_read_from_the_status),
+		cmocka_unit_test(progress_out_of_shape_is_not_shown_and_the_rest_is_kept),
+		cmocka_unit_test_setup(
+			the_view_shows_the_sweep_the_models_eta_and_the_melts_time_left, setup),
 		cmocka_unit_test_setup(building_the_view_allocates_nothing, setup),
 	};
 

@@ -350,6 +350,17 @@ static void top_shows_rt_then_the_supervisor_updates_survives_a_resize_and_quits
 		c2 = screen_cycles();
 	} while (c2 == c1);
 	assert_true(c2 > c1);
+	/* heating asked over the socket: the zones' time to target is the
+	 * supervisor's thermal model's, read from its status */
+	{
+		char *argv[] = {AALR_BIN, "heat", "40", "--config", F.sim.config, NULL};
+		char out[192], err[192];
+
+		snprintf(out, sizeof(out), "%s/heat.out", F.sim.dir);
+		snprintf(err, sizeof(err), "%s/heat.err", F.sim.dir);
+		assert_int_equal(rt_proc_run(argv, out, err, WAIT_MS), 0);
+	}
+	expect_screen("top", " s (model)");
 	/* a smaller terminal: still drawn, from the top line */
 	assert_int_equal(tmux("resize-window", "-t", "top", "-x", "72", "-y", "20", NULL), 0);
 	assert_int_equal(tmux("display-message", "-p", "-t", "top", "#{pane_width}x#{pane_height}",
