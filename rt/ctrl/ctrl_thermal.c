@@ -179,10 +179,13 @@ void ctrl__thermal_step(struct ctrl *c, struct ctrl_outputs *out)
 		bool on = false;
 
 		sensor_faults(c, z);
-		if (!tsafe_check_cycle(&zn->safe, c->now_ns))
-			zone_trip(c, z);
+		/* The PID first when it is due: the lease guards a PID that stops
+		 * while the loop runs, and judged before its turn it charged a
+		 * stall of the loop itself (a cycle 1.5 s late) to the PID. */
 		if (!(c->now_ns - zn->last_pid_ns < zn->pid_period_ns))
 			pid_period(c, z);
+		if (!tsafe_check_cycle(&zn->safe, c->now_ns))
+			zone_trip(c, z);
 		if (zn->heating && zn->fault == AALR_FAULT_NONE && c->fault == AALR_FAULT_NONE)
 			on = tpid_output(&zn->pid, c->now_ns);
 		zn->heater_on = on;

@@ -605,6 +605,32 @@ static void a_stall_of_the_loop_itself_is_not_charged_to_the_servo(void **state)
 	assert_int_equal(strncmp(ctrl_fault_reason(&R.c), "ID 1: no good reply for 2", 25), 0);
 }
 
+/*
+ * The same for the heater's lease: the loop itself stalled 1.5 s (longer
+ * than the 1 s lease) while heating; in the first cycle after it the PID,
+ * due, runs before the lease is judged, so no HEATER_LEASE. aalr-rt on
+ * sim.ini latched "zone 1: the PID stopped renewing the heater's lease"
+ * there on a loaded machine (test_ctl, once in six runs under stress-ng):
+ * the lease was checked before the PID that renews it had its turn.
+ */
+static void a_stall_of_the_loop_itself_is_not_charged_to_the_heaters_lease(void **state)
+{
+	const int64_t p = R.cfg.period_ns;
+
+	(void)state;
+	row_from(2048, &p110);
+	heat_to(40);
+	R.now += 1500 * MS - p;
+	R.overrun = true;
+	rig_cycle();
+	R.overrun = false;
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	assert_int_equal(R.c.zone[0].fault, AALR_FAULT_NONE);
+	rig_cycles(100);
+	assert_int_equal(ctrl_fault(&R.c), AALR_FAULT_NONE);
+	assert_true(R.c.zone[0].heating);
+}
+
 /* A cycle whose slot carried another read (-ENODATA) has no reply of the
  * arm: its record says reply_ok 0, not the last cycle's 1 (a consumer
  * averaging fresh samples, such as the stiffness probe, would count the
@@ -1403,6 +1429,7 @@ int main(void)
 		T(a_silent_servo_latches_servo_comm_within_the_timeout_and_two_periods),
 		T(a_slot_without_news_is_no_miss_but_the_timeout_still_runs),
 		T(a_stall_of_the_loop_itself_is_not_charged_to_the_servo),
+		T(a_stall_of_the_loop_itself_is_not_charged_to_the_heaters_lease),
 		T(a_slot_without_news_is_not_a_reply_in_the_record),
 		T(a_tripped_bus_watchdog_latches_servo_comm_at_the_next_slow_read),
 		T(bus_watchdog_values_outside_1_to_127_latch_and_the_ends_do_not),
