@@ -3,6 +3,8 @@
 #ifndef SUP_APP_INTERNAL_H
 #define SUP_APP_INTERNAL_H
 
+#include <limits.h>
+
 #include "aalr_client.h"
 #include "aalr_seq.h"
 #include "aalr_status.h"
@@ -19,6 +21,10 @@
 
 struct sup_app {
 	struct sup_app_config cfg;
+	/* [supervisor] runs_dir made absolute at start-up: what the logger
+	 * writes in and what the socket names (runs, status' log.dir), so a
+	 * client in another working directory finds those folders */
+	char runs_dir[PATH_MAX];
 	struct aalr_client cl;
 	bool attached;
 	int epfd, tfd, sfd;
@@ -48,6 +54,12 @@ struct sup_app {
 	struct sup_app_acc sum;    /* the running sums */
 	/* the plant model, driven by the measured angles */
 	struct sup_app_model model;
+	/* the joints' thermal model, driven by the PID's duty (time left) */
+	struct sup_app_heat heat;
+	/* the sweep under way (sweep_on), as its last progress said at sweep_ns */
+	struct sup_script_progress sweep;
+	bool sweep_on;
+	int64_t sweep_ns;
 	/* fault events' times, for the trials */
 	int64_t fault_t[SUP_APP__FAULT_TIMES];
 	uint32_t n_fault_t;

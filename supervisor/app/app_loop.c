@@ -112,6 +112,7 @@ static void tick(struct sup_app *a)
 	if (aalr_client_status(&a->cl, &a->st) == 0 && a->st.abi_version == AALR_ABI_VERSION) {
 		a->have_status = true;
 		a->counts.statuses++;
+		sup_app_heat_medium(&a->heat, a->st.medium, NAN);
 		(void)modes_status(&a->m, &a->st, now, &a->out);
 	} else {
 		(void)modes_request(&a->m, MODES_IN_TICK, now, &a->out);
@@ -246,7 +247,7 @@ static void open_log(struct sup_app *a)
 	aalr_shm_info(a->cl.shm, &info);
 	have_th = sup_app_rt_thread_find(info.creator_pid, &th) == 0;
 	const struct sup_log_config lc = {
-		.runs_dir = c->supervisor.runs_dir[0] ? c->supervisor.runs_dir : NULL,
+		.runs_dir = a->runs_dir,
 		.name = a->cfg.name && a->cfg.name[0] ? a->cfg.name : NULL,
 		.n_arms = c->n_arms,
 		.n_zones = c->n_zones,
@@ -276,6 +277,28 @@ static void open_log(struct sup_app *a)
 	sup_log_set_observer(a->log, sup_app__take, a);
 }
 
+/* A relative runs_dir is the supervisor's working directory's, which no
+ * client shares: it is fixed here, once, against this process's. */
+static int runs_dir_abs(struct sup_app *a, char *err, size_t errlen)
+{
+	const char *d = a->cfg.conf.supervisor.runs_dir[0] ? a->cfg.conf.supervisor.runs_dir
+							    : "runs";
+	char cwd[PATH_MAX];
+	int n;
+
+	if (d[0] == '/')
+		n = snprintf(a->runs_dir, sizeof(a->runs_dir), "%s", d);
+	else if (!getcwd(cwd, sizeof(cwd)))
+		return aalr_fail(err, errlen, -errno, "runs_dir %s: the working directory: %s", d,
+				 strerror(errno));
+	else
+		n = snprintf(a->runs_dir, sizeof(a->runs_dir), "%s/%s",
+			     strcmp(cwd, "/") == 0 ? "" : cwd, d);
+	if (n < 0 || (size_t)n >= sizeof(a->runs_dir))
+		return aalr_fail(err, errlen, -ENAMETOOLONG, "runs_dir %s: path too long", d);
+	return 0;
+}
+
 int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *err,
 		 size_t errlen)
 {
@@ -288,6 +311,9 @@ int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *e
 	a->epfd = a->tfd = a->sfd = -1;
 	a->script_mode = -1;
 	a->tick_ns = (int64_t)llround(1e9 / cfg->conf.supervisor.tick_hz);
+	rc = runs_dir_abs(a, err, errlen);
+	if (rc)
+		goto err_free;
 	a->hist = calloc(SUP_APP_HISTORY, sizeof(*a->hist));
 	if (!a->hist) {
 		rc = aalr_fail(err, errlen, -ENOMEM, "out of memory");
@@ -302,6 +328,7 @@ int sup_app_open(struct sup_app **out, const struct sup_app_config *cfg, char *e
 	attach_truth(a);
 	aalr_seq_reset_any(&a->seq);
 	sup_app_model_init(&a->model, &a->cfg.conf);
+	sup_app_heat_init(&a->heat);
 	rc = setup_fds(a, err, errlen);
 	if (rc)
 		goto err_free;
@@ -412,6 +439,8 @@ void sup_app__script_end(struct sup_app *a)
 {
 	const struct sup_script_result *r = sup_script_result(a->script);
 	bool aborted = r->state == SUP_SCRIPT_ABORTED;
+
+	a->sweep_on = false;
 	char err[256];
 
 	sup_app__say(a, "script", "%s: %" PRIu32 " trial(s), %" PRIu32 " request(s)%s%s",

@@ -91,8 +91,8 @@ static void a_status_record_shows_every_part_with_its_units(void **state)
 	assert_string_equal(M.lines[0].text, "aalr top   mode aquatic   (q quits, r redraws)");
 	assert_int_equal(M.lines[0].attr, AALR_TOP_TITLE);
 	assert_string_equal(line("rt "), "rt     rowing    fault none  medium water");
-	assert_string_equal(line("loop "), "loop   250 Hz  cycles 123456  wake p99 85 us max 1234 us"
-					   "  step p99 300 us max 900 us  overruns 0");
+	assert_string_equal(line("loop "), "loop   250 Hz  cycles 123456  wake p99/max 85/1234 us"
+					   "  step p99/max 300/900 us  overruns 0  steal -");
 	assert_string_equal(line("drops "), "drops  telemetry 0  events 0   setpoints applied 0 "
 					    "rejected 0   lease ok");
 	assert_string_equal(line("stroke "), "stroke amplitude 60.0 deg  freq 1.00 Hz  offset 0.0 "
@@ -324,9 +324,346 @@ static void the_last_trial_is_summarised_with_its_speed(void **state)
 	json_decref(t);
 }
 
+/* The first @len bytes of a /proc/stat: the steal counter, or the refusal. */
+static int parse(const char *text, uint64_t *ticks)
+{
+	return aalr_top_steal_parse(text, strlen(text), ticks);
+}
+
+static void the_steal_is_the_cpu_lines_eighth_counter(void **state)
+{
+	/* this machine's head of /proc/stat, steal made non-zero */
+	static const char stat[] = "cpu  3995794 44632 2900573 3328628 20697 0 46022 1234 0 0\n"
+				   "cpu0 1961271 20727 1426033 1735710 4499 0 19616 999 0 0\n"
+				   "intr 1 2 3";
+	uint64_t ticks = 77;
+
+	(void)state;
+	assert_int_equal(parse(stat, &ticks), 0);
+	assert_int_equal(ticks, 1234);
+	/* a kernel without guest counters: the eight are enough */
+	assert_int_equal(parse("cpu 1 2 3 4 5 6 7 8\n", &ticks), 0);
+	assert_int_equal(ticks, 8);
+	assert_int_equal(parse("cpu 0 0 0 0 0 0 0 18446744073709551615 0\n", &ticks), 0);
+	assert_true(ticks == UINT64_MAX);
+	/* the buffer need not end in a NUL: its length bounds the line */
+	assert_int_equal(aalr_top_steal_parse("cpu 1 2 3 4 5 6 7 9\nXX", 20, &ticks), 0);
+	assert_int_equal(ticks, 9);
+}
+
+static void a_bad_or_short_stat_line_is_refused_and_changes_nothing(void **state)
+{
+	static const char *const bad[] = {
+		"",
+		"\n",
+		"cpu\n",
+		"cpu \n",
+		"cpu 1 2 3 4 5 6 7\n",           /* no steal counter */
+		"cpu 1 2 3 4 5 6 7 8",            /* cut before its end: 8 may be 80 */
+		"cpu0 1 2 3 4 5 6 7 8\n",        /* one CPU's, not the machine's */
+		"intr 1 2 3 4 5 6 7 8\n",
+		"cpu 1 2 3 4 5 6 7 x8\n",
+		"cpu 1 2 3 4 5 6 7 -8\n",
+		"cpu 1 2 3 4 5 6 7 8.5\n",
+		"cpu 1 2 3 4 5 6 7 nan\n",
+		"cpu 1 2 3 4 5 6 7 inf\n",
+		"cpu 1 2 3 4 5 6 7 8 nan\n",     /* a later counter that is none */
+		"cpu 1 2 3 4 5 6 7 18446744073709551616\n", /* beyond 64 bits */
+		"cpu\t1 2 3 4 5 6 7 8\n",
+	};
+	uint64_t ticks = 77;
+
+	(void)state;
+	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
+		if (parse(bad[i], &ticks) != -EINVAL)
+			fail_msg("'%s' was not refused", bad[i]);
+		assert_int_equal(ticks, 77);
+	}
+	/* the newline beyond the length given is not there */
+	assert_int_equal(aalr_top_steal_parse("cpu 1 2 3 4 5 6 7 8\n", 19, &ticks), -EINVAL);
+	assert_int_equal(ticks, 77);
+}
+
+static void the_steal_clock_rate_must_be_a_positive_count_of_ticks(void **state)
+{
+	struct aalr_top_steal s;
+
+	(void)state;
+	memset(&s, 0x5a, sizeof(s));
+	assert_int_equal(aalr_top_steal_init(&s, -1), -EINVAL); /* sysconf's failure */
+	assert_int_equal(aalr_top_steal_init(&s, 0), -EINVAL);
+	assert_int_equal(aalr_top_steal_init(&s, 1000001), -EINVAL);
+	assert_int_equal(((unsigned char *)&s)[0], 0x5a);
+	assert_int_equal(aalr_top_steal_init(&s, 100), 0);
+	assert_int_equal(s.tick_hz, 100);
+	assert_false(s.have);
+	assert_true(isnan(s.ms_per_s));
+}
+
+static const char *loop_line(struct aalr_abi_status *st, int64_t now_ns)
+{
+	st->now_mono_ns = now_ns;
+	aalr_top_model_build(&M, st, NULL, NULL, now_ns);
+	return strstr(line("loop "), "steal ");
+}
+
+static void the_loop_line_shows_the_last_intervals_steal_and_the_total(void **state)
+{
+	struct aalr_abi_status st;
+	int64_t t = 100 * S_NS;
+
+	(void)state;
+	record(&st);
+	/* never initialised (sysconf failed): nothing to say */
+	aalr_top_steal_sample(&M.steal, 1000, t);
+	assert_string_equal(loop_line(&st, t), "steal -");
+	assert_int_equal(aalr_top_steal_init(&M.steal, 100), 0);
+	assert_string_equal(loop_line(&st, t), "steal -");
+	/* the first sample: a baseline, no interval yet */
+	aalr_top_steal_sample(&M.steal, 1000, t);
+	assert_string_equal(loop_line(&st, t), "steal - ms/s, 0.00 s total");
+	/* 10 ticks (100 ms) in 0.25 s */
+	t += S_NS / 4;
+	aalr_top_steal_sample(&M.steal, 1010, t);
+	assert_string_equal(loop_line(&st, t), "steal 400 ms/s, 0.10 s total");
+	/* none in the next 0.5 s */
+	t += S_NS / 2;
+	aalr_top_steal_sample(&M.steal, 1010, t);
+	assert_string_equal(loop_line(&st, t), "steal 0 ms/s, 0.10 s total");
+	/* two CPUs' worth: 2 s of steal in 1 s */
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 1210, t);
+	assert_string_equal(loop_line(&st, t), "steal 2000 ms/s, 2.10 s total");
+}
+
+static void a_steal_count_that_goes_backwards_or_is_missing_is_no_data(void **state)
+{
+	struct aalr_abi_status st;
+	int64_t t = 100 * S_NS;
+
+	(void)state;
+	record(&st);
+	assert_int_equal(aalr_top_steal_init(&M.steal, 100), 0);
+	aalr_top_steal_sample(&M.steal, 1000, t);
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 1010, t);
+	assert_string_equal(loop_line(&st, t), "steal 100 ms/s, 0.10 s total");
+	/* backwards: no data, the total kept, and a new baseline */
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 500, t);
+	assert_string_equal(loop_line(&st, t), "steal - ms/s, 0.10 s total");
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 505, t);
+	assert_string_equal(loop_line(&st, t), "steal 50 ms/s, 0.15 s total");
+	/* a refresh without a reading: no data; the next spans both intervals */
+	t += S_NS;
+	aalr_top_steal_none(&M.steal);
+	assert_string_equal(loop_line(&st, t), "steal - ms/s, 0.15 s total");
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 525, t);
+	assert_string_equal(loop_line(&st, t), "steal 100 ms/s, 0.35 s total");
+	/* a sample at the last one's time: no interval, its ticks wait for the next */
+	aalr_top_steal_sample(&M.steal, 530, t);
+	assert_string_equal(loop_line(&st, t), "steal - ms/s, 0.35 s total");
+	t += S_NS;
+	aalr_top_steal_sample(&M.steal, 530, t);
+	assert_string_equal(loop_line(&st, t), "steal 50 ms/s, 0.40 s total");
+}
+
+static json_t *loads(const char *text)
+{
+	json_error_t je;
+	json_t *j = json_loads(text, 0, &je);
+
+	if (!j)
+		fail_msg("bad JSON in the test: %s: %s", je.text, text);
+	return j;
+}
+
+/* The status result's progress parts as the supervisor sends them. */
+static const char progress_json[] =
+	"{\"mode\": \"to_aquatic\", \"script\": true,"
+	" \"sweep\": {\"done\": 2, \"total\": 12, \"left_s\": 95.4,"
+	" \"label\": \"a110 f1 x0 o0 r1\"},"
+	" \"zones\": [{\"zone\": 1, \"temp_c\": 25.5, \"left_s\": 120.2},"
+	" {\"zone\": 2, \"temp_c\": 25.5, \"left_s\": null}],"
+	" \"melt_left_s\": 148.0, \"melted_dwell_s\": 10.0}";
+
+static void the_sweep_and_the_models_times_left_are_read_from_the_status(void **state)
+{
+	static struct aalr_top_sup sup = {.up = true, .mode = "to_aquatic"};
+	json_t *j = loads(progress_json);
+
+	(void)state;
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	assert_true(sup.sweep);
+	assert_int_equal(sup.sweep_done, 2);
+	assert_int_equal(sup.sweep_total, 12);
+	assert_true(sup.sweep_left_s == 95.4);
+	assert_string_equal(sup.sweep_label, "a110 f1 x0 o0 r1");
+	assert_true(sup.has_zone_left[0] && sup.zone_left_s[0] == 120.2);
+	assert_false(sup.has_zone_left[1]);
+	assert_false(sup.has_zone_left[2]);
+	assert_true(sup.has_melt_left && sup.melt_left_s == 148.0);
+	assert_true(sup.has_melt_dwell && sup.melt_dwell_s == 10.0);
+	/* no sweep, nothing left to say: each part back to none */
+	j = loads("{\"sweep\": null, \"zones\": [{\"left_s\": null}], \"melt_left_s\": null}");
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	assert_false(sup.sweep);
+	assert_false(sup.has_zone_left[0]);
+	assert_false(sup.has_melt_left);
+	assert_false(sup.has_melt_dwell);
+	/* a supervisor of before the progress fields: none of them */
+	j = loads("{\"mode\": \"aerial\", \"zones\": [{\"zone\": 1}]}");
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	assert_false(sup.sweep || sup.has_zone_left[0] || sup.has_melt_left);
+}
+
+static void progress_out_of_shape_is_not_shown_and_the_rest_is_kept(void **state)
+{
+	static const char *const bad_sweeps[] = {
+		"{\"done\": 13, \"total\": 12, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": 0, \"total\": 0, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": -1, \"total\": 12, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": 1.5, \"total\": 12, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 2000000, \"left_s\": 1, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": -0.5, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": 1.7e308, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": \"95\", \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": null, \"label\": \"x\"}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": 1}",
+		"{\"done\": 1, \"total\": 12, \"left_s\": 1, \"label\": 7}",
+		"\"trial 2 of 12\"",
+		"[2, 12]",
+	};
+	/* below 0, beyond TOP_SUP_MAX_S (1e7), not a number */
+	static const char *const bad_seconds[] = {"-1", "-1e-9", "10000000.5", "1.7e308",
+						  "\"120\"", "true", "{}", "[1]"};
+	static struct aalr_top_sup sup;
+	char text[512], doc[256];
+	json_t *j;
+
+	(void)state;
+	for (size_t i = 0; i < sizeof(bad_sweeps) / sizeof(bad_sweeps[0]); i++) {
+		snprintf(text, sizeof(text),
+			 "{\"sweep\": %s, \"zones\": [{\"left_s\": 30}], \"melt_left_s\": 40}",
+			 bad_sweeps[i]);
+		sup.sweep = true;
+		j = loads(text);
+		if (top_sup__progress(j, &sup) != -EINVAL)
+			fail_msg("sweep %s was not refused", bad_sweeps[i]);
+		json_decref(j);
+		assert_false(sup.sweep);
+		assert_true(sup.has_zone_left[0] && sup.zone_left_s[0] == 30);
+		assert_true(sup.has_melt_left && sup.melt_left_s == 40);
+	}
+	for (size_t i = 0; i < sizeof(bad_seconds) / sizeof(bad_seconds[0]); i++) {
+		snprintf(doc, sizeof(doc),
+			 "{\"zones\": [{\"left_s\": %s}, {\"left_s\": 5}], \"melt_left_s\": 40}",
+			 bad_seconds[i]);
+		j = loads(doc);
+		assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+		json_decref(j);
+		assert_false(sup.has_zone_left[0]);
+		assert_true(sup.has_zone_left[1] && sup.zone_left_s[1] == 5);
+		assert_true(sup.has_melt_left);
+		snprintf(doc, sizeof(doc), "{\"zones\": [{\"left_s\": 5}], \"melt_left_s\": %s}",
+			 bad_seconds[i]);
+		j = loads(doc);
+		assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+		json_decref(j);
+		assert_false(sup.has_melt_left);
+		assert_true(sup.has_zone_left[0]);
+	}
+	/* the bounds themselves are in */
+	j = loads("{\"zones\": [{\"left_s\": 0}], \"melt_left_s\": 1e7}");
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	assert_true(sup.has_zone_left[0] && sup.zone_left_s[0] == 0);
+	assert_true(sup.has_melt_left && sup.melt_left_s == 1e7);
+	/* NaN and Inf cannot arrive: jansson refuses them as JSON (and a real
+	 * cannot be made of them), so the socket's line is a parse error */
+	assert_null(json_loads("{\"melt_left_s\": NaN}", 0, NULL));
+	assert_null(json_loads("{\"melt_left_s\": Infinity}", 0, NULL));
+	assert_null(json_loads("{\"melt_left_s\": 1e999}", 0, NULL));
+	assert_null(json_real(NAN));
+	assert_null(json_real(INFINITY));
+	/* zones of another shape, a status that is no object */
+	j = loads("{\"zones\": {\"left_s\": 5}, \"melt_left_s\": 40}");
+	assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+	json_decref(j);
+	assert_false(sup.has_zone_left[0]);
+	assert_true(sup.has_melt_left);
+	j = loads("{\"zones\": [7, {\"left_s\": 5}]}");
+	assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+	json_decref(j);
+	assert_false(sup.has_zone_left[0]);
+	assert_true(sup.has_zone_left[1]);
+	j = loads("[1]");
+	assert_int_equal(top_sup__progress(j, &sup), -EINVAL);
+	json_decref(j);
+	assert_false(sup.sweep || sup.has_zone_left[1] || sup.has_melt_left);
+}
+
+static void the_view_shows_the_sweep_the_models_eta_and_the_melts_time_left(void **state)
+{
+	static struct aalr_top_sup sup = {.up = true, .mode = "to_aquatic", .script = true};
+	struct aalr_abi_status st;
+	json_t *j = loads(progress_json);
+
+	(void)state;
+	assert_int_equal(top_sup__progress(j, &sup), 0);
+	json_decref(j);
+	record(&st);
+	st.n_zones = 2;
+	st.zones[0].now = (struct aalr_abi_zone_sample){.temp_mc = 25500, .target_mc = 40000};
+	st.zones[1].now = (struct aalr_abi_zone_sample){.temp_mc = 25500, .target_mc = 40000};
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	/* +0.5 K/s seen in both zones: zone 2 has no model estimate, so the rate */
+	st.now_mono_ns += S_NS;
+	st.zones[0].now.temp_mc = st.zones[1].now.temp_mc = 26000;
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	assert_string_equal(line("1     26"), "1     26.00    40.00     solid          0.0%  off   "
+					      "  -               ~120 s (model)");
+	assert_string_equal(line("2     26"), "2     26.00    40.00     solid          0.0%  off   "
+					      "  -               ~28 s (rate)");
+	assert_string_equal(line("sweep "), "sweep       trial 3 of 12 (2 done), ~95 s left, now "
+					    "a110 f1 x0 o0 r1");
+	assert_string_equal(line("melting "), "melting     every zone melted in ~148 s (the "
+					      "thermal model), then held 10 s");
+	/* the supervisor line, then the progress, then the last trial */
+	assert_ptr_equal(line("sweep "), line("supervisor ") + sizeof(M.lines[0]));
+	/* the sweep's last trial done; a label with control bytes blanked */
+	sup.sweep_done = 12;
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	assert_string_equal(line("sweep "), "sweep       all 12 trials done, ~95 s left");
+	sup.sweep_done = 0;
+	snprintf(sup.sweep_label, sizeof(sup.sweep_label), "a1\x1b[2J\n");
+	sup.has_melt_dwell = false;
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	assert_string_equal(line("sweep "), "sweep       trial 1 of 12 (0 done), ~95 s left, now "
+					    "a1 [2J ");
+	assert_string_equal(line("melting "), "melting     every zone melted in ~148 s (the "
+					      "thermal model)");
+	/* the supervisor gone: what it said last is not shown as if current */
+	sup.up = false;
+	aalr_top_model_build(&M, &st, NULL, &sup, st.now_mono_ns);
+	assert_false(has_line("sweep "));
+	assert_false(has_line("melting "));
+	assert_non_null(strstr(line("1     26"), "~28 s (rate)"));
+}
+
 static void building_the_view_allocates_nothing(void **state)
 {
-	static struct aalr_top_sup sup = {.up = true, .mode = "aquatic", .last_trial = "#1"};
+	static struct aalr_top_sup sup = {.up = true, .mode = "aquatic", .last_trial = "#1",
+					  .sweep = true, .sweep_done = 1, .sweep_total = 4,
+					  .sweep_left_s = 30, .sweep_label = "a60 f1",
+					  .has_zone_left = {true, false, true}, .zone_left_s = {12},
+					  .has_melt_left = true, .melt_left_s = 40,
+					  .has_melt_dwell = true, .melt_dwell_s = 10};
 	struct aalr_abi_status st;
 
 	(void)state;
@@ -335,9 +672,18 @@ static void building_the_view_allocates_nothing(void **state)
 	st.n_arms = 4;
 	st.fault = AALR_FAULT_RUNAWAY;
 	aalr_top_sup_event(&sup, "warm-up");
+	assert_int_equal(aalr_top_steal_init(&M.steal, 100), 0);
 	assert_int_equal(aalr_nomalloc_selftest(), 2);
 	aalr_nomalloc_begin();
 	for (int i = 0; i < 100; i++) {
+		char stat[64];
+		uint64_t ticks = 0;
+
+		snprintf(stat, sizeof(stat), "cpu  1 2 3 4 5 6 7 %d 0 0\n", i % 50);
+		if (aalr_top_steal_parse(stat, strlen(stat), &ticks) == 0)
+			aalr_top_steal_sample(&M.steal, ticks, st.now_mono_ns);
+		else
+			aalr_top_steal_none(&M.steal);
 		st.now_mono_ns += S_NS;
 		st.zones[0].now.temp_mc += 10;
 		aalr_top_sup_event(&sup, "script: started x.lua");
@@ -365,6 +711,17 @@ int main(void)
 			events_keep_the_last_eight_newest_last_without_control_bytes, setup),
 		cmocka_unit_test(notifications_become_event_lines_and_strokes_are_left_out),
 		cmocka_unit_test(the_last_trial_is_summarised_with_its_speed),
+		cmocka_unit_test(the_steal_is_the_cpu_lines_eighth_counter),
+		cmocka_unit_test(a_bad_or_short_stat_line_is_refused_and_changes_nothing),
+		cmocka_unit_test(the_steal_clock_rate_must_be_a_positive_count_of_ticks),
+		cmocka_unit_test_setup(the_loop_line_shows_the_last_intervals_steal_and_the_total,
+				       setup),
+		cmocka_unit_test_setup(a_steal_count_that_goes_backwards_or_is_missing_is_no_data,
+				       setup),
+		cmocka_unit_test(the_sweep_and_the_models_times_left_are_read_from_the_status),
+		cmocka_unit_test(progress_out_of_shape_is_not_shown_and_the_rest_is_kept),
+		cmocka_unit_test_setup(
+			the_view_shows_the_sweep_the_models_eta_and_the_melts_time_left, setup),
 		cmocka_unit_test_setup(building_the_view_allocates_nothing, setup),
 	};
 

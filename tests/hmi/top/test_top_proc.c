@@ -350,6 +350,17 @@ static void top_shows_rt_then_the_supervisor_updates_survives_a_resize_and_quits
 		c2 = screen_cycles();
 	} while (c2 == c1);
 	assert_true(c2 > c1);
+	/* heating asked over the socket: the zones' time to target is the
+	 * supervisor's thermal model's, read from its status */
+	{
+		char *argv[] = {AALR_BIN, "heat", "40", "--config", F.sim.config, NULL};
+		char out[192], err[192];
+
+		snprintf(out, sizeof(out), "%s/heat.out", F.sim.dir);
+		snprintf(err, sizeof(err), "%s/heat.err", F.sim.dir);
+		assert_int_equal(rt_proc_run(argv, out, err, WAIT_MS), 0);
+	}
+	expect_screen("top", " s (model)");
 	/* a smaller terminal: still drawn, from the top line */
 	assert_int_equal(tmux("resize-window", "-t", "top", "-x", "72", "-y", "20", NULL), 0);
 	assert_int_equal(tmux("display-message", "-p", "-t", "top", "#{pane_width}x#{pane_height}",
@@ -363,6 +374,11 @@ static void top_shows_rt_then_the_supervisor_updates_survives_a_resize_and_quits
 	assert_int_equal(tmux("resize-window", "-t", "top", "-x", "140", "-y", "45", NULL), 0);
 	expect_screen("top", "events (newest last)");
 	assert_int_equal(strncmp(F.screen, "aalr top   mode ", 16), 0);
+	/* the machine's steal, read from /proc/stat at each refresh: wide
+	 * enough now for the loop line's end */
+	expect_screen("top", " ms/s, ");
+	assert_non_null(strstr(F.screen, "  steal "));
+	assert_non_null(strstr(F.screen, " s total\n"));
 	/* q: exit 0, the terminal as it was */
 	assert_int_equal(tmux("send-keys", "-t", "top", "q", NULL), 0);
 	expect_exit_restored("top");
