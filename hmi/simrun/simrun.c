@@ -39,10 +39,16 @@
  * min from 29 degC), and ~5 K under gallium's melting point, so the melt
  * (mostly latent heat: ~128 s from 29 degC at full duty) stays short. */
 #define START_BELOW_FREEZE_K 1.0
-/* The supervisor's dwell above the melted / below the frozen threshold in
- * aalr sim's copy, when the file's is longer: 10 s each in sim.ini, 5 s
- * here keep make demo within its five minutes (said on stdout). */
-#define DEMO_DWELL_S 5.0
+/*
+ * The supervisor's dwell above the melted / below the frozen threshold in
+ * aalr sim's copy, when the file's is longer (said on stdout). The robot's
+ * 10 s (sim.ini) guard against a reading that crosses for a moment; the
+ * simulated sensor has no noise (a lagged cover, in 1/16 degC steps every
+ * 750 ms), and aalr-sim's truth had the gallium all liquid 7-10 s before
+ * the cover read melt + margin and all solid ~7 s before the freeze's
+ * evidence held, so four readings are enough here.
+ */
+#define DEMO_DWELL_S 3.0
 /*
  * The lab's water. The trials swim in a tank at 20 degC, the coldest
  * ambient aalr-rt's heater safety credits (tsafe's, its bound 1 K colder
@@ -53,12 +59,12 @@
  * power holds the gallium at ~29.4 degC in that tank, under its melting
  * point but liquid (fully melted gallium supercools: nothing seeds it), so
  * the freeze needs colder water: once the heater is off for aerial
- * (TO_AERIAL.COOLING) the robot goes into an ice bath at 2 degC, where
- * the gallium reaches its nucleation point (~20 K under the melting point)
- * and freezes.
+ * (TO_AERIAL.COOLING) the robot goes into an ice bath (ice and water:
+ * 0 degC), where the gallium reaches its nucleation point (~20 K under the
+ * melting point) and freezes.
  */
 #define TANK_WATER_C 20.0
-#define ICE_BATH_C 2.0
+#define ICE_BATH_C 0.0
 /* each call on the supervisor's socket: a connect, a request, its answer */
 #define LAB_SOCKET_MS 5000
 #define SIM_READY_MS 20000
@@ -104,7 +110,7 @@ static const struct aalr_cli_doc doc = {
 	"speeds beside the paper's, `aalr plot` of the run folder, and the folder's path.\n"
 	"The lab assistant: once AQUATIC the robot goes into a 20 degC tank with the\n"
 	"heaters on (`medium water 20` on aalr-sim's FIFO), once the heater is off for\n"
-	"aerial into a 2 degC ice bath (the freeze), with the stiffness fixture closed\n"
+	"aerial into a 0 degC ice bath (the freeze), with the stiffness fixture closed\n"
 	"for the probe (`clamp on`), and out of the water once frozen; before each\n"
 	"change of medium it tells the supervisor (the socket's `medium`: aalr-rt's\n"
 	"heater safety judges the joints' losses by it). The children's logs are\n"
