@@ -334,9 +334,11 @@ static void lab(struct simrun *r, const char *cmd)
 		close(fd);
 }
 
-/* The socket's `medium` {"medium": @medium}: 0, or -errno with the
- * reason in @err (the supervisor's refusal in its words). */
-static int tell_supervisor(struct simrun *r, const char *medium, char *err, size_t errlen)
+/* The socket's `medium` {"medium": @medium, "ambient_c": @ambient_c} (the
+ * temperature feeds the supervisor's thermal-model estimates): 0, or
+ * -errno with the reason in @err (the supervisor's refusal in its words). */
+static int tell_supervisor(struct simrun *r, const char *medium, double ambient_c, char *err,
+			   size_t errlen)
 {
 	struct sup_rpc_error e = {0};
 	json_t *params, *res = NULL;
@@ -348,7 +350,7 @@ static int tell_supervisor(struct simrun *r, const char *medium, char *err, size
 		if (rc)
 			return rc;
 	}
-	params = json_pack("{s:s}", "medium", medium);
+	params = json_pack("{s:s, s:f}", "medium", medium, "ambient_c", ambient_c);
 	if (!params)
 		return aalr_fail(err, errlen, -ENOMEM, "%s", strerror(ENOMEM));
 	rc = sup_sock_client_call(r->cli, "medium", params, LAB_SOCKET_MS, &res, &e);
@@ -380,7 +382,7 @@ static void lab_medium(struct simrun *r, const char *medium, double ambient_c, b
 
 	if (r->lab_stop || r->untold)
 		return;
-	rc = tell_supervisor(r, medium, err, sizeof(err));
+	rc = tell_supervisor(r, medium, ambient_c, err, sizeof(err));
 	if (rc == -EREMOTEIO) {
 		fprintf(stderr, "%s: aalr-supervisor %s (medium %s): the robot stays where it is "
 			"and the run ends\n", aalr_cli_name(), err, medium);
@@ -395,7 +397,7 @@ static void lab_medium(struct simrun *r, const char *medium, double ambient_c, b
 		clock_gettime(CLOCK_MONOTONIC, &r->untold_t0);
 		return;
 	}
-	say(r, "lab: aalr-supervisor told: medium %s", medium);
+	say(r, "lab: aalr-supervisor told: medium %s at %g degC", medium, ambient_c);
 	if (!plant)
 		return;
 	snprintf(cmd, sizeof(cmd), "medium %s %g", medium, ambient_c);

@@ -508,14 +508,14 @@ static void the_short_demo_rows_in_the_20_degc_tank_with_the_heaters_on_and_a_co
 	}
 	assert_non_null(strstr(F.a.log, "] lab: clamp on\n"));
 	/* where it starts, before the script's first mode change */
-	told_water = strstr(F.a.log, "] lab: aalr-supervisor told: medium air\n");
+	told_water = strstr(F.a.log, "] lab: aalr-supervisor told: medium air at 20 degC\n");
 	if (!told_water || told_water > strstr(F.a.log, "] mode: AERIAL -> TO_AQUATIC"))
 		fail_msg("want the supervisor told 'air' at the start:\n%s", F.a.log);
-	told_water = strstr(F.a.log, "] lab: aalr-supervisor told: medium water\n");
+	told_water = strstr(F.a.log, "] lab: aalr-supervisor told: medium water at 20 degC\n");
 	sim_water = strstr(F.a.log, "] lab: medium water 20\n");
 	if (!(told_water && sim_water && told_water < sim_water))
 		fail_msg("want the supervisor told before aalr-sim's FIFO:\n%s", F.a.log);
-	assert_non_null(strstr(F.a.log, "] rt: medium water (setpoint "));
+	assert_non_null(strstr(F.a.log, "] rt: medium water at 20.0 degC (setpoint "));
 	assert_non_null(strstr(F.a.log, "] lab: aalr-sim: ok: medium water 20\n"));
 	assert_non_null(strstr(F.a.log, "] trial 0: 110 deg, 1.00 Hz, accel 0 deg/s^2, offset 0 deg: "));
 	assert_non_null(strstr(F.a.log, "] trial 1: 110 deg, 1.00 Hz, accel 2145.77 deg/s^2, "
